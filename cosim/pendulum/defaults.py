@@ -1,0 +1,193 @@
+"""Physically based default parameters from linear sloshing theory (no CFD data needed).
+
+From the linear modal solution of the tank section (:func:`cosim.modal.lateral_modes`:
+frequency omega_n, modal mass m_n and the height H_n where the mode's lateral force acts):
+
+- SP: m1 = m_1, L = g / omega_1^2, hinge at H_1 (the classical equivalent pendulum).
+- TP: m1 = m_1 on a trammel whose shape is similar to the liquid c.g. locus (ap/bp = a/b),
+  sized so that its curvature radius at the bottom, ap^2/bp, equals g / omega_1^2 (same
+  small-amplitude frequency) and centred so that its effective hinge ``zc - bp + ap^2/bp``
+  is at H_1 (same moment arm). Rounder if that trammel would not fit in the tank.
+- DMTP: the trammel + hanging mass whose two linear modes have the frequencies and modal
+  masses of the liquid's first two lateral modes (least squares over m1, m2, ap, r), with
+  the trammel centred so that the first mode's moment arm is H_1.
+- TPSP: the TP default for mode 1 in parallel with a single pendulum for mode 2.
+
+The fixed mass takes the rest of the liquid, placed for static c.g. consistency. Damping is
+``c = 2 zeta omega`` with ``zeta = DEFAULT_DAMPING_RATIO`` (a typical value for water in a
+tank of this size; fit it to CFD or tests for real work).
+"""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+import scipy.linalg
+from scipy.optimize import least_squares
+
+from cosim.errors import ParameterError
+from cosim.modal import ModalResult, lateral_modes
+from cosim.pendulum.params import DMTPParams, PendulumParams, SPParams, TPParams, TPSPParams
+from cosim.tank import EllipticalTank
+
+DEFAULT_DAMPING_RATIO = 0.01
+"""Damping ratio of each sloshing mode used by the defaults [-]."""
+
+
+def modes(tank: EllipticalTank, fill: float, n_modes: int = 3) -> ModalResult:
+    """Linear lateral modes of ``tank`` at area ``fill`` (per metre of tank)."""
+    return lateral_modes(tank.a_m, tank.b_m, tank.depth_from_fill(fill), n_modes,
+                         g_mps2=tank.g_mps2, rho_kgpm3=tank.rho_kgpm3)
+
+
+def _trammel_for(tank: EllipticalTank, length_m: float, hinge_z_m: float) -> tuple[float, float, float]:
+    """Trammel (ap, bp, zc) with bottom curvature ``length_m`` and effective hinge ``hinge_z_m``,
+    as close to the tank's shape as fits inside it."""
+    k = tank.a_m / tank.b_m
+    for _ in range(200):
+        ap, bp = length_m / k, length_m / k**2
+        zc = hinge_z_m - length_m + bp
+        t = np.linspace(0.0, 2.0 * np.pi, 361)
+        y, z = ap * np.sin(t), zc - bp * np.cos(t)
+        if np.all((y / tank.a_m) ** 2 + (z / tank.b_m) ** 2 <= 1.0 - 1e-6):
+            return ap, bp, zc
+        k *= 1.02
+    raise ParameterError("tp (default)", (length_m, hinge_z_m),
+                         "a trammel with this curvature and hinge that fits in the tank")
+
+
+def dmtp_linear_modes(m1: float, m2: float, ap: float, bp: float, r: float, g: float
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Linear modes of the DMTP with the tank held still (small angles).
+
+    In coordinates (theta1, psi = theta1 + theta2):
+    ``M = [[(m1+m2) ap^2, m2 ap r], [m2 ap r, m2 r^2]]``, ``K = diag((m1+m2) g bp, m2 g r)``;
+    lateral excitation enters through ``M e`` with ``e = (1/ap, 0)``.
+
+    Returns (omega [rad/s] ascending, modal masses [kg], mode shapes (2, 2) columns).
+    """
+    M = np.array([[(m1 + m2) * ap**2, m2 * ap * r], [m2 * ap * r, m2 * r**2]])
+    K = np.diag([(m1 + m2) * g * bp, m2 * g * r])
+    lam, vec = scipy.linalg.eigh(K, M)
+    b = M @ np.array([1.0 / ap, 0.0])
+    gam = vec.T @ b
+    mu = np.einsum("in,ij,jn->n", vec, M, vec)
+    return np.sqrt(lam), gam**2 / mu, vec
+
+
+def _damping(omega: float) -> float:
+    return 2.0 * DEFAULT_DAMPING_RATIO * omega
+
+
+def default_sp(tank: EllipticalTank, fill: float) -> SPParams:
+    m = modes(tank, fill).modes[0]
+    return SPParams(m1_kg=m.mass_kg_per_m * tank.length_m, L_m=m.pendulum_length_m, H_m=m.hinge_z_m,
+                    c1_1ps=_damping(m.omega_radps))
+
+
+def default_tp(tank: EllipticalTank, fill: float) -> TPParams:
+    m = modes(tank, fill).modes[0]
+    ap, bp, zc = _trammel_for(tank, m.pendulum_length_m, m.hinge_z_m)
+    return TPParams(m1_kg=m.mass_kg_per_m * tank.length_m, ap_m=ap, bp_m=bp, zc_m=zc,
+                    c1_1ps=_damping(m.omega_radps))
+
+
+def default_tpsp(tank: EllipticalTank, fill: float) -> TPSPParams:
+    mr = modes(tank, fill)
+    m1, m2 = mr.modes[0], mr.modes[1]
+    ap, bp, zc = _trammel_for(tank, m1.pendulum_length_m, m1.hinge_z_m)
+    return TPSPParams(m1_kg=m1.mass_kg_per_m * tank.length_m, m2_kg=m2.mass_kg_per_m * tank.length_m,
+                      ap_m=ap, bp_m=bp, zc_m=zc, L2_m=m2.pendulum_length_m, H2_m=m2.hinge_z_m,
+                      c1_1ps=_damping(m1.omega_radps), c2_1ps=_damping(m2.omega_radps))
+
+
+def default_dmtp(tank: EllipticalTank, fill: float) -> DMTPParams:
+    mr = modes(tank, fill)
+    md1, md2 = mr.modes[0], mr.modes[1]
+    g = tank.g_mps2
+    w_t = np.array([md1.omega_radps, md2.omega_radps])
+    m_t = np.array([md1.mass_kg_per_m, md2.mass_kg_per_m]) * tank.length_m
+    shape = tank.b_m / tank.a_m  # bp = ap * shape: trammel similar to the c.g. locus
+
+    def residual(z: np.ndarray) -> np.ndarray:
+        m1, m2, ap, r = np.exp(z)
+        w, mm, _ = dmtp_linear_modes(m1, m2, ap, ap * shape, r, g)
+        return np.concatenate([np.log(w / w_t), (mm - m_t) / m_t.sum()])
+
+    # start: trammel for mode 1 carrying almost all swinging mass, short rod for mode 2
+    l1 = md1.pendulum_length_m
+    z0 = np.log([m_t[0], m_t[1], l1 * shape, md2.pendulum_length_m])
+    sol = least_squares(residual, z0, xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000)
+    m1, m2, ap, r = np.exp(sol.x)
+    bp = ap * shape
+    _, _, vec = dmtp_linear_modes(m1, m2, ap, bp, r, g)
+    # moment arm of mode 1 about the trammel centre; shift the centre so it lands on H_1
+    zc = md1.hinge_z_m - _dmtp_arm(m1, m2, ap, bp, r, g, vec[:, 0])
+    params = DMTPParams(m1_kg=float(m1), m2_kg=float(m2), ap_m=float(ap), bp_m=float(bp), r_m=float(r),
+                        zc_m=float(zc), c1_1ps=_damping(md1.omega_radps), c2_1ps=_damping(md2.omega_radps))
+    try:
+        params.check_geometry(tank)
+    except ParameterError:
+        zc = _fit_zc(tank, params)
+        params = DMTPParams(**{**params.as_dict(), "zc_m": zc})
+        params.check_geometry(tank)
+    return params
+
+
+def _dmtp_arm(m1: float, m2: float, ap: float, bp: float, r: float, g: float, v: np.ndarray) -> float:
+    """Height above the trammel centre where the lateral force of linear mode ``v`` acts.
+
+    Evaluated with the generated DMTP kernel at a tiny amplitude of mode v (theta1, psi),
+    tank still, trammel centred at 0: ``-Mx / Fy`` (no hand-linearised load formulas).
+    """
+    from cosim.pendulum.kernels import Kernels
+
+    eps = 1e-6
+    th1, psi = eps * v[0] / max(abs(v[0]), abs(v[1])), eps * v[1] / max(abs(v[0]), abs(v[1]))
+    k = Kernels("dmtp", 12, 2)
+    p = np.array([0.0, 0.0, 0.0, m1, m2, ap, bp, 0.0, r, 0.0, 0.0, g])
+    x = np.array([th1, psi - th1, 0.0, 0.0])
+    _, loads = k.accel_loads(p, x, np.zeros(5))
+    fy, mx = loads[0], loads[2]
+    return float(-mx / fy)
+
+
+def _fit_zc(tank: EllipticalTank, params: DMTPParams) -> float:
+    """Closest trammel centre height that keeps the DMTP inside the tank."""
+    best = None
+    for zc in np.linspace(-tank.b_m, tank.b_m, 721):
+        try:
+            DMTPParams(**{**params.as_dict(), "zc_m": float(zc)}).check_geometry(tank)
+        except ParameterError:
+            continue
+        if best is None or abs(zc - params.zc_m) < abs(best - params.zc_m):
+            best = float(zc)
+    if best is None:
+        raise ParameterError("dmtp (default)", params.as_dict(), "a DMTP that fits inside the tank")
+    return best
+
+
+@lru_cache(maxsize=256)
+def default_params(kind: str, tank: EllipticalTank, fill: float) -> PendulumParams:
+    """Default parameters of a pendulum ``kind`` (``sp``, ``linear-sp``, ``tp``, ``dmtp``, ``tpsp``)."""
+    makers = {"sp": default_sp, "linear-sp": default_sp, "tp": default_tp, "dmtp": default_dmtp,
+              "tpsp": default_tpsp}
+    if kind not in makers:
+        raise ValueError(f"kind: got {kind!r}; allowed: {sorted(makers)}")
+    return makers[kind](tank, fill)
+
+
+def linear_frequencies_Hz(kind: str, params: PendulumParams, g: float) -> list[float]:
+    """Small-amplitude natural frequencies [Hz] of a pendulum model, tank held still."""
+    if isinstance(params, SPParams):
+        return [math.sqrt(g / params.L_m) / (2 * math.pi)]
+    if isinstance(params, TPParams):
+        return [math.sqrt(g * params.bp_m) / params.ap_m / (2 * math.pi)]
+    if isinstance(params, DMTPParams):
+        w, _, _ = dmtp_linear_modes(params.m1_kg, params.m2_kg, params.ap_m, params.bp_m, params.r_m, g)
+        return [float(x) / (2 * math.pi) for x in w]
+    assert isinstance(params, TPSPParams)
+    return sorted([math.sqrt(g * params.bp_m) / params.ap_m / (2 * math.pi),
+                   math.sqrt(g / params.L2_m) / (2 * math.pi)])

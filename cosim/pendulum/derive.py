@@ -1,0 +1,229 @@
+"""Symbolic derivation of the pendulum models by Lagrange's equations (sympy).
+
+Run once by :mod:`cosim.pendulum.codegen`, which turns the expressions into the committed
+numeric kernels; nothing here runs during a simulation.
+
+Every model is a set of point masses whose positions in tank axes (origin at the tank
+centre, y left, z up) are functions of the swing angles ``q``. The tank centre moves in the
+roll plane with prescribed inertial position ``(Y(t), Z(t))`` and roll angle ``phi(t)``
+(ISO: positive right side down, i.e. counter-clockwise about +x seen from behind). The
+inertial position of mass i is
+
+    P_i = (Y, Z) + R(phi) r_i(q),   R(phi) = [[cos, -sin], [sin, cos]]
+
+Gravity acts along -Z. ``T = sum 1/2 m_i |dP_i/dt|^2``, ``U = sum m_i g P_iz``,
+``d/dt dL/dq' - dL/dq = 0`` gives ``M(q) q'' = f(q, q', Y'', Z'', phi, phi', phi'')``.
+Damping is then added to the angular acceleration, ``q_i'' -= c_i q_i'`` (c in 1/s, as
+DESIGN section 4 fixes the seed's eqs. 10-11).
+
+Loads of the liquid ON the tank (seed eqs. 12-14 in ISO signs), in rolled tank
+(trailer-body) axes, moment about the tank centre:
+
+    F_i = -m_i (a_i + g e_Z)  expressed in tank axes,  Fy = sum F_iy,  Fz = sum F_iz,
+    Mx = sum (r_iy F_iz - r_iz F_iy) - I0 phi''   with r_i the position in tank axes
+
+(the seed's eq. 14 has the opposite sign; Mx about the x axis is the same in either frame). The fixed mass m0 at (0, z0) with roll inertia
+I0 is the liquid that does not slosh.
+
+Inputs order (the kernels' ``u`` vector): ``[Y'', Z'', phi, phi', phi'']``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+INPUT_NAMES: tuple[str, ...] = ("ay_mps2", "az_mps2", "roll_rad", "roll_rate_radps", "roll_acc_radps2")
+"""Names of the components of the input vector u (tank-centre kinematics)."""
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """A pendulum model as point masses in tank axes.
+
+    Attributes:
+        name: kernel name (``sp``, ``tp``, ``dmtp``, ``tpsp``).
+        params: parameter symbol names in kernel order (``g_mps2`` always last).
+        dofs: names of the swing angles.
+        dampings: name of the damping parameter of each swing angle.
+        masses: (mass parameter name, (y expr, z expr)) for each swinging mass.
+    """
+
+    name: str
+    params: tuple[str, ...]
+    dofs: tuple[str, ...]
+    dampings: tuple[str, ...]
+    masses: tuple[tuple[str, tuple[sp.Expr, sp.Expr]], ...]
+
+
+def _sym(name: str) -> sp.Symbol:
+    return sp.Symbol(name, real=True)
+
+
+def model_specs() -> dict[str, ModelSpec]:
+    """The four pendulum models of the seed, section 3 (with the eq. 3 sign fixed)."""
+    th1, th2 = _sym("theta1"), _sym("theta2")
+    L, H = _sym("L_m"), _sym("H_m")
+    ap, bp, zc, r = _sym("ap_m"), _sym("bp_m"), _sym("zc_m"), _sym("r_m")
+    L2, H2 = _sym("L2_m"), _sym("H2_m")
+    fixed = ("m0_kg", "z0_m", "I0_kgm2")
+    # single pendulum: hinge at (0, H), length L
+    sp_pos = (L * sp.sin(th1), H - L * sp.cos(th1))
+    # trammel: mass on the ellipse of semi-axes (ap, bp) centred at (0, zc)
+    tp_pos = (ap * sp.sin(th1), zc - bp * sp.cos(th1))
+    # DMTP: m2 hangs from the trammel mass by a rod r at angle theta1 + theta2 to tank axes
+    dm2_pos = (tp_pos[0] + r * sp.sin(th1 + th2), tp_pos[1] - r * sp.cos(th1 + th2))
+    # TPSP: parallel trammel (theta1) and single pendulum (theta2) hinged at (0, H2)
+    sp2_pos = (L2 * sp.sin(th2), H2 - L2 * sp.cos(th2))
+    return {
+        "sp": ModelSpec("sp", fixed + ("m1_kg", "L_m", "H_m", "c1_1ps", "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", sp_pos),)),
+        "tp": ModelSpec("tp", fixed + ("m1_kg", "ap_m", "bp_m", "zc_m", "c1_1ps", "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", tp_pos),)),
+        "dmtp": ModelSpec("dmtp",
+                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "r_m", "c1_1ps", "c2_1ps", "g_mps2"),
+                          ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
+                          (("m1_kg", tp_pos), ("m2_kg", dm2_pos))),
+        "tpsp": ModelSpec("tpsp",
+                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "L2_m", "H2_m", "c1_1ps", "c2_1ps", "g_mps2"),
+                          ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
+                          (("m1_kg", tp_pos), ("m2_kg", sp2_pos))),
+    }
+
+
+@dataclass(frozen=True)
+class Derived:
+    """Expressions of one model, in plain symbols ready for code generation.
+
+    Symbols: parameters by name, ``theta<i>``, ``dtheta<i>`` (rates), ``ddtheta<i>``
+    (accelerations), inputs ``ay, az, phi, dphi, ddphi``.
+
+    Attributes:
+        mass_matrix: M(q) (n x n, symmetric).
+        rhs: f(q, q', u) (n), so that M q'' = f before damping.
+        loads: (Fy, Fz, Mx) as functions of q, q', q'', u, in tank axes, about the centre.
+        energy: kinetic + potential energy with the tank held still at roll ``phi``
+            (Y' = Z' = phi' = 0), potential referred to the tank centre height.
+        mass_positions: positions of the swinging masses in tank axes, (y, z) each.
+    """
+
+    spec: ModelSpec
+    mass_matrix: sp.Matrix
+    rhs: sp.Matrix
+    loads: tuple[sp.Expr, sp.Expr, sp.Expr]
+    energy: sp.Expr
+    mass_positions: tuple[tuple[sp.Expr, sp.Expr], ...]
+
+
+def derive(spec: ModelSpec) -> Derived:
+    """Derive the equations of motion, loads and energy of ``spec`` by Lagrange."""
+    t = sp.Symbol("t", real=True)
+    Yf, Zf, phif = (sp.Function(n, real=True)(t) for n in ("Y", "Z", "phi"))
+    qf = [sp.Function(n, real=True)(t) for n in spec.dofs]
+    qs = [_sym(n) for n in spec.dofs]
+    g = _sym("g_mps2")
+    c, s = sp.cos(phif), sp.sin(phif)
+
+    to_time = {q: qt for q, qt in zip(qs, qf)}
+    dY, dZ = sp.diff(Yf, t), sp.diff(Zf, t)
+    dphi_t = sp.diff(phif, t)
+    bodies = []  # (mass, r in tank axes, w = r' + phi' J r: velocity relative to the centre, tank axes)
+    for mname, (ry, rz) in spec.masses:
+        ry_t, rz_t = ry.subs(to_time), rz.subs(to_time)
+        wy = sp.diff(ry_t, t) - dphi_t * rz_t
+        wz = sp.diff(rz_t, t) + dphi_t * ry_t
+        bodies.append((_sym(mname), ry_t, rz_t, wy, wz))
+
+    # |V + R w|^2 = |V|^2 + 2 V.(R w) + |w|^2: keeps phi out of the pure-rotation terms
+    T = sp.Integer(0)
+    U = sp.Integer(0)
+    for m, ry, rz, wy, wz in bodies:
+        vdotrw = dY * (c * wy - s * wz) + dZ * (s * wy + c * wz)
+        T += m * (dY**2 + dZ**2 + 2 * vdotrw + wy**2 + wz**2) / 2
+        U += m * g * (Zf + s * ry + c * rz)
+    Lag = T - U
+
+    # plain symbols for every time derivative, highest order first
+    ay, az, phi, dphi, ddphi = (_sym(n) for n in ("ay", "az", "phi", "dphi", "ddphi"))
+    dq = [_sym("d" + n) for n in spec.dofs]
+    ddq = [_sym("dd" + n) for n in spec.dofs]
+    plain: dict[sp.Expr, sp.Expr] = {}
+    for qt, q, d1, d2 in zip(qf, qs, dq, ddq):
+        plain[sp.diff(qt, t, 2)] = d2
+        plain[sp.diff(qt, t)] = d1
+    plain[sp.diff(Yf, t, 2)] = ay
+    plain[sp.diff(Zf, t, 2)] = az
+    plain[sp.diff(phif, t, 2)] = ddphi
+    plain[sp.diff(phif, t)] = dphi
+
+    def to_plain(expr: sp.Expr) -> sp.Expr:
+        expr = expr.subs(plain)
+        expr = expr.subs({qt: q for qt, q in zip(qf, qs)})
+        return expr.subs({phif: phi})
+
+    eoms = []
+    for qt in qf:
+        dqt = sp.diff(qt, t)
+        eom = sp.diff(sp.diff(Lag, dqt), t) - sp.diff(Lag, qt)
+        eoms.append(sp.expand(to_plain(eom)))
+    n = len(qs)
+    M = sp.zeros(n, n)
+    for i, eom in enumerate(eoms):
+        for j in range(n):
+            M[i, j] = sp.trigsimp(sp.factor_terms(eom.coeff(ddq[j])))
+    rhs = sp.zeros(n, 1)
+    for i, eom in enumerate(eoms):
+        rest = sp.expand(eom.subs({dd: 0 for dd in ddq}))  # the EOM is linear in q''
+        # Y', Z' must cancel (Galilean invariance): a check on the derivation itself
+        assert not rest.has(sp.Derivative), f"{spec.name}: unreduced derivative in EOM"
+        rhs[i] = sp.factor_terms(-rest)
+
+    # loads in rolled tank (trailer-body) axes: a_i = R(-phi) (A + g e_z) + relative terms
+    Ab_y = ay * sp.cos(phi) + (az + g) * sp.sin(phi)
+    Ab_z = -ay * sp.sin(phi) + (az + g) * sp.cos(phi)
+    Fy = sp.Integer(0)
+    Fz = sp.Integer(0)
+    Mx = -_sym("I0_kgm2") * ddphi
+    m0, z0 = _sym("m0_kg"), _sym("z0_m")
+    all_bodies = [(m0, sp.Integer(0), z0)] + [(m, ry, rz) for m, ry, rz, _, _ in bodies]
+    for m, ry, rz in all_bodies:
+        # relative acceleration in the rotating frame: r'' + 2 phi' J r' + phi'' J r - phi'^2 r
+        dry, drz = sp.diff(ry, t), sp.diff(rz, t)
+        ky = sp.diff(ry, t, 2) - 2 * dphi_t * drz - sp.diff(phif, t, 2) * rz - dphi_t**2 * ry
+        kz = sp.diff(rz, t, 2) + 2 * dphi_t * dry + sp.diff(phif, t, 2) * ry - dphi_t**2 * rz
+        fy = -m * (Ab_y + to_plain(ky))
+        fz = -m * (Ab_z + to_plain(kz))
+        Fy += fy
+        Fz += fz
+        Mx += to_plain(ry) * fz - to_plain(rz) * fy
+    loads = (Fy, Fz, Mx)  # left unexpanded: per-mass structure keeps the generated code short
+
+    energy = sp.Integer(0)
+    for m, ry, rz, _, _ in bodies:
+        vy, vz = to_plain(sp.diff(ry, t)), to_plain(sp.diff(rz, t))
+        energy += m * (vy**2 + vz**2) / 2 + m * g * (sp.sin(phi) * to_plain(ry) + sp.cos(phi) * to_plain(rz))
+    mass_positions = tuple((to_plain(ry), to_plain(rz)) for _, ry, rz, _, _ in bodies)
+    return Derived(spec, M, rhs, loads, sp.expand(energy), mass_positions)
+
+
+def linearise_sp() -> tuple[sp.Expr, dict[str, sp.Expr]]:
+    """First-order Taylor expansion of the undamped SP about rest (theta = phi = u = 0).
+
+    Returns the linear acceleration ``theta'' = k_th theta + k_ay Y'' + k_phi phi + k_ddphi phi''``
+    and its coefficients by name, derived from the nonlinear SP equation (not hand-written).
+    """
+    d = derive(model_specs()["sp"])
+    th, dth = _sym("theta1"), _sym("dtheta1")
+    ay, az, phi, dphi, ddphi = (_sym(n) for n in ("ay", "az", "phi", "dphi", "ddphi"))
+    acc = d.rhs[0] / d.mass_matrix[0, 0]
+    zero = {th: 0, dth: 0, ay: 0, az: 0, phi: 0, dphi: 0, ddphi: 0}
+    coeffs = {}
+    lin = sp.Integer(0)
+    for name, var in (("theta", th), ("dtheta", dth), ("ay", ay), ("az", az),
+                      ("phi", phi), ("dphi", dphi), ("ddphi", ddphi)):
+        k = sp.simplify(sp.diff(acc, var).subs(zero))
+        coeffs[name] = k
+        lin += k * var
+    assert sp.simplify(acc.subs(zero)) == 0
+    return sp.simplify(lin), coeffs

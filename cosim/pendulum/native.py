@@ -1,0 +1,82 @@
+"""Compile the generated C kernels on first use and call them through ctypes.
+
+The shared library is cached per content hash of ``_kernels.c`` under
+``$SLOSH_COSIM_CACHE/kernels`` (default ``~/.cache/slosh-cosim/kernels``), so it is built once
+per machine and rebuilt only when the generated code changes. Set
+``SLOSH_COSIM_KERNELS=numpy`` to force the NumPy kernels (no compiler needed); if no C
+compiler works, the NumPy kernels are used and a warning says so.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import warnings
+from functools import lru_cache
+from pathlib import Path
+
+C_SOURCE = Path(__file__).resolve().parent / "_kernels.c"
+MODELS = ("sp", "tp", "dmtp", "tpsp", "lsp")
+
+_dp = ctypes.POINTER(ctypes.c_double)
+_long = ctypes.c_long
+
+
+def cache_dir() -> Path:
+    """Root of the per-user build cache (``$SLOSH_COSIM_CACHE`` or ``~/.cache/slosh-cosim``)."""
+    root = os.environ.get("SLOSH_COSIM_CACHE")
+    return Path(root) if root else Path.home() / ".cache" / "slosh-cosim"
+
+
+def _compiler() -> str | None:
+    for cc in (os.environ.get("CC"), "cc", "gcc", "clang"):
+        if cc and shutil.which(cc):
+            return cc
+    return None
+
+
+def _build(target: Path) -> None:
+    cc = _compiler()
+    if cc is None:
+        raise OSError("no C compiler found (tried $CC, cc, gcc, clang)")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    print(f"compiling pendulum kernels (first use) -> {target}", file=sys.stderr)
+    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+        out = Path(tmp) / target.name
+        cmd = [cc, "-O2", "-fPIC", "-shared", "-o", str(out), str(C_SOURCE), "-lm"]
+        proc = subprocess.run(cmd, capture_output=True, text=True)
+        if proc.returncode != 0:
+            raise OSError(f"compiling {C_SOURCE} failed ({' '.join(cmd)}):\n{proc.stderr}")
+        os.replace(out, target)  # atomic: a concurrent process never loads half a library
+
+
+@lru_cache(maxsize=1)
+def library() -> ctypes.CDLL | None:
+    """The loaded kernel library, or None when the NumPy kernels must be used."""
+    if os.environ.get("SLOSH_COSIM_KERNELS", "").lower() == "numpy":
+        return None
+    digest = hashlib.sha256(C_SOURCE.read_bytes()).hexdigest()[:16]
+    target = cache_dir() / "kernels" / digest / "libpendulum.so"
+    try:
+        if not target.exists():
+            _build(target)
+        lib = ctypes.CDLL(str(target))
+    except OSError as exc:
+        warnings.warn(f"pendulum C kernels unavailable, using NumPy kernels (slower): {exc}", stacklevel=2)
+        return None
+    for m in MODELS:
+        step = getattr(lib, f"{m}_step")
+        step.argtypes = [_long, _dp, _long, _dp, _dp, _dp, _long, ctypes.c_double, _long, _dp, _long]
+        step.restype = None
+        ev = getattr(lib, f"{m}_eval")
+        ev.argtypes = [_long, _dp, _long, _dp, _dp, _long, _dp, _dp]
+        ev.restype = None
+        en = getattr(lib, f"{m}_energy_n")
+        en.argtypes = [_long, _dp, _long, _dp, ctypes.c_double, _dp]
+        en.restype = None
+    return lib

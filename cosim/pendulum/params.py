@@ -1,0 +1,274 @@
+"""Parameter sets of the pendulum models, with units, validated against the tank.
+
+Geometry is in tank axes (origin at the tank centre, y left, z up). Masses are for the whole
+barrel [kg]. The fixed (non-sloshing) mass is what is left of the liquid:
+``m0 = m_liquid - sum(swinging masses)``, at height ``z0_m``; if ``z0_m`` is None it is placed
+so that the model's c.g. at rest equals the liquid c.g. (static consistency).
+
+Models (seed section 3, Fig. 4; DESIGN section 4 fixes the sign of eq. 3):
+
+- SP: mass m1 on a rod of length L_m hinged at (0, H_m).
+- TP: mass m1 on the trammel ellipse of semi-axes (ap_m, bp_m) centred at (0, zc_m),
+  position (ap sin th1, zc - bp cos th1). The seed centres it on the tank centre (zc = 0).
+- DMTP: TP mass m1 plus m2 hanging from m1 on a rod r_m at angle th1 + th2 to tank axes.
+- TPSP: TP mass m1 (th1) in parallel with an SP mass m2 of length L2_m hinged at (0, H2_m) (th2).
+
+Damping c [1/s] is added to each angular acceleration (``th'' -= c th'``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, fields
+from typing import ClassVar
+
+import numpy as np
+
+from cosim.errors import ParameterError, check_range
+from cosim.pendulum.derive import model_specs
+from cosim.tank import EllipticalTank
+
+_MAX_DAMPING_1PS = 50.0
+
+
+def _inside(tank: EllipticalTank, y: float, z: float) -> bool:
+    return (y / tank.a_m) ** 2 + (z / tank.b_m) ** 2 <= 1.0 + 1e-9
+
+
+def _check_trammel(kind: str, tank: EllipticalTank, ap: float, bp: float, zc: float) -> None:
+    check_range(f"{kind}.ap_m", ap, gt=0.0, le=tank.a_m, unit="m", why="trammel semi-axis <= tank a_m")
+    check_range(f"{kind}.bp_m", bp, gt=0.0, le=tank.b_m, unit="m", why="trammel semi-axis <= tank b_m")
+    check_range(f"{kind}.zc_m", zc, ge=-tank.b_m + bp, le=tank.b_m - bp, unit="m",
+                why="trammel centre height; the trammel must fit inside the tank")
+    t = np.linspace(0.0, 2.0 * np.pi, 361)
+    y, z = ap * np.sin(t), zc - bp * np.cos(t)
+    if np.any((y / tank.a_m) ** 2 + (z / tank.b_m) ** 2 > 1.0 + 1e-9):
+        raise ParameterError(
+            f"{kind}.(ap_m, bp_m, zc_m)", (ap, bp, zc),
+            f"a trammel ellipse inside the tank section (a_m={tank.a_m:g}, b_m={tank.b_m:g})",
+        )
+
+
+@dataclass(frozen=True)
+class _Params:
+    """Common part: fixed-mass placement and rigid roll inertia of the non-sloshing liquid."""
+
+    kind: ClassVar[str] = ""
+
+    def swinging(self) -> list[tuple[float, float]]:
+        """(mass [kg], rest height z [m]) of each swinging mass."""
+        raise NotImplementedError
+
+    def check_geometry(self, tank: EllipticalTank) -> None:
+        raise NotImplementedError
+
+    def kernel_values(self) -> dict[str, float]:
+        """Kernel parameters other than m0, z0, I0, g."""
+        raise NotImplementedError
+
+    def as_dict(self) -> dict[str, float | None]:
+        """Plain dict of the fields (for YAML / metadata)."""
+        return asdict(self)
+
+    def kernel_vector(self, tank: EllipticalTank, fill: float) -> np.ndarray:
+        """Validate against ``tank`` at ``fill`` and return the kernel parameter vector."""
+        self.check_geometry(tank)
+        m_liq = tank.liquid_mass_kg(fill)
+        swing = self.swinging()
+        m_swing = sum(m for m, _ in swing)
+        m0 = m_liq - m_swing
+        if m0 < -1e-9 * m_liq:
+            raise ParameterError(
+                f"{self.kind}.(swinging masses)", m_swing,
+                f"sum of swinging masses <= liquid mass {m_liq:.1f} kg (fill {fill:g})",
+            )
+        m0 = max(m0, 0.0)
+        z0 = getattr(self, "z0_m")
+        if z0 is None:
+            zcg = tank.cg_upright_z_m(fill)
+            z0 = (m_liq * zcg - sum(m * z for m, z in swing)) / m0 if m0 > 0 else 0.0
+            if not -tank.b_m <= z0 <= tank.b_m:
+                raise ParameterError(
+                    f"{self.kind}.z0_m (derived)", z0,
+                    f"-{tank.b_m:g} <= z0_m <= {tank.b_m:g}: the fixed mass {m0:.1f} kg cannot balance "
+                    "the swinging masses' rest c.g. inside the tank; give z0_m or change the masses",
+                )
+        else:
+            check_range(f"{self.kind}.z0_m", z0, ge=-tank.b_m, le=tank.b_m, unit="m")
+        values = {"m0_kg": m0, "z0_m": z0, "I0_kgm2": getattr(self, "I0_kgm2"), "g_mps2": tank.g_mps2}
+        values.update(self.kernel_values())
+        return np.array([values[n] for n in model_specs()[self.kind].params], dtype=float)
+
+    def _check_common(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if f.name == "z0_m" and v is None:
+                continue
+            if f.name.endswith("_kg"):
+                check_range(f"{self.kind}.{f.name}", v, gt=0.0, unit="kg")
+            elif f.name.endswith("_1ps"):
+                check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_DAMPING_1PS, unit="1/s")
+            elif f.name == "I0_kgm2":
+                check_range(f"{self.kind}.{f.name}", v, ge=0.0, unit="kg m^2")
+            else:
+                check_range(f"{self.kind}.{f.name}", v, unit="m")
+
+
+@dataclass(frozen=True)
+class SPParams(_Params):
+    """Single pendulum: m1 [kg] on a rod L_m [m] hinged at height H_m [m] above the tank centre."""
+
+    kind: ClassVar[str] = "sp"
+    m1_kg: float
+    L_m: float
+    H_m: float
+    c1_1ps: float = 0.05
+    z0_m: float | None = None
+    I0_kgm2: float = 0.0
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        check_range("sp.L_m", self.L_m, gt=0.0, unit="m")
+
+    def swinging(self) -> list[tuple[float, float]]:
+        return [(self.m1_kg, self.H_m - self.L_m)]
+
+    def check_geometry(self, tank: EllipticalTank) -> None:
+        check_range("sp.L_m", self.L_m, gt=0.0, unit="m")
+        lo, hi = self.H_m - tank.b_m, self.H_m + tank.b_m
+        check_range("sp.L_m", self.L_m, gt=lo, lt=hi, unit="m",
+                    why=f"the bob at rest (H_m - L_m) must lie inside the tank, |z| < b_m = {tank.b_m:g}")
+
+    def kernel_values(self) -> dict[str, float]:
+        return {"m1_kg": self.m1_kg, "L_m": self.L_m, "H_m": self.H_m, "c1_1ps": self.c1_1ps}
+
+
+@dataclass(frozen=True)
+class TPParams(_Params):
+    """Trammel pendulum: m1 [kg] on the ellipse (ap_m, bp_m) [m] centred at (0, zc_m)."""
+
+    kind: ClassVar[str] = "tp"
+    m1_kg: float
+    ap_m: float
+    bp_m: float
+    zc_m: float = 0.0
+    c1_1ps: float = 0.05
+    z0_m: float | None = None
+    I0_kgm2: float = 0.0
+
+    def __post_init__(self) -> None:
+        self._check_common()
+
+    def swinging(self) -> list[tuple[float, float]]:
+        return [(self.m1_kg, self.zc_m - self.bp_m)]
+
+    def check_geometry(self, tank: EllipticalTank) -> None:
+        _check_trammel("tp", tank, self.ap_m, self.bp_m, self.zc_m)
+
+    def kernel_values(self) -> dict[str, float]:
+        return {"m1_kg": self.m1_kg, "ap_m": self.ap_m, "bp_m": self.bp_m, "zc_m": self.zc_m,
+                "c1_1ps": self.c1_1ps}
+
+
+@dataclass(frozen=True)
+class DMTPParams(_Params):
+    """Double-mass trammel pendulum: trammel mass m1, and m2 on a rod r_m hanging from m1."""
+
+    kind: ClassVar[str] = "dmtp"
+    m1_kg: float
+    m2_kg: float
+    ap_m: float
+    bp_m: float
+    r_m: float
+    zc_m: float = 0.0
+    c1_1ps: float = 0.05
+    c2_1ps: float = 0.05
+    z0_m: float | None = None
+    I0_kgm2: float = 0.0
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        check_range("dmtp.r_m", self.r_m, gt=0.0, unit="m")
+
+    def swinging(self) -> list[tuple[float, float]]:
+        z1 = self.zc_m - self.bp_m
+        return [(self.m1_kg, z1), (self.m2_kg, z1 - self.r_m)]
+
+    def check_geometry(self, tank: EllipticalTank) -> None:
+        _check_trammel("dmtp", tank, self.ap_m, self.bp_m, self.zc_m)
+        room = self.zc_m - self.bp_m + tank.b_m
+        check_range("dmtp.r_m", self.r_m, gt=0.0, le=room, unit="m",
+                    why="m2 at rest (zc_m - bp_m - r_m) must lie inside the tank")
+
+    def kernel_values(self) -> dict[str, float]:
+        return {"m1_kg": self.m1_kg, "m2_kg": self.m2_kg, "ap_m": self.ap_m, "bp_m": self.bp_m,
+                "zc_m": self.zc_m, "r_m": self.r_m, "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps}
+
+
+@dataclass(frozen=True)
+class TPSPParams(_Params):
+    """Trammel (m1, th1) and single pendulum (m2, L2_m hinged at H2_m, th2) in parallel."""
+
+    kind: ClassVar[str] = "tpsp"
+    m1_kg: float
+    m2_kg: float
+    ap_m: float
+    bp_m: float
+    L2_m: float
+    H2_m: float
+    zc_m: float = 0.0
+    c1_1ps: float = 0.05
+    c2_1ps: float = 0.05
+    z0_m: float | None = None
+    I0_kgm2: float = 0.0
+
+    def __post_init__(self) -> None:
+        self._check_common()
+        check_range("tpsp.L2_m", self.L2_m, gt=0.0, unit="m")
+
+    def swinging(self) -> list[tuple[float, float]]:
+        return [(self.m1_kg, self.zc_m - self.bp_m), (self.m2_kg, self.H2_m - self.L2_m)]
+
+    def check_geometry(self, tank: EllipticalTank) -> None:
+        _check_trammel("tpsp", tank, self.ap_m, self.bp_m, self.zc_m)
+        check_range("tpsp.L2_m", self.L2_m, gt=self.H2_m - tank.b_m, lt=self.H2_m + tank.b_m, unit="m",
+                    why=f"the SP bob at rest (H2_m - L2_m) must lie inside the tank, |z| < b_m = {tank.b_m:g}")
+
+    def kernel_values(self) -> dict[str, float]:
+        return {"m1_kg": self.m1_kg, "m2_kg": self.m2_kg, "ap_m": self.ap_m, "bp_m": self.bp_m,
+                "zc_m": self.zc_m, "L2_m": self.L2_m, "H2_m": self.H2_m,
+                "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps}
+
+
+PARAMS_BY_KIND: dict[str, type[_Params]] = {
+    c.kind: c for c in (SPParams, TPParams, DMTPParams, TPSPParams)
+}
+"""Parameter class of each pendulum kind (the linearised SP uses SPParams)."""
+
+PendulumParams = SPParams | TPParams | DMTPParams | TPSPParams
+
+
+def params_from_dict(kind: str, values: dict[str, float | None], where: str = "") -> PendulumParams:
+    """Build the parameter set of ``kind`` from a plain dict, with errors naming the field."""
+    key = "sp" if kind == "linear-sp" else kind
+    if key not in PARAMS_BY_KIND:
+        raise ParameterError(f"{where}kind", kind, f"one of {sorted(PARAMS_BY_KIND) + ['linear-sp']}")
+    cls = PARAMS_BY_KIND[key]
+    names = {f.name for f in fields(cls)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ParameterError(f"{where}{key}.{unknown[0]}", values[unknown[0]], f"fields of {key}: {sorted(names)}")
+    try:
+        return cls(**values)  # type: ignore[arg-type]
+    except TypeError as exc:
+        missing = sorted(n for n in names if n not in values and n not in ("c1_1ps", "c2_1ps", "z0_m", "I0_kgm2", "zc_m"))
+        raise ParameterError(f"{where}{key}", values, f"required fields {missing}") from exc
+
+
+def rest_angle_of_mass(ap: float, bp: float, theta: float) -> float:
+    """Direction (angle from straight down) of the trammel track normal at parameter theta.
+
+    At equilibrium under a tilted apparent gravity this equals the free-surface angle:
+    ``atan2(bp sin th, ap cos th)``.
+    """
+    return math.atan2(bp * math.sin(theta), ap * math.cos(theta))

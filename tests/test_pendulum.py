@@ -1,0 +1,335 @@
+"""Pendulum models checked against physics: energy, statics, linear frequencies, symmetry,
+momentum balance, and the two kernel implementations against each other."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+
+from cosim.errors import ParameterError
+from cosim.pendulum import DMTPParams, SPParams, TPParams, TPSPParams, make_model, params_from_dict
+from cosim.pendulum.defaults import default_params, dmtp_linear_modes, modes
+from cosim.pendulum.models import PendulumModel, QuasiStaticModel, RigidLiquidModel
+from cosim.tank import SMALL_TANK, EllipticalTank
+from tests.conftest import REFERENCE_JSON
+
+TANK = EllipticalTank()
+FILL = 0.5
+PENDULUMS = ["sp", "linear-sp", "tp", "dmtp", "tpsp"]
+G = 9.81
+
+
+def with_damping(kind: str, c: float, tank: EllipticalTank = TANK, fill: float = FILL) -> PendulumModel:
+    p = default_params(kind, tank, fill)
+    changes = {"c1_1ps": c}
+    if hasattr(p, "c2_1ps"):
+        changes["c2_1ps"] = c
+    return PendulumModel(kind, dataclasses.replace(p, **changes), tank, fill)
+
+
+def u_of(ay: float = 0.0, az: float = 0.0, phi: float = 0.0, dphi: float = 0.0, ddphi: float = 0.0) -> np.ndarray:
+    return np.array([ay, az, phi, dphi, ddphi])
+
+
+def zero_crossing_period(t: np.ndarray, y: np.ndarray) -> float:
+    idx = np.nonzero((y[:-1] < 0) & (y[1:] >= 0))[0]
+    tc = t[idx] - y[idx] * (t[idx + 1] - t[idx]) / (y[idx + 1] - y[idx])
+    return float(np.mean(np.diff(tc)))
+
+
+@pytest.mark.parametrize("kind", PENDULUMS)
+def test_energy_conserved_without_damping(kind: str) -> None:
+    m = with_damping(kind, 0.0)
+    x = np.zeros(m.state_size)
+    x[0] = 0.35
+    if m.n_dof == 2:
+        x[1] = -0.25
+    periods = 100
+    f_low = modes(TANK, FILL).modes[0].freq_Hz
+    dt = 1.0 / (f_low * 800.0)
+    n = int(periods / f_low / dt)
+    st = m.stepper(x)
+    e_rest = m.energy(np.zeros(m.state_size))
+    e0 = m.energy(x) - e_rest
+    worst = 0.0
+    for k in range(n):
+        st.step(np.zeros(5), None, dt)
+        if k % 50 == 0:
+            worst = max(worst, abs(m.energy(st.x[0]) - e_rest - e0))
+    worst = max(worst, abs(m.energy(st.x[0]) - e_rest - e0))
+    assert e0 > 0
+    assert worst / e0 < 1e-6
+
+
+@pytest.mark.parametrize("kind", PENDULUMS + ["quasi-static", "rigid"])
+@pytest.mark.parametrize("ay,phi", [(2.0, 0.0), (-3.5, 0.0), (1.5, 0.04)])
+def test_statics_under_constant_lateral_acceleration(kind: str, ay: float, phi: float) -> None:
+    if kind in ("quasi-static", "rigid"):
+        m = make_model(kind, TANK, FILL)
+    else:
+        m = with_damping(kind, 1.0)
+    u = u_of(ay=ay, phi=phi)
+    mass = m.liquid_mass_kg
+    x = m.rest_state()
+    dt, t_end = 0.005, 45.0
+    fy = []
+    for k in range(int(t_end / dt)):
+        x = m.step(x, u, dt)
+        if k * dt > t_end - 5.0:
+            fy.append(m.loads(x, u))
+    loads = np.array(fy)
+    # loads in tank axes: the specific force is rotated by -phi
+    fy_expect = -mass * (ay * math.cos(phi) + G * math.sin(phi))
+    fz_expect = -mass * (-ay * math.sin(phi) + G * math.cos(phi))
+    assert loads[:, 0].mean() == pytest.approx(fy_expect, rel=1e-3)
+    assert loads[:, 1].mean() == pytest.approx(fz_expect, rel=1e-3)
+    if kind == "rigid":
+        return
+    theta = m.surface_angle(x, u)
+    if kind == "linear-sp":
+        assert theta == pytest.approx(-phi - ay / G, abs=1e-6)  # its own (linear) equilibrium
+    else:
+        assert math.tan(theta + phi) == pytest.approx(-ay / G, abs=1e-6)
+    if kind != "quasi-static":
+        assert np.allclose(m.accel(x, u), 0.0, atol=1e-7)
+        assert np.allclose(x, m.static_state(u), atol=1e-6)
+
+
+@pytest.mark.parametrize("kind", PENDULUMS + ["quasi-static", "rigid"])
+def test_at_rest_fz_is_weight(kind: str) -> None:
+    m = make_model(kind, TANK, FILL)
+    loads = m.loads(m.rest_state(), np.zeros(5))
+    assert loads[1] == pytest.approx(-m.liquid_mass_kg * G, rel=1e-12)
+    assert loads[0] == pytest.approx(0.0, abs=1e-9)
+    assert loads[2] == pytest.approx(0.0, abs=1e-6)
+
+
+def test_quasi_static_moment_matches_exact_cg() -> None:
+    m = QuasiStaticModel(TANK, FILL)
+    ay = 2.0
+    theta = math.atan(-ay / G)
+    y, z = TANK.cg_tilted(FILL, theta)
+    fy, fz, mx = m.loads(np.zeros(0), u_of(ay=ay))
+    assert mx == pytest.approx(y * fz - z * fy, rel=1e-12)
+    assert fy / fz == pytest.approx(ay / G, rel=1e-12)
+
+
+def test_sp_small_angle_frequency_is_sqrt_g_over_l() -> None:
+    p = SPParams(m1_kg=5000.0, L_m=0.8, H_m=0.1, c1_1ps=0.0)
+    for kind in ("sp", "linear-sp"):
+        m = PendulumModel(kind, p, TANK, FILL)
+        x = np.array([1e-3, 0.0])
+        dt = 0.002
+        st = m.stepper(x)
+        t, y = [], []
+        for k in range(8000):
+            st.step(np.zeros(5), None, dt)
+            t.append((k + 1) * dt)
+            y.append(st.x[0, 0])
+        period = zero_crossing_period(np.array(t), np.array(y))
+        assert period == pytest.approx(2 * math.pi * math.sqrt(0.8 / G), rel=1e-4)
+
+
+def _mode1_initial_state(m: PendulumModel, amp: float) -> np.ndarray:
+    x = np.zeros(m.state_size)
+    if m.kind == "dmtp":
+        p = m.params
+        _, _, vec = dmtp_linear_modes(p.m1_kg, p.m2_kg, p.ap_m, p.bp_m, p.r_m, G)
+        th1, psi = vec[:, 0] / np.max(np.abs(vec[:, 0])) * amp
+        x[0], x[1] = th1, psi - th1
+    else:
+        x[0] = amp
+    return x
+
+
+@pytest.mark.parametrize("kind", PENDULUMS)
+def test_default_models_match_linear_reference_frequency(kind: str) -> None:
+    """Geometry-based defaults on the 0.62 x 0.45 m section against the independent solver."""
+    ref = json.loads(REFERENCE_JSON.read_text())
+    for case in ref["cases"]:
+        fill = case["fill_area"]
+        base = default_params(kind, SMALL_TANK, fill)
+        nodamp = {"c1_1ps": 0.0} | ({"c2_1ps": 0.0} if hasattr(base, "c2_1ps") else {})
+        m = PendulumModel(kind, dataclasses.replace(base, **nodamp), SMALL_TANK, fill)
+        x = _mode1_initial_state(m, 1e-4)
+        dt = 0.002
+        st = m.stepper(x)
+        t, y = [], []
+        for k in range(10000):
+            st.step(np.zeros(5), None, dt)
+            t.append((k + 1) * dt)
+            y.append(st.loads[0, 0])  # lateral force: what the tank feels
+        f = 1.0 / zero_crossing_period(np.array(t), np.array(y))
+        assert f == pytest.approx(case["f1_lateral_Hz"], rel=0.01), (kind, fill)
+
+
+def test_default_sp_static_moment_differs_from_quasi_static_by_the_omitted_modes() -> None:
+    """Quasi-static limit: sum over modes of m_n L_n is the metacentric moment rho I, so a
+    model holding mode 1 only misses exactly the higher modes' share of the static Mx."""
+    ay = 0.05
+    u = u_of(ay=ay)
+    mr = modes(TANK, FILL, n_modes=10)
+    qs = QuasiStaticModel(TANK, FILL).loads(np.zeros(0), u)[2]
+    for kind, kept in (("sp", 1), ("dmtp", 2)):
+        m = make_model(kind, TANK, FILL)
+        mx = m.loads(m.static_state(u), u)[2]
+        omitted = sum(md.mass_kg_per_m * md.pendulum_length_m for md in mr.modes[kept:]) * TANK.length_m
+        assert mx - qs == pytest.approx(-omitted * ay, rel=0.02, abs=1e-3 * abs(qs))
+
+
+def _mirror(u: np.ndarray) -> np.ndarray:
+    return u * np.array([-1.0, 1.0, -1.0, -1.0, -1.0])
+
+
+@pytest.mark.parametrize("kind", PENDULUMS + ["quasi-static", "rigid"])
+def test_mirrored_inputs_give_mirrored_loads(kind: str) -> None:
+    m = make_model(kind, TANK, FILL)
+    rng = np.random.default_rng(7)
+    dt = 0.01
+    amps = np.array([3.0, 1.0, 0.05, 0.2, 1.0])
+    freqs = rng.uniform(0.2, 1.5, size=5)
+    x, xm = m.rest_state(), m.rest_state()
+    for k in range(500):
+        t0, t1 = k * dt, (k + 1) * dt
+        u0, u1 = amps * np.sin(2 * np.pi * freqs * t0), amps * np.sin(2 * np.pi * freqs * t1)
+        x = m.step(x, u0, dt, u1)
+        xm = m.step(xm, _mirror(u0), dt, _mirror(u1))
+        a, b = m.loads(x, u1), m.loads(xm, _mirror(u1))
+        scale = m.liquid_mass_kg * G
+        assert b[0] == pytest.approx(-a[0], abs=1e-9 * scale)
+        assert b[1] == pytest.approx(a[1], abs=1e-9 * scale)
+        assert b[2] == pytest.approx(-a[2], abs=1e-9 * scale)
+
+
+def test_dmtp_loads_equal_momentum_balance_with_moving_tank() -> None:
+    """Independent of the generated load formulas: F = -sum m (a + g) from finite differences
+    of the masses' inertial positions along a simulated trajectory with lateral and roll motion."""
+    m = make_model("dmtp", TANK, FILL)
+    p = m.params
+    m0, z0 = m.param("m0_kg"), m.param("z0_m")
+    A, W, PHI, WR = 1.0, 2.3, 0.04, 3.1
+
+    def tank_motion(t: float) -> tuple[float, float, np.ndarray]:
+        Y = A * math.sin(W * t)
+        phi = PHI * math.sin(WR * t)
+        u = np.array([-A * W * W * math.sin(W * t), 0.0, phi, PHI * WR * math.cos(WR * t),
+                      -PHI * WR * WR * math.sin(WR * t)])
+        return Y, phi, u
+
+    def positions(t: float, x: np.ndarray) -> np.ndarray:
+        Y, phi, _ = tank_motion(t)
+        c, s = math.cos(phi), math.sin(phi)
+        th1, th2 = x[0], x[1]
+        r0 = np.array([0.0, z0])
+        r1 = np.array([p.ap_m * math.sin(th1), p.zc_m - p.bp_m * math.cos(th1)])
+        r2 = r1 + p.r_m * np.array([math.sin(th1 + th2), -math.cos(th1 + th2)])
+        R = np.array([[c, -s], [s, c]])
+        return np.array([np.array([Y, 0.0]) + R @ r for r in (r0, r1, r2)])
+
+    dt = 1e-3
+    x = m.rest_state()
+    x[0] = 0.2
+    ts, xs, loads = [], [], []
+    for k in range(3000):
+        t0, t1 = k * dt, (k + 1) * dt
+        x = m.step(x, tank_motion(t0)[2], dt, tank_motion(t1)[2], nsub=4)
+        ts.append(t1)
+        xs.append(x.copy())
+        loads.append(m.loads(x, tank_motion(t1)[2]))
+    masses = np.array([m0, p.m1_kg, p.m2_kg])
+    for k in range(100, 2900, 250):
+        P = [positions(ts[j], xs[j]) for j in (k - 1, k, k + 1)]
+        acc = (P[2] - 2 * P[1] + P[0]) / dt**2
+        F = -masses[:, None] * (acc + np.array([0.0, G]))
+        _, phi, _ = tank_motion(ts[k])
+        Rt = np.array([[math.cos(phi), math.sin(phi)], [-math.sin(phi), math.cos(phi)]])  # to tank axes
+        Fb = F @ Rt.T
+        rel = (P[1] - np.array([tank_motion(ts[k])[0], 0.0])) @ Rt.T
+        Mx = np.sum(rel[:, 0] * Fb[:, 1] - rel[:, 1] * Fb[:, 0])
+        scale = masses.sum() * G
+        assert Fb[:, 0].sum() == pytest.approx(loads[k][0], abs=2e-5 * scale)
+        assert Fb[:, 1].sum() == pytest.approx(loads[k][1], abs=2e-5 * scale)
+        assert Mx == pytest.approx(loads[k][2], abs=2e-5 * scale)
+
+
+@pytest.mark.parametrize("kind", PENDULUMS)
+def test_c_and_numpy_kernels_agree(kind: str) -> None:
+    mc = make_model(kind, TANK, FILL)
+    mp = make_model(kind, TANK, FILL, native=False)
+    if not mc.kernels.native:
+        pytest.skip("C kernels unavailable on this machine (NumPy fallback in use)")
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-0.5, 0.5, size=(20, mc.state_size))
+    U0 = rng.uniform(-1, 1, size=(20, 5))
+    U1 = rng.uniform(-1, 1, size=(20, 5))
+    for x, u0, u1 in zip(X, U0, U1):
+        np.testing.assert_allclose(mc.loads(x, u0), mp.loads(x, u0), rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(mc.step(x, u0, 0.01, u1, 3), mp.step(x, u0, 0.01, u1, 3), rtol=1e-12, atol=1e-14)
+        assert mc.energy(x, 0.1) == pytest.approx(mp.energy(x, 0.1), rel=1e-12)
+
+
+def test_vectorised_stepping_equals_scalar_stepping() -> None:
+    m = make_model("dmtp", TANK, FILL)
+    rng = np.random.default_rng(11)
+    n = 64
+    P = np.tile(m.p, (n, 1)) * rng.uniform(0.9, 1.1, size=(n, m.p.size))
+    X0 = rng.uniform(-0.3, 0.3, size=(n, 4))
+    st = m.stepper(X0, params=P)
+    u0, u1 = u_of(ay=1.0, phi=0.02), u_of(ay=1.3, phi=0.025, ddphi=0.3)
+    for _ in range(20):
+        st.step(u0, u1, 0.01, 2)
+    for i in range(0, n, 7):
+        x = X0[i]
+        for _ in range(20):
+            x = m.kernels.step(P[i], x, u0, u1, 0.01, 2)[0]
+        np.testing.assert_allclose(st.x[i], x, rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(st.loads[i], m.kernels.loads(P[i], x, u1), rtol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "kind,values,field",
+    [
+        ("sp", {"m1_kg": -1.0, "L_m": 1.0, "H_m": 0.3}, "sp.m1_kg"),
+        ("sp", {"m1_kg": 1000.0, "L_m": 2.5, "H_m": 0.3}, "sp.L_m"),
+        ("tp", {"m1_kg": 1000.0, "ap_m": 1.5, "bp_m": 0.5}, "tp.ap_m"),
+        ("tp", {"m1_kg": 1000.0, "ap_m": 1.0, "bp_m": 0.5, "zc_m": 0.6}, "tp.zc_m"),
+        ("dmtp", {"m1_kg": 1000.0, "m2_kg": 500.0, "ap_m": 0.7, "bp_m": 0.5, "r_m": 0.6}, "dmtp.r_m"),
+        ("dmtp", {"m1_kg": 1e6, "m2_kg": 500.0, "ap_m": 0.7, "bp_m": 0.5, "r_m": 0.2}, "dmtp.(swinging masses)"),
+        ("tpsp", {"m1_kg": 1000.0, "m2_kg": 50.0, "ap_m": 0.7, "bp_m": 0.5, "L2_m": 0.3, "H2_m": 0.1,
+                  "c2_1ps": -0.1}, "tpsp.c2_1ps"),
+        ("dmtp", {"m1_kg": 1000.0, "m2_kg": 500.0, "ap_m": 0.7, "bp_m": 0.5, "r_m": 0.2, "q_m": 1.0}, "dmtp.q_m"),
+    ],
+)
+def test_bad_parameters_name_field_and_range(kind: str, values: dict, field: str) -> None:
+    with pytest.raises(ParameterError) as err:
+        params = params_from_dict(kind, values)
+        make_model(kind, TANK, FILL, params)
+    assert err.value.field == field
+    assert "allowed" in str(err.value)
+
+
+def test_trammel_must_fit_inside_tank_shape() -> None:
+    # within the semi-axes and the vertical range, but the ellipse pokes through the wall
+    with pytest.raises(ParameterError, match="inside the tank section"):
+        TPParams(m1_kg=1000.0, ap_m=1.2, bp_m=0.3, zc_m=-0.55).check_geometry(TANK)
+
+
+def test_param_classes_round_trip_through_dicts() -> None:
+    for p in (default_params(k, TANK, FILL) for k in ("sp", "tp", "dmtp", "tpsp")):
+        assert params_from_dict(p.kind, p.as_dict()) == p
+    assert isinstance(params_from_dict("linear-sp", default_params("sp", TANK, FILL).as_dict()), SPParams)
+    assert DMTPParams.kind == "dmtp" and TPSPParams.kind == "tpsp"
+
+
+def test_rigid_liquid_is_frozen() -> None:
+    m = RigidLiquidModel(TANK, FILL)
+    u = u_of(ay=2.0, ddphi=0.5)
+    fy, fz, mx = m.loads(np.zeros(0), u)
+    zcg = TANK.cg_upright_z_m(FILL)
+    mass = m.liquid_mass_kg
+    assert fy == pytest.approx(-mass * (2.0 - 0.5 * zcg), rel=1e-12)
+    assert mx == pytest.approx(-zcg * fy - TANK.frozen_roll_inertia_kgm2(FILL) * 0.5, rel=1e-12)
