@@ -1,0 +1,132 @@
+"""In-process surrogate fluid backends: the pendulum, quasi-static and rigid-liquid models.
+
+Options (scenario ``fluid:`` section besides ``backend``):
+    params: parameter overrides of the pendulum (fields of the kind's parameter set; missing
+        fields come from the linear-theory defaults), or
+    params_file: a YAML file holding such a mapping (e.g. a fitted parameter file);
+    internal_step_s: RK4 step inside one macro step [s] (the macro step must be a whole
+        multiple of it).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from pydantic import BaseModel, ConfigDict, Field
+
+from adapters.registry import register
+from cosim.pendulum.defaults import default_params
+from cosim.pendulum.models import PendulumModel, SloshModel, make_model
+from cosim.pendulum.params import params_from_dict
+from cosim.stages import FluidInit, FluidReply
+
+
+class SurrogateOptions(BaseModel):
+    """Options of the in-process surrogate backends."""
+
+    model_config = ConfigDict(extra="forbid")
+    params: dict[str, float] | None = Field(None, description="pendulum parameter overrides (units in the names)")
+    params_file: str | None = Field(None, description="YAML file of pendulum parameters (relative to the scenario)")
+    internal_step_s: float = Field(0.001, gt=0.0, le=0.1, description="RK4 step inside a macro step [s]")
+
+
+class SurrogateFluid:
+    """A :class:`cosim.stages.FluidAdapter` over a :class:`SloshModel` in this process."""
+
+    capabilities = frozenset({"checkpoint", "surface-angle"})
+
+    def __init__(self, kind: str, options: dict[str, Any] | None = None, base_dir: Path | None = None) -> None:
+        self.name = kind
+        self.kind = kind
+        self.options = SurrogateOptions(**(options or {}))
+        self.base_dir = base_dir or Path.cwd()
+        self.model: SloshModel | None = None
+        self.x = np.zeros(0)
+        self.state_names: tuple[str, ...] = ()
+        self._nsub = 1
+        self._last_loads = np.zeros(3)
+        self._phase = "created"
+
+    def _params(self, init: FluidInit):  # type: ignore[no-untyped-def]
+        if self.kind in ("quasi-static", "rigid"):
+            return None
+        values: dict[str, Any] = {}
+        if self.options.params_file:
+            path = (self.base_dir / self.options.params_file).resolve()
+            if not path.is_file():
+                raise ValueError(f"fluid.params_file: {path} does not exist")
+            loaded = yaml.safe_load(path.read_text()) or {}
+            values.update(loaded.get("params", loaded))
+        if self.options.params:
+            values.update(self.options.params)
+        if not values:
+            return None
+        base = default_params(self.kind, init.tank, init.fill).as_dict()
+        base.update(values)
+        return params_from_dict(self.kind, base, where="fluid.params.")
+
+    def start(self, init: FluidInit) -> FluidReply:
+        if self._phase != "created":
+            raise RuntimeError(f"{self.name}: start() called twice")
+        self.model = make_model(self.kind, init.tank, init.fill, self._params(init))
+        ratio = init.macro_step_s / self.options.internal_step_s
+        self._nsub = int(round(ratio))
+        if self._nsub < 1 or abs(ratio - self._nsub) > 1e-9 * ratio:
+            raise ValueError(f"fluid.internal_step_s: {self.options.internal_step_s} s must divide the macro "
+                             f"step {init.macro_step_s} s a whole number of times")
+        self.x = self.model.rest_state()
+        n = getattr(self.model, "n_dof", 0)
+        self.state_names = tuple(f"theta{i + 1}_rad" for i in range(n)) + tuple(
+            f"theta{i + 1}_rate_radps" for i in range(n))
+        self._phase = "running"
+        u = np.zeros(5)
+        self._last_loads = self.model.loads(self.x, u)
+        return FluidReply(self._last_loads, self._last_loads, self.model.surface_angle(self.x, u), self.x.copy())
+
+    def step(self, k: int, t_s: float, dt_s: float, u0: np.ndarray, u1: np.ndarray) -> FluidReply:
+        if self._phase != "running" or self.model is None:
+            raise RuntimeError(f"{self.name}: step() before start()")
+        self.x = self.model.step(self.x, u0, dt_s, u1, self._nsub)
+        loads = self.model.loads(self.x, u1)
+        mean = 0.5 * (loads + self._last_loads)
+        self._last_loads = loads
+        return FluidReply(loads, mean, self.model.surface_angle(self.x, u1), self.x.copy())
+
+    def checkpoint(self) -> object:
+        return (self.x.copy(), self._last_loads.copy())
+
+    def restore(self, token: object) -> None:
+        x, last = token  # type: ignore[misc]
+        self.x, self._last_loads = x.copy(), last.copy()
+
+    def close(self) -> None:
+        self._phase = "closed"
+
+    @property
+    def pendulum(self) -> PendulumModel | None:
+        return self.model if isinstance(self.model, PendulumModel) else None
+
+
+_DESCRIPTIONS = {
+    "dmtp": "double-mass trammel pendulum (2 DOF), in process",
+    "tpsp": "trammel + single pendulum in parallel (2 DOF), in process",
+    "sp": "single pendulum (1 DOF), in process",
+    "linear-sp": "linearised single pendulum (1 DOF), in process",
+    "tp": "trammel pendulum (1 DOF), in process",
+    "quasi-static": "quasi-static liquid (exact tilted-surface c.g.), in process",
+    "rigid": "liquid frozen as a rigid body, in process",
+}
+
+
+def _factory(kind: str):  # type: ignore[no-untyped-def]
+    def make(options: dict[str, Any] | None = None, base_dir: Path | None = None) -> SurrogateFluid:
+        return SurrogateFluid(kind, options, base_dir)
+
+    return make
+
+
+for _kind, _desc in _DESCRIPTIONS.items():
+    register(_kind, _desc, SurrogateOptions)(_factory(_kind))

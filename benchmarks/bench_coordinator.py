@@ -1,0 +1,108 @@
+"""Coordinator cost, side by side in one run (not a test).
+
+    python benchmarks/bench_coordinator.py
+
+CDLC 25 s (10 ms macro step) with: the DMTP backend; the same loop with the fluid stepped as a
+no-op (the coordinator floor); and a bare fmpy loop over the FMU (set 6 inputs, doStep, get
+all Real outputs). Prints real-time factors (simulated / wall time of the stepping loop,
+setup excluded) and ratios. Targets: DMTP >= 25x real time; floor within 2x of bare fmpy.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+import adapters
+from adapters.registry import register
+from adapters.surrogate import SurrogateOptions
+from cosim.coordinator import Coordinator
+from cosim.scenario import load_scenario
+from cosim.stages import FluidInit, FluidReply
+from cosim.vehicle import VehicleFMU, builtin_fmu_path
+from pathlib import Path
+
+SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "cdlc_70kmh.yaml"
+
+
+class NoopFluid:
+    """Constant loads at rest: what the coordinator costs without any fluid work."""
+
+    name = "noop"
+    capabilities = frozenset({"checkpoint"})
+    state_names: tuple[str, ...] = ()
+
+    def __init__(self, options=None, base_dir=None) -> None:  # type: ignore[no-untyped-def]
+        self.reply: FluidReply | None = None
+
+    def start(self, init: FluidInit) -> FluidReply:
+        m = init.tank.liquid_mass_kg(init.fill)
+        loads = np.array([0.0, -m * init.tank.g_mps2, 0.0])
+        self.reply = FluidReply(loads, loads, 0.0, np.zeros(0))
+        return self.reply
+
+    def step(self, k, t_s, dt_s, u0, u1) -> FluidReply:  # type: ignore[no-untyped-def]
+        assert self.reply is not None
+        return self.reply
+
+    def checkpoint(self) -> object:
+        return None
+
+    def restore(self, token: object) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def loop_time(backend: str, repeats: int = 3) -> float:
+    sc = load_scenario(SCENARIO)
+    sc = sc.model_copy(update={"fluid": sc.fluid.model_copy(update={"backend": backend})})
+    best = float("inf")
+    for _ in range(repeats):
+        c = Coordinator(sc, SCENARIO.parent)
+        c.setup()
+        t0 = time.perf_counter()
+        c.run()
+        best = min(best, time.perf_counter() - t0)
+        c.close()
+    return best
+
+
+def bare_fmpy(n_steps: int, h: float, repeats: int = 3) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        v = VehicleFMU(builtin_fmu_path(), "bare")
+        v.setup({"initial_speed_mps": 70 / 3.6})
+        outs = [x.name for x in v.variables.values() if x.causality == "output" and x.type == "Real"]
+        v.select(["steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N", "liquid_Fy_N", "liquid_Fz_N",
+                  "liquid_Mx_Nm"], outs)
+        t0 = time.perf_counter()
+        for k in range(n_steps):
+            v.set_inputs([0.0, 70 / 3.6, 0.0, 0.0, 0.0, 0.0])
+            v.step(k * h, h)
+            v.outputs()
+        best = min(best, time.perf_counter() - t0)
+        v.close()
+    return best
+
+
+def main() -> None:
+    if "bench-noop" not in adapters.available():
+        register("bench-noop", "no-op fluid (benchmark)", SurrogateOptions)(NoopFluid)
+    sc = load_scenario(SCENARIO)
+    sim = sc.stop_time_s
+    t_dmtp = loop_time("dmtp")
+    t_floor = loop_time("bench-noop")
+    t_bare = bare_fmpy(sc.n_steps, sc.coupling.macro_step_s)
+    print(f"CDLC {sim:.0f} s simulated, macro step {sc.coupling.macro_step_s * 1e3:.0f} ms ({sc.n_steps} steps)")
+    print(f"{'loop':36s} {'wall [s]':>9s} {'real-time factor':>17s}")
+    for name, t in (("coordinator + DMTP", t_dmtp), ("coordinator + no-op fluid (floor)", t_floor),
+                    ("bare fmpy loop over the FMU", t_bare)):
+        print(f"{name:36s} {t:9.3f} {sim / t:16.1f}x")
+    print(f"\nDMTP / floor: {t_dmtp / t_floor:.2f}   floor / bare fmpy: {t_floor / t_bare:.2f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,165 @@
+"""One call for the common case: ``run_scenario(path)`` runs a scenario into a run directory.
+
+The pieces stay public (``cosim.scenario.load_scenario``, ``cosim.coordinator.Coordinator``
+and its ``step``). Exit semantics used by the CLI: a run is ``complete``, ``incomplete``
+(interrupted: Ctrl-C or a stop request) or ``failed`` (a component raised); whatever was
+recorded is written in every case.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import shlex
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cosim.coordinator import Coordinator
+from cosim.metrics import check_expectations, compute_metrics
+from cosim.record import versions, write_atomic, write_json
+from cosim.scenario import Scenario, dump_scenario, load_scenario
+
+
+@dataclass
+class RunOptions:
+    """Options of :func:`run_scenario` (grouped, not keyword sprawl).
+
+    Attributes:
+        out_dir: run directory; default ``runs/<name>-<UTC time>`` under the working directory.
+        plot: write the PNG plots at the end.
+        progress: called as ``progress(t_s, stop_time_s, wall_s)``; None for silence.
+    """
+
+    out_dir: Path | None = None
+    plot: bool = True
+    progress: Callable[[float, float, float], None] | None = None
+
+
+@dataclass
+class RunResult:
+    """What a run produced.
+
+    Attributes:
+        status: ``complete``, ``incomplete`` or ``failed``.
+        run_dir: where everything was written.
+        metrics: figures of merit (cosim.metrics).
+        expectations: (metric, passed, message) for the scenario's ``expect`` bounds.
+        message: failure or interruption reason ("" when complete).
+        signals: recorded signals by name.
+    """
+
+    status: str
+    run_dir: Path
+    metrics: dict[str, Any]
+    expectations: list[tuple[str, bool, str]] = field(default_factory=list)
+    message: str = ""
+    signals: dict[str, Any] = field(default_factory=dict)
+    wall_time_s: float = 0.0
+
+    @property
+    def expectations_met(self) -> bool:
+        return all(ok for _, ok, _ in self.expectations)
+
+
+def default_run_dir(sc: Scenario) -> Path:
+    stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%SZ")
+    return Path("runs") / f"{sc.name}-{stamp}"
+
+
+def run_scenario(path: str | Path, options: RunOptions | None = None) -> RunResult:
+    """Load, validate and run the scenario file ``path``; see :func:`run_loaded`."""
+    p = Path(path)
+    sc = load_scenario(p)
+    return run_loaded(sc, p.read_text(), p.resolve().parent, options or RunOptions(), source=str(p))
+
+
+def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, source: str = "<scenario>"
+               ) -> RunResult:
+    """Run a validated scenario; writes the run directory whatever happens."""
+    run_dir = Path(options.out_dir) if options.out_dir else default_run_dir(sc)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    write_atomic(run_dir / "scenario.yaml", text)
+    write_atomic(run_dir / "scenario.resolved.yaml", dump_scenario(sc))
+    started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    t0 = time.perf_counter()
+
+    def progress(t: float, stop: float) -> None:
+        if options.progress is not None:
+            options.progress(t, stop, time.perf_counter() - t0)
+
+    coord = Coordinator(sc, scenario_dir, progress)
+    status, message = "complete", ""
+    try:
+        coord.setup()
+        coord.run()
+        if coord.state.stopped_by:
+            message = f"stopped by event {coord.state.stopped_by!r}"
+    except KeyboardInterrupt:
+        status, message = "incomplete", f"interrupted by the user at t = {coord.state.k * coord.h:.3f} s"
+    except Exception as exc:  # a component failed: keep what was recorded, say where
+        status = "failed"
+        message = f"{type(exc).__name__}: {exc}"
+        (run_dir / "error.txt").write_text(traceback.format_exc())
+    finally:
+        coord.close()
+    wall = time.perf_counter() - t0
+    return _finish(sc, coord, run_dir, status, message, wall, started, source, options)
+
+
+def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, message: str, wall: float,
+            started: str, source: str, options: RunOptions) -> RunResult:
+    rec = getattr(coord, "recorder", None)
+    signals = rec.as_dict() if rec is not None and rec.rows else {}
+    metrics: dict[str, Any] = {}
+    expectations: list[tuple[str, bool, str]] = []
+    if signals:
+        only = None if sc.outputs.signals == "all" else ["time_s"] + [s for s in sc.outputs.signals if s != "time_s"]
+        if only is not None:
+            missing = [s for s in only if s not in rec.index]
+            if missing:
+                status, message = "failed", (message + "; " if message else "") + \
+                    f"outputs.signals: unknown signals {missing}"
+                only = [s for s in only if s in rec.index]
+        attrs = {"scenario": sc.name, "status": status}
+        if "csv" in sc.outputs.formats:
+            rec.write_csv(run_dir / "timeseries.csv", only)
+        if "hdf5" in sc.outputs.formats:
+            rec.write_hdf5(run_dir / "timeseries.h5", only, attrs)
+        man = getattr(coord, "man", None)
+        path_start = man.started_at_s if man is not None and man.path is not None else None
+        metrics = compute_metrics(signals, coord.m_liq, coord.tank.g_mps2, path_start)
+        metrics["gates_passed"] = sum(1 for e in coord.state.events if e.action == "gate-pass")
+        metrics["gates_failed"] = sum(1 for e in coord.state.events if e.action == "gate-fail")
+        if status == "complete":
+            bounds = {k: (b.min, b.max) for k, b in sc.expect.items()}
+            expectations = check_expectations(metrics, bounds)
+        metrics["wall_time_s"] = wall
+        metrics["real_time_factor"] = metrics["simulated_time_s"] / wall if wall > 0 else None
+        write_json(run_dir / "metrics.json", metrics)
+        write_json(run_dir / "events.json", [e.__dict__ for e in coord.state.events])
+    resume = None
+    if status != "complete":
+        resume = f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))}"
+    info = {
+        "scenario": sc.name, "source": source, "status": status, "message": message,
+        "started_utc": started, "wall_time_s": wall,
+        "simulated_time_s": metrics.get("simulated_time_s", 0.0), "stop_time_s": sc.stop_time_s,
+        "versions": versions(), "fmu": str(coord.fmu_path) if coord.fmu_path else None,
+        "fmu_guid": coord.vehicle.model_description.guid if coord.vehicle else None,
+        "command": " ".join(shlex.quote(a) for a in sys.argv),
+        "expectations": [{"metric": n, "passed": ok, "message": m} for n, ok, m in expectations],
+        "resume": resume and ("runs restart from t = 0 (no mid-run checkpoints yet): " + resume),
+    }
+    write_json(run_dir / "run.json", info)
+    if options.plot and signals:
+        try:
+            from cosim.report import plot_run
+
+            plot_run(run_dir)
+        except Exception as exc:  # plots are a convenience: never lose a run over them
+            print(f"plots: failed: {exc}", file=sys.stderr)
+    return RunResult(status, run_dir, metrics, expectations, message, signals, wall)

@@ -1,0 +1,181 @@
+"""``slosh-cosim``: a thin command line over the library (parse, call, exit code).
+
+Exit codes: 0 success; 1 run failed or interrupted; 2 bad input (scenario, arguments);
+3 the run completed but an ``expect`` bound was violated.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from cosim.errors import ParameterError
+from cosim.scenario import ScenarioError
+
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_EXPECT = 0, 1, 2, 3
+
+
+class _Progress:
+    """A one-line progress bar on stderr with the simulated-time rate."""
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+        self.last = -1.0
+
+    def __call__(self, t: float, stop: float, wall: float) -> None:
+        if wall - self.last < 0.2 and t < stop:
+            return
+        self.last = wall
+        frac = min(1.0, t / stop) if stop else 1.0
+        bar = "#" * int(30 * frac)
+        rate = t / wall if wall > 0 else 0.0
+        eta = (stop - t) / rate if rate > 0 else float("inf")
+        sys.stderr.write(f"\r{self.name} [{bar:<30s}] {t:7.2f}/{stop:.2f} s  {rate:6.1f}x real time  ETA {eta:5.1f} s")
+        if t >= stop:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _cmd_run(a: argparse.Namespace) -> int:
+    from cosim.api import RunOptions, run_scenario
+    from cosim.junit import write_junit
+    from cosim.scenario import load_scenario
+
+    sc = load_scenario(a.scenario)
+    opts = RunOptions(out_dir=Path(a.out) if a.out else None, plot=not a.no_plot,
+                      progress=None if a.quiet else _Progress(sc.name))
+    res = run_scenario(a.scenario, opts)
+    if not a.quiet:
+        sys.stderr.write("\n")
+    if a.junit:
+        write_junit(Path(a.junit), sc.name, res.status, res.message, res.expectations, res.wall_time_s)
+    print(f"run directory: {res.run_dir}")
+    if res.status != "complete":
+        info = json.loads((res.run_dir / "run.json").read_text())
+        print(f"run {res.status}: {res.message}", file=sys.stderr)
+        print(f"recorded up to t = {res.metrics.get('simulated_time_s', 0.0):.3f} s is kept in {res.run_dir}",
+              file=sys.stderr)
+        if info.get("resume"):
+            print(f"to resume: {info['resume']}", file=sys.stderr)
+        return EXIT_FAILED
+    if not a.quiet:
+        for key in ("max_path_error_m", "peak_ay_tractor_mps2", "peak_ay_trailer_mps2", "rearward_amplification",
+                    "peak_LTR_trailer", "peak_liquid_Mx_Nm", "real_time_factor"):
+            if res.metrics.get(key) is not None:
+                print(f"  {key:28s} {res.metrics[key]:.4g}")
+    bad = [m for _, ok, m in res.expectations if not ok]
+    for _, ok, m in res.expectations:
+        print(f"  expect {'ok  ' if ok else 'FAIL'} {m}")
+    return EXIT_EXPECT if bad else EXIT_OK
+
+
+def _cmd_validate(a: argparse.Namespace) -> int:
+    from cosim.scenario import load_scenario
+
+    for f in a.scenarios:
+        load_scenario(f)
+        print(f"{f}: ok")
+    return EXIT_OK
+
+
+def _cmd_schema(a: argparse.Namespace) -> int:
+    from cosim.scenario import json_schema
+
+    text = json.dumps(json_schema(), indent=2)
+    if a.out:
+        Path(a.out).write_text(text + "\n")
+        print(a.out)
+    else:
+        print(text)
+    return EXIT_OK
+
+
+def _cmd_list(a: argparse.Namespace) -> int:
+    import typing
+
+    import adapters
+    from cosim.scenario import ManoeuvreSpec
+
+    print("fluid backends:")
+    for name, desc in adapters.available().items():
+        print(f"  {name:14s} {desc}")
+    print("manoeuvres:")
+    union = typing.get_args(typing.get_args(ManoeuvreSpec)[0])
+    for m in union:
+        print(f"  {m.model_fields['type'].default:14s} {(m.__doc__ or '').strip().splitlines()[0] if m.__doc__ else ''}")
+    print("observers:")
+    try:
+        from cosim.observers import available as observers
+
+        for name, desc in observers().items():
+            print(f"  {name:14s} {desc}")
+    except ImportError:
+        print("  (none yet)")
+    return EXIT_OK
+
+
+def _cmd_fmu_build(a: argparse.Namespace) -> int:
+    from fmu.build import build_fmu
+
+    path = build_fmu(a.model, Path(a.out) if a.out else None)
+    print(path)
+    return EXIT_OK
+
+
+def _cmd_plot(a: argparse.Namespace) -> int:
+    from cosim.report import plot_run
+
+    for p in plot_run(Path(a.run_dir)):
+        print(p)
+    return EXIT_OK
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="slosh-cosim", description="Vehicle-fluid co-simulation of tank trucks")
+    sub = p.add_subparsers(dest="command", required=True)
+    r = sub.add_parser("run", help="run a scenario into a run directory")
+    r.add_argument("scenario")
+    r.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    r.add_argument("--quiet", action="store_true", help="no progress bar or summary")
+    r.add_argument("--no-plot", action="store_true", help="skip the PNG plots")
+    r.add_argument("--junit", help="write a JUnit XML report of the scenario's expectations")
+    r.set_defaults(fn=_cmd_run)
+    v = sub.add_parser("validate", help="check scenario files")
+    v.add_argument("scenarios", nargs="+")
+    v.set_defaults(fn=_cmd_validate)
+    s = sub.add_parser("schema", help="print the JSON Schema of scenario files")
+    s.add_argument("--out")
+    s.set_defaults(fn=_cmd_schema)
+    ls = sub.add_parser("list", help="list fluid backends, manoeuvres and observers")
+    ls.set_defaults(fn=_cmd_list)
+    f = sub.add_parser("fmu", help="vehicle FMU tools")
+    fs = f.add_subparsers(dest="fmu_command", required=True)
+    fb = fs.add_parser("build", help="build the FMU; prints its path")
+    fb.add_argument("--model", default="TractorSemitrailer")
+    fb.add_argument("--out")
+    fb.set_defaults(fn=_cmd_fmu_build)
+    pl = sub.add_parser("plot", help="write the plots of a run directory")
+    pl.add_argument("run_dir")
+    pl.set_defaults(fn=_cmd_plot)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.fn(args))
+    except (ScenarioError, ParameterError) as exc:
+        print(str(exc), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except FileNotFoundError as exc:
+        print(f"{exc.filename}: no such file", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return EXIT_FAILED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

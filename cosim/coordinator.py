@@ -1,0 +1,385 @@
+"""The lockstep co-simulation master: vehicle FMU and fluid adapter, coupled at a fixed macro step.
+
+Call order (enforced): ``Coordinator(scenario, ...)`` -> ``setup()`` -> ``step()`` * (or
+``run()``) -> ``close()``. Time is an integer step index k; ``t = k * h``.
+
+Coupling of the liquid loads F (Fx, Fy, Fz, Mx on the tank) to the vehicle:
+
+- ``explicit``: the FMU gets the full liquid loads of the previous step (one-step lag). The
+  liquid's rigid part reacts to the tank acceleration instantly, so when it outweighs the
+  trailer body this exchange is unstable whatever the step (added-mass instability).
+- ``added-mass`` (default): the FMU carries the frozen liquid as rigid payload (mass, c.g.,
+  roll and yaw inertia) and gets ``F_liquid - F_payload`` (its payload outputs), so only the
+  small sloshing difference lags.
+- ``implicit``: per macro step, iterate vehicle and fluid to a fixed point of the step-mean
+  loads with FMU state rollback and Aitken relaxation.
+
+Order: Gauss-Seidel (vehicle first, the fluid sees the vehicle's end-of-step kinematics) or
+Jacobi (both from the start-of-step values). The fluid may step every k macro steps.
+The longitudinal liquid load is rigid (baffled tank): ``Fx = -m a_x`` at the tank.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+import adapters
+from cosim.driver import DriverParams, Manoeuvre, Path as RefPath, PreviewDriver, build_manoeuvre
+from cosim.errors import SloshCosimError
+from cosim.record import Recorder, SignalInfo
+from cosim.scenario import Scenario
+from cosim.stages import FluidAdapter, FluidInit, FluidReply
+from cosim.tank import EllipticalTank
+from cosim.vehicle import VehicleFMU, builtin_fmu_path
+
+VEHICLE_INPUTS = ("steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N", "liquid_Fy_N", "liquid_Fz_N",
+                  "liquid_Mx_Nm")
+KINEMATICS = ("tank_ay_mps2", "tank_az_mps2", "trailer_roll_rad", "trailer_roll_rate_radps", "trailer_roll_acc_radps2")
+PAYLOAD_OUT = ("payload_Fx_N", "payload_Fy_N", "payload_Fz_N", "payload_Mx_Nm")
+
+_OPS: dict[str, Callable[[float, float], bool]] = {">": operator.gt, ">=": operator.ge, "<": operator.lt,
+                                                    "<=": operator.le, "==": operator.eq, "!=": operator.ne}
+
+
+class CoordinatorError(SloshCosimError):
+    """A stage failed during the run; the message starts with the stage, step and time."""
+
+
+@dataclass
+class FiredEvent:
+    name: str
+    time_s: float
+    action: str
+    detail: str = ""
+
+
+@dataclass
+class RunState:
+    """What the coordinator knows at the end of the last completed step."""
+
+    k: int = 0
+    stopped_by: str | None = None
+    events: list[FiredEvent] = field(default_factory=list)
+    implicit_iterations: int = 0
+
+
+class Coordinator:
+    """Lockstep master for one scenario.
+
+    Args:
+        scenario: the validated scenario.
+        scenario_dir: folder of the scenario file (relative paths resolve against it).
+        progress: called as ``progress(t_s, stop_time_s)`` after each recorded step.
+    """
+
+    def __init__(self, scenario: Scenario, scenario_dir: Path | None = None,
+                 progress: Callable[[float, float], None] | None = None) -> None:
+        self.sc = scenario
+        self.dir = Path(scenario_dir or Path.cwd())
+        self.progress = progress
+        self.h = scenario.coupling.macro_step_s
+        self.mode = scenario.coupling.mode
+        t = scenario.tank
+        self.tank = EllipticalTank(t.a_m, t.b_m, t.length_m, t.liquid.density_kgpm3)
+        self.fill = t.fill
+        self.m_liq = self.tank.liquid_mass_kg(self.fill)
+        self.state = RunState()
+        self._phase = "created"
+        self.vehicle: VehicleFMU | None = None
+        self.fluid: FluidAdapter | None = None
+        self.fmu_path: Path | None = None
+
+    # --- setup -----------------------------------------------------------------------------
+    def vehicle_parameters(self) -> dict[str, float | int | bool]:
+        """FMU parameters: the scenario's overrides plus speed and the liquid payload."""
+        man = self.sc.manoeuvre
+        v0 = (man.speed_profile[0][1] if man.speed_profile else man.speed_kmh) / 3.6
+        params: dict[str, float | int | bool] = {"initial_speed_mps": v0}
+        # the 2-D fluid models give no yaw moment: the liquid turns with the (baffled) tank
+        params["payload_yaw_inertia_kgm2"] = self.m_liq * (self.tank.length_m**2 / 12.0 + self.tank.a_m**2 / 4.0)
+        if self.mode == "added-mass":
+            params["payload_mass_kg"] = self.m_liq
+            params["payload_cg_z_rel_tank_m"] = self.tank.cg_upright_z_m(self.fill)
+            params["payload_roll_inertia_kgm2"] = self.tank.frozen_roll_inertia_kgm2(self.fill)
+        params.update(self.sc.vehicle.parameters)
+        return params
+
+    def setup(self) -> None:
+        if self._phase != "created":
+            raise CoordinatorError("coordinator: setup() called twice")
+        sc = self.sc
+        if sc.vehicle.fmu == "builtin":
+            self.fmu_path = builtin_fmu_path()
+        else:
+            self.fmu_path = (self.dir / sc.vehicle.fmu).resolve()
+        self.vehicle = VehicleFMU(self.fmu_path)
+        self.vehicle.setup(self.vehicle_parameters())
+        self.out_names = [v.name for v in self.vehicle.variables.values()
+                          if v.causality == "output" and v.type == "Real"]
+        self.vehicle.select(list(VEHICLE_INPUTS), self.out_names)
+        self._oi = {n: i for i, n in enumerate(self.out_names)}
+        self._kin = [self._oi[n] for n in KINEMATICS]
+        self._pay = [self._oi[n] for n in PAYLOAD_OUT]
+        self._ax = self._oi["tank_ax_mps2"]
+        self.steering_ratio = float(self.vehicle.get("steering_ratio"))
+        self._d_rollcentre = float(self.vehicle.get("tank_centre_height_m") -
+                                   self.vehicle.get("trailer_roll_centre_height_m"))
+
+        self.fluid = adapters.create(sc.fluid.backend, options=sc.fluid.options(), base_dir=self.dir)
+        if self.mode == "implicit" and "checkpoint" not in self.fluid.capabilities:
+            raise CoordinatorError(f"coupling.mode implicit: backend {sc.fluid.backend!r} cannot checkpoint")
+        self.every = sc.coupling.fluid_every
+        reply = self.fluid.start(FluidInit(self.tank, self.fill, 0.0, self.h * self.every, sc.fluid.options()))
+        self.y = self.vehicle.outputs()
+        self.u = self.y[self._kin].copy()
+        self.u_window = self.u.copy()
+        self.reply = reply
+        self.F = self._full_loads(reply.loads_end, self.y)
+        self.F_applied = self._applied(self.F, self.y)
+
+        self.man: Manoeuvre = build_manoeuvre(sc.manoeuvre)
+        if any(e.do == "start_manoeuvre" for e in sc.events):
+            self.man.started_at_s = None
+        self.man.gates = [(g.x_m, g.y_min_m, g.y_max_m) for g in sc.gates]
+        self._gate_names = [g.name or f"gate{i + 1}" for i, g in enumerate(sc.gates)]
+        self._gates_done: set[int] = set()
+        self.straight = RefPath(np.array([-50.0, 1e5]), np.array([float(self.y[self._oi["front_axle_y_m"]])] * 2))
+        d = sc.driver
+        wb = float(self.vehicle.get("axle2_x_m") + self.vehicle.get("axle3_x_m")) / 2.0
+        self.driver = PreviewDriver(DriverParams(d.preview_time_s, d.min_preview_m, wb, d.gain, d.lag_s,
+                                                 d.feedforward_time_s, d.understeer_gain_s2pm))
+        self._fired: set[int] = set()
+        self.steer = 0.0
+        self.path_error = 0.0
+        self.y_ref = 0.0
+
+        self.recorder = Recorder(self._signal_infos())
+        self.rec_every = int(round(1.0 / (sc.outputs.rate_Hz * self.h)))
+        self._phase = "running"
+        self._record(0.0)
+
+    def _signal_infos(self) -> list[SignalInfo]:
+        assert self.vehicle is not None and self.fluid is not None
+        v = self.vehicle.variables
+        infos = [SignalInfo("time_s", "s", "simulated time")]
+        infos += [SignalInfo(n, v[n].unit, v[n].description) for n in self.out_names]
+        infos += [
+            SignalInfo("wheel_lift", "1", "1 while any wheel has lifted off"),
+            SignalInfo("steering_wheel_angle_rad", "rad", "driver command (road wheel = this / steering ratio)"),
+            SignalInfo("target_speed_mps", "m/s", "speed command"),
+            SignalInfo("path_error_m", "m", "lateral distance of the front axle from the reference path, + left"),
+            SignalInfo("path_y_ref_m", "m", "reference path Y at the front axle"),
+            SignalInfo("liquid_Fx_N", "N", "longitudinal liquid load on the tank (rigid, -m a_x)"),
+            SignalInfo("liquid_Fy_N", "N", "lateral liquid load on the tank, tank axes"),
+            SignalInfo("liquid_Fz_N", "N", "vertical liquid load on the tank incl. weight, tank axes"),
+            SignalInfo("liquid_Mx_Nm", "N m", "liquid roll moment about the tank centre, ISO sign"),
+            SignalInfo("liquid_Mx_rollcentre_Nm", "N m",
+                       "liquid roll moment about the trailer roll centre below the tank (the seed's o2B point)"),
+            SignalInfo("coupling_Fx_N", "N", "longitudinal load given to the FMU"),
+            SignalInfo("coupling_Fy_N", "N", "lateral load given to the FMU"),
+            SignalInfo("coupling_Fz_N", "N", "vertical load given to the FMU"),
+            SignalInfo("coupling_Mx_Nm", "N m", "roll moment given to the FMU"),
+            SignalInfo("fluid_surface_angle_rad", "rad", "equivalent free-surface angle, tank axes"),
+            SignalInfo("implicit_iterations", "1", "fixed-point iterations of the last step (implicit mode)"),
+        ]
+        infos += [SignalInfo(f"fluid_{n}", "rad/s" if "rate" in n else "rad", "fluid backend state")
+                  for n in self.fluid.state_names]
+        return infos
+
+    # --- coupling helpers ------------------------------------------------------------------
+    def _full_loads(self, loads3: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """(Fx, Fy, Fz, Mx) of the liquid: the backend's roll-plane loads plus rigid Fx."""
+        return np.array([-self.m_liq * y[self._ax], loads3[0], loads3[1], loads3[2]])
+
+    def _applied(self, F: np.ndarray, y: np.ndarray) -> np.ndarray:
+        """Loads given to the FMU for liquid loads F with the vehicle in state y."""
+        if self.mode == "added-mass":
+            return F - y[self._pay]
+        return F
+
+    def _steer_command(self, t: float) -> float:
+        y = self.y
+        fx, fy = y[self._oi["front_axle_x_m"]], y[self._oi["front_axle_y_m"]]
+        yaw, v = y[self._oi["tractor_yaw_rad"]], y[self._oi["tractor_speed_mps"]]
+        man = self.man
+        path = man.path if (man.path is not None and man.started_at_s is not None) else self.straight
+        if man.steer_sw_rad is not None and man.started_at_s is not None:
+            self.steer = man.steer_sw_rad(t - man.started_at_s)  # type: ignore[operator]
+        else:
+            self.steer = self.driver.steer(path, fx, fy, yaw, v, self.h) * self.steering_ratio
+        if man.path is not None or man.steer_sw_rad is None:
+            _, self.path_error = path.locate(fx, fy)
+            self.y_ref = fy - self.path_error
+        return self.steer
+
+    # --- stepping --------------------------------------------------------------------------
+    def step(self) -> None:
+        """Advance all components by one macro step."""
+        if self._phase != "running":
+            raise CoordinatorError(f"coordinator: step() in phase {self._phase!r}")
+        assert self.vehicle is not None and self.fluid is not None
+        k, h = self.state.k, self.h
+        t = k * h
+        steer = self._steer_command(t)
+        speed_t = self.man.speed_mps(t - (self.man.started_at_s or 0.0))  # type: ignore[operator]
+        if self.mode == "implicit":
+            self._step_implicit(k, t, steer, speed_t)
+        else:
+            jacobi = self.sc.coupling.order == "jacobi"
+            due_start = k % self.every == 0
+            if jacobi and due_start:
+                self._fluid_step(k, t, self.every * h, self.u, self.u)
+            self._vehicle_step(t, steer, speed_t, self.F_applied)
+            if not jacobi and (k + 1) % self.every == 0:
+                t0 = (k + 1 - self.every) * h
+                self._fluid_step(k, t0, self.every * h, self.u_window, self.u)
+            self.F = self._full_loads(self.reply.loads_end, self.y)
+            self.F_applied = self._applied(self.F, self.y)
+        self.state.k = k + 1
+        t1 = self.state.k * h
+        self._events_and_gates(t1)
+        if self.state.k % self.rec_every == 0:
+            self._record(t1)
+
+    def _vehicle_step(self, t: float, steer: float, speed: float, F: np.ndarray) -> None:
+        assert self.vehicle is not None
+        self.vehicle.set_inputs([steer, speed, *F])
+        self.vehicle.step(t, self.h)
+        self.y = self.vehicle.outputs()
+        if not np.all(np.isfinite(self.y)):
+            bad = [n for n, v in zip(self.out_names, self.y) if not math.isfinite(v)][:5]
+            raise CoordinatorError(f"vehicle: step {self.state.k} (t={t + self.h:.4f} s): non-finite outputs {bad}")
+        self.u = self.y[self._kin].copy()
+
+    def _fluid_step(self, k: int, t: float, dt: float, u0: np.ndarray, u1: np.ndarray) -> None:
+        assert self.fluid is not None
+        try:
+            self.reply = self.fluid.step(k, t, dt, u0, u1)
+        except SloshCosimError:
+            raise
+        except Exception as exc:
+            raise CoordinatorError(f"fluid {self.fluid.name}: step {k} (t={t:.4f} s): {exc}") from exc
+        if not np.all(np.isfinite(self.reply.loads_end)):
+            raise CoordinatorError(f"fluid {self.fluid.name}: step {k} (t={t:.4f} s): non-finite loads "
+                                   f"{self.reply.loads_end.tolist()} (the coupling may be unstable: try "
+                                   "coupling.mode added-mass or a smaller macro_step_s)")
+        self.u_window = u1.copy()
+
+    def _step_implicit(self, k: int, t: float, steer: float, speed: float) -> None:
+        assert self.vehicle is not None and self.fluid is not None
+        cfg = self.sc.coupling.implicit
+        s0 = self.vehicle.get_state()
+        c0 = self.fluid.checkpoint()
+        y0, u0 = self.y.copy(), self.u.copy()
+        guess = self.F_applied.copy()
+        omega = cfg.initial_relaxation
+        r_prev: np.ndarray | None = None
+        try:
+            for it in range(1, cfg.max_iterations + 1):
+                self.vehicle.set_state(s0)
+                self.fluid.restore(c0)
+                self._vehicle_step(t, steer, speed, guess)
+                reply: FluidReply = self.fluid.step(k, t, self.h, u0, self.u)
+                out = np.array([-self.m_liq * 0.5 * (y0[self._ax] + self.y[self._ax]), *reply.loads_mean])
+                r = out - guess
+                if np.max(np.abs(r)) < cfg.tolerance_N:
+                    self.reply = reply
+                    self.state.implicit_iterations = it
+                    break
+                if cfg.aitken and r_prev is not None:
+                    dr = r - r_prev
+                    denom = float(dr @ dr)
+                    if denom > 0.0:
+                        omega = -omega * float(r_prev @ dr) / denom
+                r_prev = r
+                guess = guess + omega * r
+            else:
+                raise CoordinatorError(
+                    f"coupling: step {k} (t={t:.4f} s): implicit iteration did not converge in "
+                    f"{cfg.max_iterations} iterations (residual {np.max(np.abs(r)):.3g} > tolerance_N "
+                    f"{cfg.tolerance_N}); raise coupling.implicit.max_iterations or reduce macro_step_s")
+        finally:
+            self.vehicle.free_state(s0)
+        self.F = self._full_loads(self.reply.loads_end, self.y)
+        self.F_applied = out
+
+    # --- events, gates, recording ----------------------------------------------------------
+    def current_values(self) -> dict[str, float]:
+        """Latest value of every signal, by name (read-only view for events and stages)."""
+        row = self._row(self.state.k * self.h)
+        return {s.name: float(v) for s, v in zip(self.recorder.signals, row)}
+
+    def _events_and_gates(self, t: float) -> None:
+        sc = self.sc
+        if sc.events:
+            values = self.current_values()
+            for i, ev in enumerate(sc.events):
+                if ev.once and i in self._fired:
+                    continue
+                c = ev.when
+                if c.signal not in values:
+                    raise CoordinatorError(f"events[{i}].when.signal: {c.signal!r} is not a signal of this run "
+                                           f"(see timeseries.csv header)")
+                v = abs(values[c.signal]) if c.abs else values[c.signal]
+                if _OPS[c.op](v, c.value):
+                    self._fired.add(i)
+                    name = ev.name or f"event{i + 1}"
+                    self.state.events.append(FiredEvent(name, t, ev.do, f"{c.signal} = {values[c.signal]:.6g}"))
+                    if ev.do == "start_manoeuvre" and self.man.started_at_s is None:
+                        self.man.start(t, values["front_axle_x_m"])
+                    elif ev.do == "stop":
+                        self.state.stopped_by = name
+        if self.man.gates and self.man.started_at_s is not None:
+            fx, fy = self.y[self._oi["front_axle_x_m"]], self.y[self._oi["front_axle_y_m"]]
+            for i, (gx, ylo, yhi) in enumerate(self.man.gates):
+                if i not in self._gates_done and fx >= gx:
+                    self._gates_done.add(i)
+                    ok = ylo <= fy <= yhi
+                    self.state.events.append(FiredEvent(self._gate_names[i], t, "gate-pass" if ok else "gate-fail",
+                                                        f"front axle y = {fy:.3f} m, gate [{ylo}, {yhi}] m"))
+
+    def _row(self, t: float) -> np.ndarray:
+        assert self.vehicle is not None
+        lift = float(self.vehicle.get("wheel_lift"))
+        F = self.F
+        d_rc = self._d_rollcentre
+        extra = [lift, self.steer, self.man.speed_mps(t - (self.man.started_at_s or 0.0)),  # type: ignore[operator]
+                 self.path_error, self.y_ref, F[0], F[1], F[2], F[3], F[3] - d_rc * F[1],
+                 *self.F_applied, self.reply.surface_angle_rad, float(self.state.implicit_iterations)]
+        return np.concatenate([[t], self.y, extra, self.reply.state])
+
+    def _record(self, t: float) -> None:
+        self.recorder.append(self._row(t))
+        if self.progress is not None:
+            self.progress(t, self.sc.stop_time_s)
+
+    # --- run -------------------------------------------------------------------------------
+    def run(self) -> RunState:
+        """Step to the stop time or until a stop event; returns the final state."""
+        if self._phase == "created":
+            self.setup()
+        n = self.sc.n_steps
+        while self.state.k < n and self.state.stopped_by is None:
+            self.step()
+        return self.state
+
+    def close(self) -> None:
+        """Release the FMU and the fluid backend (always safe to call)."""
+        try:
+            if self.fluid is not None:
+                self.fluid.close()
+        finally:
+            if self.vehicle is not None:
+                self.vehicle.close()
+            self._phase = "closed"
+
+
+def wall_clock() -> float:
+    return time.perf_counter()

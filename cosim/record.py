@@ -1,0 +1,158 @@
+"""Recorder and run directory: time series, inputs, versions and metrics next to each other.
+
+Layout of a run directory::
+
+    scenario.yaml            the file as given
+    scenario.resolved.yaml   every default filled in
+    run.json                 status (complete / incomplete / failed), times, versions, message, resume hint
+    timeseries.csv           one column per signal, header "name [unit]"
+    timeseries.h5            one dataset per signal, attributes unit and description
+    metrics.json             figures of merit (cosim.metrics)
+    events.json              fired events, gates passed / failed
+    plots/*.png              (cosim.report)
+
+Every file is written to a temporary name and renamed, so a reader never sees half a file;
+an interrupted run still writes everything it recorded, with ``status: incomplete``.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import platform
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def write_atomic(path: Path, data: bytes | str) -> None:
+    """Write ``data`` to ``path`` via a temporary file and a rename."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    mode = "wb" if isinstance(data, bytes) else "w"
+    with open(tmp, mode) as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+@dataclass
+class SignalInfo:
+    name: str
+    unit: str
+    description: str = ""
+
+
+@dataclass
+class Recorder:
+    """Rows of signal values at the output rate, in memory until :meth:`write`."""
+
+    signals: list[SignalInfo]
+    rows: list[np.ndarray] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        names = [s.name for s in self.signals]
+        if len(set(names)) != len(names):
+            dup = sorted({n for n in names if names.count(n) > 1})
+            raise ValueError(f"recorder: duplicate signal names {dup}")
+        self.index = {s.name: i for i, s in enumerate(self.signals)}
+
+    def append(self, row: np.ndarray) -> None:
+        self.rows.append(np.asarray(row, dtype=float).copy())
+
+    def array(self) -> np.ndarray:
+        if not self.rows:
+            return np.zeros((0, len(self.signals)))
+        return np.vstack(self.rows)
+
+    def column(self, name: str) -> np.ndarray:
+        return self.array()[:, self.index[name]]
+
+    def as_dict(self, only: list[str] | None = None) -> dict[str, np.ndarray]:
+        data = self.array()
+        keep = self.signals if only is None else [self.signals[self.index[n]] for n in only]
+        return {s.name: data[:, self.index[s.name]] for s in keep}
+
+    def write_csv(self, path: Path, only: list[str] | None = None) -> None:
+        keep = self.signals if only is None else [self.signals[self.index[n]] for n in only]
+        data = self.array()
+        buf = io.StringIO()
+        w = csv.writer(buf)
+        w.writerow([f"{s.name} [{s.unit}]" if s.unit else s.name for s in keep])
+        cols = [self.index[s.name] for s in keep]
+        for row in data[:, cols]:
+            w.writerow([repr(float(v)) for v in row])
+        write_atomic(path, buf.getvalue())
+
+    def write_hdf5(self, path: Path, only: list[str] | None = None, attrs: dict[str, Any] | None = None) -> None:
+        import h5py
+
+        keep = self.signals if only is None else [self.signals[self.index[n]] for n in only]
+        data = self.array()
+        tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+        with h5py.File(tmp, "w") as h5:
+            for k, v in (attrs or {}).items():
+                h5.attrs[k] = v
+            grp = h5.create_group("signals")
+            for s in keep:
+                ds = grp.create_dataset(s.name, data=data[:, self.index[s.name]], compression="gzip")
+                ds.attrs["unit"] = s.unit
+                ds.attrs["description"] = s.description
+        os.replace(tmp, path)
+
+
+def read_timeseries(run_dir: Path) -> dict[str, np.ndarray]:
+    """Signals of a run directory (from the HDF5 file if present, else the CSV)."""
+    h5 = run_dir / "timeseries.h5"
+    if h5.exists():
+        import h5py
+
+        with h5py.File(h5, "r") as f:
+            return {k: f["signals"][k][()] for k in f["signals"]}
+    with open(run_dir / "timeseries.csv") as fh:
+        r = csv.reader(fh)
+        header = [h.split(" [")[0] for h in next(r)]
+        rows = np.array([[float(v) for v in row] for row in r])
+    return {h: (rows[:, i] if rows.size else np.zeros(0)) for i, h in enumerate(header)}
+
+
+def versions() -> dict[str, str]:
+    """Versions of the package, Python and the libraries a result depends on."""
+    import fmpy
+    import numpy
+    import scipy
+
+    import cosim
+
+    out = {"slosh-cosim": cosim.__version__, "python": sys.version.split()[0], "platform": platform.platform(),
+           "numpy": numpy.__version__, "scipy": scipy.__version__, "fmpy": fmpy.__version__}
+    try:
+        import subprocess
+
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                             cwd=Path(__file__).resolve().parent, timeout=5)
+        if rev.returncode == 0:
+            out["git"] = rev.stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        pass
+    return out
+
+
+def write_json(path: Path, obj: Any) -> None:
+    write_atomic(path, json.dumps(obj, indent=2, default=_jsonable) + "\n")
+
+
+def _jsonable(o: Any) -> Any:
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")

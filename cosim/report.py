@@ -1,0 +1,98 @@
+"""Plots of a run directory (PNG, matplotlib without a display)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from cosim.record import read_timeseries  # noqa: E402
+
+
+def _save(fig: plt.Figure, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_run(run_dir: Path) -> list[Path]:
+    """Write ``plots/*.png`` for the run: path, accelerations, roll, LTR, liquid loads."""
+    run_dir = Path(run_dir)
+    s = read_timeseries(run_dir)
+    if not s or s["time_s"].size == 0:
+        raise ValueError(f"{run_dir}: no recorded signals to plot")
+    out = run_dir / "plots"
+    out.mkdir(exist_ok=True)
+    t = s["time_s"]
+    status = ""
+    if (run_dir / "run.json").exists():
+        info = json.loads((run_dir / "run.json").read_text())
+        status = f" [{info.get('status')}]" if info.get("status") != "complete" else ""
+    name = run_dir.name + status
+    files = []
+
+    fig, ax = plt.subplots(2, 1, figsize=(10, 6))
+    if "path_y_ref_m" in s:
+        ax[0].plot(s["front_axle_x_m"], s["path_y_ref_m"], "k--", lw=1, label="reference path")
+    ax[0].plot(s["front_axle_x_m"], s["front_axle_y_m"], label="tractor front axle")
+    ax[0].plot(s["trailer_axle_group_x_m"], s["trailer_axle_group_y_m"], label="trailer axle group")
+    ax[0].set(xlabel="X [m]", ylabel="Y [m]", title=f"Trajectory - {name}")
+    ax[0].legend()
+    ax[1].plot(t, s.get("path_error_m", np.zeros_like(t)))
+    ax[1].set(xlabel="time [s]", ylabel="path error [m]")
+    files.append(_save(fig, out / "path.png"))
+
+    fig, ax = plt.subplots(figsize=(10, 4))
+    ax.plot(t, s["tractor_ay_mps2"], label="tractor (c.g.)")
+    ax.plot(t, s["trailer_ay_mps2"], label="trailer (c.g.)")
+    ax.plot(t, s["tank_ay_mps2"], ":", label="tank centre")
+    ax.set(xlabel="time [s]", ylabel="lateral acceleration [m/s^2]", title="Lateral accelerations")
+    ax.legend()
+    files.append(_save(fig, out / "lateral_acceleration.png"))
+
+    fig, ax = plt.subplots(figsize=(10, 4))
+    ax.plot(t, np.degrees(s["tractor_roll_rad"]), label="tractor")
+    ax.plot(t, np.degrees(s["trailer_roll_rad"]), label="trailer")
+    if "fluid_surface_angle_rad" in s:
+        ax.plot(t, np.degrees(s["fluid_surface_angle_rad"]), ":", label="free surface (tank axes)")
+    ax.set(xlabel="time [s]", ylabel="angle [deg]", title="Roll angles")
+    ax.legend()
+    files.append(_save(fig, out / "roll.png"))
+
+    fig, ax = plt.subplots(figsize=(10, 4))
+    ax.plot(t, s["LTR_tractor"], label="tractor")
+    ax.plot(t, s["LTR_trailer"], label="trailer")
+    for k in sorted(k for k in s if k.startswith("LTR_axle")):
+        ax.plot(t, s[k], lw=0.6, alpha=0.6, label=k.replace("LTR_", ""))
+    ax.axhline(1.0, color="r", lw=0.8)
+    ax.axhline(-1.0, color="r", lw=0.8)
+    ax.set(xlabel="time [s]", ylabel="LTR [-]", title="Lateral load transfer ratio")
+    ax.legend(ncol=4, fontsize=8)
+    files.append(_save(fig, out / "ltr.png"))
+
+    fig, ax = plt.subplots(3, 1, figsize=(10, 7), sharex=True)
+    ax[0].plot(t, s["liquid_Fy_N"] / 1e3)
+    ax[0].set(ylabel="Fy [kN]", title="Liquid loads on the tank (tank axes)")
+    ax[1].plot(t, s["liquid_Fz_N"] / 1e3)
+    ax[1].set(ylabel="Fz [kN]")
+    ax[2].plot(t, s["liquid_Mx_Nm"] / 1e3, label="about the tank centre")
+    if "liquid_Mx_rollcentre_Nm" in s:
+        ax[2].plot(t, s["liquid_Mx_rollcentre_Nm"] / 1e3, label="about the roll centre")
+    ax[2].set(xlabel="time [s]", ylabel="Mx [kN m]")
+    ax[2].legend()
+    files.append(_save(fig, out / "liquid_loads.png"))
+
+    fig, ax = plt.subplots(figsize=(10, 3.5))
+    ax.plot(t, np.degrees(s["steering_wheel_angle_rad"]))
+    ax.set(xlabel="time [s]", ylabel="steering wheel [deg]", title="Driver")
+    ax2 = ax.twinx()
+    ax2.plot(t, s["tractor_speed_mps"] * 3.6, "g", lw=0.8)
+    ax2.set_ylabel("speed [km/h]", color="g")
+    files.append(_save(fig, out / "driver.png"))
+    return files

@@ -1,0 +1,426 @@
+"""Scenario files: the YAML schema (pydantic v2), loading with file/line error messages.
+
+Every field states its unit in its name or description. Unknown keys are errors. All problems
+of a file are reported at once, each as ``FILE:LINE: field.path: what is wrong (allowed ...)``.
+``slosh-cosim schema`` exports the JSON Schema for editors.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from cosim.errors import SloshCosimError
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class LiquidSpec(_Strict):
+    density_kgpm3: float = Field(1000.0, gt=0.0, le=25000.0, description="liquid density [kg/m^3]")
+
+
+class TankSpec(_Strict):
+    """Horizontal elliptical tank (semi-axes) and its fill."""
+
+    a_m: float = Field(1.24, gt=0.0, le=10.0, description="horizontal semi-axis [m]")
+    b_m: float = Field(0.90, gt=0.0, le=10.0, description="vertical semi-axis [m]")
+    length_m: float = Field(11.0, gt=0.0, le=100.0, description="barrel length [m]")
+    fill: float = Field(0.5, gt=0.0, lt=1.0, description="fill ratio by cross-section area (0..1)")
+    liquid: LiquidSpec = LiquidSpec()
+
+
+class VehicleSpec(_Strict):
+    fmu: str = Field("builtin", description="'builtin' (the project's TractorSemitrailer.fmu, built on first use) "
+                                           "or a path to a .fmu relative to the scenario file")
+    parameters: dict[str, float | int | bool] = Field(default_factory=dict,
+                                                      description="FMU parameter overrides by variable name")
+
+
+class FluidSpec(BaseModel):
+    """Fluid backend by registered name plus its own options (validated by the backend)."""
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+    backend: str = Field("dmtp", description="registered backend name (`slosh-cosim list`)")
+
+    def options(self) -> dict[str, Any]:
+        return dict(self.model_extra or {})
+
+
+Shape = Literal["cosine", "quintic", "linear"]
+Direction = Literal["left", "right"]
+
+
+class _Speed(_Strict):
+    speed_kmh: float = Field(70.0, gt=0.0, le=150.0, description="target speed [km/h]")
+    speed_profile: list[tuple[float, float]] | None = Field(
+        None, description="optional [[t_s, speed_kmh], ...] target speed over time (overrides speed_kmh)")
+
+    @field_validator("speed_profile")
+    @classmethod
+    def _profile(cls, v: list[tuple[float, float]] | None) -> list[tuple[float, float]] | None:
+        if v is not None:
+            ts = [p[0] for p in v]
+            if len(v) < 2 or any(b <= a for a, b in zip(ts, ts[1:])):
+                raise ValueError("needs >= 2 points with strictly increasing times")
+            if any(not 0.0 < p[1] <= 150.0 for p in v):
+                raise ValueError("speeds must be in (0, 150] km/h")
+        return v
+
+
+class CDLCSpec(_Speed):
+    """Consecutive double lane change (seed Fig. 16a): two DLCs ``gap_m`` apart."""
+
+    type: Literal["cdlc"] = "cdlc"
+    offset_m: float = Field(3.5, gt=0.0, le=10.0, description="lateral offset of each lane change [m]")
+    change_length_m: float = Field(45.0, gt=5.0, le=500.0)
+    hold_length_m: float = Field(45.0, ge=0.0, le=500.0)
+    return_length_m: float = Field(45.0, gt=5.0, le=500.0)
+    gap_m: float = Field(100.0, ge=0.0, le=2000.0, description="straight between the two DLCs [m]")
+    lead_in_m: float = Field(30.0, ge=0.0, le=2000.0, description="straight before the first change [m]")
+    shape: Shape = "cosine"
+    direction: Direction = "left"
+
+
+class DLCSpec(_Speed):
+    """Double lane change: change, hold, change back (ISO 3888-style layout)."""
+
+    type: Literal["dlc"] = "dlc"
+    offset_m: float = Field(3.5, gt=0.0, le=10.0)
+    change_length_m: float = Field(45.0, gt=5.0, le=500.0)
+    hold_length_m: float = Field(45.0, ge=0.0, le=500.0)
+    return_length_m: float = Field(45.0, gt=5.0, le=500.0)
+    lead_in_m: float = Field(30.0, ge=0.0, le=2000.0)
+    shape: Shape = "cosine"
+    direction: Direction = "left"
+
+
+class SLCSpec(_Speed):
+    type: Literal["slc"] = "slc"
+    offset_m: float = Field(3.5, gt=0.0, le=10.0)
+    change_length_m: float = Field(60.0, gt=5.0, le=500.0)
+    lead_in_m: float = Field(30.0, ge=0.0, le=2000.0)
+    shape: Shape = "cosine"
+    direction: Direction = "left"
+
+
+class StepSteerSpec(_Speed):
+    type: Literal["step_steer"] = "step_steer"
+    steering_wheel_deg: float = Field(60.0, ge=-720.0, le=720.0, description="final steering-wheel angle [deg], + left")
+    start_s: float = Field(1.0, ge=0.0)
+    ramp_s: float = Field(0.25, gt=0.0, le=10.0, description="ramp time to the final angle [s]")
+
+
+class SteadyTurnSpec(_Speed):
+    type: Literal["steady_turn"] = "steady_turn"
+    radius_m: float = Field(100.0, ge=10.0, le=5000.0)
+    lead_in_m: float = Field(30.0, ge=0.0, le=2000.0)
+    turn_deg: float = Field(360.0, gt=0.0, le=3600.0)
+    direction: Direction = "left"
+
+
+class SineSteerSpec(_Speed):
+    type: Literal["sine_steer"] = "sine_steer"
+    amplitude_deg: float = Field(30.0, gt=0.0, le=720.0, description="steering-wheel amplitude [deg]")
+    frequency_Hz: float = Field(0.5, gt=0.0, le=5.0)
+    cycles: float = Field(2.0, gt=0.0, le=100.0)
+    start_s: float = Field(1.0, ge=0.0)
+
+
+ManoeuvreSpec = Annotated[
+    Union[CDLCSpec, DLCSpec, SLCSpec, StepSteerSpec, SteadyTurnSpec, SineSteerSpec],
+    Field(discriminator="type"),
+]
+
+
+class DriverSpec(_Strict):
+    """Preview path follower (see cosim.driver.DriverParams)."""
+
+    preview_time_s: float = Field(1.0, gt=0.0, le=5.0, description="feedback preview time [s]")
+    min_preview_m: float = Field(6.0, gt=0.0, le=100.0, description="shortest preview distance [m]")
+    gain: float = Field(1.0, gt=0.0, le=5.0, description="feedback gain [-]")
+    lag_s: float = Field(0.08, ge=0.0, le=1.0, description="neuromuscular lag [s]")
+    feedforward_time_s: float = Field(0.5, ge=0.0, le=3.0, description="curvature feedforward look-ahead [s]")
+    understeer_gain_s2pm: float = Field(0.004, ge=0.0, le=0.1,
+                                        description="extra road-wheel angle per lateral acceleration [rad s^2/m]")
+
+
+class ImplicitSpec(_Strict):
+    tolerance_N: float = Field(1.0, gt=0.0, description="converged when every load residual (N, N m) is below this")
+    max_iterations: int = Field(30, ge=1, le=1000)
+    aitken: bool = Field(True, description="Aitken dynamic relaxation of the fixed-point iteration")
+    initial_relaxation: float = Field(0.5, gt=0.0, le=1.0)
+
+
+class CouplingSpec(_Strict):
+    macro_step_s: float = Field(0.01, gt=0.0, le=0.1, description="coupling (macro) step [s]")
+    mode: Literal["explicit", "added-mass", "implicit"] = Field(
+        "added-mass", description="explicit: raw loads with one-step lag; added-mass: the FMU carries the frozen "
+                                  "liquid, only the sloshing difference lags; implicit: iterate with FMU rollback")
+    order: Literal["gauss-seidel", "jacobi"] = "gauss-seidel"
+    fluid_every: int = Field(1, ge=1, le=1000, description="the fluid steps every k macro steps (multirate)")
+    implicit: ImplicitSpec = ImplicitSpec()
+
+
+class OutputsSpec(_Strict):
+    signals: Literal["all"] | list[str] = Field("all", description="'all' or a list of signal names")
+    rate_Hz: float = Field(100.0, gt=0.0, le=10000.0, description="recording rate; the macro rate must be a whole multiple")
+    formats: list[Literal["csv", "hdf5"]] = Field(default_factory=lambda: ["csv", "hdf5"], min_length=1)
+
+
+class ConditionSpec(_Strict):
+    signal: str = Field(description="any recorded signal, e.g. tractor_speed_mps, LTR_trailer, wheel_lift")
+    op: Literal[">", ">=", "<", "<=", "==", "!="]
+    value: float
+    abs: bool = Field(False, description="compare the absolute value of the signal")
+
+
+class EventSpec(_Strict):
+    name: str | None = None
+    when: ConditionSpec
+    do: Literal["start_manoeuvre", "stop", "mark"] = "mark"
+    once: bool = True
+
+
+class GateSpec(_Strict):
+    """Cone gate at a distance along X from the manoeuvre start: the front axle must pass
+    with its lateral position inside [y_min_m, y_max_m]."""
+
+    name: str | None = None
+    x_m: float
+    y_min_m: float
+    y_max_m: float
+
+    @model_validator(mode="after")
+    def _order(self) -> GateSpec:
+        if self.y_max_m <= self.y_min_m:
+            raise ValueError("y_max_m must be greater than y_min_m")
+        return self
+
+
+class BoundSpec(_Strict):
+    min: float | None = None
+    max: float | None = None
+
+    @model_validator(mode="after")
+    def _some(self) -> BoundSpec:
+        if self.min is None and self.max is None:
+            raise ValueError("give min, max or both")
+        return self
+
+
+class Scenario(_Strict):
+    """A vehicle-fluid co-simulation scenario."""
+
+    name: str = Field(description="short name; used for the run directory")
+    description: str = ""
+    stop_time_s: float = Field(gt=0.0, le=3600.0, description="simulated time [s]; a whole number of macro steps")
+    vehicle: VehicleSpec = VehicleSpec()
+    tank: TankSpec = TankSpec()
+    fluid: FluidSpec = FluidSpec()
+    manoeuvre: ManoeuvreSpec = Field(default_factory=CDLCSpec)
+    driver: DriverSpec = DriverSpec()
+    coupling: CouplingSpec = CouplingSpec()
+    outputs: OutputsSpec = OutputsSpec()
+    events: list[EventSpec] = Field(default_factory=list)
+    gates: list[GateSpec] = Field(default_factory=list)
+    expect: dict[str, BoundSpec] = Field(default_factory=dict, description="metric bounds; a violation exits 3")
+    sensing: None = Field(None, description="float-board sensing chain (not available yet)")
+    observer: None = Field(None, description="observer stage (not available yet)")
+
+    @model_validator(mode="after")
+    def _whole_steps(self) -> Scenario:
+        h = self.coupling.macro_step_s
+        n = self.stop_time_s / h
+        if abs(n - round(n)) > 1e-9 * max(1.0, n):
+            raise ValueError(f"stop_time_s {self.stop_time_s} must be a whole number of macro steps "
+                             f"(coupling.macro_step_s = {h})")
+        ratio = 1.0 / (self.outputs.rate_Hz * h)
+        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+            raise ValueError(f"outputs.rate_Hz {self.outputs.rate_Hz} must divide the macro rate "
+                             f"{1.0 / h:g} Hz a whole number of times")
+        return self
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.stop_time_s / self.coupling.macro_step_s))
+
+
+# --- loading with line numbers ----------------------------------------------------------
+
+
+class ScenarioError(SloshCosimError):
+    """One or more problems in a scenario file; ``problems`` lists (line, field, message)."""
+
+    def __init__(self, file: str, problems: list[tuple[int | None, str, str]]) -> None:
+        self.file = file
+        self.problems = problems
+        lines = [f"{file}:{line if line else '?'}: {loc}: {msg}" for line, loc, msg in problems]
+        super().__init__("\n".join(lines))
+
+
+def _line_map(node: yaml.Node, path: tuple = (), out: dict | None = None) -> dict[tuple, int]:
+    out = {} if out is None else out
+    out.setdefault(path, node.start_mark.line + 1)
+    if isinstance(node, yaml.MappingNode):
+        for k, v in node.value:
+            key = k.value
+            out[path + (key,)] = k.start_mark.line + 1
+            _line_map(v, path + (key,), out)
+            out[path + (key,)] = k.start_mark.line + 1
+    elif isinstance(node, yaml.SequenceNode):
+        for i, v in enumerate(node.value):
+            _line_map(v, path + (i,), out)
+    return out
+
+
+def _allowed_keys(loc: tuple) -> list[str] | None:
+    """Field names allowed at the mapping that contains ``loc[-1]`` (for unknown-key errors)."""
+    model: Any = Scenario
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        fields = getattr(model, "model_fields", None)
+        if fields is None:
+            return None
+        if part not in fields:
+            # a discriminated-union tag: pick the member with that type
+            members = {m.model_fields["type"].default: m for m in
+                       (CDLCSpec, DLCSpec, SLCSpec, StepSteerSpec, SteadyTurnSpec, SineSteerSpec)}
+            if part in members:
+                model = members[part]
+                continue
+            return None
+        ann = fields[part].annotation
+        for cand in getattr(ann, "__args__", ()) + (ann,):
+            if isinstance(cand, type) and issubclass(cand, BaseModel):
+                model = cand
+                break
+        else:
+            inner = [a for a in getattr(ann, "__args__", ()) if isinstance(a, type) and issubclass(a, BaseModel)]
+            if not inner:
+                return None
+            model = inner[0]
+    fields = getattr(model, "model_fields", None)
+    return sorted(fields) if fields else None
+
+
+_TYPE_TAGS = {"float", "int", "bool", "str", "list", "dict", "tuple", "none", "literal['all']", "list[str]",
+              "function-after", "function-before", "function-wrap"}
+
+
+def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple = ()) -> list[tuple[int | None, str, str]]:
+    """(line, field path, message) for each pydantic error, union members folded together."""
+    out: list[tuple[int | None, str, str]] = []
+    merged: dict[tuple[int | None, str], int] = {}
+    for err in exc.errors():
+        loc = prefix + tuple(err["loc"])
+        if err["type"] == "union_tag_invalid":
+            loc = loc + ("type",)
+        path: tuple = ()
+        shown: list[str] = []
+        for i, part in enumerate(loc):
+            if path + (part,) in lines:
+                path = path + (part,)
+                shown.append(str(part))
+            elif isinstance(part, str) and part.lower() in _TYPE_TAGS:
+                continue  # a union member or validator name, not a field
+            elif i == len(loc) - 1 or not isinstance(part, str):
+                shown.append(str(part))
+            # else: a discriminated-union tag (e.g. 'cdlc'): not in the file, skip it
+        line = lines.get(path)
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            allowed = _allowed_keys(loc)
+            msg = "unknown key" + (f"; allowed: {', '.join(allowed)}" if allowed else "")
+        elif err["type"] == "missing":
+            msg = "required field is missing"
+        elif "input" in err and not isinstance(err["input"], (dict, list)):
+            msg += f" (got {err['input']!r})"
+        key = (line, ".".join(shown) or "(top level)")
+        if key in merged:  # the same field failed several union members: one line, all reasons
+            i = merged[key]
+            out[i] = (out[i][0], out[i][1], out[i][2] + "; or " + msg)
+            continue
+        merged[key] = len(out)
+        out.append((line, key[1], msg))
+    return out
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario file; raises :class:`ScenarioError` listing every problem."""
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError(str(p), [(None, "(file)", "no such file")])
+    text = p.read_text()
+    return parse_scenario(text, str(p))
+
+
+def parse_scenario(text: str, file: str = "<string>") -> Scenario:
+    """Validate scenario YAML text (``file`` names it in messages)."""
+    try:
+        node = yaml.compose(text)
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        raise ScenarioError(file, [(mark.line + 1 if mark else None, "(yaml)", str(exc).replace("\n", " "))]) from None
+    if not isinstance(data, dict):
+        raise ScenarioError(file, [(1, "(top level)", "a scenario is a mapping of sections (name, stop_time_s, ...)")])
+    lines = _line_map(node) if node is not None else {}
+    problems: list[tuple[int | None, str, str]] = []
+    sc = None
+    try:
+        sc = Scenario.model_validate(data)
+    except ValidationError as exc:
+        problems += _problems_from(exc, lines)
+    fluid = data.get("fluid", {})
+    if isinstance(fluid, dict):
+        problems += _backend_problems(fluid, lines)
+    if problems or sc is None:
+        raise ScenarioError(file, problems)
+    return sc
+
+
+def _backend_problems(fluid: dict[str, Any], lines: dict[tuple, int]) -> list[tuple[int | None, str, str]]:
+    """Problems in the backend name or in the backend's own options."""
+    from adapters.registry import options_model
+
+    name = fluid.get("backend", FluidSpec.model_fields["backend"].default)
+    try:
+        model = options_model(str(name))
+    except ValueError as exc:
+        return [(lines.get(("fluid", "backend")), "fluid.backend", str(exc).split(": ", 1)[1])]
+    options = {k: v for k, v in fluid.items() if k != "backend"}
+    try:
+        model.model_validate(options)
+    except ValidationError as exc:
+        out = []
+        for line, loc, msg in _problems_from(exc, lines, prefix=("fluid",)):
+            if msg.startswith("unknown key"):
+                msg = f"unknown key; allowed for backend {name!r}: backend, {', '.join(sorted(model.model_fields))}"
+            out.append((line, loc, msg))
+        return out
+    return []
+
+
+def json_schema() -> dict[str, Any]:
+    """JSON Schema of scenario files (for editor completion and checking)."""
+    schema = Scenario.model_json_schema()
+    schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
+    schema["title"] = "slosh-cosim scenario"
+    return schema
+
+
+def dump_scenario(sc: Scenario) -> str:
+    """The resolved scenario (all defaults filled in) as YAML."""
+    return yaml.safe_dump(sc.model_dump(mode="json"), sort_keys=False)
+
+
+def speed_mps(spec: Any) -> float:
+    return spec.speed_kmh / 3.6
+
+

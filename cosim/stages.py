@@ -1,0 +1,80 @@
+"""The small typed interfaces the coordinator talks through.
+
+Backends and stages import this module, never the coordinator. Sensors and observers read;
+only the coordinator sets inputs and steps.
+
+Fluid adapter call order (checked by each adapter): ``start(init)`` -> ``step(request)`` * ->
+``close()``; ``checkpoint()`` / ``restore(token)`` between steps where ``capabilities``
+includes ``"checkpoint"`` (needed by implicit coupling).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from cosim.tank import EllipticalTank
+
+KINEMATICS_NAMES = ("ay_mps2", "az_mps2", "roll_rad", "roll_rate_radps", "roll_acc_radps2")
+"""Tank-centre kinematics u handed to fluid backends (see README, Conventions)."""
+
+
+@dataclass(frozen=True)
+class FluidInit:
+    """Everything a fluid backend needs before the first step.
+
+    Attributes:
+        tank: tank geometry and liquid; fill: area fill ratio.
+        start_time_s: time of the first step; macro_step_s: coupling step [s].
+        options: the backend's own options from the scenario (validated by the backend).
+    """
+
+    tank: EllipticalTank
+    fill: float
+    start_time_s: float
+    macro_step_s: float
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class FluidReply:
+    """Result of one fluid step.
+
+    Attributes:
+        loads_end: (Fy [N], Fz [N], Mx [N m]) at the end of the step, tank axes, Mx about the
+            tank centre, loads of the liquid ON the tank.
+        loads_mean: the same as step means (trapezoid of start and end).
+        surface_angle_rad: equivalent free-surface angle in tank axes.
+        state: the backend's state vector (recorded, e.g. pendulum angles and rates).
+        diagnostics: free-form numbers (solver iterations, Courant number, ...).
+    """
+
+    loads_end: np.ndarray
+    loads_mean: np.ndarray
+    surface_angle_rad: float
+    state: np.ndarray
+    diagnostics: dict[str, float] = field(default_factory=dict)
+
+
+class FluidAdapter(Protocol):
+    """A fluid backend in the lockstep loop (in process or external)."""
+
+    name: str
+    capabilities: frozenset[str]
+    state_names: tuple[str, ...]
+
+    def start(self, init: FluidInit) -> FluidReply:
+        """Initialise; returns the loads at rest (t = start_time_s)."""
+        ...
+
+    def step(self, k: int, t_s: float, dt_s: float, u0: np.ndarray, u1: np.ndarray) -> FluidReply:
+        """Advance from t_s to t_s + dt_s with tank kinematics going from u0 to u1."""
+        ...
+
+    def checkpoint(self) -> object: ...
+
+    def restore(self, token: object) -> None: ...
+
+    def close(self) -> None: ...

@@ -1,0 +1,168 @@
+"""The vehicle component: one FMI 2.0 co-simulation FMU driven through fmpy.
+
+The only module that knows value references and fmpy; everything else talks in variable
+names. Call order (enforced): ``VehicleFMU(path)`` -> ``setup(parameters, start_time)`` ->
+``set_inputs`` / ``step`` / ``outputs`` * -> ``close()``; ``get_state`` / ``set_state`` for
+rollback at any time after setup.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import FMU2Slave
+
+from cosim.errors import SloshCosimError
+
+
+class VehicleError(SloshCosimError):
+    """The FMU refused a call or reported an error; the message says which and when."""
+
+
+@dataclass(frozen=True)
+class FmuVariable:
+    name: str
+    vr: int
+    type: str
+    causality: str
+    unit: str
+    start: float | int | bool | None
+    description: str
+
+
+def builtin_fmu_path() -> Path:
+    """The project's TractorSemitrailer.fmu, built on first use (and then cached)."""
+    from fmu.build import ensure_fmu
+
+    return ensure_fmu("TractorSemitrailer")
+
+
+class VehicleFMU:
+    """A co-simulation FMU instance with name-based access.
+
+    Args:
+        path: the .fmu file.
+        instance_name: FMI instance name (two instances must have different names in logs).
+    """
+
+    def __init__(self, path: Path, instance_name: str = "vehicle") -> None:
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise VehicleError(f"vehicle.fmu: {self.path} does not exist")
+        self.model_description = read_model_description(str(self.path))
+        md = self.model_description
+        if md.coSimulation is None:
+            raise VehicleError(f"vehicle.fmu: {self.path} has no co-simulation interface")
+        self.variables: dict[str, FmuVariable] = {}
+        for v in md.modelVariables:
+            self.variables[v.name] = FmuVariable(v.name, v.valueReference, v.type, v.causality,
+                                                 v.unit or "", v.start, v.description or "")
+        self._unzip = extract(str(self.path))
+        self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
+                              modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
+        self._phase = "created"
+        self._output_names: list[str] = []
+        self._output_vrs: list[int] = []
+        self._input_vrs: list[int] = []
+
+    # --- helpers ---------------------------------------------------------------------------
+    def _var(self, name: str, where: str) -> FmuVariable:
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise VehicleError(f"{where}: the FMU has no variable {name!r} "
+                               f"(see `slosh-cosim list` or fmu/README.md)") from None
+
+    def _require(self, *phases: str) -> None:
+        if self._phase not in phases:
+            raise VehicleError(f"vehicle: call order violated (in phase {self._phase!r}, needs {phases})")
+
+    def _call(self, what: str, fn, *args):  # type: ignore[no-untyped-def]
+        try:
+            return fn(*args)
+        except Exception as exc:  # fmpy raises plain Exception on fmi2Error/fmi2Fatal
+            raise VehicleError(f"vehicle: {what} failed: {exc}") from exc
+
+    # --- lifecycle -------------------------------------------------------------------------
+    def setup(self, parameters: dict[str, float | int | bool], start_time_s: float = 0.0) -> None:
+        """Instantiate, set parameters and initialise the FMU."""
+        self._require("created")
+        self._call("instantiate", self._fmu.instantiate)
+        self._phase = "instantiated"
+        self._call("setupExperiment", self._fmu.setupExperiment, None, start_time_s)
+        for name, value in parameters.items():
+            v = self._var(name, f"vehicle.parameters.{name}")
+            if v.causality not in ("parameter", "input"):
+                raise VehicleError(f"vehicle.parameters.{name}: is a {v.causality}, not a parameter")
+            self._set(v, value, f"vehicle.parameters.{name}")
+        self._call("enterInitializationMode", self._fmu.enterInitializationMode)
+        self._call("exitInitializationMode", self._fmu.exitInitializationMode)
+        self._phase = "running"
+
+    def _set(self, v: FmuVariable, value: float | int | bool, where: str) -> None:
+        if v.type == "Real":
+            self._call(f"setting {where}", self._fmu.setReal, [v.vr], [float(value)])
+        elif v.type == "Integer":
+            self._call(f"setting {where}", self._fmu.setInteger, [v.vr], [int(value)])
+        elif v.type == "Boolean":
+            self._call(f"setting {where}", self._fmu.setBoolean, [v.vr], [bool(value)])
+        else:
+            raise VehicleError(f"{where}: unsupported type {v.type}")
+
+    def select(self, inputs: list[str], outputs: list[str]) -> None:
+        """Fix the Real inputs written by :meth:`set_inputs` and outputs read by :meth:`outputs`."""
+        self._input_vrs = [self._var(n, "vehicle input").vr for n in inputs]
+        for n in outputs:
+            if self._var(n, "vehicle output").type != "Real":
+                raise VehicleError(f"vehicle output {n!r}: only Real outputs are read per step")
+        self._output_names = list(outputs)
+        self._output_vrs = [self.variables[n].vr for n in outputs]
+
+    def set_inputs(self, values: np.ndarray | list[float]) -> None:
+        self._require("running")
+        self._call("setReal(inputs)", self._fmu.setReal, self._input_vrs, [float(v) for v in values])
+
+    def step(self, t_s: float, dt_s: float) -> None:
+        self._require("running")
+        self._call(f"doStep at t={t_s:.6f} s", self._fmu.doStep, t_s, dt_s)
+
+    def outputs(self) -> np.ndarray:
+        """The selected Real outputs, in :meth:`select` order."""
+        return np.array(self._fmu.getReal(self._output_vrs))
+
+    def get(self, name: str) -> float | int | bool:
+        v = self._var(name, "vehicle.get")
+        if v.type == "Real":
+            return self._fmu.getReal([v.vr])[0]
+        if v.type == "Integer":
+            return self._fmu.getInteger([v.vr])[0]
+        return self._fmu.getBoolean([v.vr])[0]
+
+    def get_state(self) -> object:
+        self._require("running")
+        return self._call("getFMUstate", self._fmu.getFMUstate)
+
+    def set_state(self, state: object) -> None:
+        self._require("running")
+        self._call("setFMUstate", self._fmu.setFMUstate, state)
+
+    def free_state(self, state: object) -> None:
+        self._call("freeFMUstate", self._fmu.freeFMUstate, state)
+
+    def close(self) -> None:
+        """Terminate and free the instance; safe to call in any phase, more than once."""
+        try:
+            if self._phase == "running":
+                self._fmu.terminate()
+            if self._phase in ("running", "instantiated"):
+                self._fmu.freeInstance()
+        except Exception as exc:  # closing must not hide the original error of a failed run
+            print(f"vehicle: closing the FMU failed: {exc}", file=sys.stderr)
+        finally:
+            self._phase = "closed"
+            shutil.rmtree(self._unzip, ignore_errors=True)

@@ -1,0 +1,28 @@
+# The seed's consecutive double lane change (Fig. 16a): two double lane changes 100 m apart,
+# each a 45 m change, 45 m hold and 45 m change back, at 70 km/h; default tank at 50 %.
+name: cdlc_70kmh
+description: Consecutive double lane change at 70 km/h, default tank 50 % water, DMTP liquid
+stop_time_s: 25.0
+tank:
+  a_m: 1.24
+  b_m: 0.90
+  length_m: 11.0
+  fill: 0.5
+fluid:
+  backend: dmtp
+manoeuvre:
+  type: cdlc
+  speed_kmh: 70
+  offset_m: 3.5
+  change_length_m: 45
+  hold_length_m: 45
+  return_length_m: 45
+  gap_m: 100
+  lead_in_m: 30
+  shape: cosine
+coupling:
+  macro_step_s: 0.01
+  mode: added-mass
+expect:
+  max_path_error_m: {max: 0.5}
+  peak_LTR_trailer: {max: 0.9}

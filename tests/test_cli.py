@@ -1,0 +1,66 @@
+"""The command line: exit codes, JUnit report, schema, list, validate, plot."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+from cosim.cli import EXIT_BAD_INPUT, EXIT_EXPECT, EXIT_OK, main
+from tests.conftest import REPO
+
+SMOKE = REPO / "scenarios" / "smoke.yaml"
+
+
+def test_run_smoke_exits_0_and_writes_junit(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    junit = tmp_path / "report.xml"
+    code = main(["run", str(SMOKE), "--out", str(tmp_path / "run"), "--quiet", "--no-plot", "--junit", str(junit)])
+    assert code == EXIT_OK
+    suite = ET.parse(junit).getroot().find("testsuite")
+    assert suite is not None and suite.get("failures") == "0"
+    assert {tc.get("name") for tc in suite.iter("testcase")} == {"run", "max_path_error_m", "peak_LTR_trailer"}
+    assert "run directory:" in capsys.readouterr().out
+
+
+def test_violated_expectation_exits_3_and_names_it(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    text = SMOKE.read_text().replace("peak_LTR_trailer: {max: 0.8}", "peak_LTR_trailer: {max: 0.01}")
+    sc = tmp_path / "strict.yaml"
+    sc.write_text(text)
+    junit = tmp_path / "report.xml"
+    code = main(["run", str(sc), "--out", str(tmp_path / "run"), "--quiet", "--no-plot", "--junit", str(junit)])
+    assert code == EXIT_EXPECT
+    out = capsys.readouterr().out
+    assert "expect FAIL peak_LTR_trailer" in out
+    failures = [tc for tc in ET.parse(junit).getroot().iter("testcase") if tc.find("failure") is not None]
+    assert [tc.get("name") for tc in failures] == ["peak_LTR_trailer"]
+
+
+def test_bad_scenario_exits_2_with_location(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("name: x\nstop_time_s: 2\ncoupling:\n  mode: sometimes\n")
+    assert main(["run", str(bad), "--quiet"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert f"{bad}:4: coupling.mode:" in err
+    assert main(["validate", str(bad)]) == EXIT_BAD_INPUT
+
+
+def test_validate_schema_list(tmp_path: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    assert main(["validate", *map(str, sorted((REPO / "scenarios").glob("*.yaml")))]) == EXIT_OK
+    assert main(["schema", "--out", str(tmp_path / "s.json")]) == EXIT_OK
+    assert json.loads((tmp_path / "s.json").read_text())["title"] == "slosh-cosim scenario"
+    capsys.readouterr()
+    assert main(["list"]) == EXIT_OK
+    out = capsys.readouterr().out
+    for name in ("dmtp", "tpsp", "sp", "tp", "quasi-static", "rigid", "cdlc", "step_steer", "sine_steer"):
+        assert f"  {name} " in out
+
+
+def test_plot_command_and_console_script(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    assert main(["run", str(SMOKE), "--out", str(run), "--quiet", "--no-plot"]) == EXIT_OK
+    assert main(["plot", str(run)]) == EXIT_OK
+    assert (run / "plots" / "ltr.png").stat().st_size > 10_000
+    proc = subprocess.run([sys.executable, "-m", "cosim.cli", "validate", str(SMOKE)], capture_output=True, text=True)
+    assert proc.returncode == 0 and "ok" in proc.stdout

@@ -1,0 +1,245 @@
+"""The lockstep coordinator: coupling modes, rigid-liquid equivalence, events, gates,
+multirate, interrupted and failed runs, and the CDLC on the default tank."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import adapters
+from adapters.registry import register
+from adapters.surrogate import SurrogateFluid, SurrogateOptions
+from cosim.api import RunOptions, run_loaded, run_scenario
+from cosim.coordinator import Coordinator, CoordinatorError
+from cosim.record import read_timeseries
+from cosim.scenario import load_scenario, parse_scenario
+from cosim.vehicle import VehicleError, VehicleFMU
+from tests.conftest import REPO
+
+STEP = """name: {name}
+stop_time_s: {stop}
+manoeuvre: {{type: step_steer, speed_kmh: 60, steering_wheel_deg: 40, start_s: 0.5, ramp_s: 0.3}}
+coupling: {{mode: {mode}, macro_step_s: {h}, implicit: {{tolerance_N: 0.1}}}}
+fluid: {{backend: {backend}}}
+"""
+
+
+def run(text: str) -> dict[str, np.ndarray]:
+    c = Coordinator(parse_scenario(text))
+    try:
+        c.run()
+    finally:
+        c.close()
+    return c.recorder.as_dict()
+
+
+def step_text(mode: str, h: float = 0.01, backend: str = "dmtp", stop: float = 6.0) -> str:
+    return STEP.format(name="coupling", stop=stop, mode=mode, h=h, backend=backend)
+
+
+def test_liquid_outweighs_the_trailer_body_at_half_fill() -> None:
+    c = Coordinator(parse_scenario(step_text("added-mass")))
+    c.setup()
+    try:
+        assert c.m_liq > 2.0 * float(c.vehicle.get("trailer_sprung_mass_kg"))
+    finally:
+        c.close()
+
+
+@pytest.mark.parametrize("h", [0.01, 0.002])
+def test_raw_explicit_exchange_is_unstable_whatever_the_step(h: float) -> None:
+    with pytest.raises((CoordinatorError, VehicleError), match="non-finite|doStep"):
+        run(step_text("explicit", h=h, stop=4.0))
+
+
+def test_added_mass_is_stable_and_agrees_with_implicit() -> None:
+    """Stated tolerance: 2 % of the peak at a 10 ms macro step; the difference is the one-step
+    lag of the sloshing part only, so it halves with the step (first order)."""
+    diffs = {}
+    for h in (0.01, 0.005):
+        a, b = run(step_text("added-mass", h)), run(step_text("implicit", h))
+        assert np.all(np.isfinite(a["trailer_roll_rad"]))
+        d = {k: np.max(np.abs(a[k] - b[k])) / np.max(np.abs(b[k]))
+             for k in ("trailer_roll_rad", "liquid_Fy_N", "liquid_Mx_Nm", "trailer_yaw_rate_radps")}
+        diffs[h] = d
+        assert max(d.values()) < 0.02, d
+        assert np.max(b["implicit_iterations"]) >= 2  # it really iterated
+    for k in diffs[0.01]:
+        # first order: ratio ~ 0.5 (0 order would give ~1, second order ~0.25)
+        assert 0.35 < diffs[0.005][k] / diffs[0.01][k] < 0.7, (k, diffs)
+
+
+def test_rigid_backend_equals_the_fmu_with_the_liquid_as_rigid_payload() -> None:
+    sc = parse_scenario(step_text("added-mass", backend="rigid"))
+    coord = Coordinator(sc)
+    coord.setup()
+    params = coord.vehicle_parameters()
+    coord.run()
+    coord.close()
+    sig = coord.recorder.as_dict()
+    # the coupling residual is the difference of two rigid-load formulas: tiny
+    assert np.max(np.abs(sig["coupling_Fy_N"])) < 1e-3 * np.max(np.abs(sig["liquid_Fy_N"]))
+
+    fmu = VehicleFMU(coord.fmu_path, "direct")
+    fmu.setup(params)
+    names = ["trailer_roll_rad", "trailer_yaw_rate_radps", "trailer_y_m", "LTR_trailer"]
+    fmu.select(["steering_wheel_angle_rad", "target_speed_mps"], names)
+    steer = coord.man.steer_sw_rad
+    out = [fmu.outputs()]
+    for k in range(sc.n_steps):
+        fmu.set_inputs([steer(k * 0.01), 60 / 3.6])
+        fmu.step(k * 0.01, 0.01)
+        out.append(fmu.outputs())
+    fmu.close()
+    ref = np.array(out)
+    for j, n in enumerate(names):
+        scale = np.max(np.abs(ref[:, j]))
+        assert np.max(np.abs(sig[n] - ref[:, j])) < 1e-3 * scale, n
+
+
+def test_sloshing_liquid_rolls_the_trailer_more_than_frozen_liquid_in_a_step_steer() -> None:
+    dmtp, rigid = run(step_text("added-mass")), run(step_text("added-mass", backend="rigid"))
+    assert np.max(np.abs(dmtp["trailer_roll_rad"])) > 1.2 * np.max(np.abs(rigid["trailer_roll_rad"]))
+
+
+def test_multirate_fluid_and_jacobi_order_stay_close_to_the_default() -> None:
+    base = run(step_text("added-mass"))
+    two = run(step_text("added-mass").replace("macro_step_s: 0.01,", "macro_step_s: 0.01, fluid_every: 2,"))
+    jac = run(step_text("added-mass").replace("macro_step_s: 0.01,", "macro_step_s: 0.01, order: jacobi,"))
+    peak = np.max(np.abs(base["trailer_roll_rad"]))
+    assert 0 < np.max(np.abs(two["trailer_roll_rad"] - base["trailer_roll_rad"])) < 0.05 * peak
+    assert 0 < np.max(np.abs(jac["trailer_roll_rad"] - base["trailer_roll_rad"])) < 0.05 * peak
+
+
+def test_speed_event_starts_the_manoeuvre_at_the_right_time(tmp_path: Path) -> None:
+    res = run_scenario(REPO / "scenarios" / "smoke.yaml", RunOptions(out_dir=tmp_path, plot=False))
+    assert res.status == "complete"
+    events = json.loads((tmp_path / "events.json").read_text())
+    start = [e for e in events if e["action"] == "start_manoeuvre"]
+    assert len(start) == 1
+    s = res.signals
+    first = s["time_s"][np.argmax(s["tractor_speed_mps"] >= 18.06)]
+    assert start[0]["time_s"] == pytest.approx(first, abs=1e-9)
+    # the path is anchored at the trigger: flat until lead-in (10 m) after the trigger point
+    x_trig = s["front_axle_x_m"][np.argmax(s["time_s"] >= first)]
+    flat = s["front_axle_x_m"] < x_trig + 10.0
+    assert np.all(np.abs(s["path_y_ref_m"][flat]) < 0.2)
+    assert np.max(s["path_y_ref_m"]) > 3.0
+
+
+def test_stop_event_ends_the_run_when_ltr_exceeds_a_threshold(tmp_path: Path) -> None:
+    text = step_text("added-mass") + "events:\n  - {name: ltr, when: {signal: LTR_trailer, op: '>', value: 0.3, abs: true}, do: stop}\n"
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    assert res.status == "complete" and "stopped by event 'ltr'" in res.message
+    s = res.signals
+    assert abs(s["LTR_trailer"][-1]) > 0.3
+    assert np.all(np.abs(s["LTR_trailer"][:-1]) <= 0.3)
+    assert s["time_s"][-1] < 6.0
+
+
+def test_gates_pass_and_fail(tmp_path: Path) -> None:
+    text = (REPO / "scenarios" / "dlc.yaml").read_text().replace("{name: exit, x_m: 170, y_min_m: -0.75, y_max_m: 0.75}",
+                                                               "{name: exit, x_m: 170, y_min_m: 1.0, y_max_m: 2.0}")
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    assert res.metrics["gates_passed"] == 2 and res.metrics["gates_failed"] == 1
+    assert not res.expectations_met
+    failed = [m for n, ok, m in res.expectations if not ok]
+    assert failed == ["gates_failed = 1 outside [-inf, 0.0]"]
+
+
+def test_interrupted_run_keeps_what_it_recorded(tmp_path: Path) -> None:
+    def interrupt(t: float, stop: float, wall: float) -> None:
+        if t >= 1.0:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "run"
+    res = run_scenario(REPO / "scenarios" / "smoke.yaml", RunOptions(out_dir=out, plot=False, progress=interrupt))
+    assert res.status == "incomplete"
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "incomplete" and "interrupted" in info["message"]
+    assert "slosh-cosim run" in info["resume"] and str(out) in info["resume"]
+    sig = read_timeseries(out)
+    assert sig["time_s"][-1] == pytest.approx(1.0)
+    assert json.loads((out / "metrics.json").read_text())["simulated_time_s"] == pytest.approx(1.0)
+    assert not list(out.glob(".*tmp*"))  # no half-written files left behind
+
+
+class _FailingFluid(SurrogateFluid):
+    def step(self, k, t_s, dt_s, u0, u1):  # type: ignore[no-untyped-def]
+        if t_s >= 0.5:
+            raise RuntimeError("solver diverged")
+        return super().step(k, t_s, dt_s, u0, u1)
+
+
+if "test-failing" not in adapters.available():
+    register("test-failing", "fails at t = 0.5 s (tests only)", SurrogateOptions)(
+        lambda options=None, base_dir=None: _FailingFluid("dmtp", options, base_dir))
+
+
+def test_failing_component_marks_the_run_failed_with_stage_step_and_time(tmp_path: Path) -> None:
+    text = step_text("added-mass", backend="test-failing")
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    assert res.status == "failed"
+    assert "fluid dmtp: step 50 (t=0.5000 s): solver diverged" in res.message
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert info["status"] == "failed" and info["resume"]
+    assert (tmp_path / "run" / "error.txt").exists()
+    assert read_timeseries(tmp_path / "run")["time_s"][-1] == pytest.approx(0.5)
+
+
+def test_output_subset_and_formats(tmp_path: Path) -> None:
+    text = step_text("added-mass", stop=1.0) + "outputs: {signals: [trailer_roll_rad, liquid_Mx_Nm], rate_Hz: 50, formats: [csv]}\n"
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    assert res.status == "complete"
+    header = (tmp_path / "run" / "timeseries.csv").read_text().splitlines()[0]
+    assert header == "time_s [s],trailer_roll_rad [rad],liquid_Mx_Nm [N m]"
+    assert not (tmp_path / "run" / "timeseries.h5").exists()
+    assert len(read_timeseries(tmp_path / "run")["time_s"]) == 51
+
+
+@pytest.fixture(scope="module")
+def cdlc(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
+    out = {}
+    sc_path = REPO / "scenarios" / "cdlc_70kmh.yaml"
+    for backend in ("dmtp", "rigid"):
+        text = sc_path.read_text().replace("backend: dmtp", f"backend: {backend}")
+        d = tmp_path_factory.mktemp(backend)
+        out[backend] = run_loaded(parse_scenario(text), text, sc_path.parent, RunOptions(out_dir=d, plot=True))
+    return out
+
+
+def test_cdlc_stays_on_the_path_with_plausible_accelerations_and_ltr(cdlc: dict) -> None:
+    """Plausible ranges (README, 'CDLC plausibility'): trailer peak lateral acceleration
+    1.5..3.5 m/s^2, peak trailer LTR 0.2..0.9 (no wheel lift)."""
+    res = cdlc["dmtp"]
+    m = res.metrics
+    assert res.status == "complete" and res.expectations_met
+    assert m["max_path_error_m"] < 0.5
+    assert 1.5 <= m["peak_ay_trailer_mps2"] <= 3.5
+    assert 0.2 <= m["peak_LTR_trailer"] <= 0.9
+    assert m["wheel_lift_time_s"] is None
+    assert sorted(p.name for p in (res.run_dir / "plots").glob("*.png")) == [
+        "driver.png", "lateral_acceleration.png", "liquid_loads.png", "ltr.png", "path.png", "roll.png"]
+
+
+def test_cdlc_sloshing_liquid_raises_load_transfer_over_frozen_liquid(cdlc: dict) -> None:
+    d, r = cdlc["dmtp"].metrics, cdlc["rigid"].metrics
+    assert d["peak_LTR_trailer"] > 1.3 * r["peak_LTR_trailer"]
+    assert d["peak_roll_trailer_deg"] > r["peak_roll_trailer_deg"]
+    assert d["peak_liquid_Mx_Nm"] > r["peak_liquid_Mx_Nm"]
+    assert math.isfinite(d["rearward_amplification"])
+
+
+def test_unknown_event_signal_fails_clearly(tmp_path: Path) -> None:
+    text = step_text("added-mass", stop=1.0) + "events:\n  - {when: {signal: ltr, op: '>', value: 1}}\n"
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    assert res.status == "failed" and "events[0].when.signal: 'ltr' is not a signal" in res.message
+
+
+def test_shipped_scenario_files_load() -> None:
+    for p in (REPO / "scenarios").glob("*.yaml"):
+        assert load_scenario(p).stop_time_s > 0

@@ -1,0 +1,121 @@
+"""Scenario schema: shipped files validate, round trip, JSON Schema, and clear errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jsonschema
+import pytest
+import yaml
+
+from cosim.scenario import ScenarioError, dump_scenario, json_schema, load_scenario, parse_scenario
+from tests.conftest import REPO
+
+SHIPPED = sorted((REPO / "scenarios").glob("*.yaml"))
+
+
+def test_every_required_scenario_is_shipped() -> None:
+    names = {p.stem for p in SHIPPED}
+    assert {"cdlc_70kmh", "dlc", "slc", "step_steer", "steady_turn", "smoke"} <= names
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_shipped_scenarios_validate_and_round_trip(path: Path) -> None:
+    sc = load_scenario(path)
+    again = parse_scenario(dump_scenario(sc), "resolved.yaml")
+    assert again == sc
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=[p.stem for p in SHIPPED])
+def test_shipped_scenarios_satisfy_the_exported_json_schema(path: Path) -> None:
+    schema = json_schema()
+    jsonschema.validate(yaml.safe_load(path.read_text()), schema)
+
+
+def test_json_schema_rejects_unknown_keys() -> None:
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({"name": "x", "stop_time_s": 1.0, "colour": "red"}, json_schema())
+
+
+BASE = "name: bad\nstop_time_s: 5.0\n"
+
+# (scenario text, expected line, expected field path, fragment of the message)
+MALFORMED: list[tuple[str, int | None, str, str]] = [
+    ("stop_time_s: 5.0\n", None, "name", "required field is missing"),
+    ("name: bad\n", None, "stop_time_s", "required field is missing"),
+    (BASE + "colour: red\n", 3, "colour", "unknown key; allowed: coupling, description"),
+    (BASE + "tank:\n  fill: 1.2\n", 4, "tank.fill", "less than 1"),
+    (BASE + "tank:\n  fill: 0\n", 4, "tank.fill", "greater than 0"),
+    (BASE + "tank:\n  a_m: -1.24\n", 4, "tank.a_m", "greater than 0"),
+    (BASE + "tank:\n  liquid:\n    density_kgpm3: 0\n", 5, "tank.liquid.density_kgpm3", "greater than 0"),
+    (BASE + "tank:\n  fil: 0.5\n", 4, "tank.fil", "unknown key; allowed: a_m, b_m, fill"),
+    (BASE + "coupling:\n  mode: semi\n", 4, "coupling.mode", "'explicit', 'added-mass' or 'implicit'"),
+    (BASE + "coupling:\n  macro_step_s: 0.3\n", 4, "coupling.macro_step_s", "less than or equal to 0.1"),
+    (BASE + "coupling:\n  macro_step_s: 0.003\n", None, "(top level)", "whole number of macro steps"),
+    (BASE + "coupling:\n  order: random\n", 4, "coupling.order", "'gauss-seidel' or 'jacobi'"),
+    (BASE + "coupling:\n  fluid_every: 0\n", 4, "coupling.fluid_every", "greater than or equal to 1"),
+    (BASE + "coupling:\n  implicit:\n    max_iterations: 0\n", 5, "coupling.implicit.max_iterations",
+     "greater than or equal to 1"),
+    (BASE + "fluid:\n  backend: star-ccm\n", 4, "fluid.backend", "allowed: ['dmtp'"),
+    (BASE + "fluid:\n  backend: dmtp\n  internal_step_s: -1\n", 5, "fluid.internal_step_s", "greater than 0"),
+    (BASE + "fluid:\n  backend: sp\n  stiffness: 3\n", 5, "fluid.stiffness",
+     "unknown key; allowed for backend 'sp': backend, internal_step_s, params, params_file"),
+    (BASE + "manoeuvre:\n  type: figure8\n", 4, "manoeuvre.type", "tag 'figure8'"),
+    (BASE + "manoeuvre:\n  type: cdlc\n  offset_m: 0\n", 5, "manoeuvre.offset_m", "greater than 0"),
+    (BASE + "manoeuvre:\n  type: slc\n  gap_m: 100\n", 5, "manoeuvre.gap_m", "unknown key; allowed: change_length_m"),
+    (BASE + "manoeuvre:\n  type: dlc\n  shape: square\n", 5, "manoeuvre.shape", "'cosine', 'quintic' or 'linear'"),
+    (BASE + "manoeuvre:\n  type: steady_turn\n  radius_m: 2\n", 5, "manoeuvre.radius_m", "greater than or equal to 10"),
+    (BASE + "manoeuvre:\n  type: cdlc\n  speed_profile: [[0, 60], [0, 70]]\n", 5, "manoeuvre.speed_profile",
+     "strictly increasing times"),
+    (BASE + "manoeuvre:\n  type: cdlc\n  speed_kmh: fast\n", 5, "manoeuvre.speed_kmh", "valid number"),
+    (BASE + "outputs:\n  rate_Hz: 30\n", None, "(top level)", "must divide the macro rate"),
+    (BASE + "outputs:\n  formats: [csv, parquet]\n", 4, "outputs.formats.1", "'csv' or 'hdf5'"),
+    (BASE + "events:\n  - when: {signal: LTR_trailer, op: '=>', value: 0.8}\n", 4, "events.0.when.op", "'>', '>='"),
+    (BASE + "events:\n  - when: {signal: LTR_trailer, op: '>', value: 0.8}\n    do: explode\n", 5, "events.0.do",
+     "'start_manoeuvre', 'stop' or 'mark'"),
+    (BASE + "gates:\n  - {x_m: 10, y_min_m: 2, y_max_m: 1}\n", 4, "gates.0", "y_max_m must be greater than y_min_m"),
+    (BASE + "expect:\n  peak_LTR_trailer: {}\n", 4, "expect.peak_LTR_trailer", "give min, max or both"),
+    (BASE + "driver:\n  preview_time_s: 0\n", 4, "driver.preview_time_s", "greater than 0"),
+    (BASE + "vehicle:\n  parameters: {payload_mass_kg: heavy}\n", 4, "vehicle.parameters.payload_mass_kg", "valid"),
+    (BASE + "sensing: {rate_Hz: 100}\n", 3, "sensing", "None"),
+    ("name: bad\nstop_time_s: [5\n", 3, "(yaml)", "expected"),
+    ("- just\n- a list\n", 1, "(top level)", "a scenario is a mapping"),
+]
+
+
+@pytest.mark.parametrize("text,line,field,fragment", MALFORMED, ids=[m[2] + ":" + str(i) for i, m in enumerate(MALFORMED)])
+def test_malformed_scenarios_give_file_line_field_and_reason(tmp_path: Path, text: str, line: int | None,
+                                                             field: str, fragment: str) -> None:
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(path)
+    problems = err.value.problems
+    hits = [p for p in problems if p[1] == field]
+    assert hits, f"no problem reported for {field}: {problems}"
+    got_line, _, msg = hits[0]
+    if line is not None:
+        assert got_line == line, (problems, str(err.value))
+    assert fragment in msg, msg
+    first = str(err.value).splitlines()[0]
+    assert first.startswith(str(path) + ":")
+
+
+def test_all_problems_are_reported_at_once(tmp_path: Path) -> None:
+    path = tmp_path / "many.yaml"
+    path.write_text(BASE + "tank:\n  fill: 2\ncoupling:\n  mode: x\nfluid:\n  backend: dmtp\n  zzz: 1\n")
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(path)
+    fields = {p[1] for p in err.value.problems}
+    assert {"tank.fill", "coupling.mode", "fluid.zzz"} <= fields
+
+
+def test_missing_file_is_a_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match="no such file"):
+        load_scenario(tmp_path / "nope.yaml")
+
+
+def test_schema_is_json_and_documents_units() -> None:
+    text = json.dumps(json_schema())
+    assert "macro_step_s" in text and "coupling (macro) step [s]" in text
