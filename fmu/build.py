@@ -3,7 +3,7 @@
     python -m fmu.build [--model NAME] [--out DIR]
 
 prints the path of the .fmu as its last line. From Python: `build_fmu()` always builds,
-`ensure_fmu()` returns a cached build (``$SLOSH_COSIM_CACHE`` or ``~/.cache/slosh-cosim/fmu``,
+`ensure_fmu()` returns a cached build (``$SLOSH_COSIM_CACHE/fmu`` or ``~/.cache/slosh-cosim/fmu``,
 one folder per hash of the sources) and builds only when the sources changed.
 
 The FMU holds `modelDescription.xml`, `binaries/linux64/<model>.so` and `sources/` (all C
@@ -97,9 +97,10 @@ def build_fmu(model: str = "TractorSemitrailer", out_dir: Path | None = None) ->
 
 
 def cache_dir() -> Path:
-    """Root of the FMU cache: $SLOSH_COSIM_CACHE or ~/.cache/slosh-cosim/fmu."""
-    env = os.environ.get("SLOSH_COSIM_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "slosh-cosim" / "fmu"
+    """Root of the FMU cache: ``cosim.cache.cache_root() / "fmu"``."""
+    from cosim.cache import cache_root
+
+    return cache_root() / "fmu"
 
 
 def ensure_fmu(model: str = "TractorSemitrailer") -> Path:

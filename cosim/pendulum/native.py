@@ -20,17 +20,13 @@ import warnings
 from functools import lru_cache
 from pathlib import Path
 
+from cosim.cache import cache_root
+
 C_SOURCE = Path(__file__).resolve().parent / "_kernels.c"
 MODELS = ("sp", "tp", "dmtp", "tpsp", "lsp")
 
 _dp = ctypes.POINTER(ctypes.c_double)
 _long = ctypes.c_long
-
-
-def cache_dir() -> Path:
-    """Root of the per-user build cache (``$SLOSH_COSIM_CACHE`` or ``~/.cache/slosh-cosim``)."""
-    root = os.environ.get("SLOSH_COSIM_CACHE")
-    return Path(root) if root else Path.home() / ".cache" / "slosh-cosim"
 
 
 def _compiler() -> str | None:
@@ -61,7 +57,7 @@ def library() -> ctypes.CDLL | None:
     if os.environ.get("SLOSH_COSIM_KERNELS", "").lower() == "numpy":
         return None
     digest = hashlib.sha256(C_SOURCE.read_bytes()).hexdigest()[:16]
-    target = cache_dir() / "kernels" / digest / "libpendulum.so"
+    target = cache_root() / "kernels" / digest / "libpendulum.so"
     try:
         if not target.exists():
             _build(target)

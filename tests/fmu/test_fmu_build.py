@@ -75,7 +75,7 @@ def test_ensure_fmu_builds_once_and_says_so(tmp_path: Path, monkeypatch: pytest.
     monkeypatch.setenv("SLOSH_COSIM_CACHE", str(tmp_path))
     first = fmu_build.ensure_fmu("Noop")
     assert "building Noop.fmu (first use)" in capsys.readouterr().err
-    assert first.parent == tmp_path / fmu_build.sources_hash("Noop")
+    assert first.parent == tmp_path / "fmu" / fmu_build.sources_hash("Noop")
     second = fmu_build.ensure_fmu("Noop")
     assert second == first
     assert capsys.readouterr().err == ""
