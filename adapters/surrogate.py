@@ -95,12 +95,11 @@ class SurrogateFluid:
         self._last_loads = loads
         return FluidReply(loads, mean, self.model.surface_angle(self.x, u1), self.x.copy())
 
-    def checkpoint(self) -> object:
-        return (self.x.copy(), self._last_loads.copy())
+    def checkpoint(self) -> dict[str, np.ndarray]:
+        return {"x": self.x.copy(), "last_loads": self._last_loads.copy()}
 
-    def restore(self, token: object) -> None:
-        x, last = token  # type: ignore[misc]
-        self.x, self._last_loads = x.copy(), last.copy()
+    def restore(self, token: dict[str, np.ndarray]) -> None:  # type: ignore[override]
+        self.x, self._last_loads = np.array(token["x"], float), np.array(token["last_loads"], float)
 
     def close(self) -> None:
         self._phase = "closed"

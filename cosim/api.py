@@ -9,6 +9,8 @@ recorded is written in every case.
 from __future__ import annotations
 
 import datetime as _dt
+import json
+import os
 import shlex
 import sys
 import time
@@ -18,10 +20,16 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from cosim.coordinator import Coordinator
 from cosim.metrics import check_expectations, compute_metrics
 from cosim.record import versions, write_atomic, write_json
 from cosim.scenario import Scenario, dump_scenario, load_scenario
+
+
+CHECKPOINT = "checkpoint.npz"
+CHECKPOINT_META = "checkpoint.json"
 
 
 @dataclass
@@ -32,11 +40,13 @@ class RunOptions:
         out_dir: run directory; default ``runs/<name>-<UTC time>`` under the working directory.
         plot: write the PNG plots at the end.
         progress: called as ``progress(t_s, stop_time_s, wall_s)``; None for silence.
+        resume: continue the run in ``out_dir`` from its ``checkpoint.npz``.
     """
 
     out_dir: Path | None = None
     plot: bool = True
     progress: Callable[[float, float, float], None] | None = None
+    resume: bool = False
 
 
 @dataclass
@@ -77,13 +87,28 @@ def run_scenario(path: str | Path, options: RunOptions | None = None) -> RunResu
     return run_loaded(sc, p.read_text(), p.resolve().parent, options or RunOptions(), source=str(p))
 
 
+def resume_run(run_dir: str | Path, options: RunOptions | None = None) -> RunResult:
+    """Continue an interrupted or failed run from the checkpoint in its directory."""
+    d = Path(run_dir)
+    info = json.loads((d / "run.json").read_text()) if (d / "run.json").exists() else {}
+    if not (d / CHECKPOINT).exists():
+        raise FileNotFoundError(d / CHECKPOINT)
+    sc = load_scenario(d / "scenario.yaml")
+    src = info.get("source", str(d / "scenario.yaml"))
+    scenario_dir = Path(info.get("scenario_dir", d))
+    opts = options or RunOptions()
+    opts.out_dir, opts.resume = d, True
+    return run_loaded(sc, (d / "scenario.yaml").read_text(), scenario_dir, opts, source=src)
+
+
 def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, source: str = "<scenario>"
                ) -> RunResult:
     """Run a validated scenario; writes the run directory whatever happens."""
     run_dir = Path(options.out_dir) if options.out_dir else default_run_dir(sc)
     run_dir.mkdir(parents=True, exist_ok=True)
-    write_atomic(run_dir / "scenario.yaml", text)
-    write_atomic(run_dir / "scenario.resolved.yaml", dump_scenario(sc))
+    if not options.resume:
+        write_atomic(run_dir / "scenario.yaml", text)
+        write_atomic(run_dir / "scenario.resolved.yaml", dump_scenario(sc))
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     t0 = time.perf_counter()
 
@@ -95,6 +120,10 @@ def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions,
     status, message = "complete", ""
     try:
         coord.setup()
+        if options.resume:
+            with np.load(run_dir / CHECKPOINT) as z:
+                arrays = {k: z[k] for k in z.files}
+            coord.restore_snapshot(arrays, json.loads((run_dir / CHECKPOINT_META).read_text()))
         coord.run()
         if coord.state.stopped_by:
             message = f"stopped by event {coord.state.stopped_by!r}"
@@ -107,11 +136,24 @@ def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions,
     finally:
         coord.close()
     wall = time.perf_counter() - t0
-    return _finish(sc, coord, run_dir, status, message, wall, started, source, options)
+    return _finish(sc, coord, run_dir, status, message, wall, started, source, scenario_dir, options)
+
+
+def _save_checkpoint(coord: Coordinator, run_dir: Path) -> float | None:
+    """Write the coordinator's last in-memory snapshot; returns its time or None."""
+    snap = coord.last_snapshot
+    if snap is None:
+        return None
+    arrays, meta = snap
+    tmp = run_dir / f".{CHECKPOINT}.tmp.npz"
+    np.savez(tmp, **arrays)
+    os.replace(tmp, run_dir / CHECKPOINT)
+    write_json(run_dir / CHECKPOINT_META, meta)
+    return int(meta["k"]) * coord.h  # type: ignore[arg-type]
 
 
 def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, message: str, wall: float,
-            started: str, source: str, options: RunOptions) -> RunResult:
+            started: str, source: str, scenario_dir: Path, options: RunOptions) -> RunResult:
     rec = getattr(coord, "recorder", None)
     signals = rec.as_dict() if rec is not None and rec.rows else {}
     metrics: dict[str, Any] = {}
@@ -143,7 +185,16 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         write_json(run_dir / "events.json", [e.__dict__ for e in coord.state.events])
     resume = None
     if status != "complete":
-        resume = f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))}"
+        t_ck = _save_checkpoint(coord, run_dir) if coord.vehicle is not None and hasattr(coord, "recorder") else None
+        if t_ck is not None:
+            resume = (f"slosh-cosim run --resume {shlex.quote(str(run_dir))}  "
+                      f"(continues from the checkpoint at t = {t_ck:.3f} s)")
+        else:
+            resume = (f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))}  "
+                      "(no checkpoint yet: starts again from t = 0)")
+    else:
+        for f in (CHECKPOINT, CHECKPOINT_META):
+            (run_dir / f).unlink(missing_ok=True)
     info = {
         "scenario": sc.name, "source": source, "status": status, "message": message,
         "started_utc": started, "wall_time_s": wall,
@@ -152,7 +203,8 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         "fmu_guid": coord.vehicle.model_description.guid if coord.vehicle else None,
         "command": " ".join(shlex.quote(a) for a in sys.argv),
         "expectations": [{"metric": n, "passed": ok, "message": m} for n, ok, m in expectations],
-        "resume": resume and ("runs restart from t = 0 (no mid-run checkpoints yet): " + resume),
+        "scenario_dir": str(scenario_dir),
+        "resume": resume,
     }
     write_json(run_dir / "run.json", info)
     if options.plot and signals:

@@ -39,14 +39,21 @@ class _Progress:
 
 
 def _cmd_run(a: argparse.Namespace) -> int:
-    from cosim.api import RunOptions, run_scenario
+    from cosim.api import RunOptions, resume_run, run_scenario
     from cosim.junit import write_junit
     from cosim.scenario import load_scenario
 
-    sc = load_scenario(a.scenario)
+    if a.resume:
+        if a.scenario or a.out:
+            raise argparse.ArgumentTypeError("--resume RUN_DIR takes no scenario file and no --out")
+        sc = load_scenario(Path(a.resume) / "scenario.yaml")
+    elif not a.scenario:
+        raise argparse.ArgumentTypeError("run: give a scenario file (or --resume RUN_DIR)")
+    else:
+        sc = load_scenario(a.scenario)
     opts = RunOptions(out_dir=Path(a.out) if a.out else None, plot=not a.no_plot,
                       progress=None if a.quiet else _Progress(sc.name))
-    res = run_scenario(a.scenario, opts)
+    res = resume_run(a.resume, opts) if a.resume else run_scenario(a.scenario, opts)
     if not a.quiet:
         sys.stderr.write("\n")
     if a.junit:
@@ -136,8 +143,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="slosh-cosim", description="Vehicle-fluid co-simulation of tank trucks")
     sub = p.add_subparsers(dest="command", required=True)
     r = sub.add_parser("run", help="run a scenario into a run directory")
-    r.add_argument("scenario")
+    r.add_argument("scenario", nargs="?")
     r.add_argument("--out", help="run directory (default runs/<name>-<time>)")
+    r.add_argument("--resume", metavar="RUN_DIR", help="continue an interrupted or failed run from its checkpoint")
     r.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     r.add_argument("--no-plot", action="store_true", help="skip the PNG plots")
     r.add_argument("--junit", help="write a JUnit XML report of the scenario's expectations")
@@ -166,7 +174,7 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.fn(args))
-    except (ScenarioError, ParameterError) as exc:
+    except (ScenarioError, ParameterError, argparse.ArgumentTypeError) as exc:
         print(str(exc), file=sys.stderr)
         return EXIT_BAD_INPUT
     except FileNotFoundError as exc:

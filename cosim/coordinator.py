@@ -121,8 +121,9 @@ class Coordinator:
             self.fmu_path = (self.dir / sc.vehicle.fmu).resolve()
         self.vehicle = VehicleFMU(self.fmu_path)
         self.vehicle.setup(self.vehicle_parameters())
+        # diagnostics that measure this machine's CPU time are left out: results must repeat
         self.out_names = [v.name for v in self.vehicle.variables.values()
-                          if v.causality == "output" and v.type == "Real"]
+                          if v.causality == "output" and v.type == "Real" and not v.name.startswith("rk4_")]
         self.vehicle.select(list(VEHICLE_INPUTS), self.out_names)
         self._oi = {n: i for i, n in enumerate(self.out_names)}
         self._kin = [self._oi[n] for n in KINEMATICS]
@@ -360,15 +361,65 @@ class Coordinator:
         if self.progress is not None:
             self.progress(t, self.sc.stop_time_s)
 
+    # --- checkpoints -----------------------------------------------------------------------
+    def snapshot(self) -> tuple[dict[str, np.ndarray], dict[str, object]]:
+        """Everything needed to continue from the end of the last completed step:
+        (arrays for ``np.savez``, JSON-able metadata). Call between steps only."""
+        assert self.vehicle is not None and self.fluid is not None
+        arrays = {"fmu_state": np.frombuffer(self.vehicle.serialize_state(), dtype=np.uint8).copy(),
+                  "y": self.y, "u": self.u, "u_window": self.u_window, "F": self.F, "F_applied": self.F_applied,
+                  "reply_loads_end": self.reply.loads_end, "reply_loads_mean": self.reply.loads_mean,
+                  "reply_state": self.reply.state, "rows": self.recorder.array()}
+        arrays.update({f"fluid_{k}": np.asarray(v) for k, v in self.fluid.checkpoint().items()})
+        meta = {"k": self.state.k, "reply_surface_angle_rad": self.reply.surface_angle_rad,
+                "driver_delta": self.driver.delta, "manoeuvre_started_at_s": self.man.started_at_s,
+                "manoeuvre_anchor_x_m": self.man.anchor_x_m, "fired": sorted(self._fired),
+                "gates_done": sorted(self._gates_done), "steer": self.steer, "path_error": self.path_error,
+                "y_ref": self.y_ref, "implicit_iterations": self.state.implicit_iterations,
+                "events": [e.__dict__ for e in self.state.events]}
+        return {k: np.array(v, copy=True) for k, v in arrays.items()}, meta
+
+    def restore_snapshot(self, arrays: dict[str, np.ndarray], meta: dict) -> None:  # type: ignore[type-arg]
+        """Continue from a :meth:`snapshot` (after :meth:`setup` of the same scenario)."""
+        assert self.vehicle is not None and self.fluid is not None
+        if self._phase != "running":
+            raise CoordinatorError("coordinator: restore_snapshot() needs setup() first")
+        self.vehicle.restore_serialized(arrays["fmu_state"].tobytes())
+        self.fluid.restore({k[len("fluid_"):]: v for k, v in arrays.items() if k.startswith("fluid_")})
+        self.y, self.u, self.u_window = arrays["y"].copy(), arrays["u"].copy(), arrays["u_window"].copy()
+        self.F, self.F_applied = arrays["F"].copy(), arrays["F_applied"].copy()
+        self.reply = FluidReply(arrays["reply_loads_end"].copy(), arrays["reply_loads_mean"].copy(),
+                                float(meta["reply_surface_angle_rad"]), arrays["reply_state"].copy())
+        self.driver.delta = float(meta["driver_delta"])
+        started = meta["manoeuvre_started_at_s"]
+        if started is not None and self.man.started_at_s is None:
+            self.man.start(float(started), float(meta["manoeuvre_anchor_x_m"]))
+        self._fired = set(meta["fired"])
+        self._gates_done = set(meta["gates_done"])
+        self.steer, self.path_error, self.y_ref = float(meta["steer"]), float(meta["path_error"]), float(meta["y_ref"])
+        self.state.k = int(meta["k"])
+        self.state.implicit_iterations = int(meta["implicit_iterations"])
+        self.state.events = [FiredEvent(**e) for e in meta["events"]]
+        self.recorder.rows = [r for r in arrays["rows"]]
+
     # --- run -------------------------------------------------------------------------------
     def run(self) -> RunState:
-        """Step to the stop time or until a stop event; returns the final state."""
+        """Step to the stop time or until a stop event; returns the final state.
+
+        Keeps an in-memory snapshot every ``outputs.checkpoint_every_s`` (see
+        :attr:`last_snapshot`) so that an interrupted or failed run can be resumed.
+        """
         if self._phase == "created":
             self.setup()
         n = self.sc.n_steps
+        every = int(round(self.sc.outputs.checkpoint_every_s / self.h))
         while self.state.k < n and self.state.stopped_by is None:
             self.step()
+            if every and self.state.k % every == 0 and self.state.k < n:
+                self.last_snapshot = self.snapshot()
         return self.state
+
+    last_snapshot: tuple[dict[str, np.ndarray], dict[str, object]] | None = None
 
     def close(self) -> None:
         """Release the FMU and the fluid backend (always safe to call)."""

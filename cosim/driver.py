@@ -111,6 +111,7 @@ class Manoeuvre:
     speed_mps: object
     gates: list[tuple[float, float, float]] = field(default_factory=list)
     started_at_s: float | None = 0.0
+    anchor_x_m: float = 0.0
 
     def start(self, t_s: float, x_front_m: float) -> None:
         """Start now: anchor the path at the current front-axle X."""
@@ -118,6 +119,7 @@ class Manoeuvre:
             self.path = self.path.shifted(x_front_m)
             self.gates = [(x + x_front_m, a, b) for x, a, b in self.gates]
         self.started_at_s = t_s
+        self.anchor_x_m = x_front_m
 
 
 @dataclass(frozen=True)

@@ -170,6 +170,9 @@ class OutputsSpec(_Strict):
     signals: Literal["all"] | list[str] = Field("all", description="'all' or a list of signal names")
     rate_Hz: float = Field(100.0, gt=0.0, le=10000.0, description="recording rate; the macro rate must be a whole multiple")
     formats: list[Literal["csv", "hdf5"]] = Field(default_factory=lambda: ["csv", "hdf5"], min_length=1)
+    checkpoint_every_s: float = Field(1.0, ge=0.0, le=3600.0,
+                                      description="simulated time between in-memory checkpoints that an "
+                                                  "interrupted or failed run saves for --resume (0: none)")
 
 
 class ConditionSpec(_Strict):
@@ -239,6 +242,10 @@ class Scenario(_Strict):
         if abs(n - round(n)) > 1e-9 * max(1.0, n):
             raise ValueError(f"stop_time_s {self.stop_time_s} must be a whole number of macro steps "
                              f"(coupling.macro_step_s = {h})")
+        c = self.outputs.checkpoint_every_s / h
+        if abs(c - round(c)) > 1e-9 * max(1.0, c):
+            raise ValueError(f"outputs.checkpoint_every_s {self.outputs.checkpoint_every_s} must be a whole number "
+                             f"of macro steps (coupling.macro_step_s = {h})")
         ratio = 1.0 / (self.outputs.rate_Hz * h)
         if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
             raise ValueError(f"outputs.rate_Hz {self.outputs.rate_Hz} must divide the macro rate "

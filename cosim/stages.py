@@ -5,7 +5,8 @@ only the coordinator sets inputs and steps.
 
 Fluid adapter call order (checked by each adapter): ``start(init)`` -> ``step(request)`` * ->
 ``close()``; ``checkpoint()`` / ``restore(token)`` between steps where ``capabilities``
-includes ``"checkpoint"`` (needed by implicit coupling).
+includes ``"checkpoint"`` (needed by implicit coupling and by resumable runs). A checkpoint
+token is a dict of numpy arrays, so the coordinator can also save it to disk.
 """
 
 from __future__ import annotations
@@ -73,8 +74,8 @@ class FluidAdapter(Protocol):
         """Advance from t_s to t_s + dt_s with tank kinematics going from u0 to u1."""
         ...
 
-    def checkpoint(self) -> object: ...
+    def checkpoint(self) -> dict[str, np.ndarray]: ...
 
-    def restore(self, token: object) -> None: ...
+    def restore(self, token: dict[str, np.ndarray]) -> None: ...
 
     def close(self) -> None: ...

@@ -154,6 +154,23 @@ class VehicleFMU:
     def free_state(self, state: object) -> None:
         self._call("freeFMUstate", self._fmu.freeFMUstate, state)
 
+    def serialize_state(self) -> bytes:
+        """The current FMU state as bytes (for checkpoints on disk)."""
+        state = self.get_state()
+        try:
+            return self._call("serializeFMUstate", self._fmu.serializeFMUstate, state)
+        finally:
+            self.free_state(state)
+
+    def restore_serialized(self, data: bytes) -> None:
+        """Set the FMU to a state written by :meth:`serialize_state`."""
+        self._require("running")
+        state = self._call("deSerializeFMUstate", self._fmu.deSerializeFMUstate, data)
+        try:
+            self.set_state(state)
+        finally:
+            self.free_state(state)
+
     def close(self) -> None:
         """Terminate and free the instance; safe to call in any phase, more than once."""
         try:

@@ -14,6 +14,7 @@ import adapters
 from adapters.registry import register
 from adapters.surrogate import SurrogateFluid, SurrogateOptions
 from cosim.api import RunOptions, run_loaded, run_scenario
+from cosim.cli import main as main_cli
 from cosim.coordinator import Coordinator, CoordinatorError
 from cosim.record import read_timeseries
 from cosim.scenario import load_scenario, parse_scenario
@@ -161,11 +162,32 @@ def test_interrupted_run_keeps_what_it_recorded(tmp_path: Path) -> None:
     assert res.status == "incomplete"
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "incomplete" and "interrupted" in info["message"]
-    assert "slosh-cosim run" in info["resume"] and str(out) in info["resume"]
+    # interrupted while recording t = 1.0, before the first checkpoint (taken after that step)
+    assert "--out" in info["resume"] and str(out) in info["resume"] and "from t = 0" in info["resume"]
     sig = read_timeseries(out)
     assert sig["time_s"][-1] == pytest.approx(1.0)
     assert json.loads((out / "metrics.json").read_text())["simulated_time_s"] == pytest.approx(1.0)
     assert not list(out.glob(".*tmp*"))  # no half-written files left behind
+
+
+def test_resumed_run_equals_the_uninterrupted_run_bit_for_bit(tmp_path: Path) -> None:
+    def interrupt(t: float, stop: float, wall: float) -> None:
+        if t >= 2.37:  # between checkpoints (every 1 s): the resume repeats 0.37 s
+            raise KeyboardInterrupt
+
+    out = tmp_path / "interrupted"
+    assert run_scenario(REPO / "scenarios" / "smoke.yaml",
+                        RunOptions(out_dir=out, plot=False, progress=interrupt)).status == "incomplete"
+    assert "t = 2.000 s" in json.loads((out / "run.json").read_text())["resume"]
+    assert main_cli(["run", "--resume", str(out), "--quiet", "--no-plot"]) == 0
+    full = tmp_path / "full"
+    run_scenario(REPO / "scenarios" / "smoke.yaml", RunOptions(out_dir=full, plot=False))
+    a, b = read_timeseries(out), read_timeseries(full)
+    assert a.keys() == b.keys()
+    for k in b:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    assert json.loads((out / "events.json").read_text()) == json.loads((full / "events.json").read_text())
+    assert not (out / "checkpoint.npz").exists()  # a completed run drops its checkpoint
 
 
 class _FailingFluid(SurrogateFluid):
@@ -186,7 +208,7 @@ def test_failing_component_marks_the_run_failed_with_stage_step_and_time(tmp_pat
     assert res.status == "failed"
     assert "fluid dmtp: step 50 (t=0.5000 s): solver diverged" in res.message
     info = json.loads((tmp_path / "run" / "run.json").read_text())
-    assert info["status"] == "failed" and info["resume"]
+    assert info["status"] == "failed" and "--resume" not in info["resume"]  # failed before the first checkpoint
     assert (tmp_path / "run" / "error.txt").exists()
     assert read_timeseries(tmp_path / "run")["time_s"][-1] == pytest.approx(0.5)
 
