@@ -111,7 +111,7 @@ def _cmd_list(a: argparse.Namespace) -> int:
     print("manoeuvres:")
     union = typing.get_args(typing.get_args(ManoeuvreSpec)[0])
     for m in union:
-        print(f"  {m.model_fields['type'].default:14s} {(m.__doc__ or '').strip().splitlines()[0] if m.__doc__ else ''}")
+        print(f"  {m.model_fields['type'].default:14s} {(m.__doc__ or '').strip().splitlines()[0]}")
     print("observers:")
     try:
         from cosim.observers import available as observers

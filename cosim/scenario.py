@@ -72,43 +72,39 @@ class _Speed(_Strict):
         return v
 
 
-class CDLCSpec(_Speed):
-    """Consecutive double lane change (seed Fig. 16a): two DLCs ``gap_m`` apart."""
-
-    type: Literal["cdlc"] = "cdlc"
+class _LaneChange(_Speed):
     offset_m: float = Field(3.5, gt=0.0, le=10.0, description="lateral offset of each lane change [m]")
-    change_length_m: float = Field(45.0, gt=5.0, le=500.0)
-    hold_length_m: float = Field(45.0, ge=0.0, le=500.0)
-    return_length_m: float = Field(45.0, gt=5.0, le=500.0)
-    gap_m: float = Field(100.0, ge=0.0, le=2000.0, description="straight between the two DLCs [m]")
     lead_in_m: float = Field(30.0, ge=0.0, le=2000.0, description="straight before the first change [m]")
-    shape: Shape = "cosine"
+    shape: Shape = Field("cosine", description="lateral transition: cosine, quintic (minimum jerk) or linear")
     direction: Direction = "left"
 
 
-class DLCSpec(_Speed):
+class SLCSpec(_LaneChange):
+    """Single lane change over change_length_m."""
+
+    type: Literal["slc"] = "slc"
+    change_length_m: float = Field(60.0, gt=5.0, le=500.0)
+
+
+class DLCSpec(_LaneChange):
     """Double lane change: change, hold, change back (ISO 3888-style layout)."""
 
     type: Literal["dlc"] = "dlc"
-    offset_m: float = Field(3.5, gt=0.0, le=10.0)
     change_length_m: float = Field(45.0, gt=5.0, le=500.0)
     hold_length_m: float = Field(45.0, ge=0.0, le=500.0)
     return_length_m: float = Field(45.0, gt=5.0, le=500.0)
-    lead_in_m: float = Field(30.0, ge=0.0, le=2000.0)
-    shape: Shape = "cosine"
-    direction: Direction = "left"
 
 
-class SLCSpec(_Speed):
-    type: Literal["slc"] = "slc"
-    offset_m: float = Field(3.5, gt=0.0, le=10.0)
-    change_length_m: float = Field(60.0, gt=5.0, le=500.0)
-    lead_in_m: float = Field(30.0, ge=0.0, le=2000.0)
-    shape: Shape = "cosine"
-    direction: Direction = "left"
+class CDLCSpec(DLCSpec):
+    """Consecutive double lane change (seed Fig. 16a): two DLCs ``gap_m`` apart."""
+
+    type: Literal["cdlc"] = "cdlc"  # type: ignore[assignment]
+    gap_m: float = Field(100.0, ge=0.0, le=2000.0, description="straight between the two DLCs [m]")
 
 
 class StepSteerSpec(_Speed):
+    """Open-loop step steer (ISO 7401 style): ramp to a steering-wheel angle and hold."""
+
     type: Literal["step_steer"] = "step_steer"
     steering_wheel_deg: float = Field(60.0, ge=-720.0, le=720.0, description="final steering-wheel angle [deg], + left")
     start_s: float = Field(1.0, ge=0.0)
@@ -116,6 +112,8 @@ class StepSteerSpec(_Speed):
 
 
 class SteadyTurnSpec(_Speed):
+    """Steady turn: lead-in straight, then a circle of constant radius (path follower)."""
+
     type: Literal["steady_turn"] = "steady_turn"
     radius_m: float = Field(100.0, ge=10.0, le=5000.0)
     lead_in_m: float = Field(30.0, ge=0.0, le=2000.0)
@@ -124,6 +122,8 @@ class SteadyTurnSpec(_Speed):
 
 
 class SineSteerSpec(_Speed):
+    """Open-loop sinusoidal steering-wheel input for a number of cycles."""
+
     type: Literal["sine_steer"] = "sine_steer"
     amplitude_deg: float = Field(30.0, gt=0.0, le=720.0, description="steering-wheel amplitude [deg]")
     frequency_Hz: float = Field(0.5, gt=0.0, le=5.0)
