@@ -1,0 +1,59 @@
+"""Cost of one observer update, every observer side by side (not a test).
+
+    python benchmarks/bench_observers.py
+
+Each observer gets the same stream of ObserverInputs (dt = 10 ms, noisy IMU-like signals, a
+sine float-board reading); the figure is the best of 3 timed runs of 2000 updates, in
+microseconds per update (IMU conditioning + model / sigma-point propagation + filter +
+SP force formula). Target (issue "observer"): <= 200 us for the UKFs.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from cosim.observers import ObserverInputs, create
+from cosim.tank import EllipticalTank
+
+CASES: list[tuple[str, str, dict]] = [
+    ("open-loop-sp", "open-loop-sp", {}),
+    ("open-loop-dmtp", "open-loop-dmtp", {}),
+    ("ukf-dmtp-paper", "ukf-dmtp-paper", {}),
+    ("ukf-dmtp-full", "ukf-dmtp-full", {}),
+    ("ukf-dmtp-full (no smoother model)", "ukf-dmtp-full", {"smoother_poles": None}),
+]
+
+
+def inputs(n: int, dt: float = 0.01, seed: int = 0) -> list[ObserverInputs]:
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * dt
+    ay = 1.5 * np.sin(2 * np.pi * 0.3 * t) + rng.normal(0, 0.0316, n)
+    rate = 0.05 * np.cos(2 * np.pi * 0.3 * t) + rng.normal(0, 0.0316, n)
+    th = -0.1 * np.sin(2 * np.pi * 0.45 * t)
+    return [ObserverInputs(float(t[k]), dt, float(ay[k]), float(rate[k]), float(th[k]), True) for k in range(n)]
+
+
+def cost_us(name: str, options: dict, stream: list[ObserverInputs], tank: EllipticalTank) -> float:
+    best = float("inf")
+    for _ in range(3):
+        obs = create(name, tank=tank, fill=0.5, model_params=None, options=options)
+        obs.update(stream[0])
+        t0 = time.perf_counter()
+        for inp in stream[1:]:
+            obs.update(inp)
+        best = min(best, (time.perf_counter() - t0) / (len(stream) - 1) * 1e6)
+    return best
+
+
+def main() -> None:
+    tank = EllipticalTank()
+    stream = inputs(2001)
+    print(f"{'observer':40s} {'us/update':>10s}")
+    for label, name, opts in CASES:
+        print(f"{label:40s} {cost_us(name, opts, stream, tank):10.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,407 @@
+"""The observer interface, its data, the registry by name, and shared pieces.
+
+An observer estimates the swing angle of the controller's linearised single pendulum
+(``theta_sp``, tank axes, positive counter-clockwise about +x) and the liquid loads from the
+trailer IMU and the float-board sensor (seed section 5.2).
+
+Call order: ``create(...)`` -> ``update(inp)`` * (``reset()`` at any time returns to the
+state after construction). The first ``update`` after construction or ``reset`` only
+initialises (there is no previous sample to integrate from); every later one integrates the
+observer's model over ``inp.dt_s`` (checked: finite and positive) to ``inp.t_s``.
+
+Registry: observers register their class with ``@register("name")``; the coordinator and
+the harness build them with :func:`create` from a scenario's ``observer:`` section and run
+several side by side on the same :class:`ObserverInputs`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any, Protocol
+
+import numpy as np
+from filterpy.kalman import JulierSigmaPoints, UnscentedKalmanFilter
+from scipy.linalg.lapack import dpotrf
+
+from cosim.errors import ParameterError
+from cosim.pendulum import (
+    AngleFusion,
+    PendulumModel,
+    SPParams,
+    make_model,
+    params_from_dict,
+)
+from cosim.pendulum.defaults import default_params
+from cosim.pendulum.params import PendulumParams
+from cosim.tank import EllipticalTank
+
+
+@dataclass(frozen=True)
+class ObserverInputs:
+    """One observer update, at the observer rate.
+
+    Attributes:
+        t_s: time of this update [s].
+        dt_s: time since the previous update [s].
+        imu_ay_mps2: measured trailer lateral specific force at the tank (IMU, tank/body
+            axes) [m/s^2], noisy.
+        imu_roll_rate_radps: measured trailer roll rate [rad/s], noisy.
+        theta_surf_rad: float-board reading [rad] (smoothed by the sensing chain's
+            Luenberger filter), None if not available this step.
+        sensor_ok: False when the sensor flagged the reading (saturated / broken surface):
+            do not use it.
+    """
+
+    t_s: float
+    dt_s: float
+    imu_ay_mps2: float
+    imu_roll_rate_radps: float
+    theta_surf_rad: float | None
+    sensor_ok: bool
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What an observer returns at each update.
+
+    Attributes:
+        theta_sp_rad: estimated linearised-SP angle [rad], tank axes.
+        loads: (Fy [N], Fz [N], Mx [N m]) from the SP force formula with the estimate,
+            loads of the liquid ON the tank, tank axes, Mx about the tank centre.
+        extra: further numbers, e.g. ``theta1_rad``, ``theta2_rad`` of the DMTP, ``P``.
+    """
+
+    theta_sp_rad: float
+    loads: tuple[float, float, float]
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+class Observer(Protocol):
+    """A sloshing observer (see the module docstring for the call order)."""
+
+    name: str
+
+    def reset(self) -> None: ...
+
+    def update(self, inp: ObserverInputs) -> Estimate: ...
+
+
+ObserverFactory = Callable[..., Observer]
+_REGISTRY: dict[str, tuple[ObserverFactory, str]] = {}
+
+
+def register(name: str) -> Callable[[type], type]:
+    """Class decorator: make an observer class available to :func:`create` as ``name``.
+
+    The first line of the class docstring is its description in :func:`available`.
+    """
+
+    def deco(cls: type) -> type:
+        if name in _REGISTRY:
+            raise ValueError(f"observer {name!r} is already registered")
+        doc = (cls.__doc__ or "").strip().splitlines()
+        _REGISTRY[name] = (cls, doc[0] if doc else "")
+        cls.name = name
+        return cls
+
+    return deco
+
+
+def available() -> dict[str, str]:
+    """Registered observer names -> one-line descriptions."""
+    _load_builtin()
+    return {k: d for k, (_, d) in sorted(_REGISTRY.items())}
+
+
+def create(name: str, *, tank: EllipticalTank, fill: float, model_params: dict | None = None,
+           options: dict | None = None) -> Observer:
+    """Build the observer registered as ``name``.
+
+    Args:
+        tank, fill: the tank and its area fill ratio (the observer's own knowledge).
+        model_params: the observer's model parameters, by model kind, e.g.
+            ``{"dmtp": {"c1_1ps": 0.07}, "linear-sp": {...}}``; fields given override the
+            geometry-based defaults (:mod:`cosim.pendulum.defaults`), kinds not given use them.
+        options: the observer's own options (see each class); unknown keys are an error.
+    """
+    _load_builtin()
+    if name not in _REGISTRY:
+        raise ParameterError("observer.name", name, f"one of {sorted(_REGISTRY)}")
+    cls, _ = _REGISTRY[name]
+    return cls(tank=tank, fill=fill, model_params=model_params or {}, options=options or {})
+
+
+def create_all(section: Mapping[str, Any], *, tank: EllipticalTank, fill: float) -> dict[str, Observer]:
+    """All observers of a scenario's ``observer:`` section, by label, to run side by side.
+
+    Shape (YAML)::
+
+        observer:
+          model_params: {dmtp: {c1_1ps: 0.3}}     # optional, shared by all observers
+          run:
+            - name: open-loop-sp
+            - name: ukf-dmtp-full
+              label: full-surface                  # optional, default: name
+              options: {measurement: surface}
+              model_params: {...}                  # optional, this observer only
+
+    Labels must be unique (so one observer type can run twice with different options).
+    """
+    unknown = sorted(set(section) - {"model_params", "run"})
+    if unknown:
+        raise ParameterError(f"observer.{unknown[0]}", section[unknown[0]], "keys model_params, run")
+    shared = dict(section.get("model_params") or {})
+    out: dict[str, Observer] = {}
+    for i, item in enumerate(section.get("run") or []):
+        bad = sorted(set(item) - {"name", "label", "options", "model_params"})
+        if bad or "name" not in item:
+            raise ParameterError(f"observer.run[{i}]", dict(item), "keys name (required), label, options, model_params")
+        label = str(item.get("label", item["name"]))
+        if label in out:
+            raise ParameterError(f"observer.run[{i}].label", label, "a label not used by another observer")
+        mp = {**shared, **dict(item.get("model_params") or {})}
+        out[label] = create(item["name"], tank=tank, fill=fill, model_params=mp, options=dict(item.get("options") or {}))
+    return out
+
+
+def _load_builtin() -> None:
+    # importing the modules runs their @register decorators
+    from cosim.observers import openloop, ukf_full, ukf_paper  # noqa: F401
+
+
+# --- options ------------------------------------------------------------------------------
+
+
+def parse_options(where: str, cls: type, options: Mapping[str, Any]) -> Any:
+    """Fill the frozen dataclass ``cls`` from ``options``; unknown keys name the field."""
+    names = {f.name for f in fields(cls)}
+    unknown = sorted(set(options) - names)
+    if unknown:
+        raise ParameterError(f"{where}.{unknown[0]}", options[unknown[0]], f"options of {where}: {sorted(names)}")
+    try:
+        return cls(**options)
+    except (TypeError, ValueError) as exc:
+        raise ParameterError(where, dict(options), str(exc)) from exc
+
+
+def model_params_for(kind: str, tank: EllipticalTank, fill: float, model_params: Mapping[str, Any],
+                     where: str = "observer.model_params.") -> PendulumParams:
+    """Parameters of ``kind`` for an observer: defaults overridden by ``model_params[kind]``."""
+    base = default_params(kind, tank, fill)
+    given = dict(model_params.get(kind, {}) or {})
+    if not given:
+        return base
+    return params_from_dict(kind, {**base.as_dict(), **given}, where)
+
+
+# --- the SP force formula -----------------------------------------------------------------
+
+
+class SPLoads:
+    """Loads of the controller's linearised SP at an estimated angle (the seed's "force
+    calculating equations for SP", Fig. 16f).
+
+    ``loads(theta, theta_rate, u)`` evaluates the generated linear-SP load kernel (which
+    takes the bob acceleration from the SP's own equation of motion) at state
+    ``[theta, theta_rate]`` with the conditioned inputs ``u``; the fixed mass is included,
+    so at rest ``Fz = -m g``. (Evaluated as a zero-length step of a one-instance Stepper:
+    the same kernel as ``PendulumModel.loads`` without its per-call array set-up.)
+    """
+
+    def __init__(self, tank: EllipticalTank, fill: float, params: SPParams | None = None) -> None:
+        model = make_model("linear-sp", tank, fill, params)
+        assert isinstance(model, PendulumModel)
+        self.model = model
+        self._st = model.stepper()
+
+    def loads(self, theta_rad: float, theta_rate_radps: float, u: np.ndarray) -> tuple[float, float, float]:
+        self._st.x[0, 0], self._st.x[0, 1] = theta_rad, theta_rate_radps
+        fy, fz, mx = self._st.step(u, u, 0.0, 1, with_loads=True)[0]
+        return float(fy), float(fz), float(mx)
+
+
+# --- DMTP pieces shared by the DMTP-based observers ---------------------------------------
+
+
+def fuse_many(fusion: AngleFusion, th1: np.ndarray, th2: np.ndarray) -> np.ndarray:
+    """g2 (eq. 30) of many DMTP angle pairs [rad] (vectorised for the convex methods)."""
+    if fusion.method == "cg":
+        return np.array([fusion.fuse(float(a), float(b)) for a, b in zip(th1, th2)])
+    k = fusion.k_conv
+    return k * th1 + (1.0 - k) * th2  # eq. (20)
+
+
+def fused_rate(fusion: AngleFusion, x: np.ndarray, eps_s: float = 1e-6) -> float:
+    """Time derivative [rad/s] of the fused angle along the DMTP state ``x`` (angles, rates)."""
+    th1, th2, w1, w2 = (float(v) for v in x[:4])
+    if fusion.method != "cg":
+        return fusion.k_conv * w1 + (1.0 - fusion.k_conv) * w2
+    up = fusion.fuse(th1 + eps_s * w1, th2 + eps_s * w2)
+    dn = fusion.fuse(th1 - eps_s * w1, th2 - eps_s * w2)
+    return (up - dn) / (2.0 * eps_s)
+
+
+def surface_angle_many(model: PendulumModel, X: np.ndarray) -> np.ndarray:
+    """Equivalent free-surface angle [rad] of many DMTP states (n, 4): the same map as
+    ``PendulumModel.surface_angle`` (mass-weighted track-normal / rod angles)."""
+    m1, m2 = model.param("m1_kg"), model.param("m2_kg")
+    ap, bp = model.param("ap_m"), model.param("bp_m")
+    t1 = np.arctan2(bp * np.sin(X[:, 0]), ap * np.cos(X[:, 0]))
+    return (m1 * t1 + m2 * (X[:, 0] + X[:, 1])) / (m1 + m2)
+
+
+def calibrate_K(model: PendulumModel, fusion: AngleFusion, dt_s: float = 0.01, duration_s: float = 20.0,
+                ay0_mps2: float = 1.0) -> float:
+    """K of eq. (17), ``theta = K theta_surf``, by least squares over a free-sloshing run of
+    the observer's own DMTP.
+
+    The run: the DMTP starts at its equilibrium under a lateral acceleration ``ay0_mps2``
+    (tilted surface, both modes displaced) and sloshes freely in a still tank for
+    ``duration_s``. theta is the fused angle g2 (eq. 30), theta_surf the model's equivalent
+    surface angle (what the float board sees of this liquid). ``K = sum(theta theta_surf) /
+    sum(theta_surf^2)``.
+    """
+    n = round(duration_s / dt_s)
+    u0 = np.zeros(5)
+    st = model.stepper(model.static_state(np.array([ay0_mps2, 0.0, 0.0, 0.0, 0.0]))[None, :])
+    X = np.empty((n + 1, model.state_size))
+    X[0] = st.x[0]
+    for k in range(n):
+        st.step(u0, None, dt_s, with_loads=False)
+        X[k + 1] = st.x[0]
+    th = fuse_many(fusion, X[:, 0], X[:, 1])
+    ths = surface_angle_many(model, X)
+    return float(np.dot(th, ths) / np.dot(ths, ths))
+
+
+# --- UKF pieces (filterpy underneath) ------------------------------------------------------
+
+
+class CholeskyError(ArithmeticError):
+    """A covariance lost positive definiteness (the filter is broken: fail loudly)."""
+
+
+def cholesky_upper(A: np.ndarray) -> np.ndarray:
+    """Upper factor U with ``U.T @ U = A`` of the symmetrised ``A`` (filterpy's sigma-point
+    convention: the rows of U are the columns of the lower factor L of eq. 35).
+
+    Raises CholeskyError naming the matrix when ``A`` is not positive definite.
+    """
+    S = 0.5 * (A + A.T)
+    U, info = dpotrf(S, lower=0, clean=1)  # LAPACK, without numpy's per-call checks
+    if info != 0 or not np.all(np.isfinite(U)):
+        raise CholeskyError(f"Cholesky factorisation failed (eq. 35): matrix not positive definite "
+                            f"(LAPACK info {info}); eigenvalues {np.linalg.eigvalsh(S)!r}, matrix {S.tolist()!r}")
+    return U
+
+
+class SeedSigmaPoints(JulierSigmaPoints):
+    """filterpy's Julier sigma points (the seed's eq. 36 and, corrected, eq. 41), with the
+    points formed in one vectorised expression instead of a loop over the columns."""
+
+    def sigma_points(self, x: Any, P: Any) -> np.ndarray:
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        if x.size != self.n:
+            raise ValueError(f"expected size(x) {self.n}, but size is {x.size}")
+        U = self.sqrt((self.n + self.kappa) * np.atleast_2d(P))  # rows: sqrt(N + kappa) col_i L
+        return np.vstack([x, x + U, x - U])                        # z_0, z_1..N, z_N+1..2N
+
+
+def sigma_points(n: int, kappa: float) -> SeedSigmaPoints:
+    """The seed's sigma points (eq. 36) and weights, corrected (DESIGN section 4):
+    ``kappa / (N + kappa)`` for i = 0 and ``1 / (2 (N + kappa))`` otherwise, i = 0..2N."""
+    if not n + kappa > 0.0:
+        raise ParameterError("kappa", kappa, f"N + kappa > 0 (N = {n})")
+    return SeedSigmaPoints(n, kappa=kappa, sqrt_method=cholesky_upper)
+
+
+class BatchedUKF(UnscentedKalmanFilter):
+    """filterpy's UKF with the sigma points propagated in one batched call.
+
+    ``fx_batch(sigmas (2N+1, N), dt) -> (2N+1, N)`` replaces the per-point ``fx`` loop
+    (the DMTP sigma points go through the C Stepper at once); everything else (unscented
+    transform, gain, update) is filterpy's. Covariances are symmetrised after every step.
+    """
+
+    def __init__(self, dim_x: int, dim_z: int, hx: Callable[..., np.ndarray],
+                 fx_batch: Callable[[np.ndarray, float], np.ndarray], points: JulierSigmaPoints) -> None:
+        super().__init__(dim_x=dim_x, dim_z=dim_z, dt=1.0, hx=hx, fx=None, points=points,
+                         sqrt_fn=cholesky_upper)
+        self.fx_batch = fx_batch
+
+    def compute_process_sigmas(self, dt: float, fx: Any = None, **fx_args: Any) -> None:
+        sigmas = self.points_fn.sigma_points(self.x, self.P)
+        self.sigmas_f = np.asarray(self.fx_batch(sigmas, dt), dtype=float)
+
+    def cross_variance(self, x: np.ndarray, z: np.ndarray, sigmas_f: np.ndarray,
+                       sigmas_h: np.ndarray) -> np.ndarray:
+        """Eq. (48), vectorised: sum_i W_i (x_i - x)(z_i - z)^T."""
+        dx = sigmas_f - x[None, :]
+        dz = sigmas_h - z[None, :]
+        return (dx * self.Wc[:, None]).T @ dz
+
+    def predict(self, dt: float | None = None, UT: Any = None, fx: Any = None, **fx_args: Any) -> None:
+        super().predict(dt=dt)
+        self.P = 0.5 * (self.P + self.P.T)
+
+    def update(self, z: Any, R: Any = None, UT: Any = None, hx: Any = None, **hx_args: Any) -> None:
+        super().update(z, R=R)
+        self.P = 0.5 * (self.P + self.P.T)
+
+
+def checked_dt(inp: ObserverInputs, where: str) -> float:
+    """``inp.dt_s`` if it is a finite positive step, else a clear error."""
+    dt = float(inp.dt_s)
+    if not (dt > 0.0 and math.isfinite(dt)):
+        raise ParameterError(f"{where}.update(t_s={inp.t_s:g}).dt_s", inp.dt_s, "0 < dt_s (finite)")
+    return dt
+
+
+def sensor_reading(inp: ObserverInputs) -> float | None:
+    """The usable float-board reading of this update [rad], or None (missing or flagged)."""
+    if inp.theta_surf_rad is None or not inp.sensor_ok:
+        return None
+    v = float(inp.theta_surf_rad)
+    return v if math.isfinite(v) else None
+
+
+class SensorGate:
+    """Which float-board readings an observer uses.
+
+    A flagged sample (``sensor_ok`` False: saturated board, broken surface) is not used, and
+    neither are the readings of the next ``holdoff_s`` seconds: the smoother has only
+    propagated its model across the gap (rate held), so just after a flag it is off by
+    roughly rate x gap and needs about 1 s (double pole at -5 1/s) to re-converge. Missing
+    readings (None, NaN) are skipped without a hold-off.
+    """
+
+    def __init__(self, holdoff_s: float) -> None:
+        self.holdoff_s = holdoff_s
+        self.reset()
+
+    def reset(self) -> None:
+        self._t_flag = -math.inf
+
+    def reading(self, inp: ObserverInputs) -> float | None:
+        if not inp.sensor_ok:
+            self._t_flag = float(inp.t_s)
+            return None
+        if float(inp.t_s) - self._t_flag < self.holdoff_s:
+            return None
+        return sensor_reading(inp)
+
+
+__all__ = [
+    "Estimate",
+    "Observer",
+    "ObserverInputs",
+    "SPLoads",
+    "available",
+    "create",
+    "create_all",
+    "model_params_for",
+    "parse_options",
+    "register",
+]

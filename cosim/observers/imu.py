@@ -1,0 +1,166 @@
+"""IMU signal conditioning: noisy trailer a_y and roll rate -> pendulum-model inputs u.
+
+The IMU sits at the tank centre, fixed to the trailer body, and measures the lateral
+specific force in tank (body) axes, ``a_y_imu = Y'' cos(phi) + (Z'' + g) sin(phi)``, and the
+roll rate ``phi'``, both with white noise (seed: variance 0.001). The models need the
+tank-centre kinematics ``u = [Y'', Z'', phi, phi', phi'']`` (README, Conventions).
+
+What the conditioner does, per update (``dt`` from the previous one):
+
+- ``phi``: leaky integration of the measured roll rate, ``phi' = omega_m - phi / tau``
+  (exact for a rate held linear over the step: trapezoid of the rate times the leak
+  factor). The leak bounds the random walk the rate noise would otherwise cause
+  (std ~ sigma_w sqrt(dt tau / 2)) and forgets a rate bias; it costs a phase lead of
+  atan(1/(omega tau)) at the roll frequency (~5 deg at 0.5 Hz for tau = 3 s).
+- ``phi'`` and ``phi''``: a second-order low-pass state-variable filter of the measured
+  rate (cut-off ``rate_cutoff_Hz``, damping ``rate_damping``), discretised exactly (zero-order
+  hold); its two states are the filtered rate and its derivative ("filtered
+  differentiation"). ``use_roll_acc = False`` sets ``phi'' = 0``.
+- ``Z''``: not measured; 0 (road plane).
+- ``Y''``: from the specific force minus the gravity component,
+  ``Y'' = (a_y_imu - g sin(phi)) / cos(phi)``. With ``Z'' = 0`` this reproduces the measured
+  lateral specific force in tank axes *exactly whatever the error of phi*, and that is what
+  drives the pendulums: the phi error only enters through the vertical specific force
+  (second order) and, with phi' and phi'', through the small frame terms.
+- optional first-order low-pass of ``a_y`` (``ay_cutoff_Hz``; default off: the pendulums
+  are themselves low-pass filters of a_y, and any filter lag costs more than the noise).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+import scipy.linalg
+
+from cosim.errors import check_range
+
+
+def imu_of_kinematics(u: np.ndarray, g_mps2: float) -> tuple[np.ndarray, np.ndarray]:
+    """Noise-free IMU signals of tank-centre kinematics ``u`` (n, 5).
+
+    Returns (lateral specific force in tank axes [m/s^2], roll rate [rad/s]), each (n,).
+    """
+    u = np.atleast_2d(np.asarray(u, float))
+    ay, az, phi = u[:, 0], u[:, 1], u[:, 2]
+    f_y = ay * np.cos(phi) + (az + g_mps2) * np.sin(phi)
+    return f_y, u[:, 3].copy()
+
+
+@dataclass(frozen=True)
+class ImuOptions:
+    """Options of the IMU conditioning (scenario ``observer.<name>.imu``).
+
+    Attributes:
+        leak_tau_s: time constant of the leaky roll-angle integrator [s] (``inf``: pure).
+        rate_cutoff_Hz: cut-off of the roll-rate filter that gives phi' and phi'' [Hz].
+        rate_damping: damping ratio of that filter [-].
+        use_roll_acc: feed the filtered phi'' to the model (else 0).
+        ay_cutoff_Hz: first-order low-pass of a_y [Hz]; None: no filter.
+    """
+
+    leak_tau_s: float = 3.0
+    rate_cutoff_Hz: float = 2.0
+    rate_damping: float = 0.7071
+    use_roll_acc: bool = True
+    ay_cutoff_Hz: float | None = None
+
+    def __post_init__(self) -> None:
+        if not (self.leak_tau_s > 0.0):
+            check_range("imu.leak_tau_s", self.leak_tau_s, gt=0.0, unit="s", why="inf: pure integration")
+        check_range("imu.rate_cutoff_Hz", self.rate_cutoff_Hz, gt=0.0, le=1000.0, unit="Hz")
+        check_range("imu.rate_damping", self.rate_damping, gt=0.0, le=10.0)
+        if self.ay_cutoff_Hz is not None:
+            check_range("imu.ay_cutoff_Hz", self.ay_cutoff_Hz, gt=0.0, le=1000.0, unit="Hz")
+
+
+@lru_cache(maxsize=64)
+def _rate_filter(dt: float, wc: float, zeta: float) -> tuple[np.ndarray, np.ndarray]:
+    """ZOH discretisation of x' = A x + B w: x = (filtered rate, its derivative)."""
+    A = np.array([[0.0, 1.0], [-wc * wc, -2.0 * zeta * wc]])
+    B = np.array([0.0, wc * wc])
+    M = np.zeros((3, 3))
+    M[:2, :2], M[:2, 2] = A * dt, B * dt
+    E = scipy.linalg.expm(M)
+    return E[:2, :2].copy(), E[:2, 2].copy()
+
+
+class ImuConditioner:
+    """Turns one IMU sample per update into model inputs ``u`` (see the module docstring).
+
+    Call order: ``reset()`` -> ``first(ay, rate)`` -> ``next(ay, rate, dt)`` *.
+    """
+
+    def __init__(self, options: ImuOptions, g_mps2: float) -> None:
+        self.opt = options
+        self.g = g_mps2
+        self.reset()
+
+    def reset(self) -> None:
+        self._phi = 0.0
+        self._rate_prev = 0.0
+        self._xf = np.zeros(2)
+        self._ay_f = 0.0
+        self.started = False
+
+    def _inputs(self, ay_f: float) -> np.ndarray:
+        phi = self._phi
+        yddot = (ay_f - self.g * math.sin(phi)) / math.cos(phi)
+        ddphi = float(self._xf[1]) if self.opt.use_roll_acc else 0.0
+        return np.array([yddot, 0.0, phi, float(self._xf[0]), ddphi])
+
+    def first(self, ay_mps2: float, rate_radps: float) -> np.ndarray:
+        """Initialise at the first sample (roll angle 0, filters at the measured values)."""
+        self._phi = 0.0
+        self._rate_prev = float(rate_radps)
+        self._xf = np.array([float(rate_radps), 0.0])
+        self._ay_f = float(ay_mps2)
+        self.started = True
+        return self._inputs(self._ay_f)
+
+    def next(self, ay_mps2: float, rate_radps: float, dt_s: float) -> np.ndarray:
+        """Inputs u at this sample, ``dt_s`` after the previous one."""
+        w = float(rate_radps)
+        tau = self.opt.leak_tau_s
+        mean_rate = 0.5 * (w + self._rate_prev)
+        if math.isfinite(tau):
+            a = math.exp(-dt_s / tau)
+            self._phi = a * self._phi + tau * (1.0 - a) * mean_rate
+        else:
+            self._phi += dt_s * mean_rate
+        self._rate_prev = w
+        F, G = _rate_filter(float(dt_s), 2.0 * math.pi * self.opt.rate_cutoff_Hz, self.opt.rate_damping)
+        self._xf = F @ self._xf + G * w
+        if self.opt.ay_cutoff_Hz is None:
+            self._ay_f = float(ay_mps2)
+        else:
+            b = math.exp(-dt_s * 2.0 * math.pi * self.opt.ay_cutoff_Hz)
+            self._ay_f = b * self._ay_f + (1.0 - b) * float(ay_mps2)
+        return self._inputs(self._ay_f)
+
+
+class InputTrack:
+    """The conditioned inputs of the previous and the current update, for stepping a model
+    from one update to the next (inputs linear in between, like the fluid backends)."""
+
+    def __init__(self, options: ImuOptions, g_mps2: float) -> None:
+        self.cond = ImuConditioner(options, g_mps2)
+        self.u_prev: np.ndarray | None = None
+        self.u = np.zeros(5)
+
+    def reset(self) -> None:
+        self.cond.reset()
+        self.u_prev = None
+        self.u = np.zeros(5)
+
+    def advance(self, ay_mps2: float, rate_radps: float, dt_s: float) -> bool:
+        """Condition one sample; True if there is a step to integrate (not the first sample)."""
+        if not self.cond.started:
+            self.u = self.cond.first(ay_mps2, rate_radps)
+            self.u_prev = None
+            return False
+        self.u_prev = self.u
+        self.u = self.cond.next(ay_mps2, rate_radps, dt_s)
+        return True

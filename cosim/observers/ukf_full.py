@@ -1,0 +1,287 @@
+"""``ukf-dmtp-full``: our improvement: the UKF state is the whole DMTP state.
+
+State ``x = [theta1, theta2, theta1', theta2']`` (tank axes; rad, rad/s), so the
+measurement corrects the angles *and* the rates, and the phase error of a mismatched model
+(seed Fig. 9b) is removed at its source instead of only being pulled back in angle. By
+default the state also carries the two states ``(s, s')`` of the sensing chain's Luenberger
+smoother (:class:`cosim.sensing.smoother.LuenbergerSmoother`, poles -5, -5), because the
+observer sees the *smoothed* reading, which lags the surface by ~12 deg and overshoots it by
+~15 % at the first sloshing mode (0.49 Hz): modelled, the lag costs nothing.
+
+- process: the DMTP itself, RK4 from the previous update to this one with the conditioned
+  IMU inputs going linearly from u_{k-1} to u_k; the 2N + 1 sigma points in one batched C
+  call. Additive process noise: white angular-acceleration noise of intensity ``q[j]``
+  [rad^2/s^3] on each degree of freedom, discretised as
+  ``Q_j = q_j [[dt^3/3, dt^2/2], [dt^2/2, dt]]`` on the (angle_j, rate_j) pair.
+  Smoother states: exactly the chain's discrete update, ``s_k = Ad s_{k-1} + Bd y_k`` with
+  ``y_k = h_raw(x_k)`` when the chain took the sample (``sensor_ok``), ``s_k = Ap s_{k-1}``
+  (model propagation, rate held) when it did not; the raw board noise enters through Bd
+  (``Q_s = Bd Bd^T sensor_var``).
+- measurement: the smoothed reading ``y = s`` (smoother modelled) or ``y = h_raw(x)``
+  (``smoother_poles: null``), additive R. The raw board map ``h_raw``:
+  ``measurement = "fusion"`` (the issue's map): ``g2(theta1, theta2) / K`` (eqs. 30 and 17,
+  K as in the paper observer); ``"surface"``: the DMTP's own equivalent surface angle
+  (mass-weighted track-normal / rod angles; what a DMTP surrogate backend reports), no K.
+- sigma points and weights: the seed's (36), (41 corrected), N = 4 (6 with the smoother),
+  kappa configurable (default 1: all weights positive).
+- output: theta_sp = g2(theta1, theta2), its rate from the fused rates, loads by the SP
+  force formula.
+
+Tuned defaults (on single lane change, double lane change and left cornering with a
+mismatched DMTP truth, seed 7; the CDLC was not used for tuning): ``q = (1e-2, 1e-2)``
+rad^2/s^3, ``R = 1e-7`` rad^2 with the smoother model (the reading is then nearly an exact
+function of the state; the error was flat within 1 % for q in 1e-3..1e-1 and R in
+1e-8..1e-5), ``sensor_var = 2.7e-5`` rad^2 (0.3 deg). Without the smoother model
+``R = 1e-5`` was best (it has to absorb the smoother's lag).
+
+``model = "linear-sp"`` runs the same filter on the controller's linearised SP (state
+[theta, theta'], h = theta / K, K = 1): a linear problem, on which the UKF must equal a
+Kalman filter (tested).
+
+Flagged or missing sensor samples: prediction only (and, with the smoother model, the
+smoother states follow the chain's model propagation). Assumption about the sensing chain:
+flagged readings are withheld from its smoother (passed as NaN = missing).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from cosim.errors import check_range
+from cosim.observers.base import (
+    BatchedUKF,
+    Estimate,
+    ObserverInputs,
+    SensorGate,
+    SPLoads,
+    calibrate_K,
+    checked_dt,
+    fuse_many,
+    fused_rate,
+    model_params_for,
+    parse_options,
+    register,
+    sigma_points,
+    surface_angle_many,
+)
+from cosim.observers.imu import ImuOptions, InputTrack
+from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
+from cosim.sensing.smoother import LuenbergerSmoother
+from cosim.tank import EllipticalTank
+
+
+@dataclass(frozen=True)
+class FullUKFOptions:
+    """Options of ``ukf-dmtp-full``.
+
+    Attributes:
+        q: white angular-acceleration noise intensity per DOF [rad^2/s^3] (one per DOF).
+        R: variance of the smoothed float-board reading [rad^2].
+        kappa: sigma-point spread (36), N + kappa > 0.
+        P0_angle, P0_rate: initial variances of the angles [rad^2] and rates [rad^2/s^2].
+        measurement: ``fusion`` (g2 / K) or ``surface`` (the DMTP's surface angle).
+        K: eq. (17) constant for ``fusion``; None: calibrated (free-sloshing least squares).
+        fusion: g2 method (``cg``, ``conv21``, ``conv22``).
+        model: ``dmtp`` or ``linear-sp`` (the linear test problem).
+        smoother_poles: poles [1/s] of the sensing chain's Luenberger smoother, modelled in
+            the filter (two more states, the smoother's); None: the smoothed reading is
+            taken as a direct, if lagging, measurement.
+        sensor_var: raw float-board noise variance [rad^2] (with the smoother model: enters
+            the smoother states through its input matrix).
+        holdoff_s: float-board readings not used for this long after a flagged one [s]
+            (:class:`cosim.observers.base.SensorGate`); None: 1 s, or 0 with the smoother
+            model (which follows the smoother through the gap).
+        imu: IMU conditioning options; nsub: RK4 sub-steps per update.
+    """
+
+    q: tuple[float, ...] = (1e-2, 1e-2)
+    R: float = 1e-7
+    kappa: float = 1.0
+    P0_angle: float = 1e-4
+    P0_rate: float = 1e-4
+    measurement: str = "fusion"
+    K: float | None = None
+    fusion: str = "conv22"
+    model: str = "dmtp"
+    smoother_poles: tuple[float, float] | None = (-5.0, -5.0)
+    sensor_var: float = 2.7e-5
+    holdoff_s: float | None = None
+    imu: dict[str, Any] = field(default_factory=dict)
+    nsub: int = 1
+
+    def __post_init__(self) -> None:
+        if self.holdoff_s is not None:
+            check_range("holdoff_s", self.holdoff_s, ge=0.0, unit="s")
+        if self.smoother_poles is not None:
+            object.__setattr__(self, "smoother_poles", tuple(float(v) for v in self.smoother_poles))
+            if len(self.smoother_poles) != 2:
+                raise ValueError(f"smoother_poles: got {self.smoother_poles!r}; allowed: two poles [1/s]")
+        check_range("sensor_var", self.sensor_var, gt=0.0, unit="rad^2")
+        object.__setattr__(self, "q", tuple(float(v) for v in self.q))
+        for j, v in enumerate(self.q):
+            check_range(f"q[{j}]", v, gt=0.0, unit="rad^2/s^3")
+        check_range("R", self.R, gt=0.0, unit="rad^2")
+        check_range("P0_angle", self.P0_angle, gt=0.0, unit="rad^2")
+        check_range("P0_rate", self.P0_rate, gt=0.0, unit="rad^2/s^2")
+        check_range("nsub", self.nsub, ge=1, le=1000)
+        if self.K is not None:
+            check_range("K", self.K, gt=0.0)
+        if self.measurement not in ("fusion", "surface"):
+            raise ValueError(f"measurement: got {self.measurement!r}; allowed: ['fusion', 'surface']")
+        if self.fusion not in FUSION_METHODS:
+            raise ValueError(f"fusion: got {self.fusion!r}; allowed: {list(FUSION_METHODS)}")
+        if self.model not in ("dmtp", "linear-sp"):
+            raise ValueError(f"model: got {self.model!r}; allowed: ['dmtp', 'linear-sp']")
+
+
+def white_accel_Q(q: tuple[float, ...], dt: float) -> np.ndarray:
+    """Discrete process noise [angles..., rates...] of white angular-acceleration noise."""
+    n = len(q)
+    Q = np.zeros((2 * n, 2 * n))
+    for j, qj in enumerate(q):
+        Q[j, j] = qj * dt**3 / 3.0
+        Q[j, n + j] = Q[n + j, j] = qj * dt**2 / 2.0
+        Q[n + j, n + j] = qj * dt
+    return Q
+
+
+@register("ukf-dmtp-full")
+class FullUKF:
+    """UKF on the full DMTP state (both angles and rates), float board through the fusion map."""
+
+    name = "ukf-dmtp-full"
+
+    def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict) -> None:
+        self.opt: FullUKFOptions = parse_options(f"observer.{self.name}", FullUKFOptions, options)
+        imu = parse_options(f"observer.{self.name}.imu", ImuOptions, self.opt.imu)
+        kind = self.opt.model
+        model = make_model(kind, tank, fill, model_params_for(kind, tank, fill, model_params))
+        assert isinstance(model, PendulumModel)
+        self.model = model
+        self.n_dof = model.n_dof
+        if len(self.opt.q) != self.n_dof:
+            raise ValueError(f"observer.{self.name}.q: got {len(self.opt.q)} values; "
+                             f"allowed: one per DOF of {kind} ({self.n_dof})")
+        self.dmtp = kind == "dmtp"
+        self.fusion = AngleFusion.for_dmtp(model.params, self.opt.fusion) if self.dmtp else None
+        if not self.dmtp or self.opt.measurement == "surface":
+            self.K = self.opt.K if self.opt.K is not None else 1.0
+        else:
+            self.K = self.opt.K if self.opt.K is not None else calibrate_K(model, self.fusion)
+        self.sp = SPLoads(tank, fill, model_params_for("linear-sp", tank, fill, model_params))
+        self.track = InputTrack(imu, tank.g_mps2)
+        self.smoother = self.opt.smoother_poles is not None
+        holdoff = self.opt.holdoff_s if self.opt.holdoff_s is not None else (0.0 if self.smoother else 1.0)
+        self.gate = SensorGate(holdoff)
+        self.nx = model.state_size
+        n = self.nx + (2 if self.smoother else 0)
+        self._sm: LuenbergerSmoother | None = None
+        self._sm_dt = -1.0
+        self.points = sigma_points(n, self.opt.kappa)
+        self._stepper = model.stepper(n=2 * n + 1)
+        self.ukf = BatchedUKF(n, 1, self._hx, self._fx_batch, self.points)
+        self._Q_dt: tuple[float, bool, np.ndarray] = (-1.0, False, np.zeros((n, n)))
+        self.reset()
+
+    def reset(self) -> None:
+        self.track.reset()
+        self.gate.reset()
+        p0 = [self.opt.P0_angle] * self.n_dof + [self.opt.P0_rate] * self.n_dof
+        if self.smoother:
+            p0 += [self.opt.P0_angle, self.opt.P0_rate]
+        self.ukf.x = np.zeros(len(p0))
+        self.ukf.P = np.diag(p0)
+        self.innovation = 0.0
+        self._sm_started = False
+        self._fed = False
+
+    # --- measurement map of the raw float board and of the modelled smoother --------------
+    def _theta_surf(self, X: np.ndarray) -> np.ndarray:
+        """Raw float-board reading [rad] of model states X (n, S)."""
+        if not self.dmtp:
+            return X[:, 0] / self.K
+        if self.opt.measurement == "surface":
+            return surface_angle_many(self.model, X)
+        return fuse_many(self.fusion, X[:, 0], X[:, 1]) / self.K  # (30), (17)
+
+    def _smoother_for(self, dt: float) -> LuenbergerSmoother:
+        if self._sm is None or self._sm_dt != dt:
+            p = self.opt.smoother_poles
+            assert p is not None
+            self._sm, self._sm_dt = LuenbergerSmoother((p[0], p[1]), dt), dt
+        return self._sm
+
+    def _fx_batch(self, X: np.ndarray, dt: float) -> np.ndarray:
+        nx = self.nx
+        self._stepper.x[...] = X[:, :nx]
+        self._stepper.step(self.track.u_prev, self.track.u, dt, self.opt.nsub, with_loads=False)
+        out = np.empty_like(X)
+        out[:, :nx] = self._stepper.x
+        if self.smoother:
+            sm = self._smoother_for(dt)
+            S = X[:, nx:]
+            if self._fed:  # the chain's smoother took this sample: s_k = Ad s_{k-1} + Bd y_k
+                out[:, nx:] = S @ sm.Ad.T + np.outer(self._theta_surf(out[:, :nx]), sm.Bd)
+            else:          # it only propagated its model (rate held)
+                out[:, nx:] = S @ sm.Ap.T
+        return out
+
+    def _hx(self, x: np.ndarray) -> np.ndarray:
+        if self.smoother:
+            return x[self.nx:self.nx + 1].copy()
+        return self._theta_surf(x[None, :self.nx])
+
+    def _Q(self, dt: float) -> np.ndarray:
+        if self._Q_dt[0] != dt or self._Q_dt[1] != self._fed:
+            n = self.ukf.x.size
+            Q = np.zeros((n, n))
+            Q[:self.nx, :self.nx] = white_accel_Q(self.opt.q, dt)
+            if self.smoother and self._fed:
+                Bd = self._smoother_for(dt).Bd
+                Q[self.nx:, self.nx:] = np.outer(Bd, Bd) * self.opt.sensor_var  # raw noise through Bd
+            self._Q_dt = (dt, self._fed, Q)
+        return self._Q_dt[2]
+
+    def update(self, inp: ObserverInputs) -> Estimate:
+        y = self.gate.reading(inp)
+        ukf = self.ukf
+        stepped = self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s)
+        if self.smoother:
+            # the chain's smoother is fed when the reading is clean; it starts (rate 0) at its
+            # first clean sample, where its output equals that sample
+            self._fed = y is not None and self._sm_started
+            if y is not None and not self._sm_started:
+                nx = self.nx
+                ukf.x[nx:] = (y, 0.0)
+                ukf.P[nx:, :] = 0.0
+                ukf.P[:, nx:] = 0.0
+                ukf.P[nx:, nx:] = np.diag([self.opt.R, self.opt.R])
+                self._sm_started = True
+                y = None  # used as the smoother's initial state, not as a measurement
+        if stepped:
+            dt = checked_dt(inp, f"observer.{self.name}")
+            ukf.Q = self._Q(dt)
+            ukf.predict(dt)
+            if y is None:
+                ukf.update(None)
+                self.innovation = 0.0
+            else:
+                ukf.update(np.array([y]), R=np.array([[self.opt.R]]))
+                self.innovation = float(ukf.y[0])
+        x = ukf.x
+        if self.dmtp:
+            th = self.fusion.fuse(float(x[0]), float(x[1]))
+            dth = fused_rate(self.fusion, x)
+            k = self.fusion.k_conv if self.fusion.method != "cg" else float("nan")
+            p_th = float(k * k * ukf.P[0, 0] + 2 * k * (1 - k) * ukf.P[0, 1] + (1 - k) ** 2 * ukf.P[1, 1])
+            extra = {"theta1_rad": float(x[0]), "theta2_rad": float(x[1]), "theta1_rate_radps": float(x[2]),
+                     "theta2_rate_radps": float(x[3]), "theta_rate_radps": dth, "P": p_th}
+        else:
+            th, dth = float(x[0]), float(x[1])
+            extra = {"theta_rate_radps": dth, "P": float(ukf.P[0, 0])}
+        extra.update({"innovation_rad": self.innovation, "K": self.K, "sensor_used": 0.0 if y is None else 1.0})
+        loads = self.sp.loads(th, dth, self.track.u)
+        return Estimate(th, loads, extra)

@@ -1,0 +1,182 @@
+"""``ukf-dmtp-paper``: the seed's observer, eqs. (17)-(51), with the DESIGN section 4 fixes.
+
+State: the linearised-SP angle theta alone (one-dimensional). The DMTP sits inside the
+process model (32):
+
+    theta_k = g2( DMTP_step( g1(theta_{k-1} + w_k, theta10_{k-1}, theta20_{k-1}),
+                             rates_{k-1}, v_{k-1} -> v_k ) )
+
+with g1 the decomposition (29) (closest DMTP angles to the previous ones, eqs. 24-28),
+g2 the fusion (30) and the DMTP rates carried from the previous step (they are not part of
+the filter state, so the measurement never corrects them directly: the paper's choice).
+
+UKF (33)-(51), built on filterpy with the seed's sigma points and the corrected weights:
+
+- prediction: joint variable z = [theta, w] (N = 2), mean [theta_hat, 0], covariance
+  diag(P_hat, Q) (33-34); 2N + 1 = 5 sigma points (35-36) through (32) (38); prior mean and
+  covariance (39-40) with weights kappa/(N+kappa), 1/(2(N+kappa)) (41, corrected);
+- correction: z = [theta, n], covariance diag(P_prior, R) (42-44); observation (45)
+  ``y = theta / K + n`` where y is the float-board reading theta_surf and K the constant of
+  eq. (17) ``theta = K theta_surf`` (the seed writes (45) with the same letter K; read with
+  (17) it is the reciprocal); (46)-(51) by filterpy's update. (45) is linear, so the
+  augmented n is the same as an additive R.
+
+In filterpy the two-element filter state is exactly the joint variable: its second slot is
+w during the prediction and n during the correction (its prior variance is set to R by the
+"process noise" ``Q_filterpy = diag(0, R)``).
+
+The nominal DMTP after each step: the alpha-weighted mean of the 5 propagated DMTP sigma
+states, with its angles projected (g1) onto the posterior theta. Flagged or missing sensor
+samples: prediction only; and (our addition, not in the seed) readings within
+``holdoff_s`` = 1 s after a flagged one are not used either, because the smoother has only
+extrapolated across the gap and needs ~1 s to re-converge (:class:`SensorGate`; -10 % Mx
+error on the CDLC).
+
+Tuned defaults (single / double lane change and left cornering, mismatched DMTP truth; not
+the CDLC): ``Q = 1e-5`` rad^2 per 10 ms update, ``R = 1e-4`` rad^2 (both absorb the model
+mismatch and the lag of the smoothed reading: the raw board noise is only 2.7e-5 rad^2);
+``kappa = 1`` (N = 2: Julier's 3 - N); K calibrated (1.114 for the default DMTP at 50 %).
+
+Options (:class:`PaperUKFOptions`): ``Q`` [rad^2 per update], ``R`` [rad^2], ``kappa``,
+``P0`` [rad^2], ``K`` (None: calibrated from a free-sloshing run, :func:`calibrate_K`),
+``fusion``, ``imu``, ``nsub``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from cosim.errors import check_range
+from cosim.observers.base import (
+    BatchedUKF,
+    Estimate,
+    ObserverInputs,
+    SensorGate,
+    SPLoads,
+    calibrate_K,
+    checked_dt,
+    fuse_many,
+    fused_rate,
+    model_params_for,
+    parse_options,
+    register,
+    sigma_points,
+)
+from cosim.observers.imu import ImuOptions, InputTrack
+from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
+from cosim.tank import EllipticalTank
+
+
+@dataclass(frozen=True)
+class PaperUKFOptions:
+    """Options of ``ukf-dmtp-paper`` (units: rad^2 for variances).
+
+    Attributes:
+        Q: variance of the process noise w on theta per update (34).
+        R: variance of the observation noise n (43), for the smoothed float-board reading.
+        kappa: sigma-point spread (36), N + kappa > 0.
+        P0: initial variance of theta.
+        K: eq. (17) constant; None: least squares from a free-sloshing run of the DMTP.
+        fusion: g2 / g1 method: ``cg``, ``conv21``, ``conv22`` (the seed's choice).
+        holdoff_s: float-board readings not used for this long after a flagged one [s]
+            (:class:`cosim.observers.base.SensorGate`).
+        imu: IMU conditioning options; nsub: RK4 sub-steps per update.
+    """
+
+    Q: float = 1e-5
+    R: float = 1e-4
+    kappa: float = 1.0
+    P0: float = 1e-4
+    K: float | None = None
+    fusion: str = "conv22"
+    holdoff_s: float = 1.0
+    imu: dict[str, Any] = field(default_factory=dict)
+    nsub: int = 1
+
+    def __post_init__(self) -> None:
+        check_range("holdoff_s", self.holdoff_s, ge=0.0, unit="s")
+        check_range("Q", self.Q, gt=0.0, unit="rad^2")
+        check_range("R", self.R, gt=0.0, unit="rad^2")
+        check_range("P0", self.P0, gt=0.0, unit="rad^2")
+        check_range("nsub", self.nsub, ge=1, le=1000)
+        if self.K is not None:
+            check_range("K", self.K, gt=0.0)
+        if self.fusion not in FUSION_METHODS:
+            raise ValueError(f"fusion: got {self.fusion!r}; allowed: {list(FUSION_METHODS)}")
+
+
+@register("ukf-dmtp-paper")
+class PaperUKF:
+    """The seed's UKF: 1-D SP-angle state, DMTP inside the process model, eqs. (17)-(51)."""
+
+    name = "ukf-dmtp-paper"
+    N = 2  # joint dimension of [theta, w] and [theta, n]
+
+    def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict) -> None:
+        self.opt: PaperUKFOptions = parse_options(f"observer.{self.name}", PaperUKFOptions, options)
+        imu = parse_options(f"observer.{self.name}.imu", ImuOptions, self.opt.imu)
+        model = make_model("dmtp", tank, fill, model_params_for("dmtp", tank, fill, model_params))
+        assert isinstance(model, PendulumModel)
+        self.model = model
+        self.fusion = AngleFusion.for_dmtp(model.params, self.opt.fusion)
+        self.K = self.opt.K if self.opt.K is not None else calibrate_K(model, self.fusion)
+        self.sp = SPLoads(tank, fill, model_params_for("linear-sp", tank, fill, model_params))
+        self.track = InputTrack(imu, tank.g_mps2)
+        self.gate = SensorGate(self.opt.holdoff_s)
+        self.points = sigma_points(self.N, self.opt.kappa)
+        self._stepper = model.stepper(n=2 * self.N + 1)
+        self.ukf = BatchedUKF(self.N, 1, self._hx, self._fx_batch, self.points)
+        self.reset()
+
+    def reset(self) -> None:
+        self.track.reset()
+        self.gate.reset()
+        self.theta = 0.0          # posterior theta_hat [rad]
+        self.P = self.opt.P0      # posterior variance [rad^2]
+        self.x = self.model.rest_state()  # nominal DMTP state (theta10, theta20, rates)
+        self.innovation = 0.0
+
+    # --- the process model (32), batched over the sigma points -----------------------------
+    def _fx_batch(self, Z: np.ndarray, dt: float) -> np.ndarray:
+        th10, th20 = float(self.x[0]), float(self.x[1])
+        X = self._stepper.x
+        for i, (th, w) in enumerate(Z):
+            X[i, 0], X[i, 1] = self.fusion.decompose(float(th + w), th10, th20)  # g1, (29)
+        X[:, 2:] = self.x[2:]
+        self._stepper.step(self.track.u_prev, self.track.u, dt, self.opt.nsub, with_loads=False)  # (31)
+        out = np.zeros_like(Z)
+        out[:, 0] = fuse_many(self.fusion, X[:, 0], X[:, 1])  # g2, (30)
+        return out
+
+    def _hx(self, z: np.ndarray) -> np.ndarray:
+        return np.array([z[0] / self.K + z[1]])  # (45): y = theta / K + n
+
+    def update(self, inp: ObserverInputs) -> Estimate:
+        y = self.gate.reading(inp)
+        if self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s):
+            dt = checked_dt(inp, f"observer.{self.name}")
+            ukf = self.ukf
+            ukf.x = np.array([self.theta, 0.0])               # (34)
+            ukf.P = np.diag([self.P, self.opt.Q])
+            ukf.Q = np.diag([0.0, self.opt.R])                # prior of the n slot (43)
+            ukf.predict(dt)                                   # (35)-(41)
+            Xm = self.ukf.Wm @ self._stepper.x                # nominal DMTP: mean of the sigma states
+            if y is None:
+                ukf.update(None)
+                self.innovation = 0.0
+            else:
+                ukf.update(np.array([y]), R=np.zeros((1, 1)))  # (42)-(51)
+                self.innovation = float(ukf.y[0])
+            self.theta = float(ukf.x[0])
+            self.P = float(ukf.P[0, 0])
+            self.x = Xm.copy()
+            self.x[0], self.x[1] = self.fusion.decompose(self.theta, float(Xm[0]), float(Xm[1]))  # g1
+        dth = fused_rate(self.fusion, self.x)
+        loads = self.sp.loads(self.theta, dth, self.track.u)
+        extra = {"theta1_rad": float(self.x[0]), "theta2_rad": float(self.x[1]), "theta_rate_radps": dth,
+                 "P": self.P, "innovation_rad": self.innovation, "K": self.K,
+                 "sensor_used": 0.0 if y is None else 1.0}
+        return Estimate(self.theta, loads, extra)

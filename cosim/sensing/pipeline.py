@@ -1,0 +1,256 @@
+"""Image sensor pipeline (seed section 6.2): image -> (theta_surf, quality).
+
+Steps, on a frame drawn in the convention of :mod:`cosim.sensing.render`:
+
+1. grayscale (a BGR frame is converted; a gray frame is used as is);
+2. edge extraction: Gaussian blur then ``cv2.Canny``; each edge pixel is refined to
+   sub-pixel height by a parabola through the vertical gradient magnitude at the rows
+   above, at and below it (integer Canny rows alone leave a staircase that biases
+   near-level fits by up to 1 deg at 160 px; vertical refinement suffices because the
+   surface is within ~30 deg of level);
+3. mask everything but the free surface: only edges inside the tank shrunk by
+   ``wall_margin_px`` survive (removes the wall outline), then trim to the board: first
+   ``|y| <= L/2`` around the rod (y = 0), then, along the first fitted line, the points
+   within L/2 of the rod point, with L the board length the pulley sets at this fill;
+4. straight-line fit robust to splash (``cv2.fitLine`` with the Huber norm, in pixel units so
+   the norm's constant is 1.345 px) and theta_surf = its slope angle in tank axes.
+
+Quality (a bad frame gives NaN and flags, never a wrong number). In each image column under
+the board the edge point nearest the fitted line is the surface point; other edge points in
+that column are extra edges. A smoothly curved surface (higher sloshing modes) therefore
+passes, while these fail:
+- ``too few edge points``: fewer points than ``min_point_fraction`` x the board's pixel span;
+- ``splash``: more than ``max_outlier_fraction`` of the points are extra edges farther than
+  ``inlier_px`` from their column's surface point (droplets, foam);
+- ``surface broken``: surface points in less than ``min_coverage`` of the board's columns, a
+  gap longer than ``max_gap_fraction`` of them, or a jump of more than ``max_jump_px``
+  between neighbouring columns.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from cosim.errors import check_range
+from cosim.sensing.render import ImageGeometry
+from cosim.tank import EllipticalTank
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """Thresholds of the image pipeline (pixel units unless said).
+
+    Attributes:
+        blur_px: Gaussian blur kernel size [px] (odd).
+        canny_low, canny_high: Canny hysteresis thresholds [gradient units].
+        wall_margin_px: edges closer than this to the tank wall are masked [px].
+        inlier_px: distance from its column's surface point within which an extra edge
+            point still counts as surface [px].
+        min_point_fraction, max_outlier_fraction, min_coverage, max_gap_fraction: quality
+            thresholds (module docstring) [-].
+        max_jump_px: largest surface step between neighbouring columns [px].
+    """
+
+    blur_px: int = 3
+    canny_low: float = 40.0
+    canny_high: float = 100.0
+    wall_margin_px: float = 3.0
+    inlier_px: float = 1.5
+    min_point_fraction: float = 0.5
+    max_outlier_fraction: float = 0.15
+    min_coverage: float = 0.8
+    max_gap_fraction: float = 0.12
+    max_jump_px: float = 3.0
+
+    def __post_init__(self) -> None:
+        check_range("pipeline.blur_px", self.blur_px, ge=1, le=15, unit="px")
+        if int(self.blur_px) % 2 != 1:
+            check_range("pipeline.blur_px", math.nan, why="odd kernel size")
+        check_range("pipeline.canny_low", self.canny_low, gt=0.0, le=self.canny_high)
+        check_range("pipeline.canny_high", self.canny_high, gt=0.0, le=2000.0)
+        check_range("pipeline.wall_margin_px", self.wall_margin_px, ge=0.0, le=20.0, unit="px")
+        check_range("pipeline.inlier_px", self.inlier_px, gt=0.0, le=10.0, unit="px")
+        check_range("pipeline.max_jump_px", self.max_jump_px, gt=0.0, le=50.0, unit="px")
+        for name in ("min_point_fraction", "max_outlier_fraction", "min_coverage", "max_gap_fraction"):
+            check_range(f"pipeline.{name}", getattr(self, name), gt=0.0, le=1.0)
+
+
+@dataclass(frozen=True)
+class PipelineResult:
+    """Output of one frame.
+
+    Attributes:
+        theta_rad: theta_surf [rad] (tank axes), NaN unless quality_ok.
+        z_rod_m: fitted surface height at the rod (y = 0) [m], NaN unless quality_ok.
+        theta_fit_rad: the fitted angle whatever the quality (diagnostics only) [rad].
+        n_points: edge points under the board; outlier_fraction (extra edges / points) and
+            coverage (board columns with a surface point): quality measures [-].
+        quality_ok: the frame passed every check; flags: comma-separated failed checks.
+    """
+
+    theta_rad: float
+    z_rod_m: float
+    theta_fit_rad: float
+    n_points: int
+    outlier_fraction: float
+    coverage: float
+    quality_ok: bool
+    flags: str
+
+
+class ImagePipeline:
+    """The four steps of seed section 6.2 for one tank and image geometry."""
+
+    def __init__(self, tank: EllipticalTank, geometry: ImageGeometry, config: PipelineConfig | None = None) -> None:
+        self.tank = tank
+        self.geometry = g = geometry
+        self.config = cfg = config or PipelineConfig()
+        cols = np.arange(g.width_px, dtype=float)
+        rows = np.arange(g.height_px, dtype=float)
+        y, z = g.to_tank(cols[None, :], rows[:, None])
+        m = cfg.wall_margin_px / g.px_per_m
+        inside = (y / (tank.a_m - m)) ** 2 + (z / (tank.b_m - m)) ** 2 < 1.0
+        self.mask = np.where(inside, 255, 0).astype(np.uint8)
+        self._windows: dict = {}
+
+    def window(self, board_length_m: float, z_band_m: tuple[float, float] | None) -> tuple[int, int, int, int]:
+        """Pixel window (row0, row1, col0, col1) that can hold the surface under the board:
+        columns of ``|y| <= L/2``, rows of ``z`` in ``z_band_m`` (whole height if None), plus
+        a margin for the blur and the gradient stencil."""
+        key = (board_length_m, z_band_m)
+        if key not in self._windows:
+            g, pad = self.geometry, int(self.config.blur_px) + 2
+            c_lo, c_hi = g.to_pixels(np.array([0.5, -0.5]) * board_length_m, np.zeros(2))[0]
+            c0, c1 = max(math.floor(c_lo) - pad, 0), min(math.ceil(c_hi) + pad + 1, g.width_px)
+            r0, r1 = 0, g.height_px
+            if z_band_m is not None:
+                r_top, r_bot = g.to_pixels(np.zeros(2), np.array([z_band_m[1], z_band_m[0]]))[1]
+                r0, r1 = max(math.floor(r_top) - pad, 0), min(math.ceil(r_bot) + pad + 1, g.height_px)
+            self._windows[key] = (r0, r1, c0, c1)
+        return self._windows[key]
+
+    def edges(self, image: np.ndarray, win: tuple[int, int, int, int] | None = None
+              ) -> tuple[np.ndarray, np.ndarray]:
+        """Steps 1-3 (wall mask) inside ``win``: (masked Canny edge map uint8, blurred gray)."""
+        r0, r1, c0, c1 = win or (0, image.shape[0], 0, image.shape[1])
+        gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        gray = gray[r0:r1, c0:c1]
+        k = int(self.config.blur_px)
+        if k > 1:
+            gray = cv2.GaussianBlur(gray, (k, k), 0)
+        e = cv2.Canny(gray, self.config.canny_low, self.config.canny_high)
+        return cv2.bitwise_and(e, self.mask[r0:r1, c0:c1]), gray
+
+    def edge_points(self, image: np.ndarray, win: tuple[int, int, int, int] | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+        """Sub-pixel edge points (col, row) [px, full-image coordinates] inside ``win``."""
+        e, gray = self.edges(image, win)
+        r0, _, c0, _ = win or (0, 0, 0, 0)
+        nz = cv2.findNonZero(e)  # much cheaper than np.nonzero on small images
+        if nz is None:
+            return np.zeros(0, np.float32), np.zeros(0, np.float32)
+        nz = nz.reshape(-1, 2)  # (N, 1, 2) in OpenCV 4, (N, 2) in 5
+        cols, rows = nz[:, 0], nz[:, 1]
+        inner = (rows > 0) & (rows < e.shape[0] - 1)  # the stencil needs a row above and below
+        cols, rows = cols[inner], rows[inner]
+        gy = cv2.Sobel(gray, cv2.CV_16S, 0, 1, ksize=3)
+        g0, g1, g2 = (np.abs(gy[rows + d, cols].astype(np.float32)) for d in (-1, 0, 1))
+        den = g0 - 2.0 * g1 + g2
+        peak = den < -1e-6
+        off = np.zeros_like(den)
+        off[peak] = np.clip(0.5 * (g0[peak] - g2[peak]) / den[peak], -0.5, 0.5)
+        return (cols + c0).astype(np.float32), rows + r0 + off
+
+    def process(self, image: np.ndarray, board_length_m: float,
+                z_band_m: tuple[float, float] | None = None) -> PipelineResult:
+        """theta_surf and quality of one frame, the board being ``board_length_m`` long.
+
+        ``z_band_m``: (lowest, highest) surface height [m] possible under the board (tank
+        axes); edges are only extracted there (a cost saving, see :func:`surface_band_m`).
+        """
+        cfg, g = self.config, self.geometry
+        cols, rows = self.edge_points(image, self.window(board_length_m, z_band_m))
+        # pixel units in tank orientation: Y = y * px_per_m, Z = z * px_per_m
+        Y = (g.cx - cols).astype(np.float32)
+        Z = (g.cy - rows).astype(np.float32)
+        half = 0.5 * board_length_m * g.px_per_m
+        span = 2.0 * half
+        sel = np.abs(Y) <= half
+        fit = _tls_line(Y[sel], Z[sel])  # only sets the trimming window: plain LS is enough
+        if fit is not None:
+            sel = np.abs(Y * math.cos(fit[0]) + (Z - fit[1]) * math.sin(fit[0])) <= half
+            fit = _robust_line(Y[sel], Z[sel]) if sel.sum() >= 2 else None
+        n = int(sel.sum())
+        if fit is None:
+            return PipelineResult(math.nan, math.nan, math.nan, n, math.nan, 0.0, False, "too few edge points")
+        theta, z0 = fit
+        c, sn = math.cos(theta), math.sin(theta)
+        col, r = cols[sel].astype(np.int32), c * (Z[sel] - z0) - sn * Y[sel]  # r: px off the line
+        # per column, the surface is the edge point nearest the line; others are extra edges
+        order = np.lexsort((np.abs(r), col))
+        col, r = col[order], r[order]
+        first = np.empty(col.size, bool)
+        first[0], first[1:] = True, col[1:] != col[:-1]
+        surf_col, surf_r = col[first], r[first]
+        extra = np.abs(r - surf_r[np.cumsum(first) - 1]) > cfg.inlier_px
+        outlier_fraction = np.count_nonzero(extra) / n
+        # continuity of the surface points across the board's columns
+        reach = half * c
+        c_lo, c_hi = math.ceil(g.cx - reach), math.floor(g.cx + reach)
+        n_cols = max(c_hi - c_lo + 1, 1)
+        inside = (surf_col >= c_lo) & (surf_col <= c_hi)
+        coverage = np.count_nonzero(inside) / n_cols
+        steps = np.diff(surf_col)
+        jump = np.abs(np.diff(surf_r))[steps == 1]
+        max_jump = float(jump.max()) if jump.size else 0.0
+        gaps = np.diff(np.concatenate(([c_lo - 1], surf_col[inside], [c_hi + 1]))) - 1
+        max_gap = float(gaps.max()) / n_cols
+        flags = []
+        if n < cfg.min_point_fraction * span:
+            flags.append("too few edge points")
+        if outlier_fraction > cfg.max_outlier_fraction:
+            flags.append("splash")
+        if coverage < cfg.min_coverage or max_gap > cfg.max_gap_fraction or max_jump > cfg.max_jump_px:
+            flags.append("surface broken")
+        ok = not flags
+        return PipelineResult(theta if ok else math.nan, z0 / g.px_per_m if ok else math.nan, theta, n,
+                              outlier_fraction, coverage, ok, ",".join(flags))
+
+
+def surface_band_m(tank: EllipticalTank, fill: float, board_length_m: float,
+                   max_angle_rad: float = math.radians(35.0)) -> tuple[float, float]:
+    """(lowest, highest) height [m] a straight surface holding ``fill`` can reach under a
+    board of ``board_length_m`` for angles up to +-``max_angle_rad`` (wider than the board's
+    range, so over-range slopes are still seen and reported as saturated)."""
+    z = [tank.surface_offset_m(fill, float(t)) / math.cos(t) for t in np.linspace(-max_angle_rad, max_angle_rad, 29)]
+    reach = 0.5 * board_length_m * math.sin(max_angle_rad)
+    return min(z) - reach, max(z) + reach
+
+
+def _robust_line(Y: np.ndarray, Z: np.ndarray) -> tuple[float, float] | None:
+    """Huber line fit of points [px]: (angle [rad] in (-pi/2, pi/2), Z at Y = 0 [px])."""
+    if Y.size < 2:
+        return None
+    pts = np.column_stack((Y, Z)).astype(np.float32)
+    vy, vz, y0, z0 = (float(v) for v in cv2.fitLine(pts, cv2.DIST_HUBER, 0, 0.01, 0.01).ravel())
+    if vy < 0:
+        vy, vz = -vy, -vz
+    if vy < 1e-6:
+        return None
+    theta = math.atan2(vz, vy)
+    return theta, z0 - math.tan(theta) * y0
+
+
+def _tls_line(Y: np.ndarray, Z: np.ndarray) -> tuple[float, float] | None:
+    """Total-least-squares line of points [px]: (angle [rad], Z at Y = 0 [px])."""
+    n = Y.size
+    if n < 2:
+        return None
+    ym, zm = float(Y.sum()) / n, float(Z.sum()) / n
+    dy, dz = Y - ym, Z - zm
+    theta = 0.5 * math.atan2(2.0 * float(dy @ dz), float(dy @ dy - dz @ dz))
+    return theta, zm - math.tan(theta) * ym

@@ -1,0 +1,217 @@
+"""The sensing chain as one coordinator stage: surface -> (render -> image pipeline) ->
+float board + level meter -> Luenberger smoother.
+
+Call order: ``SensingStage(config, tank, fill)`` -> ``update(t_s, surface, rng)`` once per
+sensor period, times on the grid ``t_0 + k / rate_Hz`` with k increasing (the first call sets
+t_0; a skipped period is allowed and only propagates the smoother; off-grid or non-increasing
+times raise). The stage reads the surface it is given and never touches the coordinator.
+
+Using the readings: a sample is a measurement only when ``quality_ok and not saturated``;
+``saturated`` samples are clipped at the board's +-range (or outside the fill design window),
+``quality_ok = False`` samples carry NaN in ``theta_surf_measured_rad`` (the smoother then
+predicts). ``theta_surf_true_rad`` is what a perfect board would read on the same surface
+(:func:`cosim.sensing.floatboard.ideal_board_reading`), the reference for the chain's error.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim.errors import ParameterError, SloshCosimError, check_range
+from cosim.sensing.floatboard import (
+    BoardGeometry,
+    FloatBoardSensor,
+    LevelMeter,
+    ideal_board_reading,
+)
+from cosim.sensing.pipeline import ImagePipeline, surface_band_m
+from cosim.sensing.render import RenderConfig, Renderer
+from cosim.sensing.smoother import LuenbergerSmoother
+from cosim.sensing.surface import SurfaceDescription
+from cosim.tank import EllipticalTank
+
+
+@dataclass(frozen=True)
+class SensingConfig:
+    """Everything the sensing chain is configured by (validated on construction).
+
+    Attributes:
+        rate_Hz: sensor (frame) rate [Hz], <= meter_rate_Hz.
+        use_images: True: render each surface and run the image pipeline (seed section 6.2,
+            ~0.3 ms per sample); False (default): the ideal board reading of the surface goes
+            straight to the float board (~0.05 ms). The default keeps a 100 Hz chain within
+            half of a ~1 s CDLC run; the image path agrees with it to ~0.02 deg RMS on clean
+            surfaces and adds the image effects (noise, splash / broken-surface rejection).
+        store_frames: return each rendered frame in ``SensorReading.frame`` (needs use_images).
+        width_px, height_px: image resolution [px].
+        noise_sigma, gain_sigma, offset_sigma, gradient: camera / lighting noise
+            (:class:`cosim.sensing.render.RenderConfig`); noise_sigma = 0 disables all noise.
+        board_r_m, board_l_m: board hinge distance and rocker length [m]; None: scaled to the
+            tank (:meth:`BoardGeometry.for_tank`: 0.30 / 0.33 m for the default tank).
+        board_range_rad: board angle range +- [rad] (seed: 20 deg).
+        fill_min, fill_max: fill design window [-] (seed: 0.5 .. 0.9).
+        meter_accuracy_rel, meter_accuracy_abs_m: level-meter accuracy, the larger applies
+            (seed: 0.5 %, 0.3 mm).
+        meter_rate_Hz: level-meter sampling rate [Hz] (seed: up to 2500-4000 Hz).
+        meter_error_model: ``quantise`` (deterministic), ``uniform`` (random) or ``none``.
+        smoother_poles_radps: the two Luenberger poles [rad/s].
+        smoother_omega_radps: oscillator frequency of the smoother's model [rad/s]; 0 (default):
+            double integrator (see :mod:`cosim.sensing.smoother` for the lag this causes).
+    """
+
+    rate_Hz: float = 100.0
+    use_images: bool = False
+    store_frames: bool = False
+    width_px: int = 160
+    height_px: int = 120
+    noise_sigma: float = 4.0
+    gain_sigma: float = 0.05
+    offset_sigma: float = 5.0
+    gradient: float = 10.0
+    board_r_m: float | None = None
+    board_l_m: float | None = None
+    board_range_rad: float = math.radians(20.0)
+    fill_min: float = 0.5
+    fill_max: float = 0.9
+    meter_accuracy_rel: float = 0.005
+    meter_accuracy_abs_m: float = 0.3e-3
+    meter_rate_Hz: float = 2500.0
+    meter_error_model: str = "quantise"
+    smoother_poles_radps: tuple[float, float] = (-5.0, -5.0)
+    smoother_omega_radps: float = 0.0
+
+    def __post_init__(self) -> None:
+        check_range("sensing.rate_Hz", self.rate_Hz, gt=0.0, le=min(1000.0, self.meter_rate_Hz), unit="Hz",
+                    why="at most 1000 Hz and at most meter_rate_Hz")
+        if self.store_frames and not self.use_images:
+            raise ParameterError("sensing.store_frames", True, "store_frames needs use_images = True")
+        self.render_config()
+        self.meter()
+        LuenbergerSmoother(self.smoother_poles_radps, 1.0 / self.rate_Hz, self.smoother_omega_radps)
+        BoardGeometry(**{"r_m": 0.30, "l_m": 0.33, **self._board_kwargs()})  # field ranges; the tank is checked later
+
+    def render_config(self) -> RenderConfig:
+        return RenderConfig(width_px=self.width_px, height_px=self.height_px, noise_sigma=self.noise_sigma,
+                            gain_sigma=self.gain_sigma, offset_sigma=self.offset_sigma, gradient=self.gradient)
+
+    def meter(self) -> LevelMeter:
+        return LevelMeter(self.meter_accuracy_rel, self.meter_accuracy_abs_m, self.meter_rate_Hz,
+                          self.meter_error_model)
+
+    def _board_kwargs(self) -> dict:
+        kw: dict = {"range_rad": self.board_range_rad, "fill_min": self.fill_min, "fill_max": self.fill_max}
+        if self.board_r_m is not None:
+            kw["r_m"] = self.board_r_m
+            kw["l_m"] = 1.1 * self.board_r_m
+        if self.board_l_m is not None:
+            kw["l_m"] = self.board_l_m
+        return kw
+
+    def board_geometry(self, tank: EllipticalTank) -> BoardGeometry:
+        """The board geometry on ``tank`` (r, l scaled to the tank unless given)."""
+        return BoardGeometry.for_tank(tank, **self._board_kwargs())
+
+
+@dataclass(frozen=True)
+class SensorReading:
+    """One sample of the sensing chain at time ``t_s``.
+
+    Attributes:
+        theta_surf_true_rad: ideal board reading of the surface [rad] (tank axes).
+        theta_surf_measured_rad: the chain's reading [rad]; NaN when quality_ok is False.
+        theta_surf_smoothed_rad, theta_surf_rate_radps: Luenberger output [rad, rad/s].
+        mean_height_m: measured liquid level at the rod above the tank bottom [m] (NaN when
+            no surface was seen).
+        quality_ok: the image pipeline accepted the frame (always True without images).
+        saturated: board at a stop or fill outside the design window.
+        flags: comma-separated reasons for quality / saturation, empty when clean.
+        frame: the rendered frame (h, w) uint8 when store_frames, else None.
+    """
+
+    t_s: float
+    theta_surf_true_rad: float
+    theta_surf_measured_rad: float
+    theta_surf_smoothed_rad: float
+    theta_surf_rate_radps: float
+    mean_height_m: float
+    quality_ok: bool
+    saturated: bool
+    flags: str
+    frame: np.ndarray | None = None
+
+
+READING_UNITS: dict[str, str] = {
+    "t_s": "s", "theta_surf_true_rad": "rad", "theta_surf_measured_rad": "rad",
+    "theta_surf_smoothed_rad": "rad", "theta_surf_rate_radps": "rad/s", "mean_height_m": "m",
+    "quality_ok": "bool", "saturated": "bool", "flags": "text",
+}
+"""Units of the recordable SensorReading fields (everything but ``frame``)."""
+
+
+class SensingStage:
+    """The virtual free-surface sensor of one tank at one fill (module docstring)."""
+
+    def __init__(self, config: SensingConfig, tank: EllipticalTank, fill: float) -> None:
+        self.config = config
+        self.tank = tank
+        self.fill = check_range("fill", fill, gt=0.0, lt=1.0, why="area fill ratio")
+        self.board = FloatBoardSensor(tank, self.fill, config.board_geometry(tank), config.meter())
+        self.board_length_m = self.board.board_length_m
+        self.smoother = LuenbergerSmoother(config.smoother_poles_radps, 1.0 / config.rate_Hz,
+                                           config.smoother_omega_radps)
+        self.renderer: Renderer | None = None
+        self.pipeline: ImagePipeline | None = None
+        if config.use_images:
+            self.renderer = Renderer(tank, config.render_config())
+            self.pipeline = ImagePipeline(tank, self.renderer.geometry)
+            self.z_band_m = surface_band_m(tank, self.fill, self.board_length_m)
+        self._t0: float | None = None
+        self._k = -1
+
+    def _advance_clock(self, t_s: float) -> int:
+        """Sample index of ``t_s``; raises for off-grid or non-increasing times."""
+        rate = self.config.rate_Hz
+        if self._t0 is None:
+            self._t0 = float(t_s)
+        kf = (float(t_s) - self._t0) * rate
+        k = round(kf)
+        if abs(kf - k) > 1e-6 or k <= self._k:
+            raise SloshCosimError(
+                f"sensing stage at t={t_s!r} s: updates must be on the grid t0 + k/{rate:g} Hz with k "
+                f"increasing (t0={self._t0!r} s, last k={self._k}, this k={kf:.6f})")
+        skipped = k - self._k - 1 if self._k >= 0 else 0
+        self._k = k
+        return skipped
+
+    def update(self, t_s: float, surface: SurfaceDescription, rng: np.random.Generator | None = None
+               ) -> SensorReading:
+        """Sense ``surface`` at ``t_s`` [s]. ``rng`` is needed for image noise and the
+        ``uniform`` meter error model."""
+        for _ in range(self._advance_clock(t_s)):
+            self.smoother.predict()
+        L = self.board_length_m
+        theta_true, z_true = ideal_board_reading(surface, self.tank, L)
+        frame, flags, quality_ok = None, [], True
+        if self.renderer is not None and self.pipeline is not None:
+            frame = self.renderer.render(surface, rng)
+            res = self.pipeline.process(frame, L, self.z_band_m)
+            theta_seen, z_seen, quality_ok = res.theta_rad, res.z_rod_m, res.quality_ok
+            if res.flags:
+                flags.append(res.flags)
+        else:
+            theta_seen, z_seen = theta_true, z_true
+            if not (math.isfinite(theta_seen) and math.isfinite(z_seen)):
+                quality_ok = False
+                flags.append("no surface under the board")
+        reading = self.board.measure(theta_seen, z_seen, rng)
+        if reading.flags:
+            flags.append(reading.flags)
+        theta_meas = reading.theta_rad if quality_ok else math.nan
+        smoothed, rate = self.smoother.update(theta_meas)
+        return SensorReading(float(t_s), float(theta_true), float(theta_meas), smoothed, rate,
+                             float(reading.mean_height_m) if quality_ok else math.nan, bool(quality_ok),
+                             bool(reading.saturated), ",".join(flags),
+                             frame if self.config.store_frames else None)

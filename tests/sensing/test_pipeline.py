@@ -1,0 +1,126 @@
+"""Image pipeline: known straight surfaces are recovered; broken / splashing surfaces are flagged."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import pytest
+
+from cosim.sensing import (
+    BoardGeometry,
+    ImagePipeline,
+    RenderConfig,
+    Renderer,
+    SurfaceField,
+    SurfaceLine,
+    SurfacePolyline,
+    ideal_board_reading,
+)
+from cosim.sensing.render import LIQUID
+
+ANGLES_DEG = np.arange(-20.0, 20.01, 2.5)
+FILLS = (0.25, 0.4, 0.5, 0.7, 0.9)
+
+
+def _errors_deg(tank, cfg: RenderConfig, rng) -> np.ndarray:
+    r = Renderer(tank, cfg)
+    p = ImagePipeline(tank, r.geometry)
+    board = BoardGeometry()
+    errs = []
+    for fill in FILLS:
+        L = board.board_length_m(tank, fill)
+        for a in ANGLES_DEG:
+            res = p.process(r.render(SurfaceLine.level(tank, fill, math.radians(a)), rng), L)
+            assert res.quality_ok, (fill, a, res.flags)
+            errs.append(math.degrees(res.theta_rad) - a)
+    return np.abs(np.array(errs))
+
+
+def test_straight_surface_recovered_without_noise(tank, rng):
+    errs = _errors_deg(tank, RenderConfig(noise_sigma=0.0), rng)
+    assert errs.max() < 0.2
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_straight_surface_recovered_with_default_noise(tank, seed):
+    errs = _errors_deg(tank, RenderConfig(), np.random.default_rng(seed))
+    assert errs.max() < 0.5
+
+
+def test_surface_height_at_rod(tank, rng):
+    r = Renderer(tank)
+    p = ImagePipeline(tank, r.geometry)
+    s = SurfaceLine.level(tank, 0.6, math.radians(8.0))
+    res = p.process(r.render(s, rng), BoardGeometry().board_length_m(tank, 0.6))
+    z_rod = s.offset_m / math.cos(s.theta_rad)
+    assert abs(res.z_rod_m - z_rod) < 0.5 / r.geometry.px_per_m  # half a pixel
+
+
+def test_field_surface_recovered(tank, rng):
+    """A CFD-like volume fraction field (5 mm cells) of a tilted surface."""
+    theta, fill = math.radians(-12.0), 0.5
+    s = SurfaceLine.level(tank, fill, theta)
+    d = 0.005
+    yc = -tank.a_m + (np.arange(int(2 * tank.a_m / d)) + 0.5) * d
+    zc = -tank.b_m + (np.arange(int(2 * tank.b_m / d)) + 0.5) * d
+    Y, Z = np.meshgrid(yc, zc)
+    dist = (-math.sin(theta) * Y + math.cos(theta) * Z - s.offset_m) / d
+    alpha = np.clip(0.5 - dist, 0.0, 1.0)
+    f = SurfaceField(alpha, -tank.a_m, -tank.b_m, d, d)
+    r = Renderer(tank)
+    res = ImagePipeline(tank, r.geometry).process(r.render(f, rng), BoardGeometry().board_length_m(tank, fill))
+    assert res.quality_ok
+    assert abs(math.degrees(res.theta_rad - theta)) < 0.5
+    assert abs(f.z_at(np.array([0.0]))[0] - s.offset_m / math.cos(theta)) < 0.2 * d
+
+
+def test_broken_surface_is_flagged(tank, rng):
+    y = np.linspace(-1.3, 1.3, 300)
+    z = np.where(y < 0.2, 0.0, 0.12) + 0.05 * y  # a 12 cm step under the board
+    r = Renderer(tank)
+    res = ImagePipeline(tank, r.geometry).process(r.render(SurfacePolyline(y, z), rng),
+                                                  BoardGeometry().board_length_m(tank, 0.5))
+    assert not res.quality_ok
+    assert "surface broken" in res.flags or "splash" in res.flags
+    assert math.isnan(res.theta_rad)
+
+
+@pytest.mark.parametrize("n_drops", [5, 10, 20])
+def test_splashing_surface_is_flagged(tank, rng, n_drops):
+    r = Renderer(tank)
+    g = r.geometry
+    L = BoardGeometry().board_length_m(tank, 0.5)
+    img = r.render(SurfaceLine.level(tank, 0.5, 0.1), rng)
+    drops = np.random.default_rng(n_drops)
+    for _ in range(n_drops):
+        yc = drops.uniform(-L / 2, L / 2)
+        zc = math.tan(0.1) * yc + drops.uniform(0.05, 0.3)
+        c, row = g.to_pixels(yc, zc)
+        cv2.circle(img, (int(c), int(row)), int(drops.integers(1, 4)), int(LIQUID), -1)
+    res = ImagePipeline(tank, g).process(img, L)
+    assert not res.quality_ok
+    assert "splash" in res.flags
+    assert math.isnan(res.theta_rad)
+
+
+def test_no_surface_is_flagged(tank, rng):
+    """Tank full of air under the board: no free-surface edges at all."""
+    r = Renderer(tank)
+    img = r.render(SurfaceLine(0.0, -5.0), rng)  # the line far below the tank
+    res = ImagePipeline(tank, r.geometry).process(img, 1.0)
+    assert not res.quality_ok and "too few edge points" in res.flags
+
+
+def test_smooth_curved_surface_is_accepted_and_averaged(tank, rng):
+    """Higher sloshing modes curve the surface smoothly: not a broken surface; the pipeline
+    reads what an ideal board would (the least-squares line under the board)."""
+    y = np.linspace(-1.3, 1.3, 400)
+    s = SurfacePolyline(y, 0.08 * y + 0.03 * np.sin(2 * np.pi * y / 0.6))
+    L = BoardGeometry().board_length_m(tank, 0.5)
+    r = Renderer(tank)
+    res = ImagePipeline(tank, r.geometry).process(r.render(s, rng), L)
+    assert res.quality_ok, res.flags
+    th_ideal, _ = ideal_board_reading(s, tank, L)
+    assert abs(math.degrees(res.theta_rad - th_ideal)) < 0.5

@@ -1,0 +1,96 @@
+"""Renderer conventions, frames in HDF5 and the animation writer."""
+
+from __future__ import annotations
+
+import math
+
+import h5py
+import numpy as np
+import pytest
+
+from cosim.errors import ParameterError
+from cosim.sensing import (
+    RenderConfig,
+    Renderer,
+    SurfaceLine,
+    animate,
+    frames_from_hdf5,
+    frames_to_hdf5,
+)
+from cosim.sensing.render import AIR, LIQUID
+
+
+def _surface_row(img: np.ndarray, inside: np.ndarray, col: int) -> int:
+    """First liquid row (from the top) inside the tank in a column."""
+    return int(np.argmax((img[:, col] < (AIR + LIQUID) / 2) & inside[:, col]))
+
+
+def test_image_convention(tank):
+    """theta > 0 rises towards +y (vehicle left), which is the image LEFT; z up is the top."""
+    r = Renderer(tank, RenderConfig(noise_sigma=0.0))
+    img = r.render(SurfaceLine.level(tank, 0.5, math.radians(10.0)))
+    g = r.geometry
+    left, _ = g.to_pixels(0.8, 0.0)
+    right, _ = g.to_pixels(-0.8, 0.0)
+    assert left < right
+    inside = r.tank_cover > 0.99
+    assert _surface_row(img, inside, int(left)) < _surface_row(img, inside, int(right))  # higher on the left
+    y, z = g.to_tank(*g.to_pixels(0.3, -0.2))
+    assert (y, z) == pytest.approx((0.3, -0.2))
+
+
+def test_noise_is_reproducible(tank):
+    r1, r2 = Renderer(tank), Renderer(tank)
+    s = SurfaceLine.level(tank, 0.5, 0.1)
+    a = r1.render(s, np.random.default_rng(5))
+    b = r2.render(s, np.random.default_rng(5))
+    assert np.array_equal(a, b)
+    assert not np.array_equal(a, Renderer(tank, RenderConfig(noise_sigma=0.0)).render(s))
+
+
+def test_render_config_errors():
+    with pytest.raises(ParameterError, match="render.width_px"):
+        RenderConfig(width_px=10)
+
+
+def test_frames_hdf5_round_trip(tank, tmp_path, rng):
+    r = Renderer(tank)
+    frames = np.stack([r.render(SurfaceLine.level(tank, 0.5, a), rng) for a in np.linspace(-0.2, 0.2, 6)])
+    times = np.arange(6) * 0.01
+    with h5py.File(tmp_path / "run.h5", "w") as f:
+        frames_to_hdf5(f.create_group("sensing"), frames, times, geometry=r.geometry)
+    with h5py.File(tmp_path / "run.h5", "r") as f:
+        got, t = frames_from_hdf5(f["sensing"])
+        assert f["sensing/frames"].attrs["px_per_m"] == pytest.approx(r.geometry.px_per_m)
+    assert np.array_equal(got, frames) and np.array_equal(t, times)
+
+
+def test_animate_writes_a_file(tank, tmp_path, rng):
+    r = Renderer(tank)
+    frames = np.stack([r.render(SurfaceLine.level(tank, 0.5, a), rng) for a in np.linspace(-0.2, 0.2, 10)])
+    out = animate(frames, 10.0, tmp_path / "run.mp4")
+    assert out.exists() and out.stat().st_size > 0 and out.suffix in (".mp4", ".gif")
+    gif = animate(frames, 10.0, tmp_path / "run.gif")
+    assert gif.suffix == ".gif" and gif.stat().st_size > 0
+
+
+def test_animate_rejects_bad_frames(tmp_path):
+    with pytest.raises(ValueError, match="animate"):
+        animate(np.zeros((3, 4, 4), np.float32), 10.0, tmp_path / "x.mp4")
+
+
+def test_animate_falls_back_to_gif_without_codec(tank, tmp_path, rng, monkeypatch):
+    class NoCodec:
+        def __init__(self, *args, **kwargs) -> None:
+            pass
+
+        def isOpened(self) -> bool:  # noqa: N802 - OpenCV's name
+            return False
+
+        def release(self) -> None:
+            pass
+
+    monkeypatch.setattr("cosim.sensing.render.cv2.VideoWriter", NoCodec)
+    frames = np.stack([Renderer(tank).render(SurfaceLine.level(tank, 0.5, 0.1), rng)] * 3)
+    out = animate(frames, 5.0, tmp_path / "run.mp4")
+    assert out.suffix == ".gif" and out.stat().st_size > 0
