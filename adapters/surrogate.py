@@ -5,7 +5,10 @@ Options (scenario ``fluid:`` section besides ``backend``):
         fields come from the linear-theory defaults), or
     params_file: a YAML file holding such a mapping (e.g. a fitted parameter file);
     internal_step_s: RK4 step inside one macro step [s] (the macro step must be a whole
-        multiple of it).
+        multiple of it);
+    frequency_scale, damping_scale: make this liquid differ on purpose from the parameters
+        above (natural frequencies and dampings scaled, :func:`cosim.pendulum.defaults.scaled_params`),
+        e.g. a "truth" that an observer's default model does not match exactly.
 """
 
 from __future__ import annotations
@@ -18,9 +21,10 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
 from adapters.registry import register
-from cosim.pendulum.defaults import default_params
+from cosim.pendulum.defaults import default_params, scaled_params
 from cosim.pendulum.models import PendulumModel, SloshModel, make_model
 from cosim.pendulum.params import params_from_dict
+from cosim.sensing.surface import SurfaceDescription, surface_from_model
 from cosim.stages import FluidInit, FluidReply
 
 
@@ -31,12 +35,14 @@ class SurrogateOptions(BaseModel):
     params: dict[str, float] | None = Field(None, description="pendulum parameter overrides (units in the names)")
     params_file: str | None = Field(None, description="YAML file of pendulum parameters (relative to the scenario)")
     internal_step_s: float = Field(0.001, gt=0.0, le=0.1, description="RK4 step inside a macro step [s]")
+    frequency_scale: float = Field(1.0, gt=0.5, lt=2.0, description="scale the natural frequencies [-]")
+    damping_scale: float = Field(1.0, ge=0.0, le=20.0, description="scale the dampings [-]")
 
 
 class SurrogateFluid:
     """A :class:`cosim.stages.FluidAdapter` over a :class:`SloshModel` in this process."""
 
-    capabilities = frozenset({"checkpoint", "surface-angle"})
+    capabilities = frozenset({"checkpoint", "surface"})
 
     def __init__(self, kind: str, options: dict[str, Any] | None = None, base_dir: Path | None = None) -> None:
         self.name = kind
@@ -48,6 +54,8 @@ class SurrogateFluid:
         self.state_names: tuple[str, ...] = ()
         self._nsub = 1
         self._last_loads = np.zeros(3)
+        self._u = np.zeros(5)
+        self._stepper = None
         self._phase = "created"
 
     def _params(self, init: FluidInit):  # type: ignore[no-untyped-def]
@@ -62,11 +70,12 @@ class SurrogateFluid:
             values.update(loaded.get("params", loaded))
         if self.options.params:
             values.update(self.options.params)
-        if not values:
-            return None
         base = default_params(self.kind, init.tank, init.fill).as_dict()
         base.update(values)
-        return params_from_dict(self.kind, base, where="fluid.params.")
+        params = params_from_dict(self.kind, base, where="fluid.params.")
+        if self.options.frequency_scale != 1.0 or self.options.damping_scale != 1.0:
+            params = scaled_params(params, self.options.frequency_scale, self.options.damping_scale)
+        return params
 
     def start(self, init: FluidInit) -> FluidReply:
         if self._phase != "created":
@@ -78,6 +87,8 @@ class SurrogateFluid:
             raise ValueError(f"fluid.internal_step_s: {self.options.internal_step_s} s must divide the macro "
                              f"step {init.macro_step_s} s a whole number of times")
         self.x = self.model.rest_state()
+        # pendulums step through a Stepper: pointers prepared once, one C call per step
+        self._stepper = self.model.stepper(self.x[None, :]) if isinstance(self.model, PendulumModel) else None
         n = getattr(self.model, "n_dof", 0)
         self.state_names = tuple(f"theta{i + 1}_rad" for i in range(n)) + tuple(
             f"theta{i + 1}_rate_radps" for i in range(n))
@@ -89,17 +100,31 @@ class SurrogateFluid:
     def step(self, k: int, t_s: float, dt_s: float, u0: np.ndarray, u1: np.ndarray) -> FluidReply:
         if self._phase != "running" or self.model is None:
             raise RuntimeError(f"{self.name}: step() before start()")
-        self.x = self.model.step(self.x, u0, dt_s, u1, self._nsub)
-        loads = self.model.loads(self.x, u1)
+        if self._stepper is not None:
+            loads = self._stepper.step(u0, u1, dt_s, self._nsub)[0].copy()
+            self.x = self._stepper.x[0].copy()
+        else:
+            self.x = self.model.step(self.x, u0, dt_s, u1, self._nsub)
+            loads = self.model.loads(self.x, u1)
+        self._u = np.array(u1, dtype=float)
         mean = 0.5 * (loads + self._last_loads)
         self._last_loads = loads
         return FluidReply(loads, mean, self.model.surface_angle(self.x, u1), self.x.copy())
 
+    def surface(self) -> SurfaceDescription:
+        """The free surface implied by the current state (:func:`cosim.sensing.surface.surface_from_model`)."""
+        if self.model is None:
+            raise RuntimeError(f"{self.name}: surface() before start()")
+        return surface_from_model(self.model, self.x, self._u)
+
     def checkpoint(self) -> dict[str, np.ndarray]:
-        return {"x": self.x.copy(), "last_loads": self._last_loads.copy()}
+        return {"x": self.x.copy(), "last_loads": self._last_loads.copy(), "u": self._u.copy()}
 
     def restore(self, token: dict[str, np.ndarray]) -> None:  # type: ignore[override]
         self.x, self._last_loads = np.array(token["x"], float), np.array(token["last_loads"], float)
+        self._u = np.array(token["u"], float)
+        if self._stepper is not None:
+            self._stepper.x[0] = self.x
 
     def close(self) -> None:
         self._phase = "closed"

@@ -5,7 +5,9 @@
 CDLC 25 s (10 ms macro step) with: the DMTP backend; the same loop with the fluid stepped as a
 no-op (the coordinator floor); and a bare fmpy loop over the FMU (set 6 inputs, doStep, get
 all Real outputs). Prints real-time factors (simulated / wall time of the stepping loop,
-setup excluded) and ratios. Targets: DMTP >= 25x real time; floor within 2x of bare fmpy.
+setup excluded) and ratios. Targets: DMTP >= 25x real time; floor within 2x of bare fmpy;
+the 100 Hz sensing chain adds < 50 % to the DMTP loop. Also: the four observers of the
+shipped scenario at 100 Hz.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from adapters.registry import register
 from adapters.surrogate import SurrogateOptions
 from cosim.coordinator import Coordinator
 from cosim.scenario import load_scenario
+from cosim.sensing.stage import SensingConfig
 from cosim.stages import FluidInit, FluidReply
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
 from pathlib import Path
@@ -46,19 +49,20 @@ class NoopFluid:
         assert self.reply is not None
         return self.reply
 
-    def checkpoint(self) -> object:
-        return None
+    def checkpoint(self) -> dict[str, np.ndarray]:
+        return {}
 
-    def restore(self, token: object) -> None:
+    def restore(self, token: dict[str, np.ndarray]) -> None:
         pass
 
     def close(self) -> None:
         pass
 
 
-def loop_time(backend: str, repeats: int = 3) -> float:
-    sc = load_scenario(SCENARIO)
-    sc = sc.model_copy(update={"fluid": sc.fluid.model_copy(update={"backend": backend})})
+def loop_time(backend: str, repeats: int = 3, sensing: SensingConfig | None = None, observers: bool = False) -> float:
+    base = load_scenario(SCENARIO)
+    sc = base.model_copy(update={"fluid": base.fluid.model_construct(backend=backend), "sensing": sensing,
+                                 "observer": base.observer if observers else None})
     best = float("inf")
     for _ in range(repeats):
         c = Coordinator(sc, SCENARIO.parent)
@@ -96,12 +100,19 @@ def main() -> None:
     t_dmtp = loop_time("dmtp")
     t_floor = loop_time("bench-noop")
     t_bare = bare_fmpy(sc.n_steps, sc.coupling.macro_step_s)
+    t_geo = loop_time("dmtp", sensing=SensingConfig(rate_Hz=100.0))
+    t_img = loop_time("dmtp", repeats=1, sensing=SensingConfig(rate_Hz=100.0, use_images=True))
+    t_obs = loop_time("dmtp", repeats=1, sensing=SensingConfig(rate_Hz=100.0), observers=True)
     print(f"CDLC {sim:.0f} s simulated, macro step {sc.coupling.macro_step_s * 1e3:.0f} ms ({sc.n_steps} steps)")
-    print(f"{'loop':36s} {'wall [s]':>9s} {'real-time factor':>17s}")
+    print(f"{'loop':52s} {'wall [s]':>9s} {'real-time factor':>17s}")
     for name, t in (("coordinator + DMTP", t_dmtp), ("coordinator + no-op fluid (floor)", t_floor),
-                    ("bare fmpy loop over the FMU", t_bare)):
-        print(f"{name:36s} {t:9.3f} {sim / t:16.1f}x")
+                    ("bare fmpy loop over the FMU", t_bare),
+                    ("DMTP + sensing 100 Hz, geometric board", t_geo),
+                    ("DMTP + sensing 100 Hz, rendered images", t_img),
+                    ("DMTP + sensing + 4 observers at 100 Hz", t_obs)):
+        print(f"{name:52s} {t:9.3f} {sim / t:16.1f}x")
     print(f"\nDMTP / floor: {t_dmtp / t_floor:.2f}   floor / bare fmpy: {t_floor / t_bare:.2f}")
+    print(f"sensing adds (geometric): {100 * (t_geo / t_dmtp - 1):.0f} %   (images): {100 * (t_img / t_dmtp - 1):.0f} %")
 
 
 if __name__ == "__main__":

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from cosim.coordinator import Coordinator
-from cosim.metrics import check_expectations, compute_metrics
+from cosim.metrics import check_expectations, compute_metrics, observer_run_metrics, sensing_metrics
 from cosim.record import versions, write_atomic, write_json
 from cosim.scenario import Scenario, dump_scenario, load_scenario
 
@@ -145,6 +145,7 @@ def _save_checkpoint(coord: Coordinator, run_dir: Path) -> float | None:
     if snap is None:
         return None
     arrays, meta = snap
+    arrays = {**arrays, "rows": coord.recorder.array()[: int(meta["n_rows"])]}  # type: ignore[arg-type]
     tmp = run_dir / f".{CHECKPOINT}.tmp.npz"
     np.savez(tmp, **arrays)
     os.replace(tmp, run_dir / CHECKPOINT)
@@ -169,11 +170,17 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         attrs = {"scenario": sc.name, "status": status}
         if "csv" in sc.outputs.formats:
             rec.write_csv(run_dir / "timeseries.csv", only)
+        chain = getattr(coord, "chain", None)
+        frames = (np.stack(chain.frames), np.array(chain.frame_times)) if chain is not None and chain.frames else None
         if "hdf5" in sc.outputs.formats:
-            rec.write_hdf5(run_dir / "timeseries.h5", only, attrs)
+            rec.write_hdf5(run_dir / "timeseries.h5", only, attrs, frames)
+        elif frames is not None:
+            message = (message + "; " if message else "") + "sensing.store_frames needs outputs.formats hdf5"
         man = getattr(coord, "man", None)
         path_start = man.started_at_s if man is not None and man.path is not None else None
         metrics = compute_metrics(signals, coord.m_liq, coord.tank.g_mps2, path_start)
+        metrics.update(sensing_metrics(signals))
+        metrics.update(observer_run_metrics(signals))
         metrics["gates_passed"] = sum(1 for e in coord.state.events if e.action == "gate-pass")
         metrics["gates_failed"] = sum(1 for e in coord.state.events if e.action == "gate-fail")
         if status == "complete":
@@ -190,8 +197,10 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
             resume = (f"slosh-cosim run --resume {shlex.quote(str(run_dir))}  "
                       f"(continues from the checkpoint at t = {t_ck:.3f} s)")
         else:
+            why = ("sensing/observer stages are not checkpointed yet" if getattr(coord, "chain", None) is not None
+                   and coord.chain.active else "no checkpoint yet")
             resume = (f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))}  "
-                      "(no checkpoint yet: starts again from t = 0)")
+                      f"({why}: starts again from t = 0)")
     else:
         for f in (CHECKPOINT, CHECKPOINT_META):
             (run_dir / f).unlink(missing_ok=True)

@@ -11,6 +11,8 @@ import json
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from cosim.errors import ParameterError
 from cosim.scenario import ScenarioError
 
@@ -139,6 +141,26 @@ def _cmd_plot(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_animate(a: argparse.Namespace) -> int:
+    import h5py
+
+    from cosim.sensing.render import animate, frames_from_hdf5
+
+    run = Path(a.run_dir)
+    h5 = run / "timeseries.h5"
+    if not h5.exists():
+        raise FileNotFoundError(h5)
+    with h5py.File(h5, "r") as f:
+        if "frames" not in f:
+            print(f"{h5}: no frames stored; run with sensing: {{use_images: true, store_frames: true}}",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
+        frames, times = frames_from_hdf5(f["frames"])
+    fps = a.fps or (1.0 / float(np.median(np.diff(times))) if len(times) > 1 else 10.0)
+    print(animate(frames, fps, Path(a.out) if a.out else run / "sensor.mp4"))
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="slosh-cosim", description="Vehicle-fluid co-simulation of tank trucks")
     sub = p.add_subparsers(dest="command", required=True)
@@ -164,6 +186,11 @@ def build_parser() -> argparse.ArgumentParser:
     fb.add_argument("--model", default="TractorSemitrailer")
     fb.add_argument("--out")
     fb.set_defaults(fn=_cmd_fmu_build)
+    an = sub.add_parser("animate", help="MP4 (or GIF) of the sensor frames stored in a run directory")
+    an.add_argument("run_dir")
+    an.add_argument("--fps", type=float, help="frames per second (default: real time)")
+    an.add_argument("--out", help="output file (default RUN_DIR/sensor.mp4)")
+    an.set_defaults(fn=_cmd_animate)
     pl = sub.add_parser("plot", help="write the plots of a run directory")
     pl.add_argument("run_dir")
     pl.set_defaults(fn=_cmd_plot)

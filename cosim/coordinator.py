@@ -33,6 +33,7 @@ import numpy as np
 import adapters
 from cosim.driver import DriverParams, Manoeuvre, Path as RefPath, PreviewDriver, build_manoeuvre
 from cosim.errors import SloshCosimError
+from cosim.observation import ObservationChain
 from cosim.record import Recorder, SignalInfo
 from cosim.scenario import Scenario
 from cosim.stages import FluidAdapter, FluidInit, FluidReply
@@ -161,7 +162,9 @@ class Coordinator:
         self.path_error = 0.0
         self.y_ref = 0.0
 
-        self.recorder = Recorder(self._signal_infos())
+        self.chain = ObservationChain(sc, self.tank, self.fill, self.fluid)
+        self.chain.update(0.0, 0, self._named_outputs())
+        self.recorder = Recorder(self._signal_infos() + self.chain.signals())
         self.rec_every = int(round(1.0 / (sc.outputs.rate_Hz * self.h)))
         self._phase = "running"
         self._record(0.0)
@@ -245,6 +248,8 @@ class Coordinator:
             self.F_applied = self._applied(self.F, self.y)
         self.state.k = k + 1
         t1 = self.state.k * h
+        if self.chain.active:
+            self.chain.update(t1, self.state.k, self._named_outputs())
         self._events_and_gates(t1)
         if self.state.k % self.rec_every == 0:
             self._record(t1)
@@ -312,6 +317,10 @@ class Coordinator:
         self.F_applied = out
 
     # --- events, gates, recording ----------------------------------------------------------
+    def _named_outputs(self) -> dict[str, float]:
+        """Vehicle outputs by name (read-only view for the sensing and observer stages)."""
+        return dict(zip(self.out_names, self.y.tolist()))
+
     def current_values(self) -> dict[str, float]:
         """Latest value of every signal, by name (read-only view for events and stages)."""
         row = self._row(self.state.k * self.h)
@@ -354,7 +363,7 @@ class Coordinator:
         extra = [lift, self.steer, self.man.speed_mps(t - (self.man.started_at_s or 0.0)),  # type: ignore[operator]
                  self.path_error, self.y_ref, F[0], F[1], F[2], F[3], F[3] - d_rc * F[1],
                  *self.F_applied, self.reply.surface_angle_rad, float(self.state.implicit_iterations)]
-        return np.concatenate([[t], self.y, extra, self.reply.state])
+        return np.concatenate([[t], self.y, extra, self.reply.state, self.chain.row(self.reply.state, self.u)])
 
     def _record(self, t: float) -> None:
         self.recorder.append(self._row(t))
@@ -369,14 +378,15 @@ class Coordinator:
         arrays = {"fmu_state": np.frombuffer(self.vehicle.serialize_state(), dtype=np.uint8).copy(),
                   "y": self.y, "u": self.u, "u_window": self.u_window, "F": self.F, "F_applied": self.F_applied,
                   "reply_loads_end": self.reply.loads_end, "reply_loads_mean": self.reply.loads_mean,
-                  "reply_state": self.reply.state, "rows": self.recorder.array()}
+                  "reply_state": self.reply.state}
         arrays.update({f"fluid_{k}": np.asarray(v) for k, v in self.fluid.checkpoint().items()})
         meta = {"k": self.state.k, "reply_surface_angle_rad": self.reply.surface_angle_rad,
                 "driver_delta": self.driver.delta, "manoeuvre_started_at_s": self.man.started_at_s,
                 "manoeuvre_anchor_x_m": self.man.anchor_x_m, "fired": sorted(self._fired),
                 "gates_done": sorted(self._gates_done), "steer": self.steer, "path_error": self.path_error,
                 "y_ref": self.y_ref, "implicit_iterations": self.state.implicit_iterations,
-                "events": [e.__dict__ for e in self.state.events]}
+                "events": [e.__dict__ for e in self.state.events],
+                "n_rows": len(self.recorder.rows)}  # rows are append-only: a count is enough
         return {k: np.array(v, copy=True) for k, v in arrays.items()}, meta
 
     def restore_snapshot(self, arrays: dict[str, np.ndarray], meta: dict) -> None:  # type: ignore[type-arg]
@@ -400,7 +410,7 @@ class Coordinator:
         self.state.k = int(meta["k"])
         self.state.implicit_iterations = int(meta["implicit_iterations"])
         self.state.events = [FiredEvent(**e) for e in meta["events"]]
-        self.recorder.rows = [r for r in arrays["rows"]]
+        self.recorder.rows = [r for r in arrays["rows"][: int(meta["n_rows"])]]
 
     # --- run -------------------------------------------------------------------------------
     def run(self) -> RunState:
@@ -413,6 +423,8 @@ class Coordinator:
             self.setup()
         n = self.sc.n_steps
         every = int(round(self.sc.outputs.checkpoint_every_s / self.h))
+        if self.chain.active:
+            every = 0  # sensing and observer stages keep internal state that is not checkpointed yet
         while self.state.k < n and self.state.stopped_by is None:
             self.step()
             if every and self.state.k % every == 0 and self.state.k < n:

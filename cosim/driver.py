@@ -54,6 +54,7 @@ class Path:
         self.heading = np.unwrap(np.arctan2(np.gradient(self.Y), np.gradient(self.X)))
         self.curvature = np.gradient(self.heading, self.s)
         self._near = 0
+        self._near_query: tuple[float, float] | None = None
 
     @classmethod
     def from_offsets(cls, segments: list[LaneChangeSegment], x_end_m: float, shape: str) -> Path:
@@ -69,7 +70,7 @@ class Path:
     def locate(self, x: float, y: float) -> tuple[int, float]:
         """Index of the nearest path point and the signed lateral error of (x, y) from the
         path [m], positive to the left of the path."""
-        i = self.nearest(x, y)
+        i = self._near if (x, y) == self._near_query else self.nearest(x, y)
         h = self.heading[i]
         err = -(x - self.X[i]) * math.sin(h) + (y - self.Y[i]) * math.cos(h)
         return i, float(err)
@@ -82,6 +83,7 @@ class Path:
         if i in (lo, hi - 1) and (lo > 0 or hi < len(self.X)):
             i = int(np.argmin((self.X - x) ** 2 + (self.Y - y) ** 2))
         self._near = i
+        self._near_query = (x, y)
         return i
 
     def point_at(self, s_m: float) -> tuple[float, float]:

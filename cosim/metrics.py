@@ -62,3 +62,49 @@ def check_expectations(metrics: dict[str, float | None], expect: dict[str, tuple
         rng = f"[{'-inf' if lo is None else lo}, {'+inf' if hi is None else hi}]"
         out.append((name, ok, f"{name} = {v:.6g} {'within' if ok else 'outside'} {rng}"))
     return out
+
+
+def sensing_metrics(sig: dict[str, np.ndarray]) -> dict[str, float]:
+    """Float-board chain: RMS of the measured reading against the ideal board reading and
+    against the fluid model's equivalent surface angle [deg], over accepted, unsaturated samples."""
+    if "sensor_theta_measured_rad" not in sig:
+        return {}
+    meas = sig["sensor_theta_measured_rad"]
+    ok = np.isfinite(meas) & (sig["sensor_saturated"] < 0.5)
+    out = {"sensing_saturated_fraction": float(np.mean(sig["sensor_saturated"] > 0.5)),
+           "sensing_rejected_fraction": float(np.mean(sig["sensor_quality_ok"] < 0.5))}
+    if ok.any():
+        out["sensing_rms_error_deg"] = math.degrees(float(np.sqrt(np.mean((meas[ok] - sig["sensor_theta_true_rad"][ok]) ** 2))))
+        if "fluid_surface_angle_rad" in sig:
+            d = meas[ok] - sig["fluid_surface_angle_rad"][ok]
+            out["sensing_rms_vs_equivalent_angle_deg"] = math.degrees(float(np.sqrt(np.mean(d**2))))
+        sm = sig["sensor_theta_smoothed_rad"][ok]
+        out["sensing_smoothed_rms_error_deg"] = math.degrees(float(np.sqrt(np.mean((sm - sig["sensor_theta_true_rad"][ok]) ** 2))))
+    return out
+
+
+def observer_run_metrics(sig: dict[str, np.ndarray], baselines: tuple[str, ...] = ("open-loop-sp", "open-loop-dmtp")
+                         ) -> dict[str, float]:
+    """Per observer: time-averaged errors (seed Fig. 16g final values) of Mx, Fy, Fz against
+    the fluid backend's own loads (Mx about the tank centre) and of the SP angle against the
+    truth's SP angle, plus the Mx error ratio to each open-loop baseline present."""
+    from cosim.observers.metrics import time_averaged_error
+
+    labels = sorted(k[len("obs_"):-len("_Mx_Nm")] for k in sig if k.startswith("obs_") and k.endswith("_Mx_Nm"))
+    out: dict[str, float] = {}
+    for lab in labels:
+        out[f"observer_{lab}_Mx_error_Nm"] = time_averaged_error(sig[f"obs_{lab}_Mx_Nm"], sig["liquid_Mx_Nm"])
+        out[f"observer_{lab}_Fy_error_N"] = time_averaged_error(sig[f"obs_{lab}_Fy_N"], sig["liquid_Fy_N"])
+        out[f"observer_{lab}_Fz_error_N"] = time_averaged_error(sig[f"obs_{lab}_Fz_N"], sig["liquid_Fz_N"])
+        if np.all(np.isfinite(sig.get("truth_theta_sp_rad", np.array([np.nan])))):
+            out[f"observer_{lab}_theta_error_deg"] = math.degrees(
+                time_averaged_error(sig[f"obs_{lab}_theta_sp_rad"], sig["truth_theta_sp_rad"]))
+    if labels and np.all(np.isfinite(sig.get("truth_sp_formula_Mx_Nm", np.array([np.nan])))):
+        out["observer_floor_Mx_error_Nm"] = time_averaged_error(sig["truth_sp_formula_Mx_Nm"], sig["liquid_Mx_Nm"])
+    for base in baselines:
+        ref = out.get(f"observer_{base}_Mx_error_Nm")
+        if not ref:
+            continue
+        for lab in labels:
+            out[f"observer_{lab}_Mx_ratio_to_{base}"] = out[f"observer_{lab}_Mx_error_Nm"] / ref
+    return out

@@ -90,7 +90,10 @@ class Recorder:
             w.writerow([repr(float(v)) for v in row])
         write_atomic(path, buf.getvalue())
 
-    def write_hdf5(self, path: Path, only: list[str] | None = None, attrs: dict[str, Any] | None = None) -> None:
+    def write_hdf5(self, path: Path, only: list[str] | None = None, attrs: dict[str, Any] | None = None,
+                   frames: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+        """One dataset per signal (attributes unit, description) under ``/signals``; sensor
+        frames (n, h, w) uint8 with their times under ``/frames`` if given."""
         import h5py
 
         keep = self.signals if only is None else [self.signals[self.index[n]] for n in only]
@@ -104,6 +107,10 @@ class Recorder:
                 ds = grp.create_dataset(s.name, data=data[:, self.index[s.name]], compression="gzip")
                 ds.attrs["unit"] = s.unit
                 ds.attrs["description"] = s.description
+            if frames is not None:
+                from cosim.sensing.render import frames_to_hdf5
+
+                frames_to_hdf5(h5.create_group("frames"), frames[0], frames[1])
         os.replace(tmp, path)
 
 

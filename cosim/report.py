@@ -88,6 +88,36 @@ def plot_run(run_dir: Path) -> list[Path]:
     ax[2].legend()
     files.append(_save(fig, out / "liquid_loads.png"))
 
+    if "sensor_theta_measured_rad" in s:
+        fig, ax = plt.subplots(figsize=(10, 4))
+        ax.plot(t, np.degrees(s["fluid_surface_angle_rad"]), "k", lw=0.8, label="model equivalent angle")
+        ax.plot(t, np.degrees(s["sensor_theta_true_rad"]), label="ideal board reading")
+        ax.plot(t, np.degrees(s["sensor_theta_measured_rad"]), ".", ms=1.5, label="measured")
+        ax.plot(t, np.degrees(s["sensor_theta_smoothed_rad"]), label="smoothed (Luenberger)")
+        sat = s["sensor_saturated"] > 0.5
+        if sat.any():
+            ax.plot(t[sat], np.degrees(s["sensor_theta_measured_rad"][sat]), "rx", ms=3, label="saturated")
+        ax.set(xlabel="time [s]", ylabel="surface angle [deg]", title="Float-board sensor")
+        ax.legend(fontsize=8)
+        files.append(_save(fig, out / "sensing.png"))
+
+    labels = sorted(k[4:-6] for k in s if k.startswith("obs_") and k.endswith("_Mx_Nm"))
+    if labels:
+        fig, ax = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+        ax[0].plot(t, s["liquid_Mx_Nm"] / 1e3, "k", lw=1.5, label="truth (fluid backend)")
+        for lab in labels:
+            ax[0].plot(t, s[f"obs_{lab}_Mx_Nm"] / 1e3, lw=0.9, label=lab)
+            err = np.abs(s[f"obs_{lab}_Mx_Nm"] - s["liquid_Mx_Nm"])
+            ax[1].plot(t, np.cumsum(err) / np.arange(1, err.size + 1), label=lab)
+        if "truth_sp_formula_Mx_Nm" in s and np.all(np.isfinite(s["truth_sp_formula_Mx_Nm"])):
+            err = np.abs(s["truth_sp_formula_Mx_Nm"] - s["liquid_Mx_Nm"])
+            ax[1].plot(t, np.cumsum(err) / np.arange(1, err.size + 1), "k--", lw=0.8, label="SP-formula floor")
+        ax[0].set(ylabel="Mx [kN m]", title="Observed roll moment (about the tank centre)")
+        ax[0].legend(fontsize=8, ncol=3)
+        ax[1].set(xlabel="time [s]", ylabel="time-averaged |error| [N m]", title="Seed Fig. 16g metric")
+        ax[1].legend(fontsize=8, ncol=3)
+        files.append(_save(fig, out / "observers.png"))
+
     fig, ax = plt.subplots(figsize=(10, 3.5))
     ax.plot(t, np.degrees(s["steering_wheel_angle_rad"]))
     ax.set(xlabel="time [s]", ylabel="steering wheel [deg]", title="Driver")

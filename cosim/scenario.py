@@ -7,6 +7,7 @@ of a file are reported at once, each as ``FILE:LINE: field.path: what is wrong (
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
@@ -14,6 +15,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from cosim.errors import SloshCosimError
+from cosim.sensing.stage import SensingConfig
 
 
 class _Strict(BaseModel):
@@ -205,6 +207,29 @@ class GateSpec(_Strict):
         return self
 
 
+class ObserverRunSpec(_Strict):
+    name: str = Field(description="registered observer (`slosh-cosim list`)")
+    label: str | None = Field(None, description="unique label (default: name), used in signal names")
+    options: dict[str, Any] = Field(default_factory=dict, description="the observer's own options")
+    model_params: dict[str, dict[str, float]] = Field(default_factory=dict,
+                                                      description="this observer's model parameters by kind")
+
+
+class ObserverSpec(_Strict):
+    """Observers run side by side on the same noisy IMU and float-board signals."""
+
+    rate_Hz: float = Field(100.0, gt=0.0, le=10000.0, description="observer update rate; divides the macro rate")
+    imu_noise_variance: float = Field(0.001, ge=0.0, le=1.0,
+                                      description="white-noise variance on the IMU lateral specific force "
+                                                  "[(m/s^2)^2] and roll rate [(rad/s)^2] (seed: 0.001)")
+    model_params: dict[str, dict[str, float]] = Field(
+        default_factory=dict, description="observers' model parameters by kind (e.g. dmtp: {c1_1ps: 0.3}); "
+                                          "defaults: the geometry-based ones")
+    truth_fusion: Literal["cg", "conv21", "conv22"] = Field(
+        "conv22", description="how the DMTP truth's SP angle is formed for the angle error metric")
+    run: list[ObserverRunSpec] = Field(min_length=1)
+
+
 class BoundSpec(_Strict):
     min: float | None = None
     max: float | None = None
@@ -232,8 +257,9 @@ class Scenario(_Strict):
     events: list[EventSpec] = Field(default_factory=list)
     gates: list[GateSpec] = Field(default_factory=list)
     expect: dict[str, BoundSpec] = Field(default_factory=dict, description="metric bounds; a violation exits 3")
-    sensing: None = Field(None, description="float-board sensing chain (not available yet)")
-    observer: None = Field(None, description="observer stage (not available yet)")
+    sensing: SensingConfig | None = Field(None, description="float-board sensing chain (cosim.sensing)")
+    observer: ObserverSpec | None = Field(None, description="observer stage (cosim.observers)")
+    seed: int = Field(0, ge=0, description="seed of every random number in the run (sensor and IMU noise)")
 
     @model_validator(mode="after")
     def _whole_steps(self) -> Scenario:
@@ -246,10 +272,21 @@ class Scenario(_Strict):
         if abs(c - round(c)) > 1e-9 * max(1.0, c):
             raise ValueError(f"outputs.checkpoint_every_s {self.outputs.checkpoint_every_s} must be a whole number "
                              f"of macro steps (coupling.macro_step_s = {h})")
-        ratio = 1.0 / (self.outputs.rate_Hz * h)
-        if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-            raise ValueError(f"outputs.rate_Hz {self.outputs.rate_Hz} must divide the macro rate "
-                             f"{1.0 / h:g} Hz a whole number of times")
+        for where, rate in (("outputs.rate_Hz", self.outputs.rate_Hz),
+                            ("sensing.rate_Hz", self.sensing.rate_Hz if self.sensing else None),
+                            ("observer.rate_Hz", self.observer.rate_Hz if self.observer else None)):
+            if rate is None:
+                continue
+            ratio = 1.0 / (rate * h)
+            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
+                raise ValueError(f"{where} {rate} must divide the macro rate {1.0 / h:g} Hz a whole number of times")
+        if self.observer is not None:
+            from cosim.observers import available
+
+            names = available()
+            for i, r in enumerate(self.observer.run):
+                if r.name not in names:
+                    raise ValueError(f"observer.run[{i}].name: got {r.name!r}; allowed: {sorted(names)}")
         return self
 
     @property
@@ -285,13 +322,23 @@ def _line_map(node: yaml.Node, path: tuple = (), out: dict | None = None) -> dic
     return out
 
 
+def _fields_of(model: Any) -> dict[str, Any] | None:
+    if dataclasses.is_dataclass(model):
+        return {f.name: f for f in dataclasses.fields(model)}
+    return getattr(model, "model_fields", None)
+
+
+def _is_model(t: Any) -> bool:
+    return isinstance(t, type) and (issubclass(t, BaseModel) or dataclasses.is_dataclass(t))
+
+
 def _allowed_keys(loc: tuple) -> list[str] | None:
     """Field names allowed at the mapping that contains ``loc[-1]`` (for unknown-key errors)."""
     model: Any = Scenario
     for part in loc[:-1]:
         if isinstance(part, int):
             continue
-        fields = getattr(model, "model_fields", None)
+        fields = _fields_of(model)
         if fields is None:
             return None
         if part not in fields:
@@ -303,16 +350,14 @@ def _allowed_keys(loc: tuple) -> list[str] | None:
                 continue
             return None
         ann = fields[part].annotation
-        for cand in getattr(ann, "__args__", ()) + (ann,):
-            if isinstance(cand, type) and issubclass(cand, BaseModel):
-                model = cand
-                break
-        else:
-            inner = [a for a in getattr(ann, "__args__", ()) if isinstance(a, type) and issubclass(a, BaseModel)]
+        cands = [c for c in getattr(ann, "__args__", ()) + (ann,) if _is_model(c)]
+        if not cands:
+            inner = [a for a in getattr(ann, "__args__", ()) for a in getattr(a, "__args__", (a,)) if _is_model(a)]
             if not inner:
                 return None
-            model = inner[0]
-    fields = getattr(model, "model_fields", None)
+            cands = inner
+        model = cands[0]
+    fields = _fields_of(model)
     return sorted(fields) if fields else None
 
 
@@ -341,7 +386,7 @@ def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple 
             # else: a discriminated-union tag (e.g. 'cdlc'): not in the file, skip it
         line = lines.get(path)
         msg = err["msg"]
-        if err["type"] == "extra_forbidden":
+        if err["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
             allowed = _allowed_keys(loc)
             msg = "unknown key" + (f"; allowed: {', '.join(allowed)}" if allowed else "")
         elif err["type"] == "missing":

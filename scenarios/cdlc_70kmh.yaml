@@ -1,8 +1,12 @@
 # The seed's consecutive double lane change (Fig. 16a): two double lane changes 100 m apart,
 # each a 45 m change, 45 m hold and 45 m change back, at 70 km/h; default tank at 50 %.
+# The liquid is the embedded DMTP. The observers use the geometry-based DMTP / SP defaults;
+# the "true" liquid differs from them on purpose (5 % higher frequencies, 2/3 of the damping),
+# because observing a model with itself proves nothing (until CFD truth is available).
 name: cdlc_70kmh
-description: Consecutive double lane change at 70 km/h, default tank 50 % water, DMTP liquid
+description: Consecutive double lane change at 70 km/h, default tank 50 % water, DMTP liquid, observers
 stop_time_s: 25.0
+seed: 1
 tank:
   a_m: 1.24
   b_m: 0.90
@@ -10,6 +14,8 @@ tank:
   fill: 0.5
 fluid:
   backend: dmtp
+  frequency_scale: 1.05
+  damping_scale: 0.67
 manoeuvre:
   type: cdlc
   speed_kmh: 70
@@ -23,6 +29,18 @@ manoeuvre:
 coupling:
   macro_step_s: 0.01
   mode: added-mass
+sensing:
+  rate_Hz: 100
+observer:
+  rate_Hz: 100
+  imu_noise_variance: 0.001
+  run:
+    - name: open-loop-sp
+    - name: open-loop-dmtp
+    - name: ukf-dmtp-paper
+    - name: ukf-dmtp-full
 expect:
   max_path_error_m: {max: 0.5}
   peak_LTR_trailer: {max: 0.9}
+  observer_ukf-dmtp-full_Mx_ratio_to_open-loop-sp: {max: 1.0}
+  observer_ukf-dmtp-paper_Mx_ratio_to_open-loop-sp: {max: 1.0}

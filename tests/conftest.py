@@ -4,7 +4,27 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 REPO = Path(__file__).resolve().parents[1]
 SHARED = REPO.parent / "shared"
 REFERENCE_JSON = SHARED / "data" / "sloshing_linear_reference.json"
 """Independent linear sloshing reference (shipped beside the repo as ../shared/data)."""
+
+
+@pytest.fixture(scope="session")
+def cdlc_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
+    """The shipped CDLC scenario as is (DMTP liquid, sensing, observers), and with the liquid
+    frozen (rigid backend, no sensing or observers): run once per test session."""
+    from cosim.api import RunOptions, run_loaded
+    from cosim.scenario import load_scenario
+
+    path = REPO / "scenarios" / "cdlc_70kmh.yaml"
+    sc = load_scenario(path)
+    rigid = sc.model_copy(update={"fluid": sc.fluid.model_construct(backend="rigid"), "sensing": None,
+                                  "observer": None, "expect": {}})
+    out = {}
+    for name, s in (("dmtp", sc), ("rigid", rigid)):
+        out[name] = run_loaded(s, path.read_text(), path.parent,
+                               RunOptions(out_dir=tmp_path_factory.mktemp(name), plot=(name == "dmtp")))
+    return out

@@ -223,21 +223,10 @@ def test_output_subset_and_formats(tmp_path: Path) -> None:
     assert len(read_timeseries(tmp_path / "run")["time_s"]) == 51
 
 
-@pytest.fixture(scope="module")
-def cdlc(tmp_path_factory: pytest.TempPathFactory) -> dict[str, object]:
-    out = {}
-    sc_path = REPO / "scenarios" / "cdlc_70kmh.yaml"
-    for backend in ("dmtp", "rigid"):
-        text = sc_path.read_text().replace("backend: dmtp", f"backend: {backend}")
-        d = tmp_path_factory.mktemp(backend)
-        out[backend] = run_loaded(parse_scenario(text), text, sc_path.parent, RunOptions(out_dir=d, plot=True))
-    return out
-
-
-def test_cdlc_stays_on_the_path_with_plausible_accelerations_and_ltr(cdlc: dict) -> None:
+def test_cdlc_stays_on_the_path_with_plausible_accelerations_and_ltr(cdlc_runs: dict) -> None:
     """Plausible ranges (README, 'CDLC plausibility'): trailer peak lateral acceleration
     1.5..3.5 m/s^2, peak trailer LTR 0.2..0.9 (no wheel lift)."""
-    res = cdlc["dmtp"]
+    res = cdlc_runs["dmtp"]
     m = res.metrics
     assert res.status == "complete" and res.expectations_met
     assert m["max_path_error_m"] < 0.5
@@ -245,14 +234,19 @@ def test_cdlc_stays_on_the_path_with_plausible_accelerations_and_ltr(cdlc: dict)
     assert 0.2 <= m["peak_LTR_trailer"] <= 0.9
     assert m["wheel_lift_time_s"] is None
     assert sorted(p.name for p in (res.run_dir / "plots").glob("*.png")) == [
-        "driver.png", "lateral_acceleration.png", "liquid_loads.png", "ltr.png", "path.png", "roll.png"]
+        "driver.png", "lateral_acceleration.png", "liquid_loads.png", "ltr.png", "observers.png", "path.png",
+        "roll.png", "sensing.png"]
 
 
-def test_cdlc_sloshing_liquid_raises_load_transfer_over_frozen_liquid(cdlc: dict) -> None:
-    d, r = cdlc["dmtp"].metrics, cdlc["rigid"].metrics
+def test_cdlc_sloshing_liquid_raises_load_transfer_over_frozen_liquid(cdlc_runs: dict) -> None:
+    d, r = cdlc_runs["dmtp"].metrics, cdlc_runs["rigid"].metrics
     assert d["peak_LTR_trailer"] > 1.3 * r["peak_LTR_trailer"]
     assert d["peak_roll_trailer_deg"] > r["peak_roll_trailer_deg"]
-    assert d["peak_liquid_Mx_Nm"] > r["peak_liquid_Mx_Nm"]
+    # the sloshing lateral force overshoots the rigid m a_y, and with it the moment about the
+    # trailer roll centre (about the tank centre the two are similar: the frozen c.g. sits
+    # 0.38 m below it, a lever the sloshing liquid loses as it climbs the wall)
+    assert d["peak_liquid_Fy_N"] > 1.2 * r["peak_liquid_Fy_N"]
+    assert d["peak_liquid_Mx_rollcentre_Nm"] > 1.5 * r["peak_liquid_Mx_rollcentre_Nm"]
     assert math.isfinite(d["rearward_amplification"])
 
 

@@ -60,7 +60,8 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
     (BASE + "fluid:\n  backend: star-ccm\n", 4, "fluid.backend", "allowed: ['dmtp'"),
     (BASE + "fluid:\n  backend: dmtp\n  internal_step_s: -1\n", 5, "fluid.internal_step_s", "greater than 0"),
     (BASE + "fluid:\n  backend: sp\n  stiffness: 3\n", 5, "fluid.stiffness",
-     "unknown key; allowed for backend 'sp': backend, internal_step_s, params, params_file"),
+     "unknown key; allowed for backend 'sp': backend, damping_scale, frequency_scale, internal_step_s, params, "
+     "params_file"),
     (BASE + "manoeuvre:\n  type: figure8\n", 4, "manoeuvre.type", "tag 'figure8'"),
     (BASE + "manoeuvre:\n  type: cdlc\n  offset_m: 0\n", 5, "manoeuvre.offset_m", "greater than 0"),
     (BASE + "manoeuvre:\n  type: slc\n  gap_m: 100\n", 5, "manoeuvre.gap_m", "unknown key; allowed: change_length_m"),
@@ -78,7 +79,8 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
     (BASE + "expect:\n  peak_LTR_trailer: {}\n", 4, "expect.peak_LTR_trailer", "give min, max or both"),
     (BASE + "driver:\n  preview_time_s: 0\n", 4, "driver.preview_time_s", "greater than 0"),
     (BASE + "vehicle:\n  parameters: {payload_mass_kg: heavy}\n", 4, "vehicle.parameters.payload_mass_kg", "valid"),
-    (BASE + "sensing: {rate_Hz: 100}\n", 3, "sensing", "None"),
+    (BASE + "observer:\n  rate_Hz: 100\n", None, "observer.run", "required field is missing"),
+    (BASE + "sensing:\n  colour: red\n", 4, "sensing.colour", "unknown key; allowed: board_l_m"),
     ("name: bad\nstop_time_s: [5\n", 3, "(yaml)", "expected"),
     ("- just\n- a list\n", 1, "(top level)", "a scenario is a mapping"),
 ]

@@ -55,7 +55,7 @@ from cosim.pendulum import (
     PendulumModel,
     make_model,
 )
-from cosim.pendulum.defaults import default_params
+from cosim.pendulum.defaults import default_params, scaled_params
 from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.tank import EllipticalTank
 
@@ -193,15 +193,12 @@ def mismatched_dmtp(tank: EllipticalTank, fill: float, freq_scale: float = 1.03,
                     damping_scale: float = 1.5, base: DMTPParams | None = None) -> DMTPParams:
     """A DMTP whose natural frequencies are ``freq_scale`` times those of ``base`` (default:
     the geometry-based default, i.e. the observer's model) and whose dampings are
-    ``damping_scale`` times: all lengths (ap, bp, r) scale by ``1 / freq_scale^2`` (the
-    frequencies of a geometrically similar pendulum go as 1/sqrt(length)); masses and the
-    trammel centre stay."""
+    ``damping_scale`` times (:func:`cosim.pendulum.defaults.scaled_params`)."""
     p = base or default_params("dmtp", tank, fill)
     assert isinstance(p, DMTPParams)
-    s = 1.0 / freq_scale**2
-    return DMTPParams(m1_kg=p.m1_kg, m2_kg=p.m2_kg, ap_m=p.ap_m * s, bp_m=p.bp_m * s, r_m=p.r_m * s,
-                      zc_m=p.zc_m, c1_1ps=p.c1_1ps * damping_scale, c2_1ps=p.c2_1ps * damping_scale,
-                      z0_m=p.z0_m, I0_kgm2=p.I0_kgm2)
+    out = scaled_params(p, freq_scale, damping_scale)
+    assert isinstance(out, DMTPParams)
+    return out
 
 
 def damped_model_params(tank: EllipticalTank, fill: float, damping_ratio: float = 0.05) -> dict[str, dict]:

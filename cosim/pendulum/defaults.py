@@ -191,3 +191,30 @@ def linear_frequencies_Hz(kind: str, params: PendulumParams, g: float) -> list[f
     assert isinstance(params, TPSPParams)
     return sorted([math.sqrt(g * params.bp_m) / params.ap_m / (2 * math.pi),
                    math.sqrt(g / params.L2_m) / (2 * math.pi)])
+
+
+_LENGTHS = ("L_m", "ap_m", "bp_m", "r_m", "L2_m")
+"""Pendulum lengths (not positions) that set the natural frequencies."""
+
+
+def scaled_params(params: PendulumParams, frequency_scale: float = 1.0, damping_scale: float = 1.0
+                  ) -> PendulumParams:
+    """The same model with natural frequencies ``frequency_scale`` times and dampings
+    ``damping_scale`` times: every pendulum length scales by ``1 / frequency_scale^2`` (the
+    frequencies of a geometrically similar pendulum go as 1/sqrt(length)); masses, hinge and
+    trammel-centre heights stay. Used to make a truth liquid that differs from an observer's
+    model on purpose."""
+    import dataclasses
+
+    if frequency_scale <= 0 or damping_scale < 0:
+        raise ParameterError("frequency_scale / damping_scale", (frequency_scale, damping_scale),
+                             "frequency_scale > 0, damping_scale >= 0")
+    s = 1.0 / frequency_scale**2
+    changes: dict[str, float] = {}
+    for f in dataclasses.fields(params):
+        v = getattr(params, f.name)
+        if f.name in _LENGTHS:
+            changes[f.name] = v * s
+        elif f.name.endswith("_1ps"):
+            changes[f.name] = v * damping_scale
+    return dataclasses.replace(params, **changes)

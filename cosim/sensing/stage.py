@@ -81,6 +81,8 @@ class SensingConfig:
     meter_rate_Hz: float = 2500.0
     meter_error_model: str = "quantise"
     smoother_poles_radps: tuple[float, float] = (-5.0, -5.0)
+    # scenario files validate this dataclass with pydantic: unknown keys are errors there
+    __pydantic_config__ = {"extra": "forbid"}
     smoother_omega_radps: float = 0.0
 
     def __post_init__(self) -> None:

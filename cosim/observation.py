@@ -1,0 +1,152 @@
+"""The measurement side of the loop: float-board sensing chain and observers, as coordinator
+stages that only read (vehicle outputs, the fluid's free surface) and never set anything.
+
+Call order: ``ObservationChain(scenario, tank, fill, fluid)`` -> ``update(t_s, k, outputs)``
+after every macro step (each stage acts on its own multiple of the macro step) ->
+``row()`` for the recorder. Noise comes from one generator seeded by ``scenario.seed``.
+
+IMU model (seed section 6.3): the trailer's lateral specific force at the tank and its roll
+rate, each with white noise of variance ``observer.imu_noise_variance`` (seed: 0.001).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+
+import numpy as np
+
+from cosim.errors import SloshCosimError
+from cosim.observers import ObserverInputs, create_all
+from cosim.observers.base import SPLoads, fused_rate
+from cosim.pendulum.fusion import AngleFusion
+from cosim.record import SignalInfo
+from cosim.scenario import Scenario
+from cosim.sensing.stage import SensingStage, SensorReading
+from cosim.stages import FluidAdapter
+from cosim.tank import EllipticalTank
+
+SENSOR_SIGNALS = (
+    ("sensor_theta_true_rad", "rad", "ideal float-board reading of the surface, tank axes"),
+    ("sensor_theta_measured_rad", "rad", "float-board reading (NaN when the frame was rejected)"),
+    ("sensor_theta_smoothed_rad", "rad", "Luenberger-smoothed reading"),
+    ("sensor_theta_rate_radps", "rad/s", "Luenberger rate estimate"),
+    ("sensor_mean_height_m", "m", "measured liquid level at the rod above the tank bottom"),
+    ("sensor_quality_ok", "1", "1 when the image pipeline accepted the frame"),
+    ("sensor_saturated", "1", "1 when the board is at a stop or the fill is outside the design window"),
+)
+
+
+def _every(rate_Hz: float, h: float, where: str) -> int:
+    ratio = 1.0 / (rate_Hz * h)
+    k = int(round(ratio))
+    if k < 1 or abs(ratio - k) > 1e-9 * ratio:
+        raise SloshCosimError(f"{where}: {rate_Hz:g} Hz must divide the macro rate {1.0 / h:g} Hz a whole number "
+                              "of times")
+    return k
+
+
+class ObservationChain:
+    """Sensing stage and observers of one run (either may be absent)."""
+
+    def __init__(self, sc: Scenario, tank: EllipticalTank, fill: float, fluid: FluidAdapter) -> None:
+        self.h = sc.coupling.macro_step_s
+        self.fluid = fluid
+        self.rng = np.random.default_rng(sc.seed)
+        self.sensing: SensingStage | None = None
+        self.reading: SensorReading | None = None
+        self.frames: list[np.ndarray] = []
+        self.frame_times: list[float] = []
+        if sc.sensing is not None:
+            if "surface" not in fluid.capabilities:
+                raise SloshCosimError(f"sensing: fluid backend {fluid.name!r} gives no free surface")
+            self.sensing = SensingStage(sc.sensing, tank, fill)
+            self.sense_every = _every(sc.sensing.rate_Hz, self.h, "sensing.rate_Hz")
+        self.observers = {}
+        self.estimates: dict[str, tuple[float, float, float, float]] = {}
+        self.truth_fusion: AngleFusion | None = None
+        if sc.observer is not None:
+            obs = sc.observer
+            section = {"model_params": obs.model_params,
+                       "run": [r.model_dump(exclude_none=True) for r in obs.run]}
+            self.observers = create_all(section, tank=tank, fill=fill)
+            self.obs_every = _every(obs.rate_Hz, self.h, "observer.rate_Hz")
+            self.imu_sigma = math.sqrt(obs.imu_noise_variance)
+            self.estimates = {label: (math.nan,) * 4 for label in self.observers}
+            pend = getattr(fluid, "pendulum", None)
+            if pend is not None and pend.kind == "dmtp":
+                self.truth_fusion = AngleFusion.for_dmtp(pend.params, obs.truth_fusion)
+            self.sp_loads = SPLoads(tank, fill)
+        self._last_obs_t: float | None = None
+
+    @property
+    def active(self) -> bool:
+        return self.sensing is not None or bool(self.observers)
+
+    def signals(self) -> list[SignalInfo]:
+        out: list[SignalInfo] = []
+        if self.sensing is not None:
+            out += [SignalInfo(n, u, d) for n, u, d in SENSOR_SIGNALS]
+        if self.observers:
+            out.append(SignalInfo("truth_theta_sp_rad", "rad",
+                                  "the fluid backend's own linearised-SP angle (DMTP: fusion g2; SP: theta)"))
+            out.append(SignalInfo("truth_sp_formula_Mx_Nm", "N m",
+                                  "SP force formula fed with the truth's own SP angle: the best any observer "
+                                  "of the SP angle can do"))
+            for label in self.observers:
+                out += [SignalInfo(f"obs_{label}_theta_sp_rad", "rad", f"observer {label}: SP angle"),
+                        SignalInfo(f"obs_{label}_Fy_N", "N", f"observer {label}: Fy (SP force formula)"),
+                        SignalInfo(f"obs_{label}_Fz_N", "N", f"observer {label}: Fz (SP force formula)"),
+                        SignalInfo(f"obs_{label}_Mx_Nm", "N m", f"observer {label}: Mx about the tank centre")]
+        return out
+
+    def update(self, t_s: float, k: int, y: Mapping[str, float]) -> None:
+        """Run the stages due at macro step ``k`` (time ``t_s``), reading vehicle outputs ``y``."""
+        fresh = False
+        if self.sensing is not None and k % self.sense_every == 0:
+            self.reading = self.sensing.update(t_s, self.fluid.surface(), self.rng)
+            fresh = True
+            if self.reading.frame is not None:
+                self.frames.append(self.reading.frame)
+                self.frame_times.append(t_s)
+        if self.observers and k % self.obs_every == 0:
+            r = self.reading
+            theta = r.theta_surf_smoothed_rad if (r is not None and fresh) else None
+            ok = bool(r is not None and fresh and r.quality_ok and not r.saturated)
+            dt = 0.0 if self._last_obs_t is None else t_s - self._last_obs_t
+            inp = ObserverInputs(
+                t_s=t_s, dt_s=dt,
+                imu_ay_mps2=float(y["tank_specific_force_y_mps2"]) + self.imu_sigma * self.rng.standard_normal(),
+                imu_roll_rate_radps=float(y["trailer_roll_rate_radps"]) + self.imu_sigma * self.rng.standard_normal(),
+                theta_surf_rad=theta, sensor_ok=ok)
+            for label, ob in self.observers.items():
+                est = ob.update(inp)
+                self.estimates[label] = (est.theta_sp_rad, *est.loads)
+            self._last_obs_t = t_s
+
+    def truth_theta_sp(self, fluid_state: np.ndarray) -> tuple[float, float]:
+        """The truth's SP angle [rad] and its rate [rad/s] (NaN if the truth has none)."""
+        if self.truth_fusion is not None:
+            return (self.truth_fusion.fuse(float(fluid_state[0]), float(fluid_state[1])),
+                    fused_rate(self.truth_fusion, fluid_state))
+        pend = getattr(self.fluid, "pendulum", None)
+        if pend is not None and pend.kind in ("sp", "linear-sp"):
+            return float(fluid_state[0]), float(fluid_state[1])
+        return math.nan, math.nan
+
+    def row(self, fluid_state: np.ndarray, u: np.ndarray) -> list[float]:
+        out: list[float] = []
+        if self.sensing is not None:
+            r = self.reading
+            if r is None:
+                out += [math.nan] * len(SENSOR_SIGNALS)
+            else:
+                out += [r.theta_surf_true_rad, r.theta_surf_measured_rad, r.theta_surf_smoothed_rad,
+                        r.theta_surf_rate_radps, r.mean_height_m, float(r.quality_ok), float(r.saturated)]
+        if self.observers:
+            th, dth = self.truth_theta_sp(fluid_state)
+            floor = self.sp_loads.loads(th, dth, u)[2] if math.isfinite(th) else math.nan
+            out += [th, floor]
+            for label in self.observers:
+                out += list(self.estimates[label])
+        return out
