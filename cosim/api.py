@@ -23,7 +23,13 @@ from typing import Any
 import numpy as np
 
 from cosim.coordinator import Coordinator
-from cosim.metrics import check_expectations, compute_metrics, observer_run_metrics, sensing_metrics
+from cosim.metrics import (
+    check_expectations,
+    compute_metrics,
+    fusion_comparison_metrics,
+    observer_run_metrics,
+    sensing_metrics,
+)
 from cosim.record import versions, write_atomic, write_json
 from cosim.scenario import Scenario, dump_scenario, load_scenario
 
@@ -181,6 +187,9 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         metrics = compute_metrics(signals, coord.m_liq, coord.tank.g_mps2, path_start)
         metrics.update(sensing_metrics(signals))
         metrics.update(observer_run_metrics(signals))
+        pend = getattr(coord.fluid, "pendulum", None)
+        if pend is not None and pend.kind == "dmtp":
+            metrics.update(fusion_comparison_metrics(signals, pend.params, coord.tank, coord.fill))
         metrics["gates_passed"] = sum(1 for e in coord.state.events if e.action == "gate-pass")
         metrics["gates_failed"] = sum(1 for e in coord.state.events if e.action == "gate-fail")
         if status == "complete":

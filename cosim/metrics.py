@@ -108,3 +108,29 @@ def observer_run_metrics(sig: dict[str, np.ndarray], baselines: tuple[str, ...] 
         for lab in labels:
             out[f"observer_{lab}_Mx_ratio_to_{base}"] = out[f"observer_{lab}_Mx_error_Nm"] / ref
     return out
+
+
+def fusion_comparison_metrics(sig: dict[str, np.ndarray], dmtp: object, tank: object, fill: float
+                              ) -> dict[str, float]:
+    """Seed Fig. 12: the DMTP truth's angles fused to one SP angle by each method (cg, conv21,
+    conv22), put through the SP force formula and compared with the DMTP's own loads:
+    time-averaged errors of Fy, Fz, Mx per method (``fusion_<method>_<load>_error_<unit>``)."""
+    from cosim.observers.base import SPLoads, fused_rate
+    from cosim.observers.metrics import time_averaged_error
+    from cosim.pendulum.fusion import FUSION_METHODS, AngleFusion
+
+    needed = ("fluid_theta1_rad", "fluid_theta2_rad", "fluid_theta1_rate_radps", "fluid_theta2_rate_radps")
+    if not all(k in sig for k in needed):
+        return {}
+    X = np.column_stack([sig[k] for k in needed])
+    U = np.column_stack([sig["tank_ay_mps2"], sig["tank_az_mps2"], sig["trailer_roll_rad"],
+                         sig["trailer_roll_rate_radps"], sig["trailer_roll_acc_radps2"]])
+    truth = np.column_stack([sig["liquid_Fy_N"], sig["liquid_Fz_N"], sig["liquid_Mx_Nm"]])
+    sp = SPLoads(tank, fill)  # type: ignore[arg-type]
+    out: dict[str, float] = {}
+    for method in FUSION_METHODS:
+        f = AngleFusion.for_dmtp(dmtp, method)  # type: ignore[arg-type]
+        loads = np.array([sp.loads(f.fuse(x[0], x[1]), fused_rate(f, x), u) for x, u in zip(X, U)])
+        for i, (name, unit) in enumerate((("Fy", "N"), ("Fz", "N"), ("Mx", "Nm"))):
+            out[f"fusion_{method}_{name}_error_{unit}"] = time_averaged_error(loads[:, i], truth[:, i])
+    return out

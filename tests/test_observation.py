@@ -97,3 +97,11 @@ def test_bad_sensing_and_observer_sections(text: str, fragment: str) -> None:
     with pytest.raises(ScenarioError) as err:
         parse_scenario("name: x\nstop_time_s: 1\n" + text + "\n", "s.yaml")
     assert fragment in str(err.value)
+
+
+def test_fig12_fusion_comparison_metrics_reproduce_the_seeds_ranking(cdlc_runs: dict) -> None:
+    """Seed Fig. 12: the convex combination with (22) reproduces the DMTP's loads best."""
+    m = cdlc_runs["dmtp"].metrics
+    for load in ("Fy_error_N", "Mx_error_Nm"):
+        assert m[f"fusion_conv22_{load}"] < m[f"fusion_cg_{load}"]
+        assert m[f"fusion_conv22_{load}"] < m[f"fusion_conv21_{load}"]
