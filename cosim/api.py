@@ -8,6 +8,7 @@ recorded is written in every case.
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import json
 import os
@@ -102,8 +103,7 @@ def resume_run(run_dir: str | Path, options: RunOptions | None = None) -> RunRes
     sc = load_scenario(d / "scenario.yaml")
     src = info.get("source", str(d / "scenario.yaml"))
     scenario_dir = Path(info.get("scenario_dir", d))
-    opts = options or RunOptions()
-    opts.out_dir, opts.resume = d, True
+    opts = dataclasses.replace(options or RunOptions(), out_dir=d, resume=True)
     return run_loaded(sc, (d / "scenario.yaml").read_text(), scenario_dir, opts, source=src)
 
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import math
 import operator
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -96,6 +95,7 @@ class Coordinator:
         self.vehicle: VehicleFMU | None = None
         self.fluid: FluidAdapter | None = None
         self.fmu_path: Path | None = None
+        self.last_snapshot: tuple[dict[str, np.ndarray], dict[str, object]] | None = None
 
     # --- setup -----------------------------------------------------------------------------
     def vehicle_parameters(self) -> dict[str, float | int | bool]:
@@ -431,7 +431,7 @@ class Coordinator:
                 self.last_snapshot = self.snapshot()
         return self.state
 
-    last_snapshot: tuple[dict[str, np.ndarray], dict[str, object]] | None = None
+
 
     def close(self) -> None:
         """Release the FMU and the fluid backend (always safe to call)."""
@@ -443,6 +443,3 @@ class Coordinator:
                 self.vehicle.close()
             self._phase = "closed"
 
-
-def wall_clock() -> float:
-    return time.perf_counter()

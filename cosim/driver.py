@@ -13,6 +13,7 @@ when it starts): scenario events may start it when a state condition is met.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -109,8 +110,8 @@ class Manoeuvre:
 
     kind: str
     path: Path | None
-    steer_sw_rad: object | None
-    speed_mps: object
+    steer_sw_rad: Callable[[float], float] | None
+    speed_mps: Callable[[float], float]
     gates: list[tuple[float, float, float]] = field(default_factory=list)
     started_at_s: float | None = 0.0
     anchor_x_m: float = 0.0
@@ -180,11 +181,11 @@ class PreviewDriver:
         return self.delta
 
 
-def constant(value: float):  # type: ignore[no-untyped-def]
+def constant(value: float) -> Callable[[float], float]:
     return lambda t: value
 
 
-def piecewise_linear(points: list[tuple[float, float]]):  # type: ignore[no-untyped-def]
+def piecewise_linear(points: list[tuple[float, float]]) -> Callable[[float], float]:
     ts = np.array([p[0] for p in points])
     vs = np.array([p[1] for p in points])
     return lambda t: float(np.interp(t, ts, vs))

@@ -6,6 +6,8 @@ and, for bad values, what is allowed, so a user can fix the input without readin
 
 from __future__ import annotations
 
+import math
+
 
 class SloshCosimError(Exception):
     """Base class of all errors raised on purpose by slosh-cosim."""
@@ -48,8 +50,8 @@ def check_range(
     hi = f" < {lt:g}" if lt is not None else (f" <= {le:g}" if le is not None else "")
     allowed = f"{lo}{name}{hi}" + (f" [{unit}]" if unit else "") + (f" ({why})" if why else "")
     if not lo and not hi:
-        allowed = f"a finite number" + (f" [{unit}]" if unit else "")
-    ok = v == v and v not in (float("inf"), float("-inf"))
+        allowed = "a finite number" + (f" [{unit}]" if unit else "")
+    ok = math.isfinite(v)
     ok = ok and (gt is None or v > gt) and (ge is None or v >= ge)
     ok = ok and (lt is None or v < lt) and (le is None or v <= le)
     if not ok:

@@ -472,7 +472,4 @@ def dump_scenario(sc: Scenario) -> str:
     return yaml.safe_dump(sc.model_dump(mode="json"), sort_keys=False)
 
 
-def speed_mps(spec: Any) -> float:
-    return spec.speed_kmh / 3.6
-
 
