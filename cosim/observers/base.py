@@ -260,9 +260,11 @@ def calibrate_K(model: PendulumModel, fusion: AngleFusion, dt_s: float = 0.01, d
     The run: the DMTP starts at its equilibrium under a lateral acceleration ``ay0_mps2``
     (tilted surface, both modes displaced) and sloshes freely in a still tank for
     ``duration_s``. theta is the fused angle g2 (eq. 30), theta_surf the model's equivalent
-    surface angle (what the float board sees of this liquid). ``K = sum(theta theta_surf) /
-    sum(theta_surf^2)``.
+    surface angle (what the float board sees of this liquid); the least-squares fit is
+    :func:`cosim.sensing.calibration.calibrate_K`.
     """
+    from cosim.sensing.calibration import calibrate_K as least_squares_K
+
     n = round(duration_s / dt_s)
     u0 = np.zeros(5)
     st = model.stepper(model.static_state(np.array([ay0_mps2, 0.0, 0.0, 0.0, 0.0]))[None, :])
@@ -273,7 +275,7 @@ def calibrate_K(model: PendulumModel, fusion: AngleFusion, dt_s: float = 0.01, d
         X[k + 1] = st.x[0]
     th = fuse_many(fusion, X[:, 0], X[:, 1])
     ths = surface_angle_many(model, X)
-    return float(np.dot(th, ths) / np.dot(ths, ths))
+    return least_squares_K(th, ths)[0]
 
 
 # --- UKF pieces (filterpy underneath) ------------------------------------------------------
