@@ -161,6 +161,48 @@ def _cmd_animate(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_serve(a: argparse.Namespace) -> int:
+    from cosim.service.commands import cmd_serve
+
+    return cmd_serve(a)
+
+
+def _cmd_submit(a: argparse.Namespace) -> int:
+    from cosim.service.commands import cmd_submit
+
+    return cmd_submit(a)
+
+
+def _cmd_status(a: argparse.Namespace) -> int:
+    from cosim.service.commands import cmd_status
+
+    return cmd_status(a)
+
+
+def _cmd_cancel(a: argparse.Namespace) -> int:
+    from cosim.service.commands import cmd_cancel
+
+    return cmd_cancel(a)
+
+
+def _cmd_jobs(a: argparse.Namespace) -> int:
+    from cosim.service.commands import cmd_jobs
+
+    return cmd_jobs(a)
+
+
+def _cmd_sweep(a: argparse.Namespace) -> int:
+    from cosim.sweep.commands import cmd_sweep
+
+    return cmd_sweep(a)
+
+
+def _cmd_fluid_serve(a: argparse.Namespace) -> int:
+    from adapters.serve import run
+
+    return run(a)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="slosh-cosim", description="Vehicle-fluid co-simulation of tank trucks")
     sub = p.add_subparsers(dest="command", required=True)
@@ -194,6 +236,45 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="write the plots of a run directory")
     pl.add_argument("run_dir")
     pl.set_defaults(fn=_cmd_plot)
+    from cosim.service.commands import add_connection_args, add_serve_args
+    from cosim.sweep.commands import add_sweep_args
+
+    sv = sub.add_parser("serve", help="run the job service (ZeroMQ, loopback by default)")
+    add_serve_args(sv)
+    sv.set_defaults(fn=_cmd_serve)
+    sb = sub.add_parser("submit", help="submit scenario files to the job service")
+    sb.add_argument("scenarios", nargs="+")
+    sb.add_argument("--name", help="job label (default: the scenario name)")
+    sb.add_argument("--by-path", action="store_true", help="send the path (the service reads the file) instead of the text")
+    sb.add_argument("--no-plot", action="store_true", help="the jobs skip the PNG plots")
+    sb.add_argument("--wait", action="store_true", help="wait for the jobs to finish; exit 1 unless all complete")
+    sb.add_argument("--follow", action="store_true", help="with --wait: show streamed progress")
+    sb.add_argument("--wait-timeout", type=float, default=3600.0, help="longest wait [s]")
+    add_connection_args(sb)
+    sb.set_defaults(fn=_cmd_submit)
+    st = sub.add_parser("status", help="state, progress, run directory (and metrics) of a job")
+    st.add_argument("job_id")
+    st.add_argument("--metrics", action="store_true", help="also print the job's metrics")
+    add_connection_args(st)
+    st.set_defaults(fn=_cmd_status)
+    cn = sub.add_parser("cancel", help="cancel a queued or running job")
+    cn.add_argument("job_id")
+    add_connection_args(cn)
+    cn.set_defaults(fn=_cmd_cancel)
+    jb = sub.add_parser("jobs", help="list the service's jobs")
+    jb.add_argument("--state", help="only jobs in this state")
+    jb.add_argument("--limit", type=int, default=50)
+    add_connection_args(jb)
+    jb.set_defaults(fn=_cmd_jobs)
+    sw = sub.add_parser("sweep", help="run a parameter sweep with Dask; summary table and plot")
+    add_sweep_args(sw)
+    sw.set_defaults(fn=_cmd_sweep)
+    from adapters.serve import add_arguments as _fluid_serve_arguments
+
+    fsv = sub.add_parser("fluid-serve", help="serve a registered fluid backend to an external-files / "
+                                             "external-zmq coordinator (adapters/PROTOCOL.md)")
+    _fluid_serve_arguments(fsv)
+    fsv.set_defaults(fn=_cmd_fluid_serve)
     return p
 
 

@@ -1,0 +1,72 @@
+"""One job in one spawned process: parse, run into the job's run directory, report back.
+
+The worker talks to the service through its own one-way :func:`multiprocessing.Pipe` (a
+killed worker can only break its own pipe, never a lock shared with other workers) with plain
+dicts of JSON types:
+
+- ``{"kind": "progress", "t_s", "stop_time_s", "wall_s"}`` at most every ``PROGRESS_EVERY_S``;
+- ``{"kind": "done", "status", "message", "metrics"}`` once at the end.
+
+The service watches the process's exit code: a worker that dies without ``done`` fails its job
+("worker process died (signal 9)"). A worker whose service went away stops itself.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import sys
+import time
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+PROGRESS_EVERY_S = 0.2
+"""Smallest wall-clock interval between two progress messages [s]."""
+
+
+def _plain(metrics: dict[str, Any]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in metrics.items():
+        if isinstance(v, bool) or v is None or isinstance(v, (int, str)):
+            out[k] = v
+        elif isinstance(v, float) or hasattr(v, "__float__"):
+            f = float(v)
+            out[k] = f if math.isfinite(f) else None
+        elif isinstance(v, (list, dict)):
+            out[k] = v
+        else:
+            out[k] = str(v)
+    return out
+
+
+def run_job(scenario_yaml: str, scenario_dir: str, run_dir: str, conn: Connection, plot: bool = True) -> None:
+    """Entry point of the worker process (``multiprocessing`` spawn target)."""
+    parent = os.getppid()
+    signal.signal(signal.SIGTERM, lambda *_: os._exit(128 + signal.SIGTERM))  # cancel: stop now
+    from cosim.api import RunOptions, run_loaded
+    from cosim.scenario import parse_scenario
+
+    last = [-math.inf]
+
+    def progress(t: float, stop: float, wall: float) -> None:
+        if os.getppid() != parent:  # the service died: do not run on as an orphan
+            os._exit(3)
+        if wall - last[0] >= PROGRESS_EVERY_S or t >= stop:
+            last[0] = wall
+            conn.send({"kind": "progress", "t_s": float(t), "stop_time_s": float(stop), "wall_s": float(wall)})
+
+    try:
+        sc = parse_scenario(scenario_yaml, "<job>")
+        res = run_loaded(sc, scenario_yaml, Path(scenario_dir), RunOptions(out_dir=Path(run_dir), plot=plot,
+                                                                          progress=progress), source="<service job>")
+        expectations = [{"metric": n, "passed": ok, "message": m} for n, ok, m in res.expectations]
+        conn.send({"kind": "done", "status": res.status, "message": res.message,
+                   "metrics": {**_plain(res.metrics), "expectations": expectations}})
+    except BaseException as exc:  # noqa: BLE001 - everything is reported to the service
+        conn.send({"kind": "done", "status": "failed", "message": f"{type(exc).__name__}: {exc}", "metrics": {}})
+    conn.close()
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)  # the run directory is written and closed: skip the slow interpreter teardown
