@@ -28,6 +28,7 @@ def register(name: str, description: str, options_model: type[BaseModel]
 
 def _load_builtin() -> None:
     import adapters.external  # noqa: F401  (external solvers over files / ZeroMQ)
+    import adapters.openfoam  # noqa: F401  (OpenFOAM interFoam; importing needs no OpenFOAM)
     import adapters.surrogate  # noqa: F401  (registers the in-process surrogates)
 
 

@@ -122,7 +122,7 @@ def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions,
         if options.progress is not None:
             options.progress(t, stop, time.perf_counter() - t0)
 
-    coord = Coordinator(sc, scenario_dir, progress)
+    coord = Coordinator(sc, scenario_dir, progress, run_dir=run_dir)
     status, message = "complete", ""
     try:
         coord.setup()

@@ -77,12 +77,14 @@ class Coordinator:
         scenario: the validated scenario.
         scenario_dir: folder of the scenario file (relative paths resolve against it).
         progress: called as ``progress(t_s, stop_time_s)`` after each recorded step.
+        run_dir: the run directory (backends keep their logs in ``run_dir/fluid``).
     """
 
     def __init__(self, scenario: Scenario, scenario_dir: Path | None = None,
-                 progress: Callable[[float, float], None] | None = None) -> None:
+                 progress: Callable[[float, float], None] | None = None, run_dir: Path | None = None) -> None:
         self.sc = scenario
         self.dir = Path(scenario_dir or Path.cwd())
+        self.run_dir = run_dir
         self.progress = progress
         self.h = scenario.coupling.macro_step_s
         self.mode = scenario.coupling.mode
@@ -138,7 +140,8 @@ class Coordinator:
         if self.mode == "implicit" and "checkpoint" not in self.fluid.capabilities:
             raise CoordinatorError(f"coupling.mode implicit: backend {sc.fluid.backend!r} cannot checkpoint")
         self.every = sc.coupling.fluid_every
-        reply = self.fluid.start(FluidInit(self.tank, self.fill, 0.0, self.h * self.every, sc.fluid.options()))
+        work = self.run_dir / "fluid" if self.run_dir is not None else None
+        reply = self.fluid.start(FluidInit(self.tank, self.fill, 0.0, self.h * self.every, sc.fluid.options(), work))
         self.y = self.vehicle.outputs()
         self.u = self.y[self._kin].copy()
         self.u_window = self.u.copy()

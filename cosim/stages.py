@@ -12,6 +12,7 @@ token is a dict of numpy arrays, so the coordinator can also save it to disk.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
@@ -30,6 +31,7 @@ class FluidInit:
         tank: tank geometry and liquid; fill: area fill ratio.
         start_time_s: time of the first step; macro_step_s: coupling step [s].
         options: the backend's own options from the scenario (validated by the backend).
+        work_dir: a folder of the run directory for the backend's logs (None outside a run).
     """
 
     tank: EllipticalTank
@@ -37,6 +39,7 @@ class FluidInit:
     start_time_s: float
     macro_step_s: float
     options: dict[str, Any] = field(default_factory=dict)
+    work_dir: Path | None = None
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,23 @@
+"""OpenFOAM (interFoam) fluid backend, registered as ``openfoam`` (see README.md here).
+
+Importing this package registers the backend (:mod:`adapters.registry`); it needs no
+OpenFOAM installation until a case is started.
+"""
+
+from pathlib import Path
+from typing import Any
+
+from adapters.openfoam.adapter import (
+    OpenFOAMFluid,
+    OpenFOAMOptions,
+    openfoam_available,
+    openfoam_env,
+)
+from adapters.registry import register
+
+__all__ = ["OpenFOAMFluid", "OpenFOAMOptions", "openfoam_available", "openfoam_env"]
+
+
+@register("openfoam", "OpenFOAM interFoam, 2-D section, one live solver process in lockstep", OpenFOAMOptions)
+def _make(options: dict[str, Any] | None = None, base_dir: Path | None = None) -> OpenFOAMFluid:
+    return OpenFOAMFluid(options, base_dir)
