@@ -253,6 +253,7 @@ class ExternalFluid:
     # --- FluidAdapter --------------------------------------------------------------------------
     def start(self, init: FluidInit) -> FluidReply:
         """Send init (tank, fill, start time, macro step); returns the loads at rest."""
+        self._work_dir = init.work_dir
         self._t = float(init.start_time_s)
         t = init.tank
         msg = P.Init(**self._next(), tank=P.TankSpec(a_m=t.a_m, b_m=t.b_m, length_m=t.length_m,
@@ -324,6 +325,10 @@ class ExternalFluid:
                     pass
             if self._log_file is not None:
                 self._log_file.close()
+            work = getattr(self, "_work_dir", None)
+            if work is not None and self.log_path.exists():  # the run directory keeps the solver log
+                Path(work).mkdir(parents=True, exist_ok=True)
+                shutil.copy2(self.log_path, Path(work) / LOG_NAME)
             if self._tmp_dir and not self._failed:
                 shutil.rmtree(self.dir, ignore_errors=True)
 
