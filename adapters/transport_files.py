@@ -35,7 +35,10 @@ NAP_MAX_S = 2e-4
 
 
 def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file and a rename."""
+    """Write ``data`` to ``path`` through a temporary file and a rename.
+
+    Unlike :func:`cosim.record.write_atomic` it does not fsync: exchange files live for one
+    step and an fsync per message would cost milliseconds on the hot path."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "wb") as f:
         f.write(data)

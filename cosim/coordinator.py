@@ -168,7 +168,7 @@ class Coordinator:
         self.chain = ObservationChain(sc, self.tank, self.fill, self.fluid)
         self.chain.update(0.0, 0, self._named_outputs())
         self.recorder = Recorder(self._signal_infos() + self.chain.signals())
-        self.rec_every = int(round(1.0 / (sc.outputs.rate_Hz * self.h)))
+        self.rec_every = sc.steps_in(1.0 / sc.outputs.rate_Hz, "outputs.rate_Hz")
         self._phase = "running"
         self._record(0.0)
 
@@ -425,7 +425,7 @@ class Coordinator:
         if self._phase == "created":
             self.setup()
         n = self.sc.n_steps
-        every = int(round(self.sc.outputs.checkpoint_every_s / self.h))
+        every = self.sc.steps_in(self.sc.outputs.checkpoint_every_s, "outputs.checkpoint_every_s", minimum=0)
         if self.chain.active:
             every = 0  # sensing and observer stages keep internal state that is not checkpointed yet
         while self.state.k < n and self.state.stopped_by is None:

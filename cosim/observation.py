@@ -37,13 +37,13 @@ SENSOR_SIGNALS = (
 )
 
 
-def _every(rate_Hz: float, h: float, where: str) -> int:
-    ratio = 1.0 / (rate_Hz * h)
-    k = int(round(ratio))
-    if k < 1 or abs(ratio - k) > 1e-9 * ratio:
-        raise SloshCosimError(f"{where}: {rate_Hz:g} Hz must divide the macro rate {1.0 / h:g} Hz a whole number "
-                              "of times")
-    return k
+def _steps(sc: Scenario, period_s: float, where: str) -> int:
+    # scenarios built with model_copy skip validation: check the rate here too
+    try:
+        return sc.steps_in(period_s, where, f"{where}: {1.0 / period_s:g} Hz must divide the macro rate "
+                                             f"{1.0 / sc.coupling.macro_step_s:g} Hz a whole number of times")
+    except ValueError as exc:
+        raise SloshCosimError(str(exc)) from None
 
 
 class ObservationChain:
@@ -61,7 +61,7 @@ class ObservationChain:
             if "surface" not in fluid.capabilities:
                 raise SloshCosimError(f"sensing: fluid backend {fluid.name!r} gives no free surface")
             self.sensing = SensingStage(sc.sensing, tank, fill)
-            self.sense_every = _every(sc.sensing.rate_Hz, self.h, "sensing.rate_Hz")
+            self.sense_every = _steps(sc, 1.0 / sc.sensing.rate_Hz, "sensing.rate_Hz")
         self.observers = {}
         self.estimates: dict[str, tuple[float, float, float, float]] = {}
         self.truth_fusion: AngleFusion | None = None
@@ -70,7 +70,7 @@ class ObservationChain:
             section = {"model_params": obs.model_params,
                        "run": [r.model_dump(exclude_none=True) for r in obs.run]}
             self.observers = create_all(section, tank=tank, fill=fill)
-            self.obs_every = _every(obs.rate_Hz, self.h, "observer.rate_Hz")
+            self.obs_every = _steps(sc, 1.0 / obs.rate_Hz, "observer.rate_Hz")
             self.imu_sigma = math.sqrt(obs.imu_noise_variance)
             self.estimates = {label: (math.nan,) * 4 for label in self.observers}
             pend = getattr(fluid, "pendulum", None)

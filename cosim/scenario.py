@@ -264,22 +264,14 @@ class Scenario(_Strict):
     @model_validator(mode="after")
     def _whole_steps(self) -> Scenario:
         h = self.coupling.macro_step_s
-        n = self.stop_time_s / h
-        if abs(n - round(n)) > 1e-9 * max(1.0, n):
-            raise ValueError(f"stop_time_s {self.stop_time_s} must be a whole number of macro steps "
-                             f"(coupling.macro_step_s = {h})")
-        c = self.outputs.checkpoint_every_s / h
-        if abs(c - round(c)) > 1e-9 * max(1.0, c):
-            raise ValueError(f"outputs.checkpoint_every_s {self.outputs.checkpoint_every_s} must be a whole number "
-                             f"of macro steps (coupling.macro_step_s = {h})")
+        self.steps_in(self.stop_time_s, "stop_time_s", minimum=0)
+        self.steps_in(self.outputs.checkpoint_every_s, "outputs.checkpoint_every_s", minimum=0)
         for where, rate in (("outputs.rate_Hz", self.outputs.rate_Hz),
                             ("sensing.rate_Hz", self.sensing.rate_Hz if self.sensing else None),
                             ("observer.rate_Hz", self.observer.rate_Hz if self.observer else None)):
-            if rate is None:
-                continue
-            ratio = 1.0 / (rate * h)
-            if ratio < 1 - 1e-9 or abs(ratio - round(ratio)) > 1e-9 * ratio:
-                raise ValueError(f"{where} {rate} must divide the macro rate {1.0 / h:g} Hz a whole number of times")
+            if rate is not None:
+                self.steps_in(1.0 / rate, where, f"{where} {rate} must divide the macro rate {1.0 / h:g} Hz "
+                                                 "a whole number of times")
         if self.observer is not None:
             from cosim.observers import available
 
@@ -292,6 +284,17 @@ class Scenario(_Strict):
     @property
     def n_steps(self) -> int:
         return int(round(self.stop_time_s / self.coupling.macro_step_s))
+
+    def steps_in(self, period_s: float, where: str, message: str | None = None, minimum: int = 1) -> int:
+        """Whole number of macro steps in ``period_s`` (the one rate check of every stage);
+        ValueError naming ``where`` when it is not whole or below ``minimum``."""
+        h = self.coupling.macro_step_s
+        n = period_s / h
+        k = int(round(n))
+        if k < minimum or abs(n - k) > 1e-9 * max(1.0, n):
+            raise ValueError(message or f"{where} {period_s} must be a whole number of macro steps "
+                                        f"(coupling.macro_step_s = {h})")
+        return k
 
 
 # --- loading with line numbers ----------------------------------------------------------

@@ -393,25 +393,18 @@ class OpenFOAMFluid:
                 pass
         if self.proc is not None and self.proc.poll() is None:
             pids = [self.proc.pid, *_descendants(self.proc.pid)]
-            for sig in (signal.SIGTERM, signal.SIGCONT):  # a stopped (hung) solver must see it
-                for pid in pids:
-                    try:
-                        os.kill(pid, sig)
-                    except ProcessLookupError:
-                        pass
-            try:
-                self.proc.wait(5.0)
-            except subprocess.TimeoutExpired:
-                pass
-            for pid in pids:
+            # SIGCONT after SIGTERM: a stopped (hung) solver must see it; then SIGKILL
+            for signals in ((signal.SIGTERM, signal.SIGCONT), (signal.SIGKILL,)):
+                for sig in signals:
+                    for pid in pids:
+                        try:
+                            os.kill(pid, sig)
+                        except ProcessLookupError:
+                            pass
                 try:
-                    os.kill(pid, signal.SIGKILL)
-                except ProcessLookupError:
+                    self.proc.wait(5.0)
+                except subprocess.TimeoutExpired:
                     pass
-            try:
-                self.proc.wait(5.0)
-            except subprocess.TimeoutExpired:
-                pass
         self.proc = None
         for name in ("_to_py", "_to_of"):
             fd = getattr(self, name, None)
