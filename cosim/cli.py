@@ -275,6 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
                                              "external-zmq coordinator (adapters/PROTOCOL.md)")
     _fluid_serve_arguments(fsv)
     fsv.set_defaults(fn=_cmd_fluid_serve)
+    from cosim.fitting.commands import add_arguments as _dataset_arguments
+
+    _dataset_arguments(sub)
     return p
 
 

@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from cosim.errors import SloshCosimError
 from cosim.sensing.stage import SensingConfig
+from cosim.tank import EllipticalTank
 
 
 class _Strict(BaseModel):
@@ -26,14 +27,22 @@ class LiquidSpec(_Strict):
     density_kgpm3: float = Field(1000.0, gt=0.0, le=25000.0, description="liquid density [kg/m^3]")
 
 
-class TankSpec(_Strict):
-    """Horizontal elliptical tank (semi-axes) and its fill."""
+class TankShapeSpec(_Strict):
+    """Horizontal elliptical tank (semi-axes, length) and its liquid."""
 
     a_m: float = Field(1.24, gt=0.0, le=10.0, description="horizontal semi-axis [m]")
     b_m: float = Field(0.90, gt=0.0, le=10.0, description="vertical semi-axis [m]")
     length_m: float = Field(11.0, gt=0.0, le=100.0, description="barrel length [m]")
-    fill: float = Field(0.5, gt=0.0, lt=1.0, description="fill ratio by cross-section area (0..1)")
     liquid: LiquidSpec = LiquidSpec()
+
+    def tank(self) -> EllipticalTank:
+        return EllipticalTank(self.a_m, self.b_m, self.length_m, self.liquid.density_kgpm3)
+
+
+class TankSpec(TankShapeSpec):
+    """Horizontal elliptical tank (semi-axes) and its fill."""
+
+    fill: float = Field(0.5, gt=0.0, lt=1.0, description="fill ratio by cross-section area (0..1)")
 
 
 class VehicleSpec(_Strict):
@@ -335,9 +344,10 @@ def _is_model(t: Any) -> bool:
     return isinstance(t, type) and (issubclass(t, BaseModel) or dataclasses.is_dataclass(t))
 
 
-def _allowed_keys(loc: tuple) -> list[str] | None:
-    """Field names allowed at the mapping that contains ``loc[-1]`` (for unknown-key errors)."""
-    model: Any = Scenario
+def _allowed_keys(loc: tuple, root: Any = None) -> list[str] | None:
+    """Field names allowed at the mapping that contains ``loc[-1]`` (for unknown-key errors) in
+    files of schema ``root`` (default: :class:`Scenario`)."""
+    model: Any = Scenario if root is None else root
     for part in loc[:-1]:
         if isinstance(part, int):
             continue
@@ -368,8 +378,10 @@ _TYPE_TAGS = {"float", "int", "bool", "str", "list", "dict", "tuple", "none", "l
               "function-after", "function-before", "function-wrap"}
 
 
-def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple = ()) -> list[tuple[int | None, str, str]]:
-    """(line, field path, message) for each pydantic error, union members folded together."""
+def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple = (), root: Any = None
+                   ) -> list[tuple[int | None, str, str]]:
+    """(line, field path, message) for each pydantic error, union members folded together
+    (``root``: the file's schema, default :class:`Scenario`)."""
     out: list[tuple[int | None, str, str]] = []
     merged: dict[tuple[int | None, str], int] = {}
     for err in exc.errors():
@@ -390,7 +402,7 @@ def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple 
         line = lines.get(path)
         msg = err["msg"]
         if err["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
-            allowed = _allowed_keys(loc)
+            allowed = _allowed_keys(loc, root)
             msg = "unknown key" + (f"; allowed: {', '.join(allowed)}" if allowed else "")
         elif err["type"] == "missing":
             msg = "required field is missing"

@@ -15,7 +15,7 @@ import math
 import sys
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -116,6 +116,41 @@ def _client(scheduler: str | None, n_workers: int) -> tuple[Any, Any]:
     return Client(cluster), cluster
 
 
+def run_parallel(fn: Callable[..., Any], args: list[tuple[Any, ...]], keys: list[str], scheduler: str | None = None,
+                 n_workers: int = 2) -> Iterator[tuple[tuple[Any, ...], Any, BaseException | None]]:
+    """Run ``fn(*a)`` for every ``a`` in ``args`` on Dask workers; yields ``(a, result, None)`` or
+    ``(a, None, exception)`` in completion order (an exception, e.g. KilledWorker, never stops the others).
+
+    ``keys`` name the tasks (unique); ``scheduler`` an existing Dask scheduler, else a LocalCluster of
+    ``n_workers`` one-thread processes, closed at the end (also when the consumer stops early).
+    With no scheduler and ``n_workers <= 1`` the tasks run one after the other in this process
+    (no cluster start-up: small jobs and tests).
+    """
+    if not args:
+        return
+    if scheduler is None and n_workers <= 1:
+        for a in args:
+            try:
+                yield a, fn(*a), None
+            except Exception as exc:  # noqa: BLE001 - as on a worker
+                yield a, None, exc
+        return
+    from distributed import as_completed
+
+    client, cluster = _client(scheduler, max(1, min(n_workers, len(args))))
+    try:
+        futs = {client.submit(fn, *a, key=k, pure=False, retries=0): a for a, k in zip(args, keys, strict=True)}
+        for fut in as_completed(futs):
+            try:
+                yield futs[fut], fut.result(), None
+            except Exception as exc:  # noqa: BLE001 - reported to the caller, the others go on
+                yield futs[fut], None, exc
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
 def run_sweep(path: str | Path, out_dir: str | Path | None = None, scheduler: str | None = None,
               n_workers: int = 2, progress: Callable[[int, int], None] | bool = True, plot: bool = True,
               case_plots: bool = False) -> SweepResult:
@@ -146,31 +181,18 @@ def run_sweep(path: str | Path, out_dir: str | Path | None = None, scheduler: st
     bar: Callable[[int, int], None] | None
     bar = ProgressBar(sw.name, len(todo)) if progress is True else (progress or None)  # type: ignore[assignment]
     n_failed = 0
-    if todo:
-        from distributed import as_completed
-
-        client, cluster = _client(scheduler, max(1, min(n_workers, len(todo))))
-        try:
-            futs = {client.submit(run_case, c, str(scenario_dir), str((out / c.hash).resolve()), case_plots,
-                                  key=f"slosh-case-{c.hash}", pure=False, retries=0): c for c in todo}
-            done = 0
-            if bar:
-                bar(0, 0)
-            for fut in as_completed(futs):
-                c = futs[fut]
-                try:
-                    row = fut.result()
-                except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: report, go on
-                    row = _row(c, "failed", f"{type(exc).__name__}: {exc}", {}, 0.0, ran=True)
-                rows[c.index] = row
-                done += 1
-                n_failed += row["status"] != "complete"
-                if bar:
-                    bar(done, n_failed)
-        finally:
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    if bar and todo:
+        bar(0, 0)
+    for job, row, exc in run_parallel(run_case, [(c, str(scenario_dir), str((out / c.hash).resolve()), case_plots)
+                                               for c in todo], [f"slosh-case-{c.hash}" for c in todo],
+                                    scheduler, n_workers):
+        c = job[0]
+        if exc is not None:
+            row = _row(c, "failed", f"{type(exc).__name__}: {exc}", {}, 0.0, ran=True)
+        rows[c.index] = row
+        n_failed += row["status"] != "complete"
+        if bar:
+            bar(len(rows) - (len(cases) - len(todo)), n_failed)
     ordered = [rows[c.index] for c in cases]
     res = SweepResult(sw, ordered, out, len(todo), len(cases) - len(todo),
                       [r for r in ordered if r["status"] != "complete"])

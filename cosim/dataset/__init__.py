@@ -1,0 +1,1 @@
+"""CFD (or any backend's) excitation datasets: spec files, generation, the HDF5 store."""

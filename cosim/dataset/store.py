@@ -1,0 +1,160 @@
+"""The dataset file (HDF5): one group per case plus the settings that made it.
+
+Layout::
+
+    /                       attrs: format ("slosh-cosim dataset 1"), name, description, status
+                            (complete / incomplete), spec_yaml (the spec as given), spec_resolved
+                            (JSON, defaults filled in), tank (JSON), fluid (JSON: backend and options),
+                            versions (JSON), created (UTC ISO time), n_cases_planned
+    /cases/<name>/          attrs: fill, kind (step / sine), amplitude_mps2, period_s, duration_s,
+                            rate_Hz, wall_s (solver wall time), key (content address), and the
+                            backend's numeric diagnostics as diag_*
+        t_s                 (N,)   sample times [s]
+        u                   (N, 5) imposed tank kinematics [Y'' m/s^2, Z'' m/s^2, phi rad,
+                                   phi' rad/s, phi'' rad/s^2] (tank axes; see README Conventions)
+        loads               (N, 3) Fy [N], Fz [N], Mx [N m] of the liquid on the tank, tank axes,
+                                   Mx about the tank centre, Fz including the liquid's weight
+        surface_angle_rad   (N,)   equivalent free-surface angle [rad] (+ rising towards +y)
+
+Datasets are compressed (gzip 4, shuffle). Files are written to a temporary name and renamed.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.errors import SloshCosimError
+from cosim.tank import EllipticalTank
+
+FORMAT = "slosh-cosim dataset 1"
+
+
+class DatasetError(SloshCosimError):
+    """A dataset file that cannot be read (missing, wrong format, unknown case)."""
+
+
+@dataclass
+class CaseData:
+    """One case's time series (see the module doc for units and frames)."""
+
+    name: str
+    fill: float
+    kind: str
+    amplitude_mps2: float
+    period_s: float
+    t_s: np.ndarray
+    u: np.ndarray
+    loads: np.ndarray
+    surface_angle_rad: np.ndarray
+    attrs: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def rate_Hz(self) -> float:
+        return float(1.0 / (self.t_s[1] - self.t_s[0]))
+
+    @property
+    def label(self) -> str:
+        """``step A=3`` or ``sine A=3 T=6``."""
+        if self.kind == "step":
+            return f"step A={self.amplitude_mps2:g}"
+        return f"sine A={self.amplitude_mps2:g} T={self.period_s:g}"
+
+
+@dataclass
+class Dataset:
+    """A loaded dataset: cases in file order and the metadata."""
+
+    path: Path
+    name: str
+    tank: EllipticalTank
+    fluid: dict[str, Any]
+    cases: list[CaseData]
+    meta: dict[str, Any]
+
+    @property
+    def fills(self) -> list[float]:
+        return sorted({c.fill for c in self.cases})
+
+    def select(self, fill: float | None = None, kind: str | None = None) -> list[CaseData]:
+        """Cases at ``fill`` (to 1e-9) and/or of ``kind``."""
+        return [c for c in self.cases if (fill is None or abs(c.fill - fill) < 1e-9) and (kind is None or c.kind == kind)]
+
+    def case(self, name: str) -> CaseData:
+        for c in self.cases:
+            if c.name == name:
+                return c
+        raise DatasetError(f"{self.path}: no case {name!r}; cases: {', '.join(c.name for c in self.cases[:8])}"
+                           + (" ..." if len(self.cases) > 8 else ""))
+
+
+def tank_from_json(d: dict[str, Any]) -> EllipticalTank:
+    liquid = d.get("liquid", {})
+    return EllipticalTank(float(d["a_m"]), float(d["b_m"]), float(d["length_m"]),
+                          float(liquid.get("density_kgpm3", 1000.0)))
+
+
+def write_dataset(path: Path, meta: dict[str, Any], cases: list[tuple[dict[str, Any], dict[str, np.ndarray]]]) -> None:
+    """Write a dataset file atomically: ``meta`` becomes root attrs (dicts as JSON), each case
+    ``(attrs, arrays)`` a group ``/cases/<attrs['name']>``."""
+    import h5py
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    with h5py.File(tmp, "w") as f:
+        f.attrs["format"] = FORMAT
+        for k, v in meta.items():
+            f.attrs[k] = json.dumps(v) if isinstance(v, (dict, list)) else v
+        g = f.create_group("cases")
+        for attrs, arrays in cases:
+            cg = g.create_group(attrs["name"])
+            for k, v in attrs.items():
+                if k != "name":
+                    cg.attrs[k] = v
+            for k, v in arrays.items():
+                cg.create_dataset(k, data=np.asarray(v, dtype=np.float64), compression="gzip", compression_opts=4,
+                                  shuffle=True)
+    os.replace(tmp, path)
+
+
+def _attr(v: Any) -> Any:
+    if isinstance(v, bytes):
+        v = v.decode()
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
+
+
+def load_dataset(path: str | Path) -> Dataset:
+    """Read a dataset file (raises :class:`DatasetError` naming the file and what is wrong)."""
+    import h5py
+
+    p = Path(path)
+    if not p.is_file():
+        raise DatasetError(f"{p}: no such dataset file (make one with: slosh-cosim dataset generate SPEC.yaml)")
+    try:
+        f = h5py.File(p, "r")
+    except OSError as exc:
+        raise DatasetError(f"{p}: not an HDF5 file ({exc})") from None
+    with f:
+        if _attr(f.attrs.get("format")) != FORMAT:
+            raise DatasetError(f"{p}: format attribute is {_attr(f.attrs.get('format'))!r}, expected {FORMAT!r}")
+        meta = {k: _attr(v) for k, v in f.attrs.items()}
+        for k in ("tank", "fluid", "versions", "spec_resolved"):
+            if isinstance(meta.get(k), str):
+                meta[k] = json.loads(meta[k])
+        cases = []
+        for name, g in f["cases"].items():
+            a = {k: _attr(v) for k, v in g.attrs.items()}
+            cases.append(CaseData(name, float(a["fill"]), str(a["kind"]), float(a["amplitude_mps2"]),
+                                  float(a["period_s"]), g["t_s"][()], g["u"][()], g["loads"][()],
+                                  g["surface_angle_rad"][()], a))
+    order = {n: i for i, n in enumerate(meta.get("case_order", "").split(","))} if meta.get("case_order") else {}
+    cases.sort(key=lambda c: order.get(c.name, len(order)))
+    return Dataset(p, str(meta.get("name", p.stem)), tank_from_json(meta["tank"]), dict(meta.get("fluid", {})), cases,
+                   meta)

@@ -1,0 +1,197 @@
+"""Command lines of the dataset workflow: ``dataset generate|info``, ``fit``, ``errormap``, ``spectrum``.
+
+Exit codes as in :mod:`cosim.cli`: 0 done, 1 some cases failed / interrupted, 2 bad input.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+from cosim.dataset.spec import DatasetSpecError
+from cosim.dataset.store import DatasetError
+
+
+def add_arguments(sub: argparse._SubParsersAction) -> None:
+    ds = sub.add_parser("dataset", help="excitation datasets of a fluid backend (CFD) for fitting")
+    dss = ds.add_subparsers(dest="dataset_command", required=True)
+    g = dss.add_parser("generate", help="run a dataset spec's cases (Dask, resumable) into one HDF5 file")
+    g.add_argument("spec", help="dataset spec YAML (see data/no1_step.yaml)")
+    g.add_argument("--out", help="dataset file (default datasets/<name>.h5)")
+    g.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1), help="LocalCluster worker processes")
+    g.add_argument("--scheduler", help="existing Dask scheduler, e.g. tcp://host:8786")
+    g.add_argument("--case", action="append", help="run only this case (repeatable)")
+    g.add_argument("--dry-run", action="store_true", help="validate and list the cases; run nothing")
+    g.add_argument("--quiet", action="store_true")
+    g.set_defaults(fn=cmd_dataset_generate)
+    i = dss.add_parser("info", help="list a dataset's settings and cases")
+    i.add_argument("dataset")
+    i.set_defaults(fn=cmd_dataset_info)
+
+    f = sub.add_parser("fit", help="fit pendulum models to a dataset with a genetic algorithm (loss (15))")
+    f.add_argument("dataset")
+    f.add_argument("--model", default="dmtp", help="sp, tp, dmtp, tpsp, comma-separated, or all")
+    f.add_argument("--fills", help="comma-separated fills (default: all of the dataset's)")
+    f.add_argument("--cases", default="step", choices=("step", "sine", "all"), help="which cases to fit on")
+    f.add_argument("--restarts", type=int, default=8)
+    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--popsize", type=int, default=10, help="population per parameter (SciPy's popsize)")
+    f.add_argument("--maxiter", type=int, default=150, help="generations per restart")
+    f.add_argument("--workers", type=int, default=max(1, os.cpu_count() or 1), help="processes for the restarts")
+    f.add_argument("--out", help="output directory (default fits/<dataset name>)")
+    f.add_argument("--quiet", action="store_true")
+    f.set_defaults(fn=cmd_fit)
+
+    e = sub.add_parser("errormap", help="normalised errors of fitted models over datasets' conditions (Fig. 8)")
+    e.add_argument("fits", help="output directory of slosh-cosim fit")
+    e.add_argument("datasets", nargs="+", help="dataset files to evaluate on")
+    e.add_argument("--model", help="comma-separated models (default: all fitted)")
+    e.add_argument("--out", help="output directory (default <fits>/errormap)")
+    e.set_defaults(fn=cmd_errormap)
+
+    s = sub.add_parser("spectrum", help="FFT of the liquid loads of a run directory or dataset case (Fig. 2d)")
+    s.add_argument("source", help="run directory or dataset file")
+    s.add_argument("--case", action="append", help="dataset case name (repeatable; default: all)")
+    s.add_argument("--t-start", type=float, default=0.0, help="analyse from this time on [s]")
+    s.add_argument("--f-max", type=float, default=3.0, help="plot up to this frequency [Hz]")
+    s.add_argument("--out", help="output folder (default RUN_DIR/plots or <dataset>.spectra)")
+    s.set_defaults(fn=cmd_spectrum)
+
+
+def _bad(msg: str) -> int:
+    print(msg, file=sys.stderr)
+    return 2
+
+
+def cmd_dataset_generate(a: argparse.Namespace) -> int:
+    from cosim.dataset.generate import generate_dataset, part_path
+    from cosim.dataset.spec import case_key, expand_cases, load_dataset_spec
+
+    try:
+        if a.dry_run:
+            spec = load_dataset_spec(a.spec)
+            out = Path(a.out) if a.out else Path("datasets") / f"{spec.name}.h5"
+            parts = out.with_name(out.name + ".parts")
+            cases = expand_cases(spec)
+            for c in cases:
+                done = "done" if part_path(parts, c, case_key(spec, c)).is_file() else "todo"
+                print(f"{c.name:24s} {done}  {c.duration_s:6.1f} s")
+            print(f"{len(cases)} cases, {sum(c.duration_s for c in cases):.0f} s simulated in all; backend "
+                  f"{spec.fluid.backend}")
+            return 0
+        res = generate_dataset(a.spec, a.out, a.workers, a.scheduler, progress=not a.quiet, only=a.case)
+    except (DatasetSpecError, ValueError) as exc:
+        return _bad(str(exc))
+    print(f"dataset {res.spec.name}: {res.n_cases} cases, ran {res.n_ran}, kept {res.n_skipped} finished, "
+          f"failed {len(res.failed)}, {res.wall_s:.0f} s -> {res.path}")
+    for f in res.failed:
+        print(f"  {f['case']}: {str(f.get('error', '')).splitlines()[0] if f.get('error') else ''}", file=sys.stderr)
+    if res.failed:
+        print(f"finished cases are kept in {res.parts}; run the same command again to resume", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_dataset_info(a: argparse.Namespace) -> int:
+    from cosim.dataset.store import load_dataset
+
+    try:
+        ds = load_dataset(a.dataset)
+    except DatasetError as exc:
+        return _bad(str(exc))
+    m = ds.meta
+    print(f"{ds.name}: {m.get('description', '')}\n  status {m.get('status')}, {len(ds.cases)}/"
+          f"{m.get('n_cases_planned')} cases, created {m.get('created')}\n  tank a={ds.tank.a_m} b={ds.tank.b_m} "
+          f"L={ds.tank.length_m} m, fluid {ds.fluid}")
+    for c in ds.cases:
+        print(f"  {c.name:24s} fill {c.fill:.2f} {c.label:18s} {c.t_s[-1]:6.1f} s  wall {c.attrs.get('wall_s', 0):6.1f} s")
+    return 0
+
+
+def cmd_fit(a: argparse.Namespace) -> int:
+    from cosim.dataset.store import load_dataset
+    from cosim.fitting.ga import GASettings
+    from cosim.fitting.report import fit_dataset
+    from cosim.fitting.space import FIT_KINDS
+
+    try:
+        ds = load_dataset(a.dataset)
+        kinds = list(FIT_KINDS) if a.model == "all" else [k.strip() for k in a.model.split(",") if k.strip()]
+        fills = [float(v) for v in a.fills.split(",")] if a.fills else None
+        if a.restarts < 1 or a.popsize < 2 or a.maxiter < 1:
+            return _bad("fit: --restarts >= 1, --popsize >= 2 and --maxiter >= 1")
+        out = Path(a.out) if a.out else Path("fits") / ds.name
+        settings = GASettings(restarts=a.restarts, seed=a.seed, popsize=a.popsize, maxiter=a.maxiter)
+        fit_dataset(ds, kinds, out, fills, a.cases, settings, a.workers, progress=not a.quiet)
+    except (DatasetError, ValueError) as exc:
+        return _bad(str(exc))
+    print(f"fit: parameter files and report in {out} (fit_report.md, fit_losses.png)")
+    return 0
+
+
+def cmd_errormap(a: argparse.Namespace) -> int:
+    from cosim.dataset.store import load_dataset
+    from cosim.errormap import compute_errors, write_errormap
+
+    try:
+        dss = [load_dataset(p) for p in a.datasets]
+        kinds = [k.strip() for k in a.model.split(",")] if a.model else None
+        rows = compute_errors(Path(a.fits), dss, kinds)
+    except (DatasetError, ValueError) as exc:
+        return _bad(str(exc))
+    out = Path(a.out) if a.out else Path(a.fits) / "errormap"
+    paths = write_errormap(rows, out)
+    print("\n".join(f"{k}: {v}" for k, v in paths.items()))
+    return 0
+
+
+def cmd_spectrum(a: argparse.Namespace) -> int:
+    import numpy as np
+
+    from cosim.pendulum.defaults import modes
+    from cosim.spectrum import load_spectrum, plot_spectrum
+
+    src = Path(a.source)
+    written: list[tuple[str, Path, float]] = []
+    try:
+        if src.is_dir():
+            from cosim.record import read_timeseries
+            from cosim.scenario import load_scenario
+
+            sc = load_scenario(src / "scenario.yaml")
+            sig = read_timeseries(src)
+            need = ("time_s", "liquid_Fy_N", "liquid_Fz_N", "liquid_Mx_Nm")
+            missing = [n for n in need if n not in sig]
+            if missing:
+                return _bad(f"{src}: the run has no {', '.join(missing)} signal(s)")
+            t = np.asarray(sig["time_s"])
+            loads = np.column_stack([sig[n] for n in need[1:]])
+            tank = sc.tank
+            from cosim.tank import EllipticalTank
+
+            tk = EllipticalTank(tank.a_m, tank.b_m, tank.length_m, tank.liquid.density_kgpm3)
+            modal = [m.freq_Hz for m in modes(tk, tank.fill).modes]
+            spec = load_spectrum(t, loads, a.t_start)
+            out = Path(a.out) if a.out else src / "plots"
+            p = plot_spectrum(spec, modal, f"{sc.name}: liquid load spectra (fill {tank.fill:g})",
+                              out / "spectrum.png", a.f_max)
+            written.append((sc.name, p, spec.peak_Hz(0)))
+        else:
+            from cosim.dataset.store import load_dataset
+
+            ds = load_dataset(src)
+            cases = [ds.case(n) for n in a.case] if a.case else ds.cases
+            out = Path(a.out) if a.out else src.with_name(src.name + ".spectra")
+            for c in cases:
+                modal = [m.freq_Hz for m in modes(ds.tank, c.fill).modes]
+                spec = load_spectrum(c.t_s, c.loads, a.t_start)
+                p = plot_spectrum(spec, modal, f"{ds.name} {c.name}: {c.label}, fill {c.fill:g}",
+                                  out / f"{c.name}.png", a.f_max)
+                written.append((c.name, p, spec.peak_Hz(0)))
+    except (DatasetError, ValueError, OSError) as exc:
+        return _bad(str(exc))
+    for name, p, f in written:
+        print(f"{name}: Fy peak {f:.3f} Hz -> {p}")
+    return 0

@@ -1,0 +1,151 @@
+"""Loss (15) of a pendulum model against dataset cases, vectorised over parameter sets.
+
+For case c and load channel j in (Fy, Fz, Mx), with the model's loads F and the reference
+(CFD) loads F0 sampled at the dataset's times::
+
+    J_c = sum_j mean_t ((F_j - F0_j) / s_cj)^2,      J = sum_c J_c
+
+The seed's (15) divides by the time mean of F0_j and sums squares over the samples; here the
+squares are averaged over the samples instead (the same minimiser for equal-length cases, and
+cases of different lengths weigh alike). For sine excitation the time mean of Fy and Mx is
+about zero, so (DESIGN section 4) the scale there is the RMS of F0_j. Scales never drop below
+1e-6 of the liquid's weight. A non-physical parameter point or a diverging simulation gets the
+loss ``PENALTY``.
+
+Simulation: the model starts at rest (as the CFD does), inputs are linear between samples (as
+the CFD's acceleration table is), classical RK4 with ``nsub`` sub-steps per sample interval.
+All parameter sets x all cases run as one batch of the compiled kernels
+(:class:`cosim.pendulum.kernels.Stepper`, one instance per set and case).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim.dataset.store import CaseData
+from cosim.fitting.space import SearchSpace
+from cosim.pendulum.models import PendulumModel, kernels_for
+
+PENALTY = 1.0e6
+CHANNELS = ("Fy", "Fz", "Mx")
+
+
+def case_scales(case: CaseData, weight_N: float) -> np.ndarray:
+    """Normalisation (s_Fy, s_Fz, s_Mx) of a case (see the module doc)."""
+    F0 = case.loads
+    s = np.abs(F0.mean(axis=0)) if case.kind == "step" else np.sqrt((F0**2).mean(axis=0))
+    return np.maximum(s, 1e-6 * weight_N)
+
+
+@dataclass
+class CaseBatch:
+    """Cases of one fill prepared for repeated loss evaluation.
+
+    Attributes:
+        cases: the cases; u: inputs (N, C, 5), padded by holding the last sample;
+        ref: reference loads (N, C, 3); scale: (C, 3); mask: (N, C) 1 where a case has data;
+        dt: sample interval [s]; nsub: RK4 sub-steps per interval.
+    """
+
+    cases: list[CaseData]
+    u: np.ndarray
+    ref: np.ndarray
+    scale: np.ndarray
+    mask: np.ndarray
+    dt: float
+    nsub: int
+
+    @classmethod
+    def build(cls, cases: list[CaseData], weight_N: float, nsub: int = 2) -> CaseBatch:
+        if not cases:
+            raise ValueError("no cases to fit")
+        rates = {round(c.rate_Hz, 6) for c in cases}
+        if len(rates) != 1:
+            raise ValueError(f"cases have different sample rates {sorted(rates)} Hz")
+        n = max(c.t_s.size for c in cases)
+        C = len(cases)
+        u = np.zeros((n, C, 5))
+        ref = np.zeros((n, C, 3))
+        mask = np.zeros((n, C))
+        for i, c in enumerate(cases):
+            k = c.t_s.size
+            u[:k, i], u[k:, i] = c.u, c.u[-1]
+            ref[:k, i] = c.loads
+            mask[:k, i] = 1.0
+        scale = np.array([case_scales(c, weight_N) for c in cases])
+        return cls(cases, u, ref, scale, mask, 1.0 / rates.pop(), nsub)
+
+    @property
+    def n_cases(self) -> int:
+        return len(self.cases)
+
+    def simulate(self, kind: str, P: np.ndarray) -> np.ndarray:
+        """Loads (N, S, C, 3) of S kernel parameter vectors ``P`` (S, n_params) on every case."""
+        S, C = P.shape[0], self.n_cases
+        kern = kernels_for(kind)
+        from cosim.pendulum.kernels import Stepper
+
+        st = Stepper(kern, np.repeat(P, C, axis=0), np.zeros((S * C, kern.state_size)), shared_inputs=False)
+        out = np.empty((self.u.shape[0], S, C, 3))
+        out[0] = kern.loads(np.repeat(P, C, axis=0), st.x, np.tile(self.u[0], (S, 1))).reshape(S, C, 3)
+        for k in range(self.u.shape[0] - 1):
+            out[k + 1] = st.step(np.tile(self.u[k], (S, 1)), np.tile(self.u[k + 1], (S, 1)), self.dt,
+                                 self.nsub).reshape(S, C, 3)
+        return out
+
+    def case_losses(self, kind: str, P: np.ndarray) -> np.ndarray:
+        """J_c per channel (S, C, 3) for kernel vectors ``P`` (S, n_params); non-finite -> PENALTY."""
+        F = self.simulate(kind, P)
+        with np.errstate(over="ignore", invalid="ignore"):  # a diverging set: PENALTY below
+            e = (F - self.ref[:, None]) / self.scale[None, None]
+            e2 = np.where(np.isfinite(e * e), e * e, PENALTY)
+        w = self.mask / self.mask.sum(axis=0)
+        return np.einsum("ksej,ke->sej", e2, w)
+
+    def residuals(self, kind: str, P: np.ndarray) -> np.ndarray:
+        """Weighted errors (S, M) whose squares sum to J (for least-squares refinement);
+        non-finite entries become ``sqrt(PENALTY)``."""
+        F = self.simulate(kind, P)
+        w = np.sqrt(self.mask / self.mask.sum(axis=0))
+        with np.errstate(over="ignore", invalid="ignore"):
+            e = (F - self.ref[:, None]) / self.scale[None, None] * w[:, None, :, None]
+        e = np.where(np.isfinite(e), e, np.sqrt(PENALTY))
+        return e.transpose(1, 0, 2, 3).reshape(P.shape[0], -1)
+
+    def losses(self, kind: str, P: np.ndarray) -> np.ndarray:
+        """J per parameter vector (S,)."""
+        J = self.case_losses(kind, P).sum(axis=(1, 2))
+        return np.minimum(np.where(np.isfinite(J), J, PENALTY), PENALTY)
+
+
+class Objective:
+    """The GA's objective over a :class:`SearchSpace`: coordinates (D,) or (D, S) -> J."""
+
+    def __init__(self, space: SearchSpace, batch: CaseBatch) -> None:
+        self.space, self.batch = space, batch
+        self.n_evals = 0
+
+    def kernel_vectors(self, X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(valid mask (S,), kernel vectors of the valid points (V, n_params))."""
+        vecs = [self.space.kernel_vector(x) for x in X]
+        ok = np.array([v is not None for v in vecs])
+        return ok, np.array([v for v in vecs if v is not None])
+
+    def __call__(self, x: np.ndarray) -> np.ndarray | float:
+        X = np.atleast_2d(np.asarray(x, float).T)  # scipy's vectorised form is (D, S)
+        if np.ndim(x) == 1:
+            X = np.asarray(x, float)[None, :]
+        self.n_evals += X.shape[0]
+        ok, P = self.kernel_vectors(X)
+        J = np.full(X.shape[0], PENALTY)
+        if P.size:
+            J[ok] = self.batch.losses(self.space.kind, P)
+        return float(J[0]) if np.ndim(x) == 1 else J
+
+
+def model_loads(model: PendulumModel, case: CaseData, nsub: int = 2) -> np.ndarray:
+    """Loads (N, 3) of one model on one case (the loss's simulation, for reports and plots)."""
+    b = CaseBatch.build([case], 1.0, nsub)
+    return b.simulate(model.kind, model.p[None, :])[:, 0, 0]

@@ -1,0 +1,121 @@
+"""Search spaces of the pendulum models: a box of normalised coordinates -> valid parameters.
+
+The genetic algorithm searches a box; each coordinate maps onto one physical parameter in a
+way that keeps most of the box physically valid (tank semi-axes a, b; liquid mass m at the fill):
+
+- masses: swinging share ``q`` of the liquid mass in [0.02, 1] and, for two masses, the share
+  ``s`` of it on mass 1 in [0.001, 0.999] (so m0 = m (1 - q) >= 0 always);
+- a single pendulum by its bob's rest height ``zb`` in (-b, b) (inside the tank) and its length
+  ``L`` in [0.05 b, 4 b]; the hinge is ``H = zb + L``;
+- a trammel by ``ap`` in [0.02 a, a], ``bp`` in [0.02 b, b] and its centre ``zc = sc (b - bp)``,
+  ``sc`` in [-1, 1]; whether the whole trammel ellipse fits in the tank is checked by the
+  parameter classes (an invalid point gets a penalty loss, see :mod:`cosim.fitting.loss`);
+- the DMTP rod as a share ``fr`` in [0.02, 1] of the room below the trammel's lowest point;
+- dampings ``c`` [1/s] in [0, 1.5] (damping ratio up to ~0.25 at 0.5 Hz).
+
+The fixed mass's height is derived (static c.g. consistency) and its roll inertia is 0, as
+in the defaults (:mod:`cosim.pendulum.defaults`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cosim.errors import ParameterError
+from cosim.pendulum.params import DMTPParams, PendulumParams, SPParams, TPParams, TPSPParams
+from cosim.tank import EllipticalTank
+
+FIT_KINDS = ("sp", "tp", "dmtp", "tpsp")
+C_MAX_1PS = 1.5
+Q_MIN = 0.02
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """The box and the maps of one model kind at one tank and fill.
+
+    Attributes:
+        kind: sp, tp, dmtp or tpsp; names: coordinate names; bounds: (lo, hi) per coordinate.
+    """
+
+    kind: str
+    tank: EllipticalTank
+    fill: float
+    names: tuple[str, ...]
+    bounds: tuple[tuple[float, float], ...]
+
+    @property
+    def dim(self) -> int:
+        return len(self.names)
+
+    def params(self, x: np.ndarray) -> PendulumParams:
+        """The parameter set at coordinates ``x``; raises :class:`ParameterError` when invalid."""
+        a, b, m = self.tank.a_m, self.tank.b_m, self.tank.liquid_mass_kg(self.fill)
+        v = dict(zip(self.names, (float(t) for t in x), strict=True))
+        if self.kind == "sp":
+            L = v["L_m"]
+            p: PendulumParams = SPParams(m1_kg=v["q"] * m, L_m=L, H_m=v["zb_m"] + L, c1_1ps=v["c1_1ps"])
+        elif self.kind == "tp":
+            p = TPParams(m1_kg=v["q"] * m, ap_m=v["ap_m"], bp_m=v["bp_m"], zc_m=v["sc"] * (b - v["bp_m"]),
+                         c1_1ps=v["c1_1ps"])
+        elif self.kind == "dmtp":
+            zc = v["sc"] * (b - v["bp_m"])
+            room = zc - v["bp_m"] + b
+            p = DMTPParams(m1_kg=v["q"] * v["s"] * m, m2_kg=v["q"] * (1 - v["s"]) * m, ap_m=v["ap_m"],
+                           bp_m=v["bp_m"], zc_m=zc, r_m=v["fr"] * room, c1_1ps=v["c1_1ps"], c2_1ps=v["c2_1ps"])
+        else:
+            L2 = v["L2_m"]
+            p = TPSPParams(m1_kg=v["q"] * v["s"] * m, m2_kg=v["q"] * (1 - v["s"]) * m, ap_m=v["ap_m"],
+                           bp_m=v["bp_m"], zc_m=v["sc"] * (b - v["bp_m"]), L2_m=L2, H2_m=v["zb2_m"] + L2,
+                           c1_1ps=v["c1_1ps"], c2_1ps=v["c2_1ps"])
+        p.kernel_vector(self.tank, self.fill)  # full validation (geometry, fixed mass)
+        return p
+
+    def kernel_vector(self, x: np.ndarray) -> np.ndarray | None:
+        """The kernel parameter vector at ``x``, or None when the point is not physical."""
+        try:
+            return self.params(x).kernel_vector(self.tank, self.fill)
+        except ParameterError:
+            return None
+
+    def coords(self, p: PendulumParams) -> np.ndarray:
+        """Coordinates of a parameter set (clipped into the box), e.g. the linear-theory defaults."""
+        a, b, m = self.tank.a_m, self.tank.b_m, self.tank.liquid_mass_kg(self.fill)
+        if isinstance(p, SPParams):
+            v = {"q": p.m1_kg / m, "zb_m": p.H_m - p.L_m, "L_m": p.L_m, "c1_1ps": p.c1_1ps}
+        elif isinstance(p, TPParams):
+            v = {"q": p.m1_kg / m, "ap_m": p.ap_m, "bp_m": p.bp_m, "sc": p.zc_m / (b - p.bp_m), "c1_1ps": p.c1_1ps}
+        elif isinstance(p, DMTPParams):
+            q = (p.m1_kg + p.m2_kg) / m
+            room = p.zc_m - p.bp_m + b
+            v = {"q": q, "s": p.m1_kg / (q * m), "ap_m": p.ap_m, "bp_m": p.bp_m, "sc": p.zc_m / (b - p.bp_m),
+                 "fr": p.r_m / room, "c1_1ps": p.c1_1ps, "c2_1ps": p.c2_1ps}
+        else:
+            assert isinstance(p, TPSPParams)
+            q = (p.m1_kg + p.m2_kg) / m
+            v = {"q": q, "s": p.m1_kg / (q * m), "ap_m": p.ap_m, "bp_m": p.bp_m, "sc": p.zc_m / (b - p.bp_m),
+                 "zb2_m": p.H2_m - p.L2_m, "L2_m": p.L2_m, "c1_1ps": p.c1_1ps, "c2_1ps": p.c2_1ps}
+        x = np.array([v[n] for n in self.names])
+        lo, hi = np.array(self.bounds).T
+        return np.clip(x, lo, hi)
+
+
+def search_space(kind: str, tank: EllipticalTank, fill: float) -> SearchSpace:
+    """The search space of ``kind`` for ``tank`` at area ``fill`` (see the module doc)."""
+    a, b = tank.a_m, tank.b_m
+    q = ("q", (Q_MIN, 1.0))
+    s = ("s", (0.001, 0.999))
+    trammel = [("ap_m", (0.02 * a, a)), ("bp_m", (0.02 * b, b)), ("sc", (-1.0, 1.0))]
+    c1, c2 = ("c1_1ps", (0.0, C_MAX_1PS)), ("c2_1ps", (0.0, C_MAX_1PS))
+    rows: dict[str, list[tuple[str, tuple[float, float]]]] = {
+        "sp": [q, ("zb_m", (-0.999 * b, 0.999 * b)), ("L_m", (0.05 * b, 4.0 * b)), c1],
+        "tp": [q, *trammel, c1],
+        "dmtp": [q, s, *trammel, ("fr", (0.02, 1.0)), c1, c2],
+        "tpsp": [q, s, *trammel, ("zb2_m", (-0.999 * b, 0.999 * b)), ("L2_m", (0.05 * b, 4.0 * b)), c1, c2],
+    }
+    if kind not in rows:
+        raise ValueError(f"--model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")
+    names, bounds = zip(*rows[kind], strict=True)
+    return SearchSpace(kind, tank, fill, tuple(names), tuple(bounds))

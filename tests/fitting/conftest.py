@@ -1,0 +1,37 @@
+"""Small surrogate datasets for the fitting workflow (no CFD needed)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from cosim.dataset.generate import generate_dataset
+from cosim.dataset.store import Dataset, load_dataset
+
+TRUTH_FREQUENCY_SCALE = 1.08
+TRUTH_DAMPING_SCALE = 4.0
+
+
+def write_spec(path: Path, body: str) -> Path:
+    path.write_text(body)
+    return path
+
+
+@pytest.fixture(scope="session")
+def truth_dataset(tmp_path_factory: pytest.TempPathFactory) -> Dataset:
+    """Steps of 1, 3, 5 m/s^2 at fill 0.5 from a DMTP that is NOT the linear-theory default
+    (frequencies x1.08, dampings x4), plus two sines, 8 s at 50 Hz."""
+    d = tmp_path_factory.mktemp("truth")
+    spec = write_spec(d / "truth.yaml", f"""
+name: truth_dmtp
+tank: {{a_m: 1.24, b_m: 0.90, length_m: 11.0}}
+fills: [0.5]
+rate_Hz: 50
+excitation:
+  - {{type: step, amplitudes_mps2: [1, 3, 5], duration_s: 8}}
+  - {{type: sine, amplitudes_mps2: [2], periods_s: [4, 2], duration_s: 8, min_periods: 1}}
+fluid: {{backend: dmtp, frequency_scale: {TRUTH_FREQUENCY_SCALE}, damping_scale: {TRUTH_DAMPING_SCALE}}}
+""")
+    generate_dataset(spec, d / "truth.h5", n_workers=1, progress=False)
+    return load_dataset(d / "truth.h5")

@@ -1,0 +1,138 @@
+"""Search spaces, loss (15) and the genetic fit: recovering a known DMTP."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from cosim.dataset.store import Dataset
+from cosim.fitting.ga import GASettings, fit_model, loss_of
+from cosim.fitting.loss import PENALTY, CaseBatch, Objective, case_scales
+from cosim.fitting.space import FIT_KINDS, search_space
+from cosim.pendulum.defaults import default_params, scaled_params
+from cosim.pendulum.params import params_from_dict
+from cosim.tank import EllipticalTank
+from tests.fitting.conftest import TRUTH_DAMPING_SCALE, TRUTH_FREQUENCY_SCALE
+
+TANK = EllipticalTank(1.24, 0.90, 11.0)
+
+
+def _truth(ds: Dataset):  # type: ignore[no-untyped-def]
+    return scaled_params(default_params("dmtp", ds.tank, 0.5), TRUTH_FREQUENCY_SCALE, TRUTH_DAMPING_SCALE)
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
+@pytest.mark.parametrize("fill", [0.25, 0.5, 0.9])
+def test_space_round_trip_and_defaults_inside(kind: str, fill: float) -> None:
+    sp = search_space(kind, TANK, fill)
+    p = default_params(kind, TANK, fill)
+    x = sp.coords(p)
+    lo, hi = np.array(sp.bounds).T
+    assert np.all(x >= lo) and np.all(x <= hi)
+    back = sp.params(x)
+    for k, v in p.as_dict().items():
+        if v is not None:
+            assert getattr(back, k) == pytest.approx(v, rel=1e-9, abs=1e-12), k
+
+
+def test_space_invalid_points_are_none_not_errors() -> None:
+    sp = search_space("dmtp", TANK, 0.5)
+    rng = np.random.default_rng(1)
+    lo, hi = np.array(sp.bounds).T
+    X = lo + rng.random((300, sp.dim)) * (hi - lo)
+    vecs = [sp.kernel_vector(x) for x in X]
+    ok = [v for v in vecs if v is not None]
+    assert 0.2 * len(X) < len(ok) < len(X)  # most of the box is physical, some is not
+    for v in ok:
+        assert v[0] >= 0.0  # fixed mass m0 never negative
+
+
+def test_scales_mean_for_steps_rms_for_sines(truth_dataset: Dataset) -> None:
+    w = truth_dataset.tank.liquid_mass_kg(0.5) * truth_dataset.tank.g_mps2
+    step, sine = truth_dataset.case("f50_step_a3"), truth_dataset.case("f50_sine_a2_T4")
+    assert case_scales(step, w) == pytest.approx(np.abs(step.loads.mean(axis=0)))
+    s = case_scales(sine, w)
+    assert s == pytest.approx(np.sqrt((sine.loads**2).mean(axis=0)))
+    assert abs(sine.loads[:, 0].mean()) < 0.2 * s[0]  # why the mean would be a bad scale here
+
+
+def test_loss_is_zero_for_the_generating_model_and_positive_otherwise(truth_dataset: Dataset) -> None:
+    cases = truth_dataset.select(0.5)
+    J, per = loss_of("dmtp", _truth(truth_dataset), truth_dataset.tank, 0.5, cases)
+    assert J < 1e-8 and per.shape == (len(cases), 3)  # the dataset's RK4 at 1 ms vs the loss's at 10 ms
+    Jd, _ = loss_of("dmtp", default_params("dmtp", truth_dataset.tank, 0.5), truth_dataset.tank, 0.5, cases)
+    assert Jd > 1e-2
+
+
+def test_objective_vectorised_equals_one_by_one(truth_dataset: Dataset) -> None:
+    tank = truth_dataset.tank
+    sp = search_space("tp", tank, 0.5)
+    b = CaseBatch.build(truth_dataset.select(0.5, "step"), tank.liquid_mass_kg(0.5) * tank.g_mps2)
+    obj = Objective(sp, b)
+    rng = np.random.default_rng(3)
+    lo, hi = np.array(sp.bounds).T
+    X = lo + rng.random((7, sp.dim)) * (hi - lo)
+    X[0] = sp.coords(default_params("tp", tank, 0.5))
+    X[1, 1] = hi[1]  # ap = a with bp = b: a trammel that cannot fit unless centred -> maybe penalty
+    J = obj(X.T)
+    single = np.array([obj(x) for x in X])
+    assert J.shape == (7,) and np.allclose(J, single, rtol=1e-12)
+    assert np.all((J > 0) & (J <= PENALTY))
+
+
+def test_fit_recovers_the_generating_dmtp(truth_dataset: Dataset) -> None:
+    """Fit on the three steps only; the truth is 8 % stiffer and 4x more damped than the defaults
+    (the defaults are in the initial population, the truth is not)."""
+    tank = truth_dataset.tank
+    r = fit_model("dmtp", tank, 0.5, truth_dataset.select(0.5, "step"),
+                  GASettings(restarts=2, seed=0, popsize=10, maxiter=80), workers=2)
+    truth = _truth(truth_dataset)
+    assert r.default_loss > 1.0 and r.loss < 1e-8
+    for name in ("m1_kg", "m2_kg", "ap_m", "bp_m", "r_m", "c1_1ps", "c2_1ps"):
+        assert getattr(r.params, name) == pytest.approx(getattr(truth, name), rel=1e-3), name
+    assert r.params.zc_m == pytest.approx(truth.zc_m, abs=1e-3 * tank.b_m)
+    # and it generalises to the sines it never saw
+    Js, _ = loss_of("dmtp", r.params, tank, 0.5, truth_dataset.select(0.5, "sine"))
+    assert Js < 1e-3
+
+
+def test_fit_is_deterministic_for_a_seed_and_independent_of_workers(truth_dataset: Dataset) -> None:
+    cases = truth_dataset.select(0.5, "step")
+    s = GASettings(restarts=2, seed=5, popsize=5, maxiter=4, polish=False)
+    a = fit_model("tp", truth_dataset.tank, 0.5, cases, s, workers=1)
+    b = fit_model("tp", truth_dataset.tank, 0.5, cases, s, workers=2)
+    assert [x.x for x in a.restarts] == [x.x for x in b.restarts]
+    assert a.loss == b.loss and a.params == b.params
+    assert a.loss <= a.default_loss  # the defaults are in the initial population
+
+
+def test_cli_fit_writes_parameter_files_a_scenario_can_use(truth_dataset: Dataset, tmp_path: Path) -> None:
+    from cosim.cli import main
+
+    out = tmp_path / "fits"
+    assert main(["fit", str(truth_dataset.path), "--model", "sp,tp", "--restarts", "2", "--maxiter", "5",
+                 "--popsize", "5", "--workers", "1", "--out", str(out), "--quiet"]) == 0
+    for kind in ("sp", "tp"):
+        doc = yaml.safe_load((out / kind / "fill_50.yaml").read_text())
+        assert doc["kind"] == kind and doc["fill"] == 0.5 and len(doc["restart_losses"]) == 2
+        params_from_dict(kind, doc["params"])  # valid parameter set
+        rep = (out / kind / "report.json").read_text()
+        assert "cfd_free_sloshing" in rep and "case_losses" in rep
+        assert (out / kind / "fill_50_cases.png").stat().st_size > 10_000
+    md = (out / "fit_report.md").read_text()
+    assert "| 0.5 |" in md and "modal f1" in md
+    assert (out / "fit_losses.png").is_file()
+    # the surrogate backend runs on the fitted file
+    import adapters
+    from cosim.stages import FluidInit
+
+    fl = adapters.create("tp", options={"params_file": str(out / "tp" / "fill_50.yaml")}, base_dir=tmp_path)
+    rep0 = fl.start(FluidInit(truth_dataset.tank, 0.5, 0.0, 0.01))
+    assert rep0.loads_end[1] < 0
+    assert fl.model.params.ap_m == pytest.approx(yaml.safe_load((out / "tp" / "fill_50.yaml").read_text())["params"]["ap_m"])
+    # bad input: unknown model, fill not in the dataset
+    assert main(["fit", str(truth_dataset.path), "--model", "xyz", "--out", str(out), "--quiet"]) == 2
+    assert main(["fit", str(truth_dataset.path), "--fills", "0.3", "--out", str(out), "--quiet"]) == 2

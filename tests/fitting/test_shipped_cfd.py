@@ -1,0 +1,71 @@
+"""The shipped OpenFOAM datasets (data/) and the fits made from them (data/fits/).
+
+These check the CFD against physics and linear theory, and re-evaluate the shipped fitted
+parameter files on the shipped data (nothing here reads a stored loss)."""
+
+from __future__ import annotations
+
+import pytest
+
+from cosim.dataset.store import Dataset, load_dataset
+from cosim.errormap import load_fitted
+from cosim.fitting.ga import loss_of
+from cosim.pendulum.defaults import modes
+from cosim.spectrum import free_sloshing_frequency
+from tests.conftest import REPO
+
+DATA = REPO / "data"
+FITS = DATA / "fits" / "no1_step"
+FILLS = [0.25, 0.40, 0.50, 0.60, 0.75, 0.90]
+
+
+@pytest.fixture(scope="module")
+def no1() -> Dataset:
+    return load_dataset(DATA / "no1_step.h5")
+
+
+@pytest.fixture(scope="module")
+def no2() -> Dataset:
+    return load_dataset(DATA / "no2_sine.h5")
+
+
+def test_datasets_are_complete_and_say_how_they_were_made(no1: Dataset, no2: Dataset) -> None:
+    for ds, n in ((no1, 30), (no2, 150)):
+        assert ds.meta["status"] == "complete" and len(ds.cases) == n and ds.fills == FILLS
+        assert ds.fluid["backend"] == "openfoam" and ds.fluid["cell_size_m"] == 0.04
+        assert "dataset generate" in ds.meta["spec_yaml"] and ds.meta["versions"]["slosh-cosim"]
+        assert (ds.tank.a_m, ds.tank.b_m, ds.tank.length_m) == (1.24, 0.90, 11.0)
+
+
+def test_cfd_statics(no1: Dataset, no2: Dataset) -> None:
+    """At rest the walls carry the weight (+ the gas, ~0.1 %); under a step the lateral force
+    oscillates about -m a (the 10 s mean is off by at most a few % because the window holds
+    a non-whole number of periods)."""
+    for c in no1.cases + no2.cases:
+        m = no1.tank.liquid_mass_kg(c.fill)
+        assert c.loads[0, 1] == pytest.approx(-m * no1.tank.g_mps2, rel=2e-3)
+        assert abs(c.loads[0, 0]) < 1e-3 * m and abs(c.loads[0, 2]) < 1e-3 * m
+    for c in no1.cases:
+        m = no1.tank.liquid_mass_kg(c.fill)
+        assert c.loads[:, 0].mean() == pytest.approx(-m * c.amplitude_mps2, rel=0.03)
+
+
+@pytest.mark.parametrize("fill", FILLS)
+def test_cfd_free_sloshing_frequency_matches_the_modal_solver(no1: Dataset, fill: float) -> None:
+    """Small amplitude (1 m/s^2 step): within 3 % of the linear first mode (issue 8's bound)."""
+    c = no1.case(f"f{round(fill * 100)}_step_a1")
+    f_cfd, zeta = free_sloshing_frequency(c.t_s, c.loads[:, 0])
+    f_lin = modes(no1.tank, fill).modes[0].freq_Hz
+    assert f_cfd == pytest.approx(f_lin, rel=0.03)
+    assert 0.0 < zeta < 0.05
+
+
+@pytest.mark.parametrize("fill", [0.25, 0.40, 0.50, 0.60])
+def test_fitted_dmtp_beats_sp_and_tp_at_low_and_medium_fills(no1: Dataset, fill: float) -> None:
+    """The seed's finding (section 4.1), on our CFD: re-evaluated from the shipped files."""
+    J = {}
+    for kind in ("sp", "tp", "dmtp"):
+        params = load_fitted(FITS, kind, fill)
+        assert params is not None, f"{FITS}/{kind} has no fit at fill {fill}"
+        J[kind], _ = loss_of(kind, params, no1.tank, fill, no1.select(fill, "step"))
+    assert J["dmtp"] < J["sp"] and J["dmtp"] < J["tp"]
