@@ -26,12 +26,12 @@ import numpy as np
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from cosim.dataset.store import load_dataset  # noqa: E402
-from cosim.fitting.ga import GASettings, fit_model  # noqa: E402
-from cosim.fitting.loss import CaseBatch  # noqa: E402
-from cosim.fitting.space import search_space  # noqa: E402
-from cosim.pendulum.defaults import default_params  # noqa: E402
-from cosim.pendulum.models import make_model  # noqa: E402
+from cosim.dataset.store import load_dataset
+from cosim.fitting.ga import GASettings, fit_model
+from cosim.fitting.loss import CaseBatch
+from cosim.fitting.space import search_space
+from cosim.pendulum.defaults import default_params
+from cosim.pendulum.models import make_model
 
 
 def main() -> None:

@@ -187,6 +187,10 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         metrics = compute_metrics(signals, coord.m_liq, coord.tank.g_mps2, path_start)
         metrics.update(sensing_metrics(signals))
         metrics.update(observer_run_metrics(signals))
+        for label, (t_fail, err) in (chain.failures.items() if chain is not None else ()):
+            metrics[f"observer_{label}_failed_at_s"] = t_fail
+            message = (message + "; " if message else "") + \
+                f"observer {label} failed at t = {t_fail:.3f} s ({err}); its estimates are NaN from then on"
         pend = getattr(coord.fluid, "pendulum", None)
         if pend is not None and pend.kind == "dmtp":
             metrics.update(fusion_comparison_metrics(signals, pend.params, coord.tank, coord.fill))

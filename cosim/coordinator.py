@@ -165,7 +165,7 @@ class Coordinator:
         self.path_error = 0.0
         self.y_ref = 0.0
 
-        self.chain = ObservationChain(sc, self.tank, self.fill, self.fluid)
+        self.chain = ObservationChain(sc, self.tank, self.fill, self.fluid, self.dir)
         self.chain.update(0.0, 0, self._named_outputs())
         self.recorder = Recorder(self._signal_infos() + self.chain.signals())
         self.rec_every = sc.steps_in(1.0 / sc.outputs.rate_Hz, "outputs.rate_Hz")

@@ -118,8 +118,8 @@ def write_errormap(rows: list[ErrorRow], out: Path) -> dict[str, Path]:
     best = best_models(rows)
     models = [k for k in FIT_KINDS if any(r.model == k for r in rows)]
     cols = _columns(rows)
-    lines = ["# Error map", "", "E = sqrt(J_c): normalised error of Fy, Fz, Mx combined (see cosim/errormap.py); "
-             "rows: amplitude A [m/s^2], columns: excitation.", ""]
+    lines = ["# Error map", "", ("E = sqrt(J_c): normalised error of Fy, Fz, Mx combined (see cosim/errormap.py); "
+                                 "rows: amplitude A [m/s^2], columns: excitation."), ""]
     for fill in sorted({r.fill for r in rows}):
         sel = [r for r in rows if r.fill == fill]
         amps = sorted({r.amplitude_mps2 for r in sel})

@@ -13,15 +13,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from pathlib import Path
 
 import numpy as np
+import yaml
 
 from cosim.errors import SloshCosimError
 from cosim.observers import ObserverInputs, create_all
 from cosim.observers.base import SPLoads, fused_rate
 from cosim.pendulum.fusion import AngleFusion
 from cosim.record import SignalInfo
-from cosim.scenario import Scenario
+from cosim.scenario import ObserverSpec, Scenario
 from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.stages import FluidAdapter
 from cosim.tank import EllipticalTank
@@ -46,10 +48,33 @@ def _steps(sc: Scenario, period_s: float, where: str) -> int:
         raise SloshCosimError(str(exc)) from None
 
 
+def observer_model_params(obs: ObserverSpec, fill: float, base_dir: Path) -> dict[str, dict[str, float]]:
+    """``observer.model_params`` with ``model_params_files`` read in (explicit entries win)."""
+    out: dict[str, dict[str, float]] = {}
+    for kind, name in obs.model_params_files.items():
+        where = f"observer.model_params_files.{kind}"
+        path = (base_dir / name).resolve()
+        if not path.is_file():
+            raise SloshCosimError(f"{where}: {path} does not exist")
+        doc = yaml.safe_load(path.read_text()) or {}
+        if not isinstance(doc, dict):
+            raise SloshCosimError(f"{where}: {path} is not a mapping")
+        if "kind" in doc and doc["kind"] != kind and not (kind == "linear-sp" and doc["kind"] == "sp"):
+            raise SloshCosimError(f"{where}: {path} holds {doc['kind']} parameters, not {kind}")
+        if "fill" in doc and abs(float(doc["fill"]) - fill) > 1e-6:
+            raise SloshCosimError(f"{where}: {path} was fitted at fill {doc['fill']}, the scenario's fill is {fill:g}")
+        values = doc.get("params", doc)
+        out[kind] = {k: v for k, v in values.items() if v is not None and k not in ("kind", "fill")}
+    for kind, values in obs.model_params.items():
+        out[kind] = {**out.get(kind, {}), **values}
+    return out
+
+
 class ObservationChain:
     """Sensing stage and observers of one run (either may be absent)."""
 
-    def __init__(self, sc: Scenario, tank: EllipticalTank, fill: float, fluid: FluidAdapter) -> None:
+    def __init__(self, sc: Scenario, tank: EllipticalTank, fill: float, fluid: FluidAdapter,
+                 base_dir: Path | None = None) -> None:
         self.h = sc.coupling.macro_step_s
         self.fluid = fluid
         self.rng = np.random.default_rng(sc.seed)
@@ -64,10 +89,12 @@ class ObservationChain:
             self.sense_every = _steps(sc, 1.0 / sc.sensing.rate_Hz, "sensing.rate_Hz")
         self.observers = {}
         self.estimates: dict[str, tuple[float, float, float, float]] = {}
+        self.failures: dict[str, tuple[float, str]] = {}
+        """Observers that raised: label -> (time [s], error); their estimates are NaN from then on."""
         self.truth_fusion: AngleFusion | None = None
         if sc.observer is not None:
             obs = sc.observer
-            section = {"model_params": obs.model_params,
+            section = {"model_params": observer_model_params(obs, fill, base_dir or Path.cwd()),
                        "run": [r.model_dump(exclude_none=True) for r in obs.run]}
             self.observers = create_all(section, tank=tank, fill=fill)
             self.obs_every = _steps(sc, 1.0 / obs.rate_Hz, "observer.rate_Hz")
@@ -120,7 +147,15 @@ class ObservationChain:
                 imu_roll_rate_radps=float(y["trailer_roll_rate_radps"]) + self.imu_sigma * self.rng.standard_normal(),
                 theta_surf_rad=theta, sensor_ok=ok)
             for label, ob in self.observers.items():
-                est = ob.update(inp)
+                if label in self.failures:
+                    continue
+                try:
+                    est = ob.update(inp)
+                except Exception as exc:  # noqa: BLE001 - one diverging observer must not end the run
+                    first = str(exc).splitlines()[0] if str(exc) else ""
+                    self.failures[label] = (t_s, f"{type(exc).__name__}: {first[:300]}")
+                    self.estimates[label] = (math.nan,) * 4
+                    continue
                 self.estimates[label] = (est.theta_sp_rad, *est.loads)
             self._last_obs_t = t_s
 

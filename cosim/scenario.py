@@ -234,6 +234,10 @@ class ObserverSpec(_Strict):
     model_params: dict[str, dict[str, float]] = Field(
         default_factory=dict, description="observers' model parameters by kind (e.g. dmtp: {c1_1ps: 0.3}); "
                                           "defaults: the geometry-based ones")
+    model_params_files: dict[str, str] = Field(
+        default_factory=dict, description="observers' model parameters by kind from YAML files (e.g. a fit's "
+                                          "dmtp/fill_50.yaml, its params: mapping), relative to the scenario; "
+                                          "model_params entries override them")
     truth_fusion: Literal["cg", "conv21", "conv22"] = Field(
         "conv22", description="how the DMTP truth's SP angle is formed for the angle error metric")
     run: list[ObserverRunSpec] = Field(min_length=1)

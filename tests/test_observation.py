@@ -105,3 +105,26 @@ def test_fig12_fusion_comparison_metrics_reproduce_the_seeds_ranking(cdlc_runs: 
     for load in ("Fy_error_N", "Mx_error_Nm"):
         assert m[f"fusion_conv22_{load}"] < m[f"fusion_cg_{load}"]
         assert m[f"fusion_conv22_{load}"] < m[f"fusion_conv21_{load}"]
+
+
+def test_a_diverging_observer_is_reported_and_the_run_goes_on(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from cosim.observers.base import CholeskyError
+    from cosim.observers.ukf_full import FullUKF
+
+    real = FullUKF.update
+
+    def update(self, inp):  # type: ignore[no-untyped-def]
+        if inp.t_s >= 1.0:
+            raise CholeskyError("Cholesky factorisation failed (eq. 35): matrix not positive definite")
+        return real(self, inp)
+
+    monkeypatch.setattr(FullUKF, "update", update)
+    res = run_loaded(parse_scenario(STEP), STEP, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    assert res.status == "complete"
+    assert res.metrics["observer_full_failed_at_s"] == pytest.approx(1.0)
+    assert "observer full failed at t = 1.000 s (CholeskyError: Cholesky" in res.message
+    t = res.signals["time_s"]
+    mx = res.signals["obs_full_Mx_Nm"]
+    assert np.isfinite(mx[t < 0.99]).all() and np.isnan(mx[t > 1.01]).all()
+    others = [k for k in res.signals if k.startswith("obs_") and k.endswith("_Mx_Nm") and k != "obs_full_Mx_Nm"]
+    assert others and all(np.isfinite(res.signals[k][t > 1.01]).all() for k in others)

@@ -18,14 +18,20 @@ import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
-from cosim.dataset.spec import CaseDef, DatasetSpec, case_key, expand_cases, load_dataset_spec
+from cosim.dataset.spec import (
+    CaseDef,
+    DatasetSpec,
+    case_key,
+    expand_cases,
+    load_dataset_spec,
+)
 from cosim.dataset.store import write_dataset
 from cosim.record import versions, write_atomic, write_json
 
@@ -207,7 +213,7 @@ def assemble(spec: DatasetSpec, spec_path: Path, cases: list[CaseDef], keys: dic
     meta = {"name": spec.name, "description": spec.description, "status": status,
             "spec_yaml": spec_path.read_text(), "spec_resolved": spec.model_dump(mode="json"),
             "tank": spec.tank.model_dump(mode="json"), "fluid": spec.fluid.model_dump(mode="json"),
-            "versions": versions(), "created": datetime.now(timezone.utc).isoformat(timespec="seconds"),
+            "versions": versions(), "created": datetime.now(UTC).isoformat(timespec="seconds"),
             "n_cases_planned": len(cases), "case_order": ",".join(a["name"] for a, _ in found),
             "resume": f"slosh-cosim dataset generate {spec_path} --out {path}"}
     write_dataset(path, meta, found)

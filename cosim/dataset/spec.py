@@ -33,7 +33,14 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from cosim.scenario import FluidSpec, ScenarioError, TankShapeSpec, _backend_problems, _line_map, _problems_from
+from cosim.scenario import (
+    FluidSpec,
+    ScenarioError,
+    TankShapeSpec,
+    _backend_problems,
+    _line_map,
+    _problems_from,
+)
 
 
 class DatasetSpecError(ScenarioError):
@@ -135,7 +142,7 @@ class CaseDef:
     @property
     def n_samples(self) -> int:
         """Samples including t = 0."""
-        return int(round(self.duration_s * self.rate_Hz)) + 1
+        return round(self.duration_s * self.rate_Hz) + 1
 
     def times(self) -> np.ndarray:
         """Sample times [s]."""

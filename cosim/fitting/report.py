@@ -16,10 +16,9 @@ Output directory (default ``fits/<dataset name>/``)::
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
@@ -96,7 +95,7 @@ def fit_dataset(ds: Dataset, kinds: list[str], out: Path, fills: list[float] | N
             d = out / kind
             doc = params_document(r, ds, settings)
             head = (f"# {kind} fitted to {ds.name} at fill {fill:g} by slosh-cosim fit "
-                    f"({datetime.now(timezone.utc).isoformat(timespec='seconds')})\n"
+                    f"({datetime.now(UTC).isoformat(timespec='seconds')})\n"
                     f"# use it as a fluid backend: fluid: {{backend: {kind}, params_file: <this file>}}\n")
             write_atomic(d / f"{fill_tag(fill)}.yaml", head + yaml.safe_dump(doc, sort_keys=False))
             rows.append(_report_row(r, ds, cases))
@@ -132,8 +131,8 @@ def write_summary(out: Path) -> Path:
         p = out / k / "report.json"
         if p.is_file():
             reports[k] = json.loads(p.read_text())
-    lines = ["# Fit report", "", f"Output of `slosh-cosim fit` in `{out}`; J is loss (15) per the fitting docs "
-             "(sum over cases of the mean squared normalised error of Fy, Fz, Mx).", ""]
+    lines = ["# Fit report", "", (f"Output of `slosh-cosim fit` in `{out}`; J is loss (15) as in cosim/fitting/loss.py "
+                                  "(sum over cases of the mean squared normalised error of Fy, Fz, Mx)."), ""]
     if reports:
         fills = sorted({row["fill"] for r in reports.values() for row in r["fills"]})
         lines += ["## Best loss J per fill (min - max over restarts)", "",
@@ -223,7 +222,3 @@ def plot_cases(r: FitResult, ds: Dataset, cases: list[CaseData], path: Path) -> 
     fig.savefig(path, dpi=100)
     plt.close(fig)
     return path
-
-
-def _finite(v: float) -> float | None:
-    return v if math.isfinite(v) else None

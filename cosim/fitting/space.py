@@ -11,7 +11,12 @@ way that keeps most of the box physically valid (tank semi-axes a, b; liquid mas
   ``sc`` in [-1, 1]; whether the whole trammel ellipse fits in the tank is checked by the
   parameter classes (an invalid point gets a penalty loss, see :mod:`cosim.fitting.loss`);
 - the DMTP rod as a share ``fr`` in [0.02, 1] of the room below the trammel's lowest point;
-- dampings ``c`` [1/s] in [0, 1.5] (damping ratio up to ~0.25 at 0.5 Hz).
+- dampings ``c`` [1/s] in [0, 1.5] (damping ratio up to ~0.25 at 0.5 Hz);
+- every small-amplitude natural frequency of the model at most ``FREQ_CEILING`` times the
+  liquid's third linear lateral mode (:func:`cosim.pendulum.defaults.modes`). Without it the
+  DMTP fits to dataset No.1 turned into a 1 % mass on a tiny trammel carrying the rest on a
+  long rod: a second mode at 9-19 Hz that no lateral sloshing mode has, which a UKF stepping
+  at 100 Hz cannot follow (its covariance blew up in the CDLC against OpenFOAM).
 
 The fixed mass's height is derived (static c.g. consistency) and its roll inertia is 0, as
 in the defaults (:mod:`cosim.pendulum.defaults`).
@@ -24,10 +29,18 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.errors import ParameterError
-from cosim.pendulum.params import DMTPParams, PendulumParams, SPParams, TPParams, TPSPParams
+from cosim.pendulum.defaults import linear_frequencies_Hz, modes
+from cosim.pendulum.params import (
+    DMTPParams,
+    PendulumParams,
+    SPParams,
+    TPParams,
+    TPSPParams,
+)
 from cosim.tank import EllipticalTank
 
 FIT_KINDS = ("sp", "tp", "dmtp", "tpsp")
+FREQ_CEILING = 1.5
 C_MAX_1PS = 1.5
 Q_MIN = 0.02
 
@@ -45,6 +58,7 @@ class SearchSpace:
     fill: float
     names: tuple[str, ...]
     bounds: tuple[tuple[float, float], ...]
+    max_freq_Hz: float = float("inf")
 
     @property
     def dim(self) -> int:
@@ -52,7 +66,7 @@ class SearchSpace:
 
     def params(self, x: np.ndarray) -> PendulumParams:
         """The parameter set at coordinates ``x``; raises :class:`ParameterError` when invalid."""
-        a, b, m = self.tank.a_m, self.tank.b_m, self.tank.liquid_mass_kg(self.fill)
+        b, m = self.tank.b_m, self.tank.liquid_mass_kg(self.fill)
         v = dict(zip(self.names, (float(t) for t in x), strict=True))
         if self.kind == "sp":
             L = v["L_m"]
@@ -71,6 +85,10 @@ class SearchSpace:
                            bp_m=v["bp_m"], zc_m=v["sc"] * (b - v["bp_m"]), L2_m=L2, H2_m=v["zb2_m"] + L2,
                            c1_1ps=v["c1_1ps"], c2_1ps=v["c2_1ps"])
         p.kernel_vector(self.tank, self.fill)  # full validation (geometry, fixed mass)
+        f = max(linear_frequencies_Hz(self.kind, p, self.tank.g_mps2))
+        if not f <= self.max_freq_Hz:
+            raise ParameterError(f"{self.kind} (linear frequency)", f, f"<= {self.max_freq_Hz:.4g} Hz "
+                                 f"({FREQ_CEILING:g} x the liquid's third lateral mode)")
         return p
 
     def kernel_vector(self, x: np.ndarray) -> np.ndarray | None:
@@ -82,7 +100,7 @@ class SearchSpace:
 
     def coords(self, p: PendulumParams) -> np.ndarray:
         """Coordinates of a parameter set (clipped into the box), e.g. the linear-theory defaults."""
-        a, b, m = self.tank.a_m, self.tank.b_m, self.tank.liquid_mass_kg(self.fill)
+        b, m = self.tank.b_m, self.tank.liquid_mass_kg(self.fill)
         if isinstance(p, SPParams):
             v = {"q": p.m1_kg / m, "zb_m": p.H_m - p.L_m, "L_m": p.L_m, "c1_1ps": p.c1_1ps}
         elif isinstance(p, TPParams):
@@ -118,4 +136,5 @@ def search_space(kind: str, tank: EllipticalTank, fill: float) -> SearchSpace:
     if kind not in rows:
         raise ValueError(f"--model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")
     names, bounds = zip(*rows[kind], strict=True)
-    return SearchSpace(kind, tank, fill, tuple(names), tuple(bounds))
+    f_max = FREQ_CEILING * modes(tank, fill, 3).modes[2].freq_Hz
+    return SearchSpace(kind, tank, fill, tuple(names), tuple(bounds), f_max)

@@ -9,7 +9,12 @@ import numpy as np
 import pytest
 
 from cosim.dataset.generate import generate_dataset
-from cosim.dataset.spec import DatasetSpecError, expand_cases, load_dataset_spec, parse_dataset_spec
+from cosim.dataset.spec import (
+    DatasetSpecError,
+    expand_cases,
+    load_dataset_spec,
+    parse_dataset_spec,
+)
 from cosim.dataset.store import DatasetError, load_dataset
 from cosim.pendulum.defaults import default_params
 from cosim.pendulum.models import make_model

@@ -136,3 +136,54 @@ def test_cli_fit_writes_parameter_files_a_scenario_can_use(truth_dataset: Datase
     # bad input: unknown model, fill not in the dataset
     assert main(["fit", str(truth_dataset.path), "--model", "xyz", "--out", str(out), "--quiet"]) == 2
     assert main(["fit", str(truth_dataset.path), "--fills", "0.3", "--out", str(out), "--quiet"]) == 2
+
+
+def test_observers_read_fitted_parameter_files(tmp_path: Path) -> None:
+    from cosim.errors import SloshCosimError
+    from cosim.observation import observer_model_params
+    from cosim.scenario import ObserverSpec
+
+    p = default_params("dmtp", TANK, 0.5)
+    doc = {"kind": "dmtp", "fill": 0.5, "params": {k: v for k, v in p.as_dict().items() if v is not None}}
+    doc["params"]["c1_1ps"] = 0.3
+    (tmp_path / "dmtp.yaml").write_text(yaml.safe_dump(doc))
+    obs = ObserverSpec(run=[{"name": "ukf-full"}], model_params_files={"dmtp": "dmtp.yaml"},
+                       model_params={"dmtp": {"c2_1ps": 0.7}})
+    mp = observer_model_params(obs, 0.5, tmp_path)
+    assert mp["dmtp"]["c1_1ps"] == 0.3 and mp["dmtp"]["c2_1ps"] == 0.7 and mp["dmtp"]["m1_kg"] == p.m1_kg
+    with pytest.raises(SloshCosimError, match="fitted at fill 0.5, the scenario's fill is 0.6"):
+        observer_model_params(obs, 0.6, tmp_path)
+    wrong = ObserverSpec(run=[{"name": "ukf-full"}], model_params_files={"tpsp": "dmtp.yaml"})
+    with pytest.raises(SloshCosimError, match="holds dmtp parameters, not tpsp"):
+        observer_model_params(wrong, 0.5, tmp_path)
+    missing = ObserverSpec(run=[{"name": "ukf-full"}], model_params_files={"dmtp": "nope.yaml"})
+    with pytest.raises(SloshCosimError, match=r"observer.model_params_files.dmtp: .*nope.yaml does not exist"):
+        observer_model_params(missing, 0.5, tmp_path)
+
+
+def test_space_rejects_frequencies_no_lateral_sloshing_mode_has() -> None:
+    """The degenerate DMTP of the unconstrained fits (1 % mass on a tiny trammel, a 11 Hz mode)."""
+    from cosim.errors import ParameterError
+    from cosim.pendulum.defaults import linear_frequencies_Hz
+    from cosim.pendulum.params import DMTPParams
+
+    sp = search_space("dmtp", TANK, 0.5)
+    assert sp.max_freq_Hz == pytest.approx(1.5 * modes_f3(0.5))
+    bad = DMTPParams(m1_kg=136.2, m2_kg=12867.4, ap_m=0.1018, bp_m=0.0446, r_m=0.8448, zc_m=0.1605,
+                     c1_1ps=0.29, c2_1ps=0.59)
+    assert max(linear_frequencies_Hz("dmtp", bad, TANK.g_mps2)) > 10.0
+    bad.kernel_vector(TANK, 0.5)  # geometrically valid ...
+    with pytest.raises(ParameterError, match="third lateral mode"):
+        sp.params(sp.coords(bad))  # ... but not a sloshing model
+    rng = np.random.default_rng(2)
+    lo, hi = np.array(sp.bounds).T
+    for x in lo + rng.random((200, sp.dim)) * (hi - lo):
+        v = sp.kernel_vector(x)
+        if v is not None:
+            assert max(linear_frequencies_Hz("dmtp", sp.params(x), TANK.g_mps2)) <= sp.max_freq_Hz
+
+
+def modes_f3(fill: float) -> float:
+    from cosim.pendulum.defaults import modes
+
+    return modes(TANK, fill).modes[2].freq_Hz

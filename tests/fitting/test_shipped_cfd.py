@@ -38,12 +38,17 @@ def test_datasets_are_complete_and_say_how_they_were_made(no1: Dataset, no2: Dat
 
 
 def test_cfd_statics(no1: Dataset, no2: Dataset) -> None:
-    """At rest the walls carry the weight (+ the gas, ~0.1 %); under a step the lateral force
-    oscillates about -m a (the 10 s mean is off by at most a few % because the window holds
-    a non-whole number of periods)."""
+    """At rest the walls carry the weight of the liquid and of the air above it (1 kg/m^3, up to
+    0.3 % at 25 %); under a step the lateral force oscillates about -m a (the 10 s mean is off by
+    at most a few % because the window holds a non-whole number of periods)."""
+    import math
+
+    tank = no1.tank
+    rho_gas = float(no1.fluid.get("rho_gas_kgpm3", 1.0))
     for c in no1.cases + no2.cases:
-        m = no1.tank.liquid_mass_kg(c.fill)
-        assert c.loads[0, 1] == pytest.approx(-m * no1.tank.g_mps2, rel=2e-3)
+        m = tank.liquid_mass_kg(c.fill)
+        m_gas = rho_gas * (1.0 - c.fill) * math.pi * tank.a_m * tank.b_m * tank.length_m
+        assert c.loads[0, 1] == pytest.approx(-(m + m_gas) * tank.g_mps2, rel=2e-4)
         assert abs(c.loads[0, 0]) < 1e-3 * m and abs(c.loads[0, 2]) < 1e-3 * m
     for c in no1.cases:
         m = no1.tank.liquid_mass_kg(c.fill)

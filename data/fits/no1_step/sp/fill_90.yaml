@@ -1,0 +1,56 @@
+# sp fitted to no1_step at fill 0.9 by slosh-cosim fit (2026-12-13T22:18:28+00:00)
+# use it as a fluid backend: fluid: {backend: sp, params_file: <this file>}
+kind: sp
+fill: 0.9
+tank:
+  a_m: 1.24
+  b_m: 0.9
+  length_m: 11.0
+  density_kgpm3: 1000.0
+loss: 0.06814249327594538
+default_loss: 0.15121415635938776
+restart_losses:
+- 0.06814249327704702
+- 0.06814249327718758
+- 0.06814249327729652
+- 0.06814249327594538
+- 0.06814249327726656
+- 0.0681424932771777
+- 0.06814249327731216
+- 0.06814249327713585
+dataset:
+  name: no1_step
+  path: data/no1_step.h5
+  created: '2026-12-13T22:05:15+00:00'
+  fluid:
+    backend: openfoam
+    cell_size_m: 0.04
+    n_procs: 1
+    timeout_s: 300
+    write_interval_s: 10.0
+    max_time_s: 30
+    keep_case: false
+  cases:
+  - f90_step_a1
+  - f90_step_a2
+  - f90_step_a3
+  - f90_step_a4
+  - f90_step_a5
+settings:
+  restarts: 8
+  seed: 0
+  popsize: 10
+  maxiter: 150
+  tol: 0.0001
+  mutation:
+  - 0.5
+  - 1.0
+  recombination: 0.7
+  polish: true
+  nsub: 2
+params:
+  m1_kg: 9603.170365166876
+  L_m: 0.5334771487925412
+  H_m: -0.005384532576464207
+  c1_1ps: 0.6504763691481646
+  I0_kgm2: 0.0
