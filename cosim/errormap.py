@@ -12,6 +12,7 @@ normalisation is the time mean for steps and the RMS for sines). Outputs in ``ou
                          amplitude A up, excitation across (step, then periods T descending);
                          darker blue = smaller error, one colour scale for all panels
     errormap_best.png    the best model per condition, a panel per fill
+    errormap_inputs.json the fits, datasets, command and versions (written by the CLI)
 """
 
 from __future__ import annotations

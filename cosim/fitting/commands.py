@@ -143,6 +143,16 @@ def cmd_errormap(a: argparse.Namespace) -> int:
         return _bad(str(exc))
     out = Path(a.out) if a.out else Path(a.fits) / "errormap"
     paths = write_errormap(rows, out)
+    from datetime import UTC, datetime
+
+    from cosim.record import versions, write_json
+
+    paths["inputs"] = out / "errormap_inputs.json"
+    write_json(paths["inputs"], {"fits": str(a.fits), "models": sorted({r.model for r in rows}),
+                                 "datasets": [{"path": str(d.path), "name": d.name, "created": d.meta.get("created")}
+                                              for d in dss],
+                                 "command": " ".join(sys.argv), "created": datetime.now(UTC).isoformat(timespec="seconds"),
+                                 "versions": versions()})
     print("\n".join(f"{k}: {v}" for k, v in paths.items()))
     return 0
 

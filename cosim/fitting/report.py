@@ -103,9 +103,18 @@ def fit_dataset(ds: Dataset, kinds: list[str], out: Path, fills: list[float] | N
                 plot_cases(r, ds, cases, d / f"{fill_tag(fill)}_cases.png")
             except Exception as exc:  # noqa: BLE001 - a figure must not lose the fit
                 print(f"fit: case plot failed: {exc}", file=sys.stderr)
-        write_json(out / kind / "report.json", {"kind": kind, "dataset": str(ds.path), "cases": kind_filter,
-                                                 "settings": settings.__dict__, "versions": versions(),
-                                                 "fills": rows})
+        rep = out / kind / "report.json"
+        if rep.is_file():  # keep the rows of fills fitted earlier on the same data (a rerun with --fills)
+            try:
+                old = json.loads(rep.read_text())
+                if old.get("dataset") == str(ds.path) and old.get("cases") == kind_filter:
+                    done = {round(r["fill"], 9) for r in rows}
+                    rows = sorted([r for r in old.get("fills", []) if round(r["fill"], 9) not in done] + rows,
+                                  key=lambda r: r["fill"])
+            except (OSError, ValueError, KeyError):
+                pass
+        write_json(rep, {"kind": kind, "dataset": str(ds.path), "cases": kind_filter,
+                         "settings": settings.__dict__, "versions": versions(), "fills": rows})
     write_summary(out)
     return results
 

@@ -56,7 +56,7 @@ def test_errormap_without_fits_is_a_clear_error(truth_dataset: Dataset, tmp_path
     assert main(["errormap", str(tmp_path), str(truth_dataset.path)]) == 2
     fits = _fit_dir(tmp_path, truth_dataset)
     assert main(["errormap", str(fits), str(truth_dataset.path), "--out", str(tmp_path / "m")]) == 0
-    assert (tmp_path / "m" / "errormap.png").is_file()
+    assert (tmp_path / "m" / "errormap.png").is_file() and (tmp_path / "m" / "errormap_inputs.json").is_file()
 
 
 def test_spectrum_peaks_and_free_frequency_of_known_signals() -> None:

@@ -74,3 +74,16 @@ def test_fitted_dmtp_beats_sp_and_tp_at_low_and_medium_fills(no1: Dataset, fill:
         assert params is not None, f"{FITS}/{kind} has no fit at fill {fill}"
         J[kind], _ = loss_of(kind, params, no1.tank, fill, no1.select(fill, "step"))
     assert J["dmtp"] < J["sp"] and J["dmtp"] < J["tp"]
+
+
+@pytest.mark.parametrize("fill", [0.25, 0.50])
+def test_refining_the_mesh_converges_towards_linear_theory(no1: Dataset, fill: float) -> None:
+    """20 mm vs 40 mm at small amplitude: closer to the modal solver (within 0.5 %), less damped."""
+    fine = load_dataset(DATA / "resolution_20mm.h5")
+    name = f"f{round(fill * 100)}_step_a1"
+    f_lin = modes(no1.tank, fill).modes[0].freq_Hz
+    f40, z40 = free_sloshing_frequency(no1.case(name).t_s, no1.case(name).loads[:, 0])
+    f20, z20 = free_sloshing_frequency(fine.case(name).t_s, fine.case(name).loads[:, 0])
+    assert abs(f20 / f_lin - 1) < abs(f40 / f_lin - 1) and f20 == pytest.approx(f_lin, rel=5e-3)
+    assert z20 < z40
+    assert fine.fluid["cell_size_m"] == 0.02
