@@ -30,13 +30,13 @@ from pathlib import Path
 import numpy as np
 
 import adapters
-from cosim.driver import DriverParams, Manoeuvre, Path as RefPath, PreviewDriver, build_manoeuvre
+from cosim.driver import DriverParams, Manoeuvre, PreviewDriver, build_manoeuvre
+from cosim.driver import Path as RefPath
 from cosim.errors import SloshCosimError
 from cosim.observation import ObservationChain
 from cosim.record import Recorder, SignalInfo
 from cosim.scenario import Scenario
 from cosim.stages import FluidAdapter, FluidInit, FluidReply
-from cosim.tank import EllipticalTank
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
 
 VEHICLE_INPUTS = ("steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N", "liquid_Fy_N", "liquid_Fz_N",
@@ -89,7 +89,7 @@ class Coordinator:
         self.h = scenario.coupling.macro_step_s
         self.mode = scenario.coupling.mode
         t = scenario.tank
-        self.tank = EllipticalTank(t.a_m, t.b_m, t.length_m, t.liquid.density_kgpm3)
+        self.tank = t.tank()
         self.fill = t.fill
         self.m_liq = self.tank.liquid_mass_kg(self.fill)
         self.state = RunState()

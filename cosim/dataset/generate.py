@@ -13,7 +13,6 @@ the end, also when some cases failed (``status: incomplete``, the message says h
 from __future__ import annotations
 
 import json
-import sys
 import time
 import traceback
 from collections.abc import Callable
@@ -23,7 +22,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from cosim.dataset.spec import (
     CaseDef,
@@ -123,23 +121,6 @@ class GenerateResult:
         return not self.failed
 
 
-class _Bar:
-    """``dataset NAME [####    ] 3/30 cases  0 failed  120 s  ETA 900 s`` on stderr."""
-
-    def __init__(self, name: str, total: int) -> None:
-        self.name, self.total, self.t0 = name, total, time.perf_counter()
-
-    def __call__(self, done: int, failed: int, last: str = "") -> None:
-        el = time.perf_counter() - self.t0
-        eta = el / done * (self.total - done) if done else float("inf")
-        bar = "#" * int(30 * done / max(self.total, 1))
-        sys.stderr.write(f"\rdataset {self.name} [{bar:<30s}] {done}/{self.total} cases  {failed} failed  "
-                         f"{el:6.0f} s  ETA {eta:6.0f} s  {last:<24s}")
-        if done >= self.total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
-
-
 def generate_dataset(spec_path: str | Path, out: str | Path | None = None, n_workers: int = 2,
                      scheduler: str | None = None, progress: bool | Callable[[int, int, str], None] = True,
                      only: list[str] | None = None) -> GenerateResult:
@@ -153,7 +134,7 @@ def generate_dataset(spec_path: str | Path, out: str | Path | None = None, n_wor
         progress: True for a stderr bar, a callable ``(done, failed, last_case)`` or False.
         only: run just these case names (others that are finished are still assembled).
     """
-    from cosim.sweep.runner import run_parallel
+    from cosim.sweep.runner import ProgressBar, run_parallel
 
     t0 = time.perf_counter()
     sp = Path(spec_path)
@@ -171,7 +152,7 @@ def generate_dataset(spec_path: str | Path, out: str | Path | None = None, n_wor
     spec_json = spec.model_dump_json()
     write_atomic(parts / "spec.yaml", sp.read_text())
     bar: Callable[[int, int, str], None] | None
-    bar = _Bar(spec.name, len(todo)) if progress is True else (progress or None)  # type: ignore[assignment]
+    bar = ProgressBar(spec.name, len(todo), kind="dataset") if progress is True else (progress or None)  # type: ignore[assignment]
     failed: list[dict[str, Any]] = []
     done = 0
     if bar and todo:
@@ -218,8 +199,3 @@ def assemble(spec: DatasetSpec, spec_path: Path, cases: list[CaseDef], keys: dic
             "resume": f"slosh-cosim dataset generate {spec_path} --out {path}"}
     write_dataset(path, meta, found)
     return len(found)
-
-
-def dump_spec(spec: DatasetSpec) -> str:
-    """The resolved spec as YAML."""
-    return yaml.safe_dump(spec.model_dump(mode="json"), sort_keys=False)

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from cosim.errors import SloshCosimError
+from cosim.scenario import TankShapeSpec
 from cosim.tank import EllipticalTank
 
 FORMAT = "slosh-cosim dataset 1"
@@ -93,12 +94,6 @@ class Dataset:
                            + (" ..." if len(self.cases) > 8 else ""))
 
 
-def tank_from_json(d: dict[str, Any]) -> EllipticalTank:
-    liquid = d.get("liquid", {})
-    return EllipticalTank(float(d["a_m"]), float(d["b_m"]), float(d["length_m"]),
-                          float(liquid.get("density_kgpm3", 1000.0)))
-
-
 def write_dataset(path: Path, meta: dict[str, Any], cases: list[tuple[dict[str, Any], dict[str, np.ndarray]]]) -> None:
     """Write a dataset file atomically: ``meta`` becomes root attrs (dicts as JSON), each case
     ``(attrs, arrays)`` a group ``/cases/<attrs['name']>``."""
@@ -156,5 +151,5 @@ def load_dataset(path: str | Path) -> Dataset:
                                   g["surface_angle_rad"][()], a))
     order = {n: i for i, n in enumerate(meta.get("case_order", "").split(","))} if meta.get("case_order") else {}
     cases.sort(key=lambda c: order.get(c.name, len(order)))
-    return Dataset(p, str(meta.get("name", p.stem)), tank_from_json(meta["tank"]), dict(meta.get("fluid", {})), cases,
+    return Dataset(p, str(meta.get("name", p.stem)), TankShapeSpec.model_validate(meta["tank"]).tank(), dict(meta.get("fluid", {})), cases,
                    meta)

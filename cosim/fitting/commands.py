@@ -179,10 +179,7 @@ def cmd_spectrum(a: argparse.Namespace) -> int:
             t = np.asarray(sig["time_s"])
             loads = np.column_stack([sig[n] for n in need[1:]])
             tank = sc.tank
-            from cosim.tank import EllipticalTank
-
-            tk = EllipticalTank(tank.a_m, tank.b_m, tank.length_m, tank.liquid.density_kgpm3)
-            modal = [m.freq_Hz for m in modes(tk, tank.fill).modes]
+            modal = [m.freq_Hz for m in modes(tank.tank(), tank.fill).modes]
             spec = load_spectrum(t, loads, a.t_start)
             out = Path(a.out) if a.out else src / "plots"
             p = plot_spectrum(spec, modal, f"{sc.name}: liquid load spectra (fill {tank.fill:g})",

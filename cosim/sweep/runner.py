@@ -89,18 +89,19 @@ class SweepResult:
 
 
 class ProgressBar:
-    """``sweep NAME [#####     ] 3/6 cases  1 failed  12 s  ETA 10 s`` on stderr."""
+    """``sweep NAME [#####     ] 3/6 cases  1 failed  12 s  ETA 10 s  LAST`` on stderr
+    (``kind`` replaces "sweep", e.g. "dataset"; ``last`` names the case that just finished)."""
 
-    def __init__(self, name: str, total: int, stream: Any = sys.stderr) -> None:
-        self.name, self.total, self.stream, self.t0 = name, total, stream, time.perf_counter()
+    def __init__(self, name: str, total: int, stream: Any = sys.stderr, kind: str = "sweep") -> None:
+        self.name, self.total, self.stream, self.kind, self.t0 = name, total, stream, kind, time.perf_counter()
 
-    def __call__(self, done: int, failed: int) -> None:
+    def __call__(self, done: int, failed: int, last: str = "") -> None:
         el = time.perf_counter() - self.t0
         frac = done / self.total if self.total else 1.0
         eta = el / done * (self.total - done) if done else math.inf
         bar = "#" * int(30 * frac)
-        self.stream.write(f"\rsweep {self.name} [{bar:<30s}] {done}/{self.total} cases  {failed} failed  "
-                          f"{el:5.0f} s  ETA {eta:5.0f} s")
+        self.stream.write(f"\r{self.kind} {self.name} [{bar:<30s}] {done}/{self.total} cases  {failed} failed  "
+                          f"{el:5.0f} s  ETA {eta:5.0f} s" + (f"  {last:<24s}" if last else ""))
         if done >= self.total:
             self.stream.write("\n")
         self.stream.flush()
