@@ -187,3 +187,16 @@ def modes_f3(fill: float) -> float:
     from cosim.pendulum.defaults import modes
 
     return modes(TANK, fill).modes[2].freq_Hz
+
+
+def test_refitting_a_fill_replaces_its_report_row(truth_dataset: Dataset, tmp_path: Path) -> None:
+    import json
+
+    from cosim.cli import main
+
+    args = ["fit", str(truth_dataset.path), "--model", "sp", "--restarts", "1", "--maxiter", "2", "--popsize", "4",
+            "--workers", "1", "--out", str(tmp_path), "--quiet"]
+    assert main(args) == 0 and main(args + ["--seed", "3"]) == 0
+    rows = json.loads((tmp_path / "sp" / "report.json").read_text())["fills"]
+    assert [r["fill"] for r in rows] == [0.5]
+    assert json.loads((tmp_path / "sp" / "report.json").read_text())["settings"]["seed"] == 3
