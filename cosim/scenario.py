@@ -12,7 +12,14 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 from cosim.errors import SloshCosimError
 from cosim.sensing.stage import SensingConfig
@@ -431,17 +438,25 @@ def load_scenario(path: str | Path) -> Scenario:
     return parse_scenario(text, str(p))
 
 
-def parse_scenario(text: str, file: str = "<string>") -> Scenario:
-    """Validate scenario YAML text (``file`` names it in messages)."""
+def read_yaml_mapping(text: str, file: str, error: type[ScenarioError], what: str
+                      ) -> tuple[dict[str, Any], dict[tuple, int]]:
+    """(data, line of each key path) of YAML ``text`` that must be a mapping; otherwise raises
+    ``error(file, problems)`` (``what`` says what the mapping should hold)."""
     try:
         node = yaml.compose(text)
         data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        raise ScenarioError(file, [(mark.line + 1 if mark else None, "(yaml)", str(exc).replace("\n", " "))]) from None
+        raise error(file, [(mark.line + 1 if mark else None, "(yaml)", str(exc).replace("\n", " "))]) from None
     if not isinstance(data, dict):
-        raise ScenarioError(file, [(1, "(top level)", "a scenario is a mapping of sections (name, stop_time_s, ...)")])
-    lines = _line_map(node) if node is not None else {}
+        raise error(file, [(1, "(top level)", what)])
+    return data, (_line_map(node) if node is not None else {})
+
+
+def parse_scenario(text: str, file: str = "<string>") -> Scenario:
+    """Validate scenario YAML text (``file`` names it in messages)."""
+    data, lines = read_yaml_mapping(text, file, ScenarioError,
+                                    "a scenario is a mapping of sections (name, stop_time_s, ...)")
     problems: list[tuple[int | None, str, str]] = []
     sc = None
     try:

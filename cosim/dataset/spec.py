@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from cosim.scenario import (
@@ -38,8 +37,8 @@ from cosim.scenario import (
     ScenarioError,
     TankShapeSpec,
     _backend_problems,
-    _line_map,
     _problems_from,
+    read_yaml_mapping,
 )
 
 
@@ -207,15 +206,8 @@ def case_key(spec: DatasetSpec, case: CaseDef) -> str:
 
 def parse_dataset_spec(text: str, file: str = "<string>") -> DatasetSpec:
     """Validate dataset spec YAML; raises :class:`DatasetSpecError` listing every problem."""
-    try:
-        node = yaml.compose(text)
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        raise DatasetSpecError(file, [(mark.line + 1 if mark else None, "(yaml)", str(exc).replace("\n", " "))]) from None
-    if not isinstance(data, dict):
-        raise DatasetSpecError(file, [(1, "(top level)", "a dataset spec is a mapping (name, fills, excitation, ...)")])
-    lines = _line_map(node) if node is not None else {}
+    data, lines = read_yaml_mapping(text, file, DatasetSpecError,
+                                    "a dataset spec is a mapping (name, fills, excitation, ...)")
     problems: list[tuple[int | None, str, str]] = []
     spec = None
     try:
