@@ -26,6 +26,7 @@ import numpy as np
 
 from cosim.dataset.store import CaseData
 from cosim.fitting.space import SearchSpace
+from cosim.pendulum.kernels import Stepper
 from cosim.pendulum.models import PendulumModel, kernels_for
 
 PENALTY = 1.0e6
@@ -85,8 +86,6 @@ class CaseBatch:
         """Loads (N, S, C, 3) of S kernel parameter vectors ``P`` (S, n_params) on every case."""
         S, C = P.shape[0], self.n_cases
         kern = kernels_for(kind)
-        from cosim.pendulum.kernels import Stepper
-
         st = Stepper(kern, np.repeat(P, C, axis=0), np.zeros((S * C, kern.state_size)), shared_inputs=False)
         out = np.empty((self.u.shape[0], S, C, 3))
         out[0] = kern.loads(np.repeat(P, C, axis=0), st.x, np.tile(self.u[0], (S, 1))).reshape(S, C, 3)
@@ -95,24 +94,24 @@ class CaseBatch:
                                  self.nsub).reshape(S, C, 3)
         return out
 
-    def case_losses(self, kind: str, P: np.ndarray) -> np.ndarray:
-        """J_c per channel (S, C, 3) for kernel vectors ``P`` (S, n_params); non-finite -> PENALTY."""
+    def _errors(self, kind: str, P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Normalised errors (N, S, C, 3), entries whose square is not finite set to
+        ``sqrt(PENALTY)`` (a diverging set), and the sample weights (N, C) of the time means."""
         F = self.simulate(kind, P)
-        with np.errstate(over="ignore", invalid="ignore"):  # a diverging set: PENALTY below
+        with np.errstate(over="ignore", invalid="ignore"):
             e = (F - self.ref[:, None]) / self.scale[None, None]
-            e2 = np.where(np.isfinite(e * e), e * e, PENALTY)
-        w = self.mask / self.mask.sum(axis=0)
-        return np.einsum("ksej,ke->sej", e2, w)
+            e = np.where(np.isfinite(e * e), e, np.sqrt(PENALTY))
+        return e, self.mask / self.mask.sum(axis=0)
+
+    def case_losses(self, kind: str, P: np.ndarray) -> np.ndarray:
+        """J_c per channel (S, C, 3) for kernel vectors ``P`` (S, n_params)."""
+        e, w = self._errors(kind, P)
+        return np.einsum("ksej,ke->sej", e * e, w)
 
     def residuals(self, kind: str, P: np.ndarray) -> np.ndarray:
-        """Weighted errors (S, M) whose squares sum to J (for least-squares refinement);
-        non-finite entries become ``sqrt(PENALTY)``."""
-        F = self.simulate(kind, P)
-        w = np.sqrt(self.mask / self.mask.sum(axis=0))
-        with np.errstate(over="ignore", invalid="ignore"):
-            e = (F - self.ref[:, None]) / self.scale[None, None] * w[:, None, :, None]
-        e = np.where(np.isfinite(e), e, np.sqrt(PENALTY))
-        return e.transpose(1, 0, 2, 3).reshape(P.shape[0], -1)
+        """Weighted errors (S, M) whose squares sum to J (for least-squares refinement)."""
+        e, w = self._errors(kind, P)
+        return (e * np.sqrt(w)[:, None, :, None]).transpose(1, 0, 2, 3).reshape(P.shape[0], -1)
 
     def losses(self, kind: str, P: np.ndarray) -> np.ndarray:
         """J per parameter vector (S,)."""
