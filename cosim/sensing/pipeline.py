@@ -9,16 +9,27 @@ Steps, on a frame drawn in the convention of :mod:`cosim.sensing.render`:
    near-level fits by up to 1 deg at 160 px; vertical refinement suffices because the
    surface is within ~30 deg of level);
 3. mask everything but the free surface: only edges inside the tank shrunk by
-   ``wall_margin_px`` survive (removes the wall outline), then trim to the board: first
-   ``|y| <= L/2`` around the rod (y = 0), then, along the first fitted line, the points
-   within L/2 of the rod point, with L the board length the pulley sets at this fill;
-4. straight-line fit robust to splash (``cv2.fitLine`` with the Huber norm, in pixel units so
-   the norm's constant is 1.345 px) and theta_surf = its slope angle in tank axes.
+   ``wall_margin_px`` survive (removes the wall outline), and only those of the board's
+   columns ``|y| <= L/2`` around the rod (y = 0), with L the board length the pulley sets at
+   this fill;
+4. a guide line robust to splash (``cv2.fitLine`` with the Huber norm, in pixel units so the
+   norm's constant is 1.345 px) picks the surface in each column: the edge point nearest it
+   and the column's other edge points within ``inlier_px`` of that one; their mean height is
+   the column's surface height;
+5. theta_surf and the height at the rod are the board fit of those column heights
+   (:func:`cosim.sensing.floatboard.fit_board_line`: orthogonal least squares over
+   ``|y| <= L/2``, then over the points within L/2 of the rod point along that line), the very
+   fit :func:`cosim.sensing.floatboard.ideal_board_reading` applies to the true surface, so
+   on a curved surface (higher modes, wall run-up) the pipeline reads the same average as a
+   perfect board. (Taking the Huber line itself as the reading down-weights the parts of a
+   curved surface farther than ~1 px from the line and read CFD surfaces 0.5 deg RMS off the
+   ideal board; counting every edge pixel instead of one height per column over-weights the
+   steep parts.)
 
 Quality (a bad frame gives NaN and flags, never a wrong number). In each image column under
-the board the edge point nearest the fitted line is the surface point; other edge points in
-that column are extra edges. A smoothly curved surface (higher sloshing modes) therefore
-passes, while these fail:
+the board the edge points of step 4 are the surface points; other edge points in that column
+are extra edges. A smoothly curved surface (higher sloshing modes) therefore passes, while
+these fail:
 - ``too few edge points``: fewer points than ``min_point_fraction`` x the board's pixel span;
 - ``splash``: more than ``max_outlier_fraction`` of the points are extra edges farther than
   ``inlier_px`` from their column's surface point (droplets, foam);
@@ -36,6 +47,7 @@ import cv2
 import numpy as np
 
 from cosim.errors import check_range
+from cosim.sensing.floatboard import fit_board_line
 from cosim.sensing.render import ImageGeometry
 from cosim.tank import EllipticalTank
 
@@ -103,7 +115,7 @@ class PipelineResult:
 
 
 class ImagePipeline:
-    """The four steps of seed section 6.2 for one tank and image geometry."""
+    """The steps of seed section 6.2 (module docstring) for one tank and image geometry."""
 
     def __init__(self, tank: EllipticalTank, geometry: ImageGeometry, config: PipelineConfig | None = None) -> None:
         self.tank = tank
@@ -180,25 +192,35 @@ class ImagePipeline:
         half = 0.5 * board_length_m * g.px_per_m
         span = 2.0 * half
         sel = np.abs(Y) <= half
-        fit = _tls_line(Y[sel], Z[sel])  # only sets the trimming window: plain LS is enough
-        if fit is not None:
-            sel = np.abs(Y * math.cos(fit[0]) + (Z - fit[1]) * math.sin(fit[0])) <= half
-            fit = _robust_line(Y[sel], Z[sel]) if sel.sum() >= 2 else None
-        n = int(sel.sum())
-        if fit is None:
-            return PipelineResult(math.nan, math.nan, math.nan, n, math.nan, 0.0, False, "too few edge points")
-        theta, z0 = fit
-        c, sn = math.cos(theta), math.sin(theta)
-        col, r = cols[sel].astype(np.int32), c * (Z[sel] - z0) - sn * Y[sel]  # r: px off the line
-        # per column, the surface is the edge point nearest the line; others are extra edges
+        guide = _robust_line(Y[sel], Z[sel])
+        if guide is None:
+            return PipelineResult(math.nan, math.nan, math.nan, int(sel.sum()), math.nan, 0.0, False,
+                                  "too few edge points")
+        Y, Z, col = Y[sel], Z[sel], cols[sel].astype(np.int32)
+        tg, zg = guide
+        c, sn = math.cos(tg), math.sin(tg)
+        r = c * (Z - zg) - sn * Y  # px off the guide line
+        # per column, the surface is the edge point nearest the guide line and those within
+        # inlier_px of it; the column's other edge points are extra edges
         order = np.lexsort((np.abs(r), col))
-        col, r = col[order], r[order]
+        col, r, Y, Z = col[order], r[order], Y[order], Z[order]
         first = np.empty(col.size, bool)
         first[0], first[1:] = True, col[1:] != col[:-1]
+        idx = np.cumsum(first) - 1
         surf_col, surf_r = col[first], r[first]
-        extra = np.abs(r - surf_r[np.cumsum(first) - 1]) > cfg.inlier_px
-        outlier_fraction = np.count_nonzero(extra) / n
-        # continuity of the surface points across the board's columns
+        extra = np.abs(r - surf_r[idx]) > cfg.inlier_px
+        # the column's surface height: mean of its surface points (a surface steeper than
+        # 45 deg locally leaves several edge pixels in a column, around the true height)
+        w = (~extra).astype(np.float64)
+        ys, zs = Y[first], np.bincount(idx, w * Z) / np.bincount(idx, w)
+        theta, z0, n_fit = fit_board_line(ys / g.px_per_m, zs / g.px_per_m, board_length_m)
+        if not math.isfinite(theta):
+            return PipelineResult(math.nan, math.nan, math.nan, n_fit, math.nan, 0.0, False, "too few edge points")
+        c, sn = math.cos(theta), math.sin(theta)
+        # quality over the edge points under the board (along the fitted line)
+        board = np.abs(Y * c + (Z - z0 * g.px_per_m) * sn) <= half
+        n = int(board.sum())
+        outlier_fraction = np.count_nonzero(extra & board) / max(n, 1)
         reach = half * c
         c_lo, c_hi = math.ceil(g.cx - reach), math.floor(g.cx + reach)
         n_cols = max(c_hi - c_lo + 1, 1)
@@ -217,7 +239,7 @@ class ImagePipeline:
         if coverage < cfg.min_coverage or max_gap > cfg.max_gap_fraction or max_jump > cfg.max_jump_px:
             flags.append("surface broken")
         ok = not flags
-        return PipelineResult(theta if ok else math.nan, z0 / g.px_per_m if ok else math.nan, theta, n,
+        return PipelineResult(theta if ok else math.nan, float(z0) if ok else math.nan, theta, n,
                               outlier_fraction, coverage, ok, ",".join(flags))
 
 
@@ -232,25 +254,17 @@ def surface_band_m(tank: EllipticalTank, fill: float, board_length_m: float,
 
 
 def _robust_line(Y: np.ndarray, Z: np.ndarray) -> tuple[float, float] | None:
-    """Huber line fit of points [px]: (angle [rad] in (-pi/2, pi/2), Z at Y = 0 [px])."""
+    """Huber line fit of points [px]: (angle [rad] in (-pi/2, pi/2), Z at Y = 0 [px]).
+
+    Only a guide (it selects points, the reading is a least-squares fit): iterations stop at
+    0.2 px / 0.01 rad, which halves fitLine's cost on curved surfaces."""
     if Y.size < 2:
         return None
     pts = np.column_stack((Y, Z)).astype(np.float32)
-    vy, vz, y0, z0 = (float(v) for v in cv2.fitLine(pts, cv2.DIST_HUBER, 0, 0.01, 0.01).ravel())
+    vy, vz, y0, z0 = (float(v) for v in cv2.fitLine(pts, cv2.DIST_HUBER, 0, 0.2, 0.01).ravel())
     if vy < 0:
         vy, vz = -vy, -vz
     if vy < 1e-6:
         return None
     theta = math.atan2(vz, vy)
     return theta, z0 - math.tan(theta) * y0
-
-
-def _tls_line(Y: np.ndarray, Z: np.ndarray) -> tuple[float, float] | None:
-    """Total-least-squares line of points [px]: (angle [rad], Z at Y = 0 [px])."""
-    n = Y.size
-    if n < 2:
-        return None
-    ym, zm = float(Y.sum()) / n, float(Z.sum()) / n
-    dy, dz = Y - ym, Z - zm
-    theta = 0.5 * math.atan2(2.0 * float(dy @ dz), float(dy @ dy - dz @ dz))
-    return theta, zm - math.tan(theta) * ym
