@@ -5,7 +5,8 @@
 Each observer gets the same stream of ObserverInputs (dt = 10 ms, noisy IMU-like signals, a
 sine float-board reading); the figure is the best of 3 timed runs of 2000 updates, in
 microseconds per update (IMU conditioning + model / sigma-point propagation + filter +
-SP force formula). Target (issue "observer"): <= 200 us for the UKFs.
+SP force formula, or the modal loads). Target (issue "observer"): <= 200 us for the UKFs; the
+modal Kalman filter (linear, 4 states) should be far below them.
 """
 
 from __future__ import annotations
@@ -22,7 +23,11 @@ CASES: list[tuple[str, str, dict]] = [
     ("open-loop-dmtp", "open-loop-dmtp", {}),
     ("ukf-dmtp-paper", "ukf-dmtp-paper", {}),
     ("ukf-dmtp-full", "ukf-dmtp-full", {}),
-    ("ukf-dmtp-full (no smoother model)", "ukf-dmtp-full", {"smoother_poles": None}),
+    ("ukf-dmtp-full (smoothed, smoother modelled)", "ukf-dmtp-full", {"reading": "smoothed"}),
+    ("ukf-dmtp-full (smoothed, direct)", "ukf-dmtp-full", {"reading": "smoothed", "smoother_poles": None}),
+    ("open-loop-modal", "open-loop-modal", {}),
+    ("modal-kf", "modal-kf", {}),
+    ("modal-kf (smoothed, smoother modelled)", "modal-kf", {"reading": "smoothed"}),
 ]
 
 
@@ -32,7 +37,8 @@ def inputs(n: int, dt: float = 0.01, seed: int = 0) -> list[ObserverInputs]:
     ay = 1.5 * np.sin(2 * np.pi * 0.3 * t) + rng.normal(0, 0.0316, n)
     rate = 0.05 * np.cos(2 * np.pi * 0.3 * t) + rng.normal(0, 0.0316, n)
     th = -0.1 * np.sin(2 * np.pi * 0.45 * t)
-    return [ObserverInputs(float(t[k]), dt, float(ay[k]), float(rate[k]), float(th[k]), True) for k in range(n)]
+    return [ObserverInputs(float(t[k]), dt, float(ay[k]), float(rate[k]), float(th[k]), True, float(th[k]))
+            for k in range(n)]
 
 
 def cost_us(name: str, options: dict, stream: list[ObserverInputs], tank: EllipticalTank) -> float:

@@ -35,6 +35,9 @@ from cosim.record import versions, write_atomic, write_json
 from cosim.scenario import Scenario, dump_scenario, load_scenario
 
 
+SATURATION_WARN = 0.05
+"""A run whose float board is saturated more than this fraction of its samples says so."""
+
 CHECKPOINT = "checkpoint.npz"
 CHECKPOINT_META = "checkpoint.json"
 
@@ -187,6 +190,14 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         metrics = compute_metrics(signals, coord.m_liq, coord.tank.g_mps2, path_start)
         metrics.update(sensing_metrics(signals))
         metrics.update(observer_run_metrics(signals))
+        if chain is not None and chain.observers:
+            for label, frac in chain.observed_fractions().items():
+                metrics[f"observer_{label}_observed_fraction"] = frac
+        sat = metrics.get("sensing_saturated_fraction", 0.0)
+        if sat > SATURATION_WARN:
+            message = (message + "; " if message else "") + (
+                f"warning: the float board was saturated {100 * sat:.0f} % of the time (more than "
+                f"{100 * SATURATION_WARN:.0f} %): the observers ran on their models alone then")
         for label, (t_fail, err) in (chain.failures.items() if chain is not None else ()):
             metrics[f"observer_{label}_failed_at_s"] = t_fail
             message = (message + "; " if message else "") + \

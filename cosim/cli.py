@@ -74,6 +74,8 @@ def _cmd_run(a: argparse.Namespace) -> int:
                     "peak_LTR_trailer", "peak_liquid_Mx_Nm", "real_time_factor"):
             if res.metrics.get(key) is not None:
                 print(f"  {key:28s} {res.metrics[key]:.4g}")
+    if res.message:
+        print(f"  note: {res.message}", file=sys.stderr)
     bad = [m for _, ok, m in res.expectations if not ok]
     for _, ok, m in res.expectations:
         print(f"  expect {'ok  ' if ok else 'FAIL'} {m}")
@@ -278,7 +280,90 @@ def build_parser() -> argparse.ArgumentParser:
     from cosim.fitting.commands import add_arguments as _dataset_arguments
 
     _dataset_arguments(sub)
+    ob = sub.add_parser("observe", help="score observers against a truth file (CFD loads and free surfaces)")
+    ob.add_argument("truth", help="truth file (cosim/truth.py layout) or a dataset file with --case")
+    ob.add_argument("--case", help="case of a dataset file")
+    ob.add_argument("--observers", help=f"comma-separated observer names (default: {','.join(['open-loop-sp', 'open-loop-dmtp', 'open-loop-modal', 'ukf-dmtp-paper', 'ukf-dmtp-full', 'modal-kf'])})")
+    ob.add_argument("--config", help="YAML with a scenario-style observer: section (run, model_params, "
+                                     "model_params_files) and sensing: section")
+    ob.add_argument("--params-file", action="append", metavar="KIND=PATH",
+                    help="fitted parameters for a model kind (repeatable), e.g. dmtp=data/fits/no1_step/dmtp/fill_50.yaml")
+    ob.add_argument("--ideal-board", action="store_true", help="ideal board reading of the polylines instead of "
+                                                              "rendered images through the image pipeline")
+    ob.add_argument("--board-length", help="pulley (default), mode2-blind, or metres")
+    ob.add_argument("--seed", type=int, default=1, help="noise seed")
+    ob.add_argument("--out", help="output folder (default observe/<truth name>)")
+    ob.add_argument("--no-plot", action="store_true")
+    ob.add_argument("--quiet", action="store_true")
+    ob.set_defaults(fn=_cmd_observe)
     return p
+
+
+def _cmd_observe(a: argparse.Namespace) -> int:
+    import yaml
+
+    from cosim.observation import read_params_files
+    from cosim.observe import DEFAULT_OBSERVERS, ObserveOptions, progress_bar, replay, write_outputs
+    from cosim.truth import TruthError, read_truth
+
+    try:
+        truth = read_truth(a.truth, a.case)
+    except TruthError as exc:
+        print(str(exc), file=sys.stderr)
+        return EXIT_BAD_INPUT
+    cfg: dict = {}
+    if a.config:
+        cfg = yaml.safe_load(Path(a.config).read_text()) or {}
+        bad = sorted(set(cfg) - {"observer", "sensing"}) if isinstance(cfg, dict) else ["(not a mapping)"]
+        if bad:
+            raise ParameterError(f"{a.config}: {bad[0]}", None, "a mapping with keys observer (model_params, run, "
+                                                                "imu_noise_variance) and sensing")
+    obs = dict(cfg.get("observer") or {})
+    unknown = sorted(set(obs) - {"model_params", "model_params_files", "run", "imu_noise_variance"})
+    if unknown:
+        raise ParameterError(f"{a.config}: observer.{unknown[0]}", obs[unknown[0]],
+                             "keys model_params, model_params_files, run, imu_noise_variance")
+    run = obs.get("run") or [{"name": n} for n in (a.observers.split(",") if a.observers else DEFAULT_OBSERVERS)]
+    files = dict(obs.get("model_params_files") or {})
+    for item in a.params_file or []:
+        kind, sep, path = item.partition("=")
+        if not sep:
+            raise ParameterError("--params-file", item, "KIND=PATH, e.g. dmtp=data/fits/no1_step/dmtp/fill_50.yaml")
+        files[kind] = str(Path(path).resolve())
+    base = Path(a.config).parent if a.config else Path.cwd()
+    params = read_params_files(files, truth.fill, base)
+    for kind, values in (obs.get("model_params") or {}).items():
+        params[kind] = {**params.get(kind, {}), **values}
+    sensing = {"use_images": not a.ideal_board, **dict(cfg.get("sensing") or {})}
+    if a.board_length:
+        sensing["board_length"] = a.board_length if a.board_length in ("pulley", "mode2-blind") else float(a.board_length)
+    opt = ObserveOptions(observers=run, model_params=params, sensing=sensing,
+                         imu_noise_variance=float(obs.get("imu_noise_variance", 0.001)), seed=a.seed,
+                         progress=None if a.quiet else progress_bar(f"observe {truth.name}"))
+    res = replay(truth, opt)
+    out = Path(a.out) if a.out else Path("observe") / truth.name
+    inputs = {"truth": str(a.truth), "case": a.case, "truth_attrs": {k: str(v) for k, v in truth.attrs.items()},
+              "observers": run, "model_params": params, "model_params_files": files, "sensing": sensing,
+              "seed": a.seed, "imu_noise_variance": opt.imu_noise_variance,
+              "command": " ".join(sys.argv)}
+    write_outputs(res, out, inputs, plot=not a.no_plot)
+    m = res.metrics["observers"]
+    print(f"{'observer':22s} {'Mx err':>9s} {'Mx rc err':>9s} {'Fy err':>9s} {'/ol-sp':>7s} {'/ol-dmtp':>8s} "
+          f"{'/ol-modal':>9s} {'observed':>8s}")
+    for lab, v in m.items():
+        if "failed" in v:
+            print(f"{lab:22s} failed: {v['failed']}")
+            continue
+        print(f"{lab:22s} {v['Mx_error_Nm']:9.0f} {v['Mx_rollcentre_error_Nm']:9.0f} {v['Fy_error_N']:9.0f} "
+              f"{v.get('Mx_ratio_to_open-loop-sp', float('nan')):7.3f} {v.get('Mx_ratio_to_open-loop-dmtp', float('nan')):8.3f} "
+              f"{v.get('Mx_ratio_to_open-loop-modal', float('nan')):9.3f} {v['observed_fraction']:8.2f}")
+    sen = res.metrics["sensing"]
+    print(f"sensing: board {sen['board_length_m']:.3f} m, saturated {100 * sen['saturated_fraction']:.1f} %, "
+          f"rejected {100 * sen['rejected_fraction']:.1f} %, board error vs ideal {sen['board_error_rms_deg']:.3f} deg RMS")
+    for w in res.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    print(f"-> {out}")
+    return EXIT_OK
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -50,8 +50,17 @@ def _steps(sc: Scenario, period_s: float, where: str) -> int:
 
 def observer_model_params(obs: ObserverSpec, fill: float, base_dir: Path) -> dict[str, dict[str, float]]:
     """``observer.model_params`` with ``model_params_files`` read in (explicit entries win)."""
+    out = read_params_files(obs.model_params_files, fill, base_dir)
+    for kind, values in obs.model_params.items():
+        out[kind] = {**out.get(kind, {}), **values}
+    return out
+
+
+def read_params_files(files: Mapping[str, str], fill: float, base_dir: Path) -> dict[str, dict[str, float]]:
+    """Model parameters by kind from fitted parameter files (``slosh-cosim fit`` output), paths
+    relative to ``base_dir``; a file of another kind or fill is an error."""
     out: dict[str, dict[str, float]] = {}
-    for kind, name in obs.model_params_files.items():
+    for kind, name in files.items():
         where = f"observer.model_params_files.{kind}"
         path = (base_dir / name).resolve()
         if not path.is_file():
@@ -65,8 +74,6 @@ def observer_model_params(obs: ObserverSpec, fill: float, base_dir: Path) -> dic
             raise SloshCosimError(f"{where}: {path} was fitted at fill {doc['fill']}, the scenario's fill is {fill:g}")
         values = doc.get("params", doc)
         out[kind] = {k: v for k, v in values.items() if v is not None and k not in ("kind", "fill")}
-    for kind, values in obs.model_params.items():
-        out[kind] = {**out.get(kind, {}), **values}
     return out
 
 
@@ -91,15 +98,21 @@ class ObservationChain:
         self.estimates: dict[str, tuple[float, float, float, float]] = {}
         self.failures: dict[str, tuple[float, str]] = {}
         """Observers that raised: label -> (time [s], error); their estimates are NaN from then on."""
+        self.sensor_samples = 0
+        """Fresh sensor readings offered to the observers."""
+        self.readings_used: dict[str, float] = {}
+        """Per observer label: how many of them it used (``Estimate.extra['sensor_used']``)."""
         self.truth_fusion: AngleFusion | None = None
         if sc.observer is not None:
             obs = sc.observer
             section = {"model_params": observer_model_params(obs, fill, base_dir or Path.cwd()),
                        "run": [r.model_dump(exclude_none=True) for r in obs.run]}
-            self.observers = create_all(section, tank=tank, fill=fill)
+            sensor = sc.sensing.context(tank, fill) if sc.sensing is not None else None
+            self.observers = create_all(section, tank=tank, fill=fill, sensor=sensor)
             self.obs_every = _steps(sc, 1.0 / obs.rate_Hz, "observer.rate_Hz")
             self.imu_sigma = math.sqrt(obs.imu_noise_variance)
             self.estimates = {label: (math.nan,) * 4 for label in self.observers}
+            self.readings_used = {label: 0.0 for label in self.observers}
             pend = getattr(fluid, "pendulum", None)
             if pend is not None and pend.kind == "dmtp":
                 self.truth_fusion = AngleFusion.for_dmtp(pend.params, obs.truth_fusion)
@@ -139,13 +152,15 @@ class ObservationChain:
         if self.observers and k % self.obs_every == 0:
             r = self.reading
             theta = r.theta_surf_smoothed_rad if (r is not None and fresh) else None
+            raw = r.theta_surf_measured_rad if (r is not None and fresh) else None
             ok = bool(r is not None and fresh and r.quality_ok and not r.saturated)
             dt = 0.0 if self._last_obs_t is None else t_s - self._last_obs_t
             inp = ObserverInputs(
                 t_s=t_s, dt_s=dt,
                 imu_ay_mps2=float(y["tank_specific_force_y_mps2"]) + self.imu_sigma * self.rng.standard_normal(),
                 imu_roll_rate_radps=float(y["trailer_roll_rate_radps"]) + self.imu_sigma * self.rng.standard_normal(),
-                theta_surf_rad=theta, sensor_ok=ok)
+                theta_surf_rad=theta, sensor_ok=ok, theta_surf_raw_rad=raw)
+            self.sensor_samples += int(theta is not None)
             for label, ob in self.observers.items():
                 if label in self.failures:
                     continue
@@ -157,7 +172,13 @@ class ObservationChain:
                     self.estimates[label] = (math.nan,) * 4
                     continue
                 self.estimates[label] = (est.theta_sp_rad, *est.loads)
+                self.readings_used[label] += est.extra.get("sensor_used", 0.0)
             self._last_obs_t = t_s
+
+    def observed_fractions(self) -> dict[str, float]:
+        """Per observer label: the fraction of the sensor's readings it used (0 for open loop)."""
+        n = max(self.sensor_samples, 1)
+        return {label: used / n for label, used in self.readings_used.items()}
 
     def truth_theta_sp(self, fluid_state: np.ndarray) -> tuple[float, float]:
         """The truth's SP angle [rad] and its rate [rad/s] (NaN if the truth has none)."""

@@ -11,6 +11,7 @@ token is a dict of numpy arrays, so the coordinator can also save it to disk.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -87,3 +88,29 @@ class FluidAdapter(Protocol):
     def restore(self, token: dict[str, np.ndarray]) -> None: ...
 
     def close(self) -> None: ...
+
+
+@dataclass(frozen=True)
+class SensorContext:
+    """What an observer knows of the sensing chain that feeds it.
+
+    Attributes:
+        board_length_m: float-board length at this fill [m].
+        range_rad: board angle range +- [rad] (readings beyond are flagged saturated).
+        rate_Hz: sensor sample rate [Hz].
+        smoother_poles_radps: poles of the chain's Luenberger smoother [rad/s].
+        smoother_omega_radps: oscillator frequency of the smoother's model [rad/s].
+    """
+
+    board_length_m: float
+    range_rad: float = math.radians(20.0)
+    rate_Hz: float = 100.0
+    smoother_poles_radps: tuple[float, float] = (-5.0, -5.0)
+    smoother_omega_radps: float = 0.0
+
+    @classmethod
+    def default(cls, tank: EllipticalTank, fill: float) -> SensorContext:
+        """The default sensing configuration's board on ``tank`` at ``fill``."""
+        from cosim.sensing.stage import SensingConfig
+
+        return SensingConfig().context(tank, fill)

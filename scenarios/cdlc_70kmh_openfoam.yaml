@@ -47,6 +47,8 @@ observer:
     - name: open-loop-dmtp
     - name: ukf-dmtp-paper
     - name: ukf-dmtp-full
+    - name: open-loop-modal
+    - name: modal-kf
 outputs:
   checkpoint_every_s: 1.0
 expect:

@@ -7,9 +7,8 @@ from pathlib import Path
 import pytest
 
 REPO = Path(__file__).resolve().parents[1]
-SHARED = REPO.parent / "shared"
-REFERENCE_JSON = SHARED / "data" / "sloshing_linear_reference.json"
-"""Independent linear sloshing reference (shipped beside the repo as ../shared/data)."""
+REFERENCE_JSON = REPO / "tests" / "data" / "sloshing_linear_reference.json"
+"""Independent linear sloshing reference (tests/data/README.md says where it comes from)."""
 
 
 @pytest.fixture(scope="session")

@@ -1,7 +1,7 @@
 """Tests of the linear lateral sloshing eigen-solver (cosim.modal).
 
 Verification layers:
-1. independent reference data for an elliptical tank (shared/data);
+1. independent reference data for an elliptical tank (tests/data);
 2. the private rectangular-domain path against closed forms (frequencies,
    modal masses, hinge heights) -- this checks assembly and post-processing;
 3. exact/limit physics for curved walls: circular tank (hinge at the centre,
@@ -30,12 +30,12 @@ def depth_from_fill(a: float, b: float, fill: float) -> float:
 
 G = 9.81
 RHO = 1000.0
-REFERENCE = Path(__file__).resolve().parents[2] / "shared" / "data" / "sloshing_linear_reference.json"
+REFERENCE = Path(__file__).resolve().parent / "data" / "sloshing_linear_reference.json"
 
 
 def _reference() -> dict:
     if not REFERENCE.is_file():
-        pytest.fail(f"sloshing reference data not found at {REFERENCE}; the shared/ folder must sit beside the repo")
+        pytest.fail(f"sloshing reference data not found at {REFERENCE} (it ships with the tests)")
     return json.loads(REFERENCE.read_text())
 
 

@@ -31,6 +31,7 @@ from cosim.dataset.spec import (
     load_dataset_spec,
 )
 from cosim.dataset.store import write_dataset
+from cosim.sensing.surface import SurfaceTrack
 from cosim.record import versions, write_atomic, write_json
 
 
@@ -54,6 +55,8 @@ def run_case(spec_json: str, case: CaseDef, part: str, base_dir: str) -> dict[st
     n = t.size
     loads = np.full((n, 3), np.nan)
     angle = np.full(n, np.nan)
+    surf_every = round(case.rate_Hz / spec.surface_rate_Hz) if spec.surface_rate_Hz else 0
+    surfaces = SurfaceTrack(tank, case.fill)
     diag: dict[str, float] = {}
     work = Path(part).with_suffix("")
     fluid = None
@@ -62,11 +65,15 @@ def run_case(spec_json: str, case: CaseDef, part: str, base_dir: str) -> dict[st
         dt = 1.0 / case.rate_Hz
         reply = fluid.start(FluidInit(tank, case.fill, 0.0, dt, spec.fluid.options(), work))
         loads[0], angle[0] = reply.loads_end, reply.surface_angle_rad
+        if surf_every:
+            surfaces.add(float(t[0]), fluid.surface())
         for k in range(n - 1):
             reply = fluid.step(k, float(t[k]), dt, u[k], u[k + 1])
             if not np.all(np.isfinite(reply.loads_end)):
                 raise RuntimeError(f"non-finite loads {reply.loads_end.tolist()} at step {k} (t={t[k]:.4f} s)")
             loads[k + 1], angle[k + 1] = reply.loads_end, reply.surface_angle_rad
+            if surf_every and (k + 1) % surf_every == 0:
+                surfaces.add(float(t[k + 1]), fluid.surface())
             for key_, v in reply.diagnostics.items():
                 diag[key_] = diag.get(key_, 0.0) + float(v)
         fluid.close()
@@ -74,7 +81,10 @@ def run_case(spec_json: str, case: CaseDef, part: str, base_dir: str) -> dict[st
         wall = time.perf_counter() - t0
         attrs = {"name": case.name, **case.attrs(), "wall_s": wall, "backend": spec.fluid.backend,
                  **{f"diag_{k}": v for k, v in diag.items()}}
-        buf = _npz_bytes(t_s=t, u=u, loads=loads, surface_angle_rad=angle, attrs=np.array(json.dumps(attrs)))
+        arrays = {"t_s": t, "u": u, "loads": loads, "surface_angle_rad": angle}
+        if surf_every:
+            arrays |= surfaces.arrays()
+        buf = _npz_bytes(**arrays, attrs=np.array(json.dumps(attrs)))
         write_atomic(Path(part), buf)
         return {"case": case.name, "status": "complete", "error": "", "wall_s": wall}
     except Exception as exc:  # noqa: BLE001 - one bad case must not stop the dataset
@@ -100,7 +110,7 @@ def read_part(path: Path) -> tuple[dict[str, Any], dict[str, np.ndarray]]:
     """(attrs, arrays) of a part file."""
     with np.load(path) as z:
         attrs = json.loads(str(z["attrs"]))
-        return attrs, {k: z[k] for k in ("t_s", "u", "loads", "surface_angle_rad")}
+        return attrs, {k: z[k] for k in z.files if k != "attrs"}
 
 
 @dataclass
@@ -142,7 +152,7 @@ def generate_dataset(spec_path: str | Path, out: str | Path | None = None, n_wor
     path = Path(out) if out else Path("datasets") / f"{spec.name}.h5"
     parts = path.with_name(path.name + ".parts")
     parts.mkdir(parents=True, exist_ok=True)
-    cases = expand_cases(spec)
+    cases = expand_cases(spec, sp.parent)
     if only:
         unknown = sorted(set(only) - {c.name for c in cases})
         if unknown:

@@ -11,13 +11,21 @@ A dataset spec (YAML)::
       - {type: step, amplitudes_mps2: [1, 2, 3, 4, 5], duration_s: 10}
       - {type: sine, amplitudes_mps2: [1, 2], periods_s: [10, 2], duration_s: 10, min_periods: 2}
     fluid: {backend: openfoam, cell_size_m: 0.04}   # any registered backend and its options
+    surface_rate_Hz: 0          # > 0: also record the free-surface polyline at this rate
 
-Excitation is lateral tank acceleration a_y(t) [m/s^2] (tank axes, +y left), no vertical
-acceleration and no roll. A step holds ``a_y = A`` from the first sample on (a linear ramp over
-the first sample interval, which is what the fluid sees); a sine is ``a_y = A sin(2 pi t / T)``.
-A sine case lasts ``max(duration_s, min_periods * T)``.
+Step and sine excitation is lateral tank acceleration a_y(t) [m/s^2] (tank axes, +y left), no
+vertical acceleration and no roll. A step holds ``a_y = A`` from the first sample on (a linear
+ramp over the first sample interval, which is what the fluid sees); a sine is
+``a_y = A sin(2 pi t / T)``. A sine case lasts ``max(duration_s, min_periods * T)``.
 
-Every case is named ``f{fill %}_step_a{A}`` or ``f{fill %}_sine_a{A}_T{T}``.
+``{type: scenario, scenario: ../scenarios/slc.yaml}`` imposes the tank kinematics of a vehicle
+run (all five components of ``u``: lateral, vertical, roll angle, rate and acceleration; see
+:func:`scenario_kinematics`): the scenario runs with its own fluid backend and the dataset's
+tank at each fill, and the fluid of the dataset is driven one way with the tank motion it
+produced (one-way truth runs for the observers, ``slosh-cosim observe``).
+
+Every case is named ``f{fill %}_step_a{A}``, ``f{fill %}_sine_a{A}_T{T}`` or
+``f{fill %}_{label}`` (scenario cases; label: ``name`` or the scenario's name).
 """
 
 from __future__ import annotations
@@ -89,7 +97,16 @@ class SineExcitation(_Strict):
         return v
 
 
-Excitation = Annotated[StepExcitation | SineExcitation, Field(discriminator="type")]
+class ScenarioExcitation(_Strict):
+    """The tank kinematics of a vehicle run of a scenario file (path relative to the spec)."""
+
+    type: Literal["scenario"] = "scenario"
+    scenario: str = Field(min_length=1, description="scenario YAML, relative to the dataset spec")
+    name: str | None = Field(None, min_length=1, max_length=60, pattern=r"^[A-Za-z0-9_-]+$",
+                             description="case label; default: the scenario's name")
+
+
+Excitation = Annotated[StepExcitation | SineExcitation | ScenarioExcitation, Field(discriminator="type")]
 
 
 class DatasetSpec(_Strict):
@@ -102,6 +119,9 @@ class DatasetSpec(_Strict):
     rate_Hz: float = Field(50.0, ge=1.0, le=10000.0, description="sample rate = fluid macro-step rate [Hz]")
     excitation: list[Excitation] = Field(min_length=1)
     fluid: FluidSpec = FluidSpec(backend="openfoam")
+    surface_rate_Hz: float = Field(0.0, ge=0.0, le=1000.0,
+                                   description="record the free-surface polyline at this rate [Hz] (0: none); "
+                                               "must divide rate_Hz a whole number of times")
 
     @field_validator("fluid", mode="before")
     @classmethod
@@ -124,10 +144,12 @@ class CaseDef:
     """One excitation case of a dataset.
 
     Attributes:
-        name: unique case name (``f50_step_a3``, ``f50_sine_a3_T6``).
-        fill: area fill ratio; kind: ``step`` or ``sine``.
-        amplitude_mps2: A [m/s^2]; period_s: T [s] (0 for steps).
+        name: unique case name (``f50_step_a3``, ``f50_sine_a3_T6``, ``f50_slc``).
+        fill: area fill ratio; kind: ``step``, ``sine`` or ``scenario``.
+        amplitude_mps2: A [m/s^2]; period_s: T [s] (0 for steps and scenarios).
         duration_s: simulated time [s]; rate_Hz: samples per second.
+        scenario: scenario cases: the scenario file (absolute path); "" otherwise.
+        scenario_sha: scenario cases: SHA-256 (16 hex) of the scenario file's text.
     """
 
     name: str
@@ -137,6 +159,9 @@ class CaseDef:
     period_s: float
     duration_s: float
     rate_Hz: float
+    scenario: str = ""
+    scenario_sha: str = ""
+    tank: TankShapeSpec | None = None
 
     @property
     def n_samples(self) -> int:
@@ -157,14 +182,53 @@ class CaseDef:
         return self.amplitude_mps2 * np.sin(2.0 * math.pi * t / self.period_s)
 
     def kinematics(self) -> np.ndarray:
-        """Tank kinematics u = [Y'', Z'', phi, phi', phi''] (n_samples, 5) at the sample times."""
+        """Tank kinematics u = [Y'', Z'', phi, phi', phi''] (n_samples, 5) at the sample times
+        (scenario cases: the vehicle run, :func:`scenario_kinematics`)."""
+        if self.kind == "scenario":
+            assert self.tank is not None
+            u = scenario_kinematics(Path(self.scenario), self.tank, self.fill, self.rate_Hz)
+            if u.shape[0] != self.n_samples:
+                raise ValueError(f"case {self.name}: the vehicle run of {self.scenario} gave {u.shape[0]} samples, "
+                                 f"expected {self.n_samples} (did a stop event end it early?)")
+            return u
         u = np.zeros((self.n_samples, 5))
         u[:, 0] = self.lateral_acceleration()
         return u
 
     def attrs(self) -> dict[str, Any]:
-        return {"fill": self.fill, "kind": self.kind, "amplitude_mps2": self.amplitude_mps2,
-                "period_s": self.period_s, "duration_s": self.duration_s, "rate_Hz": self.rate_Hz}
+        out = {"fill": self.fill, "kind": self.kind, "amplitude_mps2": self.amplitude_mps2,
+               "period_s": self.period_s, "duration_s": self.duration_s, "rate_Hz": self.rate_Hz}
+        if self.kind == "scenario":
+            out |= {"scenario": Path(self.scenario).name, "scenario_sha": self.scenario_sha}
+        return out
+
+
+def scenario_kinematics(path: Path, tank: TankShapeSpec, fill: float, rate_Hz: float) -> np.ndarray:
+    """Tank-centre kinematics ``u = [Y'', Z'', phi, phi', phi'']`` (n, 5; SI, see the README's
+    Conventions) of a vehicle run of the scenario ``path`` with ``tank`` at ``fill``, sampled at
+    ``rate_Hz`` from t = 0 to the scenario's stop time (or an earlier stop event).
+
+    The scenario runs as written (its own fluid backend carries the liquid for the vehicle)
+    but without its sensing and observer stages and expectations.
+    """
+    from cosim.coordinator import Coordinator
+    from cosim.scenario import TankSpec, load_scenario
+
+    sc = load_scenario(path)
+    sc = sc.model_copy(update={"tank": TankSpec(**tank.model_dump(), fill=fill), "sensing": None,
+                               "observer": None, "expect": {}})
+    every = sc.steps_in(1.0 / rate_Hz, "rate_Hz")
+    coord = Coordinator(sc, path.parent)
+    try:
+        coord.setup()
+        rows = [coord.u.copy()]
+        while coord.state.k < sc.n_steps and coord.state.stopped_by is None:
+            coord.step()
+            if coord.state.k % every == 0:
+                rows.append(coord.u.copy())
+    finally:
+        coord.close()
+    return np.array(rows)
 
 
 def _num(v: float) -> str:
@@ -177,12 +241,15 @@ def case_name(fill: float, kind: str, amplitude: float, period: float = 0.0) -> 
     return base + (f"_T{_num(period)}" if kind == "sine" else "")
 
 
-def expand_cases(spec: DatasetSpec) -> list[CaseDef]:
-    """Every case of the spec, fills outermost, in file order."""
+def expand_cases(spec: DatasetSpec, base_dir: Path | None = None) -> list[CaseDef]:
+    """Every case of the spec, fills outermost, in file order (``base_dir``: the spec file's
+    folder, where scenario excitations' paths start)."""
     out: list[CaseDef] = []
     for f in spec.fills:
         for ex in spec.excitation:
-            if isinstance(ex, StepExcitation):
+            if isinstance(ex, ScenarioExcitation):
+                out.append(_scenario_case(spec, ex, f, base_dir or Path.cwd()))
+            elif isinstance(ex, StepExcitation):
                 out += [CaseDef(case_name(f, "step", a), f, "step", a, 0.0, ex.duration_s, spec.rate_Hz)
                         for a in ex.amplitudes_mps2]
             else:
@@ -194,13 +261,26 @@ def expand_cases(spec: DatasetSpec) -> list[CaseDef]:
     return out
 
 
+def _scenario_case(spec: DatasetSpec, ex: ScenarioExcitation, fill: float, base_dir: Path) -> CaseDef:
+    from cosim.scenario import load_scenario
+
+    path = (base_dir / ex.scenario).resolve()
+    sc = load_scenario(path)  # raises a ScenarioError naming the file
+    label = ex.name or sc.name.replace(".", "_")
+    return CaseDef(f"f{_num(round(fill * 100, 6))}_{label}", fill, "scenario", 0.0, 0.0, sc.stop_time_s,
+                   spec.rate_Hz, str(path), hashlib.sha256(path.read_bytes()).hexdigest()[:16], spec.tank)
+
+
 def case_key(spec: DatasetSpec, case: CaseDef) -> str:
     """Content address of a case's result: SHA-256 (16 hex) over the case, tank and fluid settings.
 
     A finished case is reused only when this matches, so changing e.g. the cell size re-runs it.
     """
-    blob = json.dumps({"case": case.attrs(), "tank": spec.tank.model_dump(mode="json"),
-                       "fluid": spec.fluid.model_dump(mode="json")}, sort_keys=True)
+    settings: dict[str, Any] = {"case": case.attrs(), "tank": spec.tank.model_dump(mode="json"),
+                                "fluid": spec.fluid.model_dump(mode="json")}
+    if spec.surface_rate_Hz:
+        settings["surface_rate_Hz"] = spec.surface_rate_Hz
+    blob = json.dumps(settings, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -217,8 +297,21 @@ def parse_dataset_spec(text: str, file: str = "<string>") -> DatasetSpec:
     fluid = data.get("fluid", {"backend": "openfoam"})
     if isinstance(fluid, dict):
         problems += _backend_problems({"backend": "openfoam", **fluid}, lines)
+    if spec is not None and spec.surface_rate_Hz:
+        ratio = spec.rate_Hz / spec.surface_rate_Hz
+        if abs(ratio - round(ratio)) > 1e-9:
+            problems.append((lines.get(("surface_rate_Hz",)), "surface_rate_Hz",
+                             f"{spec.surface_rate_Hz:g} Hz must divide rate_Hz {spec.rate_Hz:g} Hz a whole number of times"))
     if spec is not None and not problems:
-        names = [c.name for c in expand_cases(spec)]
+        base = Path(file).parent if file != "<string>" else Path.cwd()
+        for i, ex in enumerate(spec.excitation):
+            if isinstance(ex, ScenarioExcitation):
+                path = (base / ex.scenario).resolve()
+                if not path.is_file():
+                    problems.append((lines.get(("excitation", i, "scenario")), f"excitation.{i}.scenario",
+                                     f"no such scenario file {path}"))
+    if spec is not None and not problems:
+        names = [c.name for c in expand_cases(spec, Path(file).parent if file != "<string>" else None)]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
             problems.append((lines.get(("excitation",)), "excitation", f"cases repeat: {', '.join(dup[:5])}"))

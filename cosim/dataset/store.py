@@ -15,6 +15,8 @@ Layout::
         loads               (N, 3) Fy [N], Fz [N], Mx [N m] of the liquid on the tank, tank axes,
                                    Mx about the tank centre, Fz including the liquid's weight
         surface_angle_rad   (N,)   equivalent free-surface angle [rad] (+ rising towards +y)
+        surface/            only with the spec's surface_rate_Hz > 0: free-surface polylines,
+                            the truth-file layout of :mod:`cosim.truth` (t_s, lengths, points)
 
 Datasets are compressed (gzip 4, shuffle). Files are written to a temporary name and renamed.
 """
@@ -54,6 +56,8 @@ class CaseData:
     loads: np.ndarray
     surface_angle_rad: np.ndarray
     attrs: dict[str, Any] = field(default_factory=dict)
+    surface: dict[str, np.ndarray] | None = None
+    """Recorded free-surface polylines (``t_s``, ``lengths``, ``points``), None if not recorded."""
 
     @property
     def rate_Hz(self) -> float:
@@ -61,7 +65,9 @@ class CaseData:
 
     @property
     def label(self) -> str:
-        """``step A=3`` or ``sine A=3 T=6``."""
+        """``step A=3``, ``sine A=3 T=6`` or ``scenario slc.yaml``."""
+        if self.kind == "scenario":
+            return f"scenario {self.attrs.get('scenario', self.name)}"
         if self.kind == "step":
             return f"step A={self.amplitude_mps2:g}"
         return f"sine A={self.amplitude_mps2:g} T={self.period_s:g}"
@@ -146,9 +152,10 @@ def load_dataset(path: str | Path) -> Dataset:
         cases = []
         for name, g in f["cases"].items():
             a = {k: _attr(v) for k, v in g.attrs.items()}
+            surf = {k: g["surface"][k][()] for k in ("t_s", "lengths", "points")} if "surface" in g else None
             cases.append(CaseData(name, float(a["fill"]), str(a["kind"]), float(a["amplitude_mps2"]),
                                   float(a["period_s"]), g["t_s"][()], g["u"][()], g["loads"][()],
-                                  g["surface_angle_rad"][()], a))
+                                  g["surface_angle_rad"][()], a, surf))
     order = {n: i for i, n in enumerate(meta.get("case_order", "").split(","))} if meta.get("case_order") else {}
     cases.sort(key=lambda c: order.get(c.name, len(order)))
     return Dataset(p, str(meta.get("name", p.stem)), TankShapeSpec.model_validate(meta["tank"]).tank(), dict(meta.get("fluid", {})), cases,

@@ -29,6 +29,12 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     i = dss.add_parser("info", help="list a dataset's settings and cases")
     i.add_argument("dataset")
     i.set_defaults(fn=cmd_dataset_info)
+    x = dss.add_parser("export", help="write each case that recorded free surfaces as a truth file "
+                                      "(cosim/truth.py layout; scored by slosh-cosim observe)")
+    x.add_argument("dataset")
+    x.add_argument("--out", required=True, help="folder for the truth files (<case>.h5)")
+    x.add_argument("--case", action="append", help="only this case (repeatable)")
+    x.set_defaults(fn=cmd_dataset_export)
 
     f = sub.add_parser("fit", help="fit pendulum models to a dataset with a genetic algorithm (loss (15))")
     f.add_argument("dataset")
@@ -65,6 +71,23 @@ def _bad(msg: str) -> int:
     return 2
 
 
+def cmd_dataset_export(a: argparse.Namespace) -> int:
+    from cosim.dataset.store import DatasetError, load_dataset
+    from cosim.truth import TruthError, read_truth, write_truth
+
+    try:
+        ds = load_dataset(a.dataset)
+        names = a.case or [c.name for c in ds.cases if c.surface is not None]
+        if not names:
+            return _bad(f"{a.dataset}: no case recorded free surfaces (the spec's surface_rate_Hz is 0)")
+        for name in names:
+            path = write_truth(Path(a.out) / f"{name}.h5", read_truth(a.dataset, name))
+            print(f"{name} -> {path} ({path.stat().st_size / 1e6:.2f} MB)")
+    except (DatasetError, TruthError) as exc:
+        return _bad(str(exc))
+    return 0
+
+
 def cmd_dataset_generate(a: argparse.Namespace) -> int:
     from cosim.dataset.generate import generate_dataset, part_path
     from cosim.dataset.spec import case_key, expand_cases, load_dataset_spec
@@ -74,7 +97,7 @@ def cmd_dataset_generate(a: argparse.Namespace) -> int:
             spec = load_dataset_spec(a.spec)
             out = Path(a.out) if a.out else Path("datasets") / f"{spec.name}.h5"
             parts = out.with_name(out.name + ".parts")
-            cases = expand_cases(spec)
+            cases = expand_cases(spec, Path(a.spec).parent)
             for c in cases:
                 done = "done" if part_path(parts, c, case_key(spec, c)).is_file() else "todo"
                 print(f"{c.name:24s} {done}  {c.duration_s:6.1f} s")

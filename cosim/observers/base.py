@@ -25,7 +25,7 @@ import numpy as np
 from filterpy.kalman import JulierSigmaPoints, UnscentedKalmanFilter
 from scipy.linalg.lapack import dpotrf
 
-from cosim.errors import ParameterError
+from cosim.errors import ParameterError, check_range
 from cosim.pendulum import (
     AngleFusion,
     PendulumModel,
@@ -35,6 +35,7 @@ from cosim.pendulum import (
 )
 from cosim.pendulum.defaults import default_params
 from cosim.pendulum.params import PendulumParams
+from cosim.stages import SensorContext
 from cosim.tank import EllipticalTank
 
 
@@ -51,7 +52,10 @@ class ObserverInputs:
         theta_surf_rad: float-board reading [rad] (smoothed by the sensing chain's
             Luenberger filter), None if not available this step.
         sensor_ok: False when the sensor flagged the reading (saturated / broken surface):
-            do not use it.
+            do not use it. The chain's smoother did not take a flagged reading either (it
+            only propagated its model: :mod:`cosim.sensing.stage`).
+        theta_surf_raw_rad: the raw float-board reading [rad] of the same sample (before the
+            smoother), None if not available.
     """
 
     t_s: float
@@ -60,6 +64,7 @@ class ObserverInputs:
     imu_roll_rate_radps: float
     theta_surf_rad: float | None
     sensor_ok: bool
+    theta_surf_raw_rad: float | None = None
 
 
 @dataclass(frozen=True)
@@ -68,8 +73,9 @@ class Estimate:
 
     Attributes:
         theta_sp_rad: estimated linearised-SP angle [rad], tank axes.
-        loads: (Fy [N], Fz [N], Mx [N m]) from the SP force formula with the estimate,
-            loads of the liquid ON the tank, tank axes, Mx about the tank centre.
+        loads: (Fy [N], Fz [N], Mx [N m]) of the liquid ON the tank, tank axes, Mx about the
+            tank centre: the SP force formula with the estimated angle (SP-angle observers) or
+            the observer's own load model (modal observers).
         extra: further numbers, e.g. ``theta1_rad``, ``theta2_rad`` of the DMTP, ``P``.
     """
 
@@ -116,11 +122,12 @@ def available() -> dict[str, str]:
 
 
 def create(name: str, *, tank: EllipticalTank, fill: float, model_params: dict | None = None,
-           options: dict | None = None) -> Observer:
+           options: dict | None = None, sensor: SensorContext | None = None) -> Observer:
     """Build the observer registered as ``name``.
 
     Args:
         tank, fill: the tank and its area fill ratio (the observer's own knowledge).
+        sensor: the sensing chain feeding it (None: the default sensing configuration).
         model_params: the observer's model parameters, by model kind, e.g.
             ``{"dmtp": {"c1_1ps": 0.07}, "linear-sp": {...}}``; fields given override the
             geometry-based defaults (:mod:`cosim.pendulum.defaults`), kinds not given use them.
@@ -130,10 +137,12 @@ def create(name: str, *, tank: EllipticalTank, fill: float, model_params: dict |
     if name not in _REGISTRY:
         raise ParameterError("observer.name", name, f"one of {sorted(_REGISTRY)}")
     cls, _ = _REGISTRY[name]
-    return cls(tank=tank, fill=fill, model_params=model_params or {}, options=options or {})
+    return cls(tank=tank, fill=fill, model_params=model_params or {}, options=options or {},
+               sensor=sensor or SensorContext.default(tank, fill))
 
 
-def create_all(section: Mapping[str, Any], *, tank: EllipticalTank, fill: float) -> dict[str, Observer]:
+def create_all(section: Mapping[str, Any], *, tank: EllipticalTank, fill: float,
+               sensor: SensorContext | None = None) -> dict[str, Observer]:
     """All observers of a scenario's ``observer:`` section, by label, to run side by side.
 
     Shape (YAML)::
@@ -162,13 +171,14 @@ def create_all(section: Mapping[str, Any], *, tank: EllipticalTank, fill: float)
         if label in out:
             raise ParameterError(f"observer.run[{i}].label", label, "a label not used by another observer")
         mp = {**shared, **dict(item.get("model_params") or {})}
-        out[label] = create(item["name"], tank=tank, fill=fill, model_params=mp, options=dict(item.get("options") or {}))
+        out[label] = create(item["name"], tank=tank, fill=fill, model_params=mp, options=dict(item.get("options") or {}),
+                            sensor=sensor)
     return out
 
 
 def _load_builtin() -> None:
     # importing the modules runs their @register decorators
-    from cosim.observers import openloop, ukf_full, ukf_paper  # noqa: F401
+    from cosim.observers import modal_kf, openloop, ukf_full, ukf_paper  # noqa: F401
 
 
 # --- options ------------------------------------------------------------------------------
@@ -278,6 +288,46 @@ def calibrate_K(model: PendulumModel, fusion: AngleFusion, dt_s: float = 0.01, d
     return least_squares_K(th, ths)[0]
 
 
+K_CHOICES = ("physical", "calibrated")
+"""How an observer sets eq. (17)'s K when not given a number: ``physical`` = 1 / (first mode's
+board-span slope) from linear theory (:func:`cosim.sensing.board_modes.physical_K`),
+``calibrated`` = the seed's least squares on the observer's own DMTP (:func:`calibrate_K`)."""
+
+
+def check_K(K: float | str) -> float | str:
+    """A valid ``K`` option: a positive number or one of :data:`K_CHOICES`."""
+    if isinstance(K, str):
+        if K not in K_CHOICES:
+            raise ValueError(f"K: got {K!r}; allowed: a number > 0 or one of {list(K_CHOICES)}")
+        return K
+    check_range("K", K, gt=0.0)
+    return float(K)
+
+
+def resolve_K(K: float | str, model: PendulumModel, fusion: AngleFusion, tank: EllipticalTank, fill: float,
+              sensor: SensorContext) -> float:
+    """The number for the ``K`` option (see :data:`K_CHOICES`)."""
+    if K == "physical":
+        from cosim.sensing.board_modes import physical_K
+
+        return physical_K(tank, fill, sensor.board_length_m)
+    if K == "calibrated":
+        return calibrate_K(model, fusion)
+    return float(K)
+
+
+def white_accel_Q(q: tuple[float, ...] | np.ndarray, dt: float) -> np.ndarray:
+    """Discrete process noise [angles..., rates...] of white angular-acceleration noise of
+    intensity ``q[j]`` [rad^2/s^3] on each degree of freedom, over ``dt`` [s]."""
+    n = len(q)
+    Q = np.zeros((2 * n, 2 * n))
+    for j, qj in enumerate(q):
+        Q[j, j] = qj * dt**3 / 3.0
+        Q[j, n + j] = Q[n + j, j] = qj * dt**2 / 2.0
+        Q[n + j, n + j] = qj * dt
+    return Q
+
+
 # --- UKF pieces (filterpy underneath) ------------------------------------------------------
 
 
@@ -361,11 +411,18 @@ def checked_dt(inp: ObserverInputs, where: str) -> float:
     return dt
 
 
-def sensor_reading(inp: ObserverInputs) -> float | None:
-    """The usable float-board reading of this update [rad], or None (missing or flagged)."""
-    if inp.theta_surf_rad is None or not inp.sensor_ok:
+READINGS = ("raw", "smoothed")
+"""Which float-board reading an observer takes: the board's own (``raw``) or the sensing
+chain's Luenberger output (``smoothed``, the seed's)."""
+
+
+def sensor_reading(inp: ObserverInputs, raw: bool = False) -> float | None:
+    """The usable float-board reading of this update [rad] (raw or smoothed), or None
+    (missing or flagged)."""
+    v = inp.theta_surf_raw_rad if raw else inp.theta_surf_rad
+    if v is None or not inp.sensor_ok:
         return None
-    v = float(inp.theta_surf_rad)
+    v = float(v)
     return v if math.isfinite(v) else None
 
 
@@ -373,14 +430,16 @@ class SensorGate:
     """Which float-board readings an observer uses.
 
     A flagged sample (``sensor_ok`` False: saturated board, broken surface) is not used, and
-    neither are the readings of the next ``holdoff_s`` seconds: the smoother has only
-    propagated its model across the gap (rate held), so just after a flag it is off by
-    roughly rate x gap and needs about 1 s (double pole at -5 1/s) to re-converge. Missing
-    readings (None, NaN) are skipped without a hold-off.
+    neither are the readings of the next ``holdoff_s`` seconds (for the smoothed reading: the
+    smoother has only propagated its model across the gap, rate held, so just after a flag it
+    is off by roughly rate x gap and needs about 1 s, double pole at -5 1/s, to re-converge).
+    Missing readings (None, NaN) are skipped without a hold-off. ``raw``: the board's own
+    reading instead of the smoothed one.
     """
 
-    def __init__(self, holdoff_s: float) -> None:
+    def __init__(self, holdoff_s: float, raw: bool = False) -> None:
         self.holdoff_s = holdoff_s
+        self.raw = raw
         self.reset()
 
     def reset(self) -> None:
@@ -392,7 +451,7 @@ class SensorGate:
             return None
         if float(inp.t_s) - self._t_flag < self.holdoff_s:
             return None
-        return sensor_reading(inp)
+        return sensor_reading(inp, self.raw)
 
 
 __all__ = [
@@ -400,6 +459,7 @@ __all__ = [
     "Observer",
     "ObserverInputs",
     "SPLoads",
+    "SensorContext",
     "available",
     "create",
     "create_all",

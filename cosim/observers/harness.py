@@ -274,13 +274,14 @@ class MeasurementOptions:
 
 @dataclass(frozen=True)
 class Measurements:
-    """Per-sample measurements (n,): IMU, the (smoothed) float board and its flag."""
+    """Per-sample measurements (n,): IMU, the (smoothed) float board, its flag, the raw board."""
 
     imu_ay_mps2: np.ndarray
     imu_roll_rate_radps: np.ndarray
     theta_surf_rad: np.ndarray
     sensor_ok: np.ndarray
     smoother: str
+    theta_surf_raw_rad: np.ndarray | None = None
 
 
 def make_measurements(exc: Excitation, truth: TruthRun, g_mps2: float,
@@ -297,12 +298,12 @@ def make_measurements(exc: Excitation, truth: TruthRun, g_mps2: float,
     ok = np.abs(raw) < rng_lim
     raw = np.clip(raw, -rng_lim, rng_lim)
     if opt.smoother_pole_1ps is None:
-        return Measurements(ay_m, rate_m, raw, ok, "none")
+        return Measurements(ay_m, rate_m, raw, ok, "none", raw)
     p = opt.smoother_pole_1ps
     smoother = LuenbergerSmoother((p, p), exc.dt_s)
     # flagged samples are missing for the smoother (it propagates its model, rate held)
     smoothed = np.array([smoother.update(float(raw[k]) if ok[k] else math.nan)[0] for k in range(n)])
-    return Measurements(ay_m, rate_m, smoothed, ok, f"cosim.sensing.smoother.LuenbergerSmoother({p:g}, {p:g})")
+    return Measurements(ay_m, rate_m, smoothed, ok, f"cosim.sensing.smoother.LuenbergerSmoother({p:g}, {p:g})", raw)
 
 
 # --- running observers ---------------------------------------------------------------------------
@@ -339,7 +340,9 @@ def run_observers(observers: Mapping[str, tuple[str, dict[str, Any]]], tank: Ell
     for k in range(n):
         inp = ObserverInputs(t_s=float(exc.t_s[k]), dt_s=dt, imu_ay_mps2=float(meas.imu_ay_mps2[k]),
                              imu_roll_rate_radps=float(meas.imu_roll_rate_radps[k]),
-                             theta_surf_rad=float(meas.theta_surf_rad[k]), sensor_ok=bool(meas.sensor_ok[k]))
+                             theta_surf_rad=float(meas.theta_surf_rad[k]), sensor_ok=bool(meas.sensor_ok[k]),
+                             theta_surf_raw_rad=None if meas.theta_surf_raw_rad is None
+                             else float(meas.theta_surf_raw_rad[k]))
         for label, o in obs.items():
             e = o.update(inp)
             th[label][k] = e.theta_sp_rad

@@ -24,6 +24,11 @@ What the conditioner does, per update (``dt`` from the previous one):
   (second order) and, with phi' and phi'', through the small frame terms.
 - optional first-order low-pass of ``a_y`` (``ay_cutoff_Hz``; default off: the pendulums
   are themselves low-pass filters of a_y, and any filter lag costs more than the noise).
+- optional Kalman filter of ``a_y`` (``ay_jerk_psd``): state ``(a_y, a_y')`` with white
+  noise of power spectral density ``ay_jerk_psd`` [m^2/s^7] on ``a_y''``, measured with the
+  IMU's noise variance ``ay_noise_var``. It tracks ramps without lag, so it removes most
+  of the noise that a model's loads would pass on at no cost in phase (models whose loads
+  depend on a_y directly, such as the quasi-static part of the modal liquid, need it).
 """
 
 from __future__ import annotations
@@ -59,6 +64,8 @@ class ImuOptions:
         rate_damping: damping ratio of that filter [-].
         use_roll_acc: feed the filtered phi'' to the model (else 0).
         ay_cutoff_Hz: first-order low-pass of a_y [Hz]; None: no filter.
+        ay_jerk_psd: Kalman filter of a_y [m^2/s^7] (module docstring); None: no filter.
+        ay_noise_var: variance of the IMU's a_y noise the Kalman filter assumes [(m/s^2)^2].
     """
 
     leak_tau_s: float = 3.0
@@ -66,6 +73,8 @@ class ImuOptions:
     rate_damping: float = 0.7071
     use_roll_acc: bool = True
     ay_cutoff_Hz: float | None = None
+    ay_jerk_psd: float | None = None
+    ay_noise_var: float = 0.001
 
     def __post_init__(self) -> None:
         if not (self.leak_tau_s > 0.0):
@@ -74,6 +83,11 @@ class ImuOptions:
         check_range("imu.rate_damping", self.rate_damping, gt=0.0, le=10.0)
         if self.ay_cutoff_Hz is not None:
             check_range("imu.ay_cutoff_Hz", self.ay_cutoff_Hz, gt=0.0, le=1000.0, unit="Hz")
+        if self.ay_jerk_psd is not None:
+            check_range("imu.ay_jerk_psd", self.ay_jerk_psd, gt=0.0, unit="m^2/s^7")
+            if self.ay_cutoff_Hz is not None:
+                raise ValueError("imu: ay_cutoff_Hz and ay_jerk_psd exclude each other (one a_y filter)")
+        check_range("imu.ay_noise_var", self.ay_noise_var, gt=0.0, unit="(m/s^2)^2")
 
 
 @lru_cache(maxsize=64)
@@ -103,6 +117,8 @@ class ImuConditioner:
         self._rate_prev = 0.0
         self._xf = np.zeros(2)
         self._ay_f = 0.0
+        self._ay_x = np.zeros(2)
+        self._ay_P = np.zeros((2, 2))
         self.started = False
 
     def _inputs(self, ay_f: float) -> np.ndarray:
@@ -117,6 +133,8 @@ class ImuConditioner:
         self._rate_prev = float(rate_radps)
         self._xf = np.array([float(rate_radps), 0.0])
         self._ay_f = float(ay_mps2)
+        self._ay_x = np.array([float(ay_mps2), 0.0])
+        self._ay_P = np.diag([self.opt.ay_noise_var, 1.0])
         self.started = True
         return self._inputs(self._ay_f)
 
@@ -133,12 +151,26 @@ class ImuConditioner:
         self._rate_prev = w
         F, G = _rate_filter(float(dt_s), 2.0 * math.pi * self.opt.rate_cutoff_Hz, self.opt.rate_damping)
         self._xf = F @ self._xf + G * w
-        if self.opt.ay_cutoff_Hz is None:
+        if self.opt.ay_jerk_psd is not None:
+            self._ay_f = self._ay_kalman(float(ay_mps2), dt_s)
+        elif self.opt.ay_cutoff_Hz is None:
             self._ay_f = float(ay_mps2)
         else:
             b = math.exp(-dt_s * 2.0 * math.pi * self.opt.ay_cutoff_Hz)
             self._ay_f = b * self._ay_f + (1.0 - b) * float(ay_mps2)
         return self._inputs(self._ay_f)
+
+
+    def _ay_kalman(self, z: float, dt: float) -> float:
+        q, x, P = float(self.opt.ay_jerk_psd), self._ay_x, self._ay_P
+        x = np.array([x[0] + dt * x[1], x[1]])
+        F = np.array([[1.0, dt], [0.0, 1.0]])
+        P = F @ P @ F.T + q * np.array([[dt**3 / 3.0, dt**2 / 2.0], [dt**2 / 2.0, dt]])
+        k = P[:, 0] / (P[0, 0] + self.opt.ay_noise_var)
+        x = x + k * (z - x[0])
+        P = P - np.outer(k, P[0, :])
+        self._ay_x, self._ay_P = x, 0.5 * (P + P.T)
+        return float(x[0])
 
 
 class InputTrack:

@@ -30,6 +30,7 @@ from cosim.observers.base import (
 )
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
+from cosim.stages import SensorContext
 from cosim.tank import EllipticalTank
 
 
@@ -57,7 +58,8 @@ class _OpenLoop:
     kind = ""
     name = ""
 
-    def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict) -> None:
+    def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
+                 sensor: SensorContext) -> None:
         self.opt: OpenLoopOptions = parse_options(f"observer.{self.name}", OpenLoopOptions, options)
         imu = parse_options(f"observer.{self.name}.imu", ImuOptions, self.opt.imu)
         model = make_model(self.kind, tank, fill, model_params_for(self.kind, tank, fill, model_params))

@@ -27,12 +27,14 @@ observer sees the *smoothed* reading, which lags the surface by ~12 deg and over
 - output: theta_sp = g2(theta1, theta2), its rate from the fused rates, loads by the SP
   force formula.
 
-Tuned defaults (on single lane change, double lane change and left cornering with a
-mismatched DMTP truth, seed 7; the CDLC was not used for tuning): ``q = (1e-2, 1e-2)``
-rad^2/s^3, ``R = 1e-7`` rad^2 with the smoother model (the reading is then nearly an exact
-function of the state; the error was flat within 1 % for q in 1e-3..1e-1 and R in
-1e-8..1e-5), ``sensor_var = 2.7e-5`` rad^2 (0.3 deg). Without the smoother model
-``R = 1e-5`` was best (it has to absorb the smoother's lag).
+Tuned defaults: raw reading (default), on the one-way OpenFOAM truth runs of SLC, DLC, left
+cornering and a step steer (``data/truth``; not the CDLC): ``q = (1e-2, 1e-2)`` rad^2/s^3,
+``R = 4e-3`` rad^2 (what the board sees beyond the DMTP's fused angle, mostly the second
+mode); against that CFD it still loses to the open-loop SP (Mx error 0.9-2.0x). Smoothed
+reading (tuned earlier on SLC, DLC and left cornering with a mismatched DMTP truth, seed 7):
+``R = 1e-7`` rad^2 with the smoother model (the reading is then nearly an exact function of
+the state), ``sensor_var = 2.7e-5`` rad^2 (0.3 deg); without the smoother model ``R = 1e-5``
+(it has to absorb the smoother's lag).
 
 ``model = "linear-sp"`` runs the same filter on the controller's linearised SP (state
 [theta, theta'], h = theta / K, K = 1): a linear problem, on which the UKF must equal a
@@ -52,24 +54,28 @@ import numpy as np
 
 from cosim.errors import check_range
 from cosim.observers.base import (
+    READINGS,
     BatchedUKF,
     Estimate,
     ObserverInputs,
     SensorGate,
     SPLoads,
-    calibrate_K,
+    check_K,
     checked_dt,
     fuse_many,
     fused_rate,
     model_params_for,
     parse_options,
     register,
+    resolve_K,
     sigma_points,
     surface_angle_many,
+    white_accel_Q,
 )
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
 from cosim.sensing.smoother import LuenbergerSmoother
+from cosim.stages import SensorContext
 from cosim.tank import EllipticalTank
 
 
@@ -79,43 +85,55 @@ class FullUKFOptions:
 
     Attributes:
         q: white angular-acceleration noise intensity per DOF [rad^2/s^3] (one per DOF).
-        R: variance of the smoothed float-board reading [rad^2].
+        R: variance of the measured reading's error [rad^2]; None: the tuned value for the
+            reading (raw 4e-3; smoothed with the smoother modelled 1e-7, the raw error then
+            enters through ``sensor_var``; smoothed as a direct measurement 1e-5).
         kappa: sigma-point spread (36), N + kappa > 0.
         P0_angle, P0_rate: initial variances of the angles [rad^2] and rates [rad^2/s^2].
         measurement: ``fusion`` (g2 / K) or ``surface`` (the DMTP's surface angle).
-        K: eq. (17) constant for ``fusion``; None: calibrated (free-sloshing least squares).
+        K: eq. (17) constant for ``fusion``: a number, ``physical`` (linear theory over the
+            board span) or ``calibrated`` (free-sloshing least squares on the DMTP).
         fusion: g2 method (``cg``, ``conv21``, ``conv22``).
         model: ``dmtp`` or ``linear-sp`` (the linear test problem).
-        smoother_poles: poles [1/s] of the sensing chain's Luenberger smoother, modelled in
-            the filter (two more states, the smoother's); None: the smoothed reading is
-            taken as a direct, if lagging, measurement.
+        reading: ``raw`` (the board's reading, measurement ``h_raw``) or ``smoothed`` (the
+            sensing chain's Luenberger output, see ``smoother_poles``).
+        smoother_poles: with ``reading: smoothed``: poles [1/s] of the sensing chain's
+            Luenberger smoother, modelled in the filter (two more states, the smoother's;
+            the chain must sample at the observer's rate); ``chain``: the poles of the
+            chain that feeds the observer; None: the smoothed reading is taken as a direct,
+            if lagging, measurement.
         sensor_var: raw float-board noise variance [rad^2] (with the smoother model: enters
             the smoother states through its input matrix).
         holdoff_s: float-board readings not used for this long after a flagged one [s]
-            (:class:`cosim.observers.base.SensorGate`); None: 1 s, or 0 with the smoother
-            model (which follows the smoother through the gap).
+            (:class:`cosim.observers.base.SensorGate`); 0: only flagged samples are skipped
+            (with the smoother model the filter follows the smoother through the gap).
         imu: IMU conditioning options; nsub: RK4 sub-steps per update.
     """
 
     q: tuple[float, ...] = (1e-2, 1e-2)
-    R: float = 1e-7
+    R: float | None = None
     kappa: float = 1.0
     P0_angle: float = 1e-4
     P0_rate: float = 1e-4
     measurement: str = "fusion"
-    K: float | None = None
+    K: float | str = "physical"
     fusion: str = "conv22"
     model: str = "dmtp"
-    smoother_poles: tuple[float, float] | None = (-5.0, -5.0)
+    reading: str = "raw"
+    smoother_poles: tuple[float, float] | str | None = "chain"
     sensor_var: float = 2.7e-5
-    holdoff_s: float | None = None
+    holdoff_s: float = 0.0
     imu: dict[str, Any] = field(default_factory=dict)
     nsub: int = 1
 
     def __post_init__(self) -> None:
-        if self.holdoff_s is not None:
-            check_range("holdoff_s", self.holdoff_s, ge=0.0, unit="s")
-        if self.smoother_poles is not None:
+        check_range("holdoff_s", self.holdoff_s, ge=0.0, unit="s")
+        if self.reading not in READINGS:
+            raise ValueError(f"reading: got {self.reading!r}; allowed: {list(READINGS)}")
+        if isinstance(self.smoother_poles, str):
+            if self.smoother_poles != "chain":
+                raise ValueError(f"smoother_poles: got {self.smoother_poles!r}; allowed: two poles [1/s], chain or null")
+        elif self.smoother_poles is not None:
             object.__setattr__(self, "smoother_poles", tuple(float(v) for v in self.smoother_poles))
             if len(self.smoother_poles) != 2:
                 raise ValueError(f"smoother_poles: got {self.smoother_poles!r}; allowed: two poles [1/s]")
@@ -123,12 +141,12 @@ class FullUKFOptions:
         object.__setattr__(self, "q", tuple(float(v) for v in self.q))
         for j, v in enumerate(self.q):
             check_range(f"q[{j}]", v, gt=0.0, unit="rad^2/s^3")
-        check_range("R", self.R, gt=0.0, unit="rad^2")
+        if self.R is not None:
+            check_range("R", self.R, gt=0.0, unit="rad^2")
         check_range("P0_angle", self.P0_angle, gt=0.0, unit="rad^2")
         check_range("P0_rate", self.P0_rate, gt=0.0, unit="rad^2/s^2")
         check_range("nsub", self.nsub, ge=1, le=1000)
-        if self.K is not None:
-            check_range("K", self.K, gt=0.0)
+        object.__setattr__(self, "K", check_K(self.K))
         if self.measurement not in ("fusion", "surface"):
             raise ValueError(f"measurement: got {self.measurement!r}; allowed: ['fusion', 'surface']")
         if self.fusion not in FUSION_METHODS:
@@ -137,24 +155,14 @@ class FullUKFOptions:
             raise ValueError(f"model: got {self.model!r}; allowed: ['dmtp', 'linear-sp']")
 
 
-def white_accel_Q(q: tuple[float, ...], dt: float) -> np.ndarray:
-    """Discrete process noise [angles..., rates...] of white angular-acceleration noise."""
-    n = len(q)
-    Q = np.zeros((2 * n, 2 * n))
-    for j, qj in enumerate(q):
-        Q[j, j] = qj * dt**3 / 3.0
-        Q[j, n + j] = Q[n + j, j] = qj * dt**2 / 2.0
-        Q[n + j, n + j] = qj * dt
-    return Q
-
-
 @register("ukf-dmtp-full")
 class FullUKF:
     """UKF on the full DMTP state (both angles and rates), float board through the fusion map."""
 
     name = "ukf-dmtp-full"
 
-    def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict) -> None:
+    def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
+                 sensor: SensorContext) -> None:
         self.opt: FullUKFOptions = parse_options(f"observer.{self.name}", FullUKFOptions, options)
         imu = parse_options(f"observer.{self.name}.imu", ImuOptions, self.opt.imu)
         kind = self.opt.model
@@ -168,22 +176,25 @@ class FullUKF:
         self.dmtp = kind == "dmtp"
         self.fusion = AngleFusion.for_dmtp(model.params, self.opt.fusion) if self.dmtp else None
         if not self.dmtp or self.opt.measurement == "surface":
-            self.K = self.opt.K if self.opt.K is not None else 1.0
+            self.K = self.opt.K if isinstance(self.opt.K, float) else 1.0
         else:
-            self.K = self.opt.K if self.opt.K is not None else calibrate_K(model, self.fusion)
+            self.K = resolve_K(self.opt.K, model, self.fusion, tank, fill, sensor)
         self.sp = SPLoads(tank, fill, model_params_for("linear-sp", tank, fill, model_params))
         self.track = InputTrack(imu, tank.g_mps2)
-        self.smoother = self.opt.smoother_poles is not None
-        holdoff = self.opt.holdoff_s if self.opt.holdoff_s is not None else (0.0 if self.smoother else 1.0)
-        self.gate = SensorGate(holdoff)
+        self.smoother = self.opt.reading == "smoothed" and self.opt.smoother_poles is not None
+        poles = self.opt.smoother_poles
+        self.smoother_poles = (sensor.smoother_poles_radps if poles == "chain" else poles)
+        self.gate = SensorGate(self.opt.holdoff_s, raw=self.opt.reading == "raw")
+        self.R = self.opt.R if self.opt.R is not None else (4e-3 if self.opt.reading == "raw" else
+                                                            1e-7 if self.smoother else 1e-5)
         self.nx = model.state_size
         n = self.nx + (2 if self.smoother else 0)
         self._sm: LuenbergerSmoother | None = None
-        self._sm_dt = -1.0
+        self._sm_dt = -1
         self.points = sigma_points(n, self.opt.kappa)
         self._stepper = model.stepper(n=2 * n + 1)
         self.ukf = BatchedUKF(n, 1, self._hx, self._fx_batch, self.points)
-        self._Q_dt: tuple[float, bool, np.ndarray] = (-1.0, False, np.zeros((n, n)))
+        self._Q_dt: tuple[int, bool, np.ndarray] = (-1, False, np.zeros((n, n)))
         self.reset()
 
     def reset(self) -> None:
@@ -208,10 +219,11 @@ class FullUKF:
         return fuse_many(self.fusion, X[:, 0], X[:, 1]) / self.K  # (30), (17)
 
     def _smoother_for(self, dt: float) -> LuenbergerSmoother:
-        if self._sm is None or self._sm_dt != dt:
-            p = self.opt.smoother_poles
+        key = round(dt * 1e9)  # the step in ns: float steps jitter in the last digits
+        if self._sm is None or self._sm_dt != key:
+            p = self.smoother_poles
             assert p is not None
-            self._sm, self._sm_dt = LuenbergerSmoother((p[0], p[1]), dt), dt
+            self._sm, self._sm_dt = LuenbergerSmoother((p[0], p[1]), dt), key
         return self._sm
 
     def _fx_batch(self, X: np.ndarray, dt: float) -> np.ndarray:
@@ -235,14 +247,14 @@ class FullUKF:
         return self._theta_surf(x[None, :self.nx])
 
     def _Q(self, dt: float) -> np.ndarray:
-        if self._Q_dt[0] != dt or self._Q_dt[1] != self._fed:
+        if self._Q_dt[0] != round(dt * 1e9) or self._Q_dt[1] != self._fed:
             n = self.ukf.x.size
             Q = np.zeros((n, n))
             Q[:self.nx, :self.nx] = white_accel_Q(self.opt.q, dt)
             if self.smoother and self._fed:
                 Bd = self._smoother_for(dt).Bd
                 Q[self.nx:, self.nx:] = np.outer(Bd, Bd) * self.opt.sensor_var  # raw noise through Bd
-            self._Q_dt = (dt, self._fed, Q)
+            self._Q_dt = (round(dt * 1e9), self._fed, Q)
         return self._Q_dt[2]
 
     def update(self, inp: ObserverInputs) -> Estimate:
@@ -258,7 +270,7 @@ class FullUKF:
                 ukf.x[nx:] = (y, 0.0)
                 ukf.P[nx:, :] = 0.0
                 ukf.P[:, nx:] = 0.0
-                ukf.P[nx:, nx:] = np.diag([self.opt.R, self.opt.R])
+                ukf.P[nx:, nx:] = np.diag([self.R, self.R])
                 self._sm_started = True
                 y = None  # used as the smoother's initial state, not as a measurement
         if stepped:
@@ -269,7 +281,7 @@ class FullUKF:
                 ukf.update(None)
                 self.innovation = 0.0
             else:
-                ukf.update(np.array([y]), R=np.array([[self.opt.R]]))
+                ukf.update(np.array([y]), R=np.array([[self.R]]))
                 self.innovation = float(ukf.y[0])
         x = ukf.x
         if self.dmtp:

@@ -32,10 +32,12 @@ samples: prediction only; and (our addition, not in the seed) readings within
 extrapolated across the gap and needs ~1 s to re-converge (:class:`SensorGate`; -10 % Mx
 error on the CDLC).
 
-Tuned defaults (single / double lane change and left cornering, mismatched DMTP truth; not
-the CDLC): ``Q = 1e-5`` rad^2 per 10 ms update, ``R = 1e-4`` rad^2 (both absorb the model
-mismatch and the lag of the smoothed reading: the raw board noise is only 2.7e-5 rad^2);
-``kappa = 1`` (N = 2: Julier's 3 - N); K calibrated (1.114 for the default DMTP at 50 %).
+Tuned defaults (the raw board reading of the one-way OpenFOAM truth runs of SLC, DLC, left
+cornering and a step steer, ``data/truth``; not the CDLC): ``Q = 1e-5`` rad^2 per 10 ms
+update, ``R = 4e-3`` rad^2 (R absorbs what the board sees beyond the DMTP's fused angle, mostly
+the liquid's second mode: the raw board noise is only ~2e-6 rad^2); ``kappa = 1`` (N = 2:
+Julier's 3 - N); K physical (0.885 at 50 % with the pulley's board; the seed's calibration on
+the DMTP gives 1.114). Against that CFD it still loses to the open-loop SP (Mx error 1.03-2.4x).
 
 Options (:class:`PaperUKFOptions`): ``Q`` [rad^2 per update], ``R`` [rad^2], ``kappa``,
 ``P0`` [rad^2], ``K`` (None: calibrated from a free-sloshing run, :func:`calibrate_K`),
@@ -51,22 +53,25 @@ import numpy as np
 
 from cosim.errors import check_range
 from cosim.observers.base import (
+    READINGS,
     BatchedUKF,
     Estimate,
     ObserverInputs,
     SensorGate,
     SPLoads,
-    calibrate_K,
+    check_K,
     checked_dt,
     fuse_many,
     fused_rate,
     model_params_for,
     parse_options,
     register,
+    resolve_K,
     sigma_points,
 )
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
+from cosim.stages import SensorContext
 from cosim.tank import EllipticalTank
 
 
@@ -79,31 +84,40 @@ class PaperUKFOptions:
         R: variance of the observation noise n (43), for the smoothed float-board reading.
         kappa: sigma-point spread (36), N + kappa > 0.
         P0: initial variance of theta.
-        K: eq. (17) constant; None: least squares from a free-sloshing run of the DMTP.
+        K: eq. (17) constant: a number, ``physical`` (1 / the first mode's board-span slope,
+            linear theory) or ``calibrated`` (the seed's way: least squares over a
+            free-sloshing run of the observer's own DMTP, :func:`calibrate_K`).
         fusion: g2 / g1 method: ``cg``, ``conv21``, ``conv22`` (the seed's choice).
         holdoff_s: float-board readings not used for this long after a flagged one [s]
-            (:class:`cosim.observers.base.SensorGate`).
+            (:class:`cosim.observers.base.SensorGate`); 0: only flagged samples are skipped.
+        reading: ``raw`` (the board's reading) or ``smoothed`` (the sensing chain's Luenberger
+            output, the seed's choice: its lag and its drift across saturation gaps are not
+            modelled here).
         imu: IMU conditioning options; nsub: RK4 sub-steps per update.
+
+    The seed's observer as published: ``K: calibrated, reading: smoothed, holdoff_s: 0``.
     """
 
     Q: float = 1e-5
-    R: float = 1e-4
+    R: float = 4e-3
     kappa: float = 1.0
     P0: float = 1e-4
-    K: float | None = None
+    K: float | str = "physical"
     fusion: str = "conv22"
-    holdoff_s: float = 1.0
+    holdoff_s: float = 0.0
+    reading: str = "raw"
     imu: dict[str, Any] = field(default_factory=dict)
     nsub: int = 1
 
     def __post_init__(self) -> None:
         check_range("holdoff_s", self.holdoff_s, ge=0.0, unit="s")
+        if self.reading not in READINGS:
+            raise ValueError(f"reading: got {self.reading!r}; allowed: {list(READINGS)}")
         check_range("Q", self.Q, gt=0.0, unit="rad^2")
         check_range("R", self.R, gt=0.0, unit="rad^2")
         check_range("P0", self.P0, gt=0.0, unit="rad^2")
         check_range("nsub", self.nsub, ge=1, le=1000)
-        if self.K is not None:
-            check_range("K", self.K, gt=0.0)
+        object.__setattr__(self, "K", check_K(self.K))
         if self.fusion not in FUSION_METHODS:
             raise ValueError(f"fusion: got {self.fusion!r}; allowed: {list(FUSION_METHODS)}")
 
@@ -115,17 +129,18 @@ class PaperUKF:
     name = "ukf-dmtp-paper"
     N = 2  # joint dimension of [theta, w] and [theta, n]
 
-    def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict) -> None:
+    def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
+                 sensor: SensorContext) -> None:
         self.opt: PaperUKFOptions = parse_options(f"observer.{self.name}", PaperUKFOptions, options)
         imu = parse_options(f"observer.{self.name}.imu", ImuOptions, self.opt.imu)
         model = make_model("dmtp", tank, fill, model_params_for("dmtp", tank, fill, model_params))
         assert isinstance(model, PendulumModel)
         self.model = model
         self.fusion = AngleFusion.for_dmtp(model.params, self.opt.fusion)
-        self.K = self.opt.K if self.opt.K is not None else calibrate_K(model, self.fusion)
+        self.K = resolve_K(self.opt.K, model, self.fusion, tank, fill, sensor)
         self.sp = SPLoads(tank, fill, model_params_for("linear-sp", tank, fill, model_params))
         self.track = InputTrack(imu, tank.g_mps2)
-        self.gate = SensorGate(self.opt.holdoff_s)
+        self.gate = SensorGate(self.opt.holdoff_s, raw=self.opt.reading == "raw")
         self.points = sigma_points(self.N, self.opt.kappa)
         self._stepper = model.stepper(n=2 * self.N + 1)
         self.ukf = BatchedUKF(self.N, 1, self._hx, self._fx_batch, self.points)

@@ -280,12 +280,13 @@ class FloatBoardSensor:
     """The float board on a given tank and fill, read by a level meter."""
 
     def __init__(self, tank: EllipticalTank, fill: float, geometry: BoardGeometry | None = None,
-                 meter: LevelMeter | None = None) -> None:
+                 meter: LevelMeter | None = None, board_length_m: float | None = None) -> None:
         self.tank = tank
         self.fill = check_range("fill", fill, gt=0.0, lt=1.0)
         self.geometry = geometry or BoardGeometry()
         self.meter = meter or LevelMeter()
-        self.board_length_m = self.geometry.board_length_m(tank, self.fill)
+        self.board_length_m = (self.geometry.board_length_m(tank, self.fill) if board_length_m is None
+                               else check_range("board_length_m", board_length_m, gt=0.0, unit="m"))
         self._x_stops = self.geometry.x_range_m
 
     def measure(self, theta_surf_rad: float, z_rod_m: float, rng: np.random.Generator | None = None

@@ -8,8 +8,9 @@ times raise). The stage reads the surface it is given and never touches the coor
 
 Using the readings: a sample is a measurement only when ``quality_ok and not saturated``;
 ``saturated`` samples are clipped at the board's +-range (or outside the fill design window),
-``quality_ok = False`` samples carry NaN in ``theta_surf_measured_rad`` (the smoother then
-predicts). ``theta_surf_true_rad`` is what a perfect board would read on the same surface
+``quality_ok = False`` samples carry NaN in ``theta_surf_measured_rad``. The smoother takes
+only measurements: across flagged samples it propagates its model (a clipped reading is not
+the surface, and every observer that models the smoother assumes exactly this). ``theta_surf_true_rad`` is what a perfect board would read on the same surface
 (:func:`cosim.sensing.floatboard.ideal_board_reading`), the reference for the chain's error.
 """
 
@@ -26,12 +27,18 @@ from cosim.sensing.floatboard import (
     FloatBoardSensor,
     LevelMeter,
     ideal_board_reading,
+    max_board_length_m,
 )
 from cosim.sensing.pipeline import ImagePipeline, surface_band_m
 from cosim.sensing.render import RenderConfig, Renderer
 from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.sensing.surface import SurfaceDescription
+from cosim.stages import SensorContext
 from cosim.tank import EllipticalTank
+
+
+BOARD_LENGTHS = ("pulley", "mode2-blind")
+"""Named board lengths of ``SensingConfig.board_length``."""
 
 
 @dataclass(frozen=True)
@@ -51,6 +58,11 @@ class SensingConfig:
             (:class:`cosim.sensing.render.RenderConfig`); noise_sigma = 0 disables all noise.
         board_r_m, board_l_m: board hinge distance and rocker length [m]; None: scaled to the
             tank (:meth:`BoardGeometry.for_tank`: 0.30 / 0.33 m for the default tank).
+        board_length: ``pulley`` (the seed's pulley sets the length from the fill,
+            :meth:`BoardGeometry.board_length_m`), ``mode2-blind`` (the length at which the
+            second sloshing mode gives no board slope, :func:`cosim.sensing.board_modes.
+            mode2_blind_length_m`, capped at the longest board that stays on the surface over
+            the board's range), or a length in metres.
         board_range_rad: board angle range +- [rad] (seed: 20 deg).
         fill_min, fill_max: fill design window [-] (seed: 0.5 .. 0.9).
         meter_accuracy_rel, meter_accuracy_abs_m: level-meter accuracy, the larger applies
@@ -73,6 +85,7 @@ class SensingConfig:
     gradient: float = 10.0
     board_r_m: float | None = None
     board_l_m: float | None = None
+    board_length: str | float = "pulley"
     board_range_rad: float = math.radians(20.0)
     fill_min: float = 0.5
     fill_max: float = 0.9
@@ -94,6 +107,12 @@ class SensingConfig:
         self.meter()
         LuenbergerSmoother(self.smoother_poles_radps, 1.0 / self.rate_Hz, self.smoother_omega_radps)
         BoardGeometry(**{"r_m": 0.30, "l_m": 0.33, **self._board_kwargs()})  # field ranges; the tank is checked later
+        if isinstance(self.board_length, str):
+            if self.board_length not in BOARD_LENGTHS:
+                raise ParameterError("sensing.board_length", self.board_length,
+                                     f"one of {list(BOARD_LENGTHS)} or a length in metres")
+        else:
+            check_range("sensing.board_length", self.board_length, gt=0.0, le=20.0, unit="m")
 
     def render_config(self) -> RenderConfig:
         return RenderConfig(width_px=self.width_px, height_px=self.height_px, noise_sigma=self.noise_sigma,
@@ -115,6 +134,28 @@ class SensingConfig:
     def board_geometry(self, tank: EllipticalTank) -> BoardGeometry:
         """The board geometry on ``tank`` (r, l scaled to the tank unless given)."""
         return BoardGeometry.for_tank(tank, **self._board_kwargs())
+
+    def board_length_m(self, tank: EllipticalTank, fill: float) -> float:
+        """The board length [m] on ``tank`` at ``fill`` (see ``board_length``)."""
+        g = self.board_geometry(tank)
+        if self.board_length == "pulley":
+            return g.board_length_m(tank, fill)
+        longest = max_board_length_m(tank, fill, g.range_rad)
+        if self.board_length == "mode2-blind":
+            from cosim.sensing.board_modes import mode2_blind_length_m
+
+            return min(mode2_blind_length_m(tank, fill), longest)
+        L = float(self.board_length)
+        if L > longest:
+            raise ParameterError("sensing.board_length", L, f"<= {longest:.3f} m, the longest board that stays on "
+                                                            f"the surface at fill {fill:g} over +-{math.degrees(g.range_rad):.0f} deg")
+        return L
+
+    def context(self, tank: EllipticalTank, fill: float) -> SensorContext:
+        """What an observer fed by this chain knows of it."""
+        return SensorContext(self.board_length_m(tank, fill), self.board_range_rad, self.rate_Hz,
+                             tuple(float(p) for p in self.smoother_poles_radps),  # type: ignore[arg-type]
+                             self.smoother_omega_radps)
 
 
 @dataclass(frozen=True)
@@ -160,7 +201,8 @@ class SensingStage:
         self.config = config
         self.tank = tank
         self.fill = check_range("fill", fill, gt=0.0, lt=1.0, why="area fill ratio")
-        self.board = FloatBoardSensor(tank, self.fill, config.board_geometry(tank), config.meter())
+        self.board = FloatBoardSensor(tank, self.fill, config.board_geometry(tank), config.meter(),
+                                      config.board_length_m(tank, self.fill))
         self.board_length_m = self.board.board_length_m
         self.smoother = LuenbergerSmoother(config.smoother_poles_radps, 1.0 / config.rate_Hz,
                                            config.smoother_omega_radps)
@@ -212,7 +254,7 @@ class SensingStage:
         if reading.flags:
             flags.append(reading.flags)
         theta_meas = reading.theta_rad if quality_ok else math.nan
-        smoothed, rate = self.smoother.update(theta_meas)
+        smoothed, rate = self.smoother.update(math.nan if reading.saturated else theta_meas)
         return SensorReading(float(t_s), float(theta_true), float(theta_meas), smoothed, rate,
                              float(reading.mean_height_m) if quality_ok else math.nan, bool(quality_ok),
                              bool(reading.saturated), ",".join(flags),

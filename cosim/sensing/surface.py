@@ -169,6 +169,40 @@ SurfaceDescription = SurfaceLine | SurfacePolyline | SurfaceField
 """Any free-surface description the renderer and the float board accept."""
 
 
+def surface_points(surface: SurfaceDescription, tank: EllipticalTank, fill: float, n: int = 97) -> np.ndarray:
+    """Points ``(y, z)`` [m] (n, 2), tank axes, by increasing y, of any surface description:
+    a polyline's own points; a line or a field sampled at ``n`` points across the free-surface
+    chord of the level surface at ``fill`` (field columns without liquid left out)."""
+    if isinstance(surface, SurfacePolyline):
+        return np.column_stack([surface.y_m, surface.z_m])
+    th = surface.theta_rad if isinstance(surface, SurfaceLine) else 0.0
+    (y1, _), (y2, _) = tank.free_surface_chord(fill, th)
+    y = np.linspace(min(y1, y2), max(y1, y2), n)
+    z = surface.z_at(y)
+    ok = np.isfinite(z)
+    return np.column_stack([y[ok], z[ok]])
+
+
+class SurfaceTrack:
+    """Free-surface polylines recorded over time, in the truth-file layout
+    (:mod:`cosim.truth`): ``surface/t_s`` (m,), ``surface/lengths`` (m,) points per sample,
+    ``surface/points`` (sum of lengths, 2) as ``(y, z)`` [m], tank axes."""
+
+    def __init__(self, tank: EllipticalTank, fill: float) -> None:
+        self.tank, self.fill = tank, fill
+        self.t: list[float] = []
+        self.pts: list[np.ndarray] = []
+
+    def add(self, t_s: float, surface: SurfaceDescription) -> None:
+        self.t.append(float(t_s))
+        self.pts.append(surface_points(surface, self.tank, self.fill))
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"surface/t_s": np.array(self.t, float),
+                "surface/lengths": np.array([p.shape[0] for p in self.pts], float),
+                "surface/points": np.vstack(self.pts) if self.pts else np.zeros((0, 2))}
+
+
 # --- construction from pendulum / quasi-static models -------------------------------------
 @lru_cache(maxsize=64)
 def _mode2(tank: EllipticalTank, fill: float, n: int) -> tuple[np.ndarray, float]:

@@ -38,7 +38,7 @@ def test_ukf_on_a_linear_model_equals_the_kalman_filter() -> None:
     covariance must equal a Kalman filter's on the same problem, step by step."""
     q, R, P0a, P0r = 1e-3, 1e-4, 1e-3, 1e-2
     obs = create("ukf-dmtp-full", tank=TANK, fill=FILL, options={
-        "model": "linear-sp", "q": [q], "R": R, "smoother_poles": None, "holdoff_s": 0.0,
+        "model": "linear-sp", "q": [q], "R": R, "reading": "smoothed", "smoother_poles": None, "holdoff_s": 0.0,
         "P0_angle": P0a, "P0_rate": P0r, "kappa": 2.0})
     model = obs.model
     x, P = np.zeros(2), np.diag([P0a, P0r])
@@ -108,7 +108,8 @@ def test_zero_noise_matched_models_estimate_equals_truth() -> None:
                                H.MeasurementOptions(imu_ay_var=0.0, imu_rate_var=0.0, sensor_noise_deg=0.0))
     assert meas.sensor_ok.all()
     runs = H.run_observers({"ol": ("open-loop-dmtp", {}),
-                            "full": ("ukf-dmtp-full", {"measurement": "surface"})}, TANK, FILL, exc, meas, mp)
+                            "full": ("ukf-dmtp-full", {"measurement": "surface", "reading": "smoothed"})},
+                           TANK, FILL, exc, meas, mp)
     th = H.truth_theta_sp(truth, tr)
     assert np.max(np.abs(th)) > 0.2
     # the open-loop DMTP is the truth model with the same inputs: identical to round-off
@@ -128,8 +129,9 @@ def test_zero_noise_bias_of_the_full_ukf_vanishes_with_its_spread() -> None:
     meas = H.make_measurements(exc, tr, TANK.g_mps2,
                                H.MeasurementOptions(imu_ay_var=0.0, imu_rate_var=0.0, sensor_noise_deg=0.0))
     th = H.truth_theta_sp(truth, tr)
-    small = {"measurement": "surface", "q": [1e-6, 1e-6], "R": 1e-11, "P0_angle": 1e-10, "P0_rate": 1e-10}
-    runs = H.run_observers({"wide": ("ukf-dmtp-full", {"measurement": "surface"}),
+    small = {"measurement": "surface", "reading": "smoothed", "q": [1e-6, 1e-6], "R": 1e-11, "P0_angle": 1e-10,
+             "P0_rate": 1e-10}
+    runs = H.run_observers({"wide": ("ukf-dmtp-full", {"measurement": "surface", "reading": "smoothed"}),
                             "small": ("ukf-dmtp-full", small)}, TANK, FILL, exc, meas, mp)
     e_wide = np.max(np.abs(runs["wide"].theta_sp_rad - th))
     e_small = np.max(np.abs(runs["small"].theta_sp_rad - th))

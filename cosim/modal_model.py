@@ -1,0 +1,164 @@
+"""The liquid as its first N linear lateral sloshing modes over the exact quasi-static liquid.
+
+Each of the first ``N`` lateral modes of the tank section (:func:`cosim.modal.lateral_modes`)
+is its equivalent linear pendulum: modal mass ``m_n`` (per metre times the tank length),
+length ``L_n = g / omega_n^2``, hinged at ``H_n`` above the tank centre (where the mode's
+lateral wall force acts), bob at ``z_bn = H_n - L_n``. Its angle ``theta_n`` is the mode angle
+of :mod:`cosim.sensing.board_modes` (what the float board sees of it is ``k_n theta_n``).
+Higher modes, and the rest of the liquid, follow the exact quasi-static surface.
+
+Equations (tank axes, y left, z up; angles positive counter-clockwise about +x; inputs
+``u = [Y'', Z'', phi, phi', phi'']`` as everywhere, README Conventions)::
+
+    f_y = Y'' cos(phi) + (Z'' + g) sin(phi)        specific force at the tank centre
+    f_z = -Y'' sin(phi) + (Z'' + g) cos(phi)
+    theta_eq,n = atan2(-(f_y - phi'' z_bn), f_z)   where the pendulum would hang (exact)
+    theta_n'' = -omega_n^2 (theta_n - theta_eq,n) - 2 zeta_n omega_n theta_n'
+
+A pendulum hinged at the rotation centre of a circular tank gives zero response to roll
+about it, as an ideal liquid in a circle does (the ``phi'' z_bn`` term). Loads of the liquid on
+the tank (Fy, Fz, Mx about the tank centre, Fz with the weight)::
+
+    loads = loads_qs(u) + sum_n [ m_n g d_n + c_n m_n L_n theta_n',
+                                  0,
+                                  -m_n g H_n d_n - z_bn c_n m_n L_n theta_n' ]
+    d_n = theta_n - theta_eq,n,  c_n = 2 zeta_n omega_n
+
+with ``loads_qs`` the exact quasi-static liquid (:class:`cosim.pendulum.models.QuasiStaticModel`:
+the whole liquid at the c.g. of the tilted level surface), so a liquid at rest under any
+steady specific force has exactly the quasi-static loads, and each mode adds the momentum
+its bob carries away from equilibrium (first order in ``d_n``).
+
+Time stepping: exact for inputs linear in time over the step (first-order hold of
+``theta_eq``), one 2N x 2N transition matrix per distinct step, keyed by the step in
+nanoseconds. State order ``[theta_1..theta_N, theta_1'..theta_N']`` [rad, rad/s].
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+
+from cosim.errors import check_range
+from cosim.modal import MAX_MODES
+from cosim.pendulum.models import QuasiStaticModel
+from cosim.tank import EllipticalTank
+
+
+@dataclass(frozen=True)
+class ModalOptions:
+    """How the modal liquid is built.
+
+    Attributes:
+        n_modes: modes with dynamics (1..10); the others are quasi-static.
+        damping_ratio: modal damping ratio zeta of every mode [-].
+        frequency_scale: multiplies every omega_n [-] (CFD sloshing at finite amplitude runs a
+            few per cent above linear theory).
+    """
+
+    n_modes: int = 2
+    damping_ratio: float = 0.03
+    frequency_scale: float = 1.0
+
+    def __post_init__(self) -> None:
+        check_range("n_modes", self.n_modes, ge=1, le=MAX_MODES)
+        check_range("damping_ratio", self.damping_ratio, ge=0.0, le=1.0)
+        check_range("frequency_scale", self.frequency_scale, gt=0.5, lt=2.0)
+
+
+def _ns(dt_s: float) -> int:
+    return round(dt_s * 1e9)
+
+
+class ModalLiquid:
+    """First N lateral modes as linear pendulums over the quasi-static liquid (module docstring)."""
+
+    def __init__(self, tank: EllipticalTank, fill: float, options: ModalOptions | None = None) -> None:
+        from cosim.pendulum.defaults import modes
+
+        self.tank, self.fill = tank, fill
+        self.opt = options or ModalOptions()
+        n = self.opt.n_modes
+        res = modes(tank, fill, n)
+        self.g = tank.g_mps2
+        self.omega = np.array([m.omega_radps for m in res.modes]) * self.opt.frequency_scale
+        self.mass_kg = np.array([m.mass_kg_per_m for m in res.modes]) * tank.length_m
+        self.length_m = self.g / self.omega**2
+        self.hinge_z_m = np.array([m.hinge_z_m for m in res.modes])
+        self.bob_z_m = self.hinge_z_m - np.array([m.pendulum_length_m for m in res.modes])
+        self.c = 2.0 * self.opt.damping_ratio * self.omega
+        self.n = n
+        self.qs = QuasiStaticModel(tank, fill)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -np.diag(self.omega**2)
+        A[n:, n:] = -np.diag(self.c)
+        self.A = A
+        self.B = np.vstack([np.zeros((n, n)), np.diag(self.omega**2)])  # input: theta_eq
+        self._disc: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+
+    # --- inputs -----------------------------------------------------------------------------
+    def specific_force(self, u: np.ndarray) -> tuple[float, float]:
+        """(f_y, f_z) [m/s^2] at the tank centre, tank axes."""
+        ay, az, phi = float(u[0]), float(u[1]), float(u[2])
+        c, s = math.cos(phi), math.sin(phi)
+        return ay * c + (az + self.g) * s, -ay * s + (az + self.g) * c
+
+    def equilibrium(self, u: np.ndarray) -> np.ndarray:
+        """theta_eq,n (n,) [rad]: where each mode's pendulum would hang under ``u``."""
+        fy, fz = self.specific_force(u)
+        return np.arctan2(-(fy - float(u[4]) * self.bob_z_m), fz)
+
+    def rest_state(self) -> np.ndarray:
+        return np.zeros(2 * self.n)
+
+    def static_state(self, u: np.ndarray) -> np.ndarray:
+        """At rest relative to the tank under steady inputs ``u``."""
+        return np.concatenate([self.equilibrium(u), np.zeros(self.n)])
+
+    # --- dynamics ---------------------------------------------------------------------------
+    def discrete(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(Phi, G0, G1): ``x_{k+1} = Phi x_k + G0 w_k + G1 w_{k+1}`` exact for ``w = theta_eq``
+        linear over the step ``dt_s`` [s] (cached per step in ns)."""
+        key = _ns(dt_s)
+        if key not in self._disc:
+            n2, n = 2 * self.n, self.n
+            M = np.zeros((n2 + 2 * n, n2 + 2 * n))
+            M[:n2, :n2] = self.A * dt_s
+            M[:n2, n2:n2 + n] = self.B * dt_s
+            M[n2:n2 + n, n2 + n:] = np.eye(n)
+            E = scipy.linalg.expm(M)
+            Phi, Ga, Gb = E[:n2, :n2], E[:n2, n2:n2 + n], E[:n2, n2 + n:]
+            self._disc[key] = (Phi, Ga - Gb, Gb)
+        return self._disc[key]
+
+    def step(self, x: np.ndarray, u0: np.ndarray, u1: np.ndarray, dt_s: float) -> np.ndarray:
+        """State after ``dt_s`` [s] from ``x`` with inputs linear from ``u0`` to ``u1``."""
+        Phi, G0, G1 = self.discrete(dt_s)
+        return Phi @ x + G0 @ self.equilibrium(u0) + G1 @ self.equilibrium(u1)
+
+    # --- outputs ----------------------------------------------------------------------------
+    def load_matrix(self) -> np.ndarray:
+        """(3, 2N): loads per unit (theta - theta_eq, theta') of each mode [N, N m per rad...]."""
+        n, m, L, c = self.n, self.mass_kg, self.length_m, self.c
+        J = np.zeros((3, 2 * n))
+        J[0, :n] = m * self.g
+        J[0, n:] = c * m * L
+        J[2, :n] = -m * self.g * self.hinge_z_m
+        J[2, n:] = -self.bob_z_m * c * m * L
+        return J
+
+    def loads(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        """(Fy [N], Fz [N], Mx [N m]) of the liquid on the tank, tank axes, Mx about the tank
+        centre (module docstring)."""
+        d = np.array(x, float)
+        d[:self.n] -= self.equilibrium(u)
+        return self.qs.loads(np.zeros(0), u) + self.load_matrix() @ d
+
+    def quasi_static_angle(self, u: np.ndarray) -> float:
+        """Exact quasi-static free-surface angle [rad] under ``u`` (what the higher modes follow)."""
+        fy, fz = self.specific_force(u)
+        return math.atan2(-fy, fz)

@@ -1,0 +1,278 @@
+"""``modal-kf``: a Kalman filter on the liquid's first lateral sloshing modes, and its open loop.
+
+Model (:class:`cosim.modal_model.ModalLiquid`): the first N lateral modes of the tank at the
+fill (N = 2 by default) as linear pendulums over the exact quasi-static liquid, driven by the
+conditioned IMU inputs (:mod:`cosim.observers.imu`). Linear in the state
+``x = [theta_1..theta_N, theta_1'..theta_N']`` (mode angles, tank axes), so the filter is an
+exact linear Kalman filter; the inputs enter through the (nonlinear, exact) equilibrium angles.
+
+Measurement (:mod:`cosim.sensing.board_modes`): the float board sees each mode through its
+board-span slope and the higher modes at the quasi-static angle,
+
+    theta_board = sum_n k_n theta_n + (1 - sum_n k_n) theta_qs(u) + v,   Var(v) = R,
+
+with ``k_n`` for the board length of the sensing chain that feeds the observer. Default: the
+raw board reading (``reading: raw``), every clean sample used, flagged (saturated, rejected)
+samples skipped, no hold-off: unobserved, the filter runs on its model. ``reading: smoothed``
+takes the chain's Luenberger output instead and models that smoother exactly (two more
+states; fed with the raw reading when the chain fed it, model propagation when it did not).
+
+Outputs: the liquid loads from the modal model (Fy, Fz, Mx about the tank centre); the angle
+a controller's linearised SP wants is mode 1's (``theta_sp_rad``: the SP of linear theory is
+mode 1's equivalent pendulum). ``extra`` has every mode angle and rate and the innovation.
+
+Process noise: white angular-acceleration noise of intensity ``q[n]`` [rad^2/s^3] on each
+mode (:func:`cosim.observers.base.white_accel_Q`): it stands for what the linear model misses
+(amplitude-dependent frequency, nonlinear surface shapes, the IMU's noise).
+
+``open-loop-modal`` is the same model without the sensor: the open-loop baseline of the same
+physics.
+
+Tuned defaults (one-way OpenFOAM 20 mm truth runs of SLC, DLC, left cornering and a step
+steer, ``data/truth``; the CDLC is never used for tuning): see :class:`ModalKFOptions`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from cosim.errors import check_range
+from cosim.modal_model import ModalLiquid, ModalOptions
+from cosim.observers.base import (
+    Estimate,
+    ObserverInputs,
+    checked_dt,
+    parse_options,
+    register,
+    white_accel_Q,
+)
+from cosim.observers.imu import ImuOptions, InputTrack
+from cosim.sensing.board_modes import board_slopes
+from cosim.stages import SensorContext
+from cosim.tank import EllipticalTank
+
+READINGS = ("raw", "smoothed")
+
+IMU_DEFAULTS = {"use_roll_acc": False, "ay_jerk_psd": 30.0}
+"""IMU conditioning of the modal observers, unless their ``imu`` option says otherwise: the roll
+acceleration differentiated from the noisy gyro (seed: variance 0.001) passes more noise into
+the loads (quasi-static roll-inertia terms) than the roll-acceleration forcing adds signal
+(measured on the tuning truth runs: modal-kf Mx error 551 -> 329 N m on the DLC); the a_y
+Kalman filter takes a further ~3 % off the tuning cases' Mx errors."""
+
+SATURATION = ("censored", "skip")
+
+
+@dataclass(frozen=True)
+class ModalKFOptions:
+    """Options of ``modal-kf`` and ``open-loop-modal``.
+
+    Attributes:
+        n_modes: modes with dynamics (1..10); higher ones are quasi-static.
+        damping_ratio: modal damping ratio of every mode [-].
+        frequency_scale: multiplies every linear-theory frequency [-].
+        q: white angular-acceleration noise intensity per mode [rad^2/s^3] (one value for
+            all modes, or one per mode).
+        R: variance of the board reading's error [rad^2] (raw reading: sensor noise plus
+            what the measurement model misses; smoothed: the raw error before the smoother).
+        P0_angle, P0_rate: initial variances of the mode angles [rad^2] and rates [rad^2/s^2].
+        reading: ``raw`` (the board reading) or ``smoothed`` (the chain's Luenberger output,
+            with the smoother modelled).
+        saturation: what a reading at the board's stop tells the filter: ``censored`` (the
+            board angle is at least the range: when the prediction is inside the range the
+            filter is corrected to the stop, otherwise not at all; raw reading only) or
+            ``skip`` (nothing).
+        imu: IMU conditioning options (:class:`cosim.observers.imu.ImuOptions`) over
+            :data:`IMU_DEFAULTS`.
+    """
+
+    n_modes: int = 2
+    damping_ratio: float = 0.01
+    frequency_scale: float = 1.03
+    q: float | tuple[float, ...] = (0.02, 10.0)
+    R: float = 4e-3
+    P0_angle: float = 1e-4
+    P0_rate: float = 1e-4
+    reading: str = "raw"
+    saturation: str = "censored"
+    imu: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        ModalOptions(self.n_modes, self.damping_ratio, self.frequency_scale)
+        q = (float(self.q),) * self.n_modes if isinstance(self.q, (int, float)) else tuple(float(v) for v in self.q)
+        if len(q) == 2 and self.n_modes != 2 and self.q == ModalKFOptions.q:  # the default: mode 1, then the rest
+            q = (q[0],) + (q[1],) * (self.n_modes - 1)
+        if len(q) != self.n_modes:
+            raise ValueError(f"q: got {len(q)} values; allowed: one, or one per mode ({self.n_modes})")
+        for j, v in enumerate(q):
+            check_range(f"q[{j}]", v, gt=0.0, unit="rad^2/s^3")
+        object.__setattr__(self, "q", q)
+        check_range("R", self.R, gt=0.0, unit="rad^2")
+        check_range("P0_angle", self.P0_angle, gt=0.0, unit="rad^2")
+        check_range("P0_rate", self.P0_rate, gt=0.0, unit="rad^2/s^2")
+        if self.reading not in READINGS:
+            raise ValueError(f"reading: got {self.reading!r}; allowed: {list(READINGS)}")
+        if self.saturation not in SATURATION:
+            raise ValueError(f"saturation: got {self.saturation!r}; allowed: {list(SATURATION)}")
+
+
+@register("modal-kf")
+class ModalKF:
+    """Kalman filter on the first lateral sloshing modes, float board modelled per mode."""
+
+    name = "modal-kf"
+    uses_sensor = True
+
+    def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
+                 sensor: SensorContext) -> None:
+        self.opt: ModalKFOptions = parse_options(f"observer.{self.name}", ModalKFOptions, options)
+        imu = parse_options(f"observer.{self.name}.imu", ImuOptions, {**IMU_DEFAULTS, **self.opt.imu})
+        self.liquid = ModalLiquid(tank, fill, ModalOptions(self.opt.n_modes, self.opt.damping_ratio,
+                                                           self.opt.frequency_scale))
+        self.sensor = sensor
+        n = self.opt.n_modes
+        self.k = board_slopes(tank, fill, sensor.board_length_m, n)
+        self.k_rest = 1.0 - float(self.k.sum())
+        self.h = np.concatenate([self.k, np.zeros(n)])  # board reading per state
+        self.track = InputTrack(imu, tank.g_mps2)
+        self.smoothed = self.opt.reading == "smoothed"
+        self.nx = 2 * n
+        self._Q: dict[int, np.ndarray] = {}
+        self._sm: dict[int, Any] = {}
+        self.reset()
+
+    def reset(self) -> None:
+        self.track.reset()
+        n = self.opt.n_modes
+        self.x = np.zeros(self.nx + (2 if self.smoothed else 0))
+        self.P = np.diag([self.opt.P0_angle] * n + [self.opt.P0_rate] * n + ([1e-6, 1e-6] if self.smoothed else []))
+        self.innovation = 0.0
+        self._sm_started = False
+        self.observed = False
+
+    # --- pieces -----------------------------------------------------------------------------
+    def _process_noise(self, dt: float) -> np.ndarray:
+        key = round(dt * 1e9)
+        if key not in self._Q:
+            self._Q[key] = white_accel_Q(self.opt.q, dt)
+        return self._Q[key]
+
+    def _smoother(self, dt: float) -> Any:
+        from cosim.sensing.smoother import LuenbergerSmoother
+
+        key = round(dt * 1e9)
+        if key not in self._sm:
+            s = self.sensor
+            self._sm[key] = LuenbergerSmoother(s.smoother_poles_radps, dt, s.smoother_omega_radps)
+        return self._sm[key]
+
+    def _reading(self, inp: ObserverInputs) -> float | None:
+        if not self.uses_sensor or not inp.sensor_ok:
+            return None
+        v = inp.theta_surf_rad if self.smoothed else inp.theta_surf_raw_rad
+        return float(v) if v is not None and math.isfinite(v) else None
+
+    def _stop(self, inp: ObserverInputs) -> float | None:
+        """The board's stop angle [rad] (signed) when this sample is a raw reading at it."""
+        if (self.smoothed or not self.uses_sensor or self.opt.saturation != "censored" or inp.sensor_ok
+                or inp.theta_surf_raw_rad is None or not math.isfinite(inp.theta_surf_raw_rad)):
+            return None
+        stop = self.sensor.range_rad
+        raw = float(inp.theta_surf_raw_rad)
+        return math.copysign(stop, raw) if abs(raw) >= stop - math.radians(0.5) else None
+
+    def _predict(self, dt: float, fed: bool) -> None:
+        """Model step from the previous update to this one (and the smoother states)."""
+        nx, liq = self.nx, self.liquid
+        Phi, G0, G1 = liq.discrete(dt)
+        u0, u1 = self.track.u_prev, self.track.u
+        assert u0 is not None
+        xm = Phi @ self.x[:nx] + G0 @ liq.equilibrium(u0) + G1 @ liq.equilibrium(u1)
+        Q = self._process_noise(dt)
+        if not self.smoothed:
+            self.x = xm
+            self.P = Phi @ self.P @ Phi.T + Q
+            return
+        sm = self._smoother(dt)
+        F = np.zeros((nx + 2, nx + 2))
+        F[:nx, :nx] = Phi
+        Qa = np.zeros_like(F)
+        Qa[:nx, :nx] = Q
+        s = self.x[nx:]
+        if fed:  # the chain's smoother took this raw sample: s = Ad s + Bd (h x + d)
+            Bh = np.outer(sm.Bd, self.h)
+            F[nx:, :nx] = Bh @ Phi
+            F[nx:, nx:] = sm.Ad
+            Qa[:nx, nx:] = Q @ Bh.T
+            Qa[nx:, :nx] = Bh @ Q
+            Qa[nx:, nx:] = Bh @ Q @ Bh.T + np.outer(sm.Bd, sm.Bd) * self.opt.R
+            s_new = sm.Ad @ s + sm.Bd * (self.h @ xm + self.k_rest * liq.quasi_static_angle(u1))
+        else:    # it only propagated its model
+            F[nx:, nx:] = sm.Ap
+            s_new = sm.Ap @ s
+        self.x = np.concatenate([xm, s_new])
+        self.P = F @ self.P @ F.T + Qa
+
+    def _correct(self, y: float) -> None:
+        if self.smoothed:
+            H = np.zeros(self.x.size)
+            H[self.nx] = 1.0
+            pred, R = float(self.x[self.nx]), 1e-12  # the smoothed output is a state
+        else:
+            H = self.h
+            pred, R = float(H @ self.x) + self.k_rest * self.liquid.quasi_static_angle(self.track.u), self.opt.R
+        PH = self.P @ H
+        S = float(H @ PH) + R
+        K = PH / S
+        self.innovation = y - pred
+        self.x = self.x + K * self.innovation
+        IKH = np.eye(self.x.size) - np.outer(K, H)
+        self.P = IKH @ self.P @ IKH.T + R * np.outer(K, K)  # Joseph form
+        self.P = 0.5 * (self.P + self.P.T)
+
+    # --- the update -------------------------------------------------------------------------
+    def update(self, inp: ObserverInputs) -> Estimate:
+        y = self._reading(inp)
+        stepped = self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s)
+        fed = False
+        if self.smoothed and y is not None:
+            if not self._sm_started:  # the chain's smoother starts at its first clean sample
+                self.x[self.nx:] = (y, 0.0)
+                self._sm_started = True
+                y = None
+            else:
+                fed = True
+        if not stepped:
+            self.x[:self.nx] = self.liquid.static_state(self.track.u)  # start at rest relative to the tank
+        else:
+            self._predict(checked_dt(inp, f"observer.{self.name}"), fed)
+            self.innovation = 0.0
+            if y is not None:
+                self._correct(y)
+            else:
+                stop = self._stop(inp)
+                if stop is not None:
+                    pred = float(self.h @ self.x) + self.k_rest * self.liquid.quasi_static_angle(self.track.u)
+                    if abs(pred) < abs(stop):  # the board says: at least at the stop
+                        self._correct(stop)
+        self.observed = y is not None
+        n = self.opt.n_modes
+        x = self.x[:self.nx]
+        fy, fz, mx = self.liquid.loads(x, self.track.u)
+        extra: dict[str, float] = {f"theta{j + 1}_rad": float(x[j]) for j in range(n)}
+        extra.update({f"theta{j + 1}_rate_radps": float(x[n + j]) for j in range(n)})
+        extra.update({"theta_rate_radps": float(x[n]), "P": float(self.P[0, 0]), "innovation_rad": self.innovation,
+                      "sensor_used": 1.0 if self.observed else 0.0})
+        return Estimate(float(x[0]), (float(fy), float(fz), float(mx)), extra)
+
+
+@register("open-loop-modal")
+class OpenLoopModal(ModalKF):
+    """The modal liquid of ``modal-kf`` driven by the conditioned IMU only (no float board)."""
+
+    name = "open-loop-modal"
+    uses_sensor = False

@@ -1,0 +1,113 @@
+"""modal-kf: an exact linear Kalman filter on the modal liquid, checked against filterpy's KF,
+the smoother model, saturation handling and its open loop."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from filterpy.kalman import KalmanFilter
+
+from cosim.observers import ObserverInputs, create
+from cosim.observers.modal_kf import ModalKF
+from cosim.sensing.smoother import LuenbergerSmoother
+from cosim.stages import SensorContext
+from cosim.tank import EllipticalTank
+
+TANK = EllipticalTank()
+FILL = 0.5
+SENSOR = SensorContext.default(TANK, FILL)
+
+
+def _inputs(n: int, seed: int = 3, board: str = "raw") -> list[ObserverInputs]:
+    """A lateral sine of 1.5 m/s^2 at 0.45 Hz, IMU noise, and a board reading with noise."""
+    rng = np.random.default_rng(seed)
+    out, sm = [], LuenbergerSmoother(SENSOR.smoother_poles_radps, 0.01)
+    for k in range(n):
+        t = 0.01 * k
+        ay = 1.5 * math.sin(2 * math.pi * 0.45 * t)
+        raw = -0.9 * ay / 9.81 * math.cos(0.3 * t) + 0.002 * rng.standard_normal()
+        smoothed, _ = sm.update(raw)
+        out.append(ObserverInputs(t, 0.0 if k == 0 else 0.01, ay + 0.03 * rng.standard_normal(),
+                                  0.03 * rng.standard_normal(), smoothed, True, raw))
+    return out
+
+
+def test_equals_filterpy_kalman_filter() -> None:
+    """The same linear problem through filterpy's KalmanFilter: x and P to 1e-9."""
+    ob = create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR)
+    assert isinstance(ob, ModalKF)
+    liq, n = ob.liquid, ob.nx
+    kf = KalmanFilter(dim_x=n, dim_z=1, dim_u=2 * ob.opt.n_modes)
+    kf.R = np.array([[ob.opt.R]])
+    started = False
+    for inp in _inputs(600):
+        ob.update(inp)
+        if not started:  # the filter starts at the static state of its first inputs
+            kf.x, kf.P, started = ob.x.copy(), ob.P.copy(), True
+            continue
+        Phi, G0, G1 = liq.discrete(inp.dt_s)
+        kf.F, kf.B, kf.Q = Phi, np.hstack([G0, G1]), ob._process_noise(inp.dt_s)
+        kf.predict(u=np.concatenate([liq.equilibrium(ob.track.u_prev), liq.equilibrium(ob.track.u)]))
+        kf.H = ob.h[None, :]
+        z = inp.theta_surf_raw_rad - ob.k_rest * liq.quasi_static_angle(ob.track.u)
+        kf.update(np.array([z]))
+        np.testing.assert_allclose(ob.x, kf.x, atol=1e-9)
+        np.testing.assert_allclose(ob.P, kf.P, atol=1e-9)
+
+
+def test_the_modelled_smoother_costs_nothing() -> None:
+    """The chain's Luenberger smoother is an invertible filter of the raw reading: modelled
+    exactly, the smoothed reading carries the same information (same estimate)."""
+    raw = create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR)
+    smo = create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR, options={"reading": "smoothed"})
+    th_raw, th_smo = [], []
+    for inp in _inputs(3000):
+        th_raw.append(raw.update(inp).theta_sp_rad)
+        th_smo.append(smo.update(inp).theta_sp_rad)
+    a, b = np.array(th_raw[500:]), np.array(th_smo[500:])
+    assert np.max(np.abs(a - b)) < 0.02 * np.max(np.abs(a))
+
+
+def test_unobserved_it_is_its_own_open_loop() -> None:
+    """With every reading flagged (and nothing at a stop), modal-kf runs on its model:
+    exactly what open-loop-modal gives."""
+    ob = create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR)
+    ol = create("open-loop-modal", tank=TANK, fill=FILL, sensor=SENSOR)
+    for inp in _inputs(800):
+        flagged = ObserverInputs(inp.t_s, inp.dt_s, inp.imu_ay_mps2, inp.imu_roll_rate_radps, None, False, None)
+        a, b = ob.update(flagged), ol.update(inp)
+        assert a.loads == b.loads and a.extra["sensor_used"] == 0.0
+
+
+def test_a_reading_at_the_stop_is_a_bound() -> None:
+    """Censored saturation: a stop reading pulls a prediction inside the range towards the
+    stop and leaves one beyond it alone; skip mode ignores it."""
+    stop = SENSOR.range_rad
+    for saturation in ("censored", "skip"):
+        ob = create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR, options={"saturation": saturation})
+        ob.update(ObserverInputs(0.0, 0.0, 0.0, 0.0, None, False, None))
+        th0 = ob.x[0]
+        e = ob.update(ObserverInputs(0.01, 0.01, 0.0, 0.0, stop, False, stop))
+        assert e.extra["sensor_used"] == 0.0
+        if saturation == "censored":
+            assert e.theta_sp_rad > th0 + 1e-4
+        else:
+            assert e.theta_sp_rad == pytest.approx(th0, abs=1e-9)
+    ay = -9.81 * math.tan(1.2 * stop)  # the liquid at rest beyond the stop
+    a, b = (create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR) for _ in range(2))
+    for ob in (a, b):
+        ob.update(ObserverInputs(0.0, 0.0, ay, 0.0, None, False, None))
+    at_stop = a.update(ObserverInputs(0.01, 0.01, ay, 0.0, stop, False, stop))
+    no_reading = b.update(ObserverInputs(0.01, 0.01, ay, 0.0, None, False, None))
+    assert at_stop.theta_sp_rad == no_reading.theta_sp_rad
+
+
+def test_options_are_checked() -> None:
+    from cosim.errors import ParameterError
+
+    for bad in ({"reading": "filtered"}, {"q": [1.0, 2.0, 3.0]}, {"damping_ratio": -1}, {"saturation": "x"},
+                {"nope": 1}):
+        with pytest.raises(ParameterError):
+            create("modal-kf", tank=TANK, fill=FILL, options=bad)

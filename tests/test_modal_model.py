@@ -1,0 +1,118 @@
+"""The modal liquid (first N lateral modes over the exact quasi-static liquid) against physics."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cosim.modal_model import ModalLiquid, ModalOptions
+from cosim.pendulum.defaults import modes
+from cosim.pendulum.models import QuasiStaticModel
+from cosim.tank import EllipticalTank
+
+TANK = EllipticalTank()
+
+
+def _u(ay: float = 0.0, phi: float = 0.0, dphi: float = 0.0, ddphi: float = 0.0) -> np.ndarray:
+    return np.array([ay, 0.0, phi, dphi, ddphi])
+
+
+@pytest.mark.parametrize("fill", [0.3, 0.5, 0.8])
+def test_statics_are_the_exact_quasi_static_liquid(fill: float) -> None:
+    liq = ModalLiquid(TANK, fill)
+    qs = QuasiStaticModel(TANK, fill)
+    for ay in (-3.0, -1.0, 0.0, 2.0):
+        for phi in (0.0, 0.05):
+            u = _u(ay, phi)
+            np.testing.assert_allclose(liq.loads(liq.static_state(u), u), qs.loads(np.zeros(0), u), rtol=0, atol=1e-6)
+    m = TANK.liquid_mass_kg(fill)
+    fy, fz, _ = liq.loads(liq.static_state(_u(2.0)), _u(2.0))
+    assert fy == pytest.approx(-m * 2.0, rel=1e-12) and fz == pytest.approx(-m * TANK.g_mps2, rel=1e-12)
+
+
+def test_a_steady_state_stays_put() -> None:
+    liq = ModalLiquid(TANK, 0.5, ModalOptions(n_modes=3))
+    u = _u(1.5, 0.02)
+    x = liq.static_state(u)
+    for _ in range(200):
+        x = liq.step(x, u, u, 0.01)
+    np.testing.assert_allclose(x, liq.static_state(u), atol=1e-12)
+
+
+@pytest.mark.parametrize("fill", [0.4, 0.75])
+def test_free_sloshing_at_the_linear_frequencies(fill: float) -> None:
+    """Undamped free motion from a displaced first mode: period 2 pi / omega_1 (modal
+    solver), amplitude kept over 50 periods (the exact discretisation conserves energy)."""
+    liq = ModalLiquid(TANK, fill, ModalOptions(n_modes=2, damping_ratio=0.0))
+    w1 = modes(TANK, fill, 2).modes[0].omega_radps
+    x = np.array([0.05, 0.0, 0.0, 0.0])
+    dt, n = 0.01, round(50 * 2 * math.pi / w1 / 0.01)
+    th = np.empty(n)
+    for k in range(n):
+        x = liq.step(x, _u(), _u(), dt)
+        th[k] = x[0]
+    t = dt * (1 + np.arange(n))
+    up = np.nonzero((th[:-1] < 0) & (th[1:] >= 0))[0]
+    tz = t[up] - th[up] * dt / (th[up + 1] - th[up])
+    assert np.mean(np.diff(tz)) == pytest.approx(2 * math.pi / w1, rel=1e-4)
+    assert np.max(np.abs(th[-round(2 * math.pi / w1 / dt):])) == pytest.approx(0.05, rel=1e-3)
+
+
+def test_damping_ratio_sets_the_decay() -> None:
+    zeta = 0.04
+    liq = ModalLiquid(TANK, 0.5, ModalOptions(n_modes=1, damping_ratio=zeta))
+    x, dt = np.array([0.05, 0.0]), 0.005
+    peaks, prev, rising = [], 0.05, False
+    for _ in range(4000):
+        x = liq.step(x, _u(), _u(), dt)
+        if x[1] < 0 <= prev and x[0] > 0:
+            peaks.append(x[0])
+        prev = x[1]
+    delta = math.log(peaks[0] / peaks[1])  # logarithmic decrement
+    assert delta / math.sqrt(4 * math.pi**2 + delta**2) == pytest.approx(zeta, rel=2e-3)
+
+
+def test_exact_step_does_not_depend_on_the_step_size() -> None:
+    """Inputs held: one step of 0.1 s equals ten of 0.01 s (the transition is exact)."""
+    liq = ModalLiquid(TANK, 0.5)
+    u = _u(1.0)
+    x0 = np.array([0.01, -0.02, 0.03, 0.0])
+    a = liq.step(x0, u, u, 0.1)
+    b = x0
+    for _ in range(10):
+        b = liq.step(b, u, u, 0.01)
+    np.testing.assert_allclose(a, b, atol=1e-13)
+
+
+def test_roll_about_the_centre_of_a_circle_leaves_the_liquid_still() -> None:
+    """An ideal liquid in a circular tank does not follow the tank's roll about its centre:
+    the surface stays level in space, i.e. at -phi in tank axes (hinges at the centre)."""
+    circle = EllipticalTank(1.0, 1.0, 10.0)
+    liq = ModalLiquid(circle, 0.5, ModalOptions(n_modes=2, damping_ratio=0.0))
+    assert np.all(np.abs(liq.hinge_z_m) < 1e-3)
+    amp, w = 0.01, 2.0
+    x, dt = liq.rest_state(), 0.002
+
+    def u(t: float) -> np.ndarray:
+        # starts with phi = 0, phi' = amp w, as the liquid at rest (in space) expects
+        return _u(0.0, amp * math.sin(w * t), amp * w * math.cos(w * t), -amp * w * w * math.sin(w * t))
+
+    x[2:] = -amp * w  # mode rates = -phi' (still in space)
+    for k in range(2000):
+        x = liq.step(x, u(k * dt), u((k + 1) * dt), dt)
+    phi = amp * math.sin(w * 2000 * dt)
+    np.testing.assert_allclose(x[:2], -phi, atol=2e-3 * amp + 1e-5)
+
+
+def test_quasi_static_limit() -> None:
+    """Under a slow lateral acceleration (50 s ramp) the loads are the quasi-static ones."""
+    liq = ModalLiquid(TANK, 0.5, ModalOptions(damping_ratio=0.05))
+    qs = QuasiStaticModel(TANK, 0.5)
+    x, dt = liq.rest_state(), 0.05
+    for k in range(1000):
+        x = liq.step(x, _u(2.0 * k / 1000), _u(2.0 * (k + 1) / 1000), dt)
+    u = _u(2.0)
+    ref = qs.loads(np.zeros(0), u)
+    np.testing.assert_allclose(liq.loads(x, u), ref, rtol=0, atol=2e-3 * abs(ref[2]) + 1.0)

@@ -1,0 +1,99 @@
+"""Observers against CFD: the shipped one-way OpenFOAM truth runs replayed by slosh-cosim observe.
+
+The CDLC truth is the headline: the observers were tuned on the SLC, DLC, left-cornering and
+step-steer truths only (data/observer_truth.yaml).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from cosim.cli import main
+from cosim.observe import ObserveOptions, replay
+from cosim.truth import read_truth
+
+REPO = Path(__file__).resolve().parents[1]
+TRUTH = REPO / "data" / "truth"
+FITS = REPO / "data" / "fits" / "no1_step"
+
+OPEN_LOOP = [
+    {"name": "open-loop-sp"},
+    {"name": "open-loop-sp", "label": "open-loop-sp-fitted", "model_params": "sp"},
+    {"name": "open-loop-dmtp"},
+    {"name": "open-loop-dmtp", "label": "open-loop-dmtp-fitted", "model_params": "dmtp"},
+    {"name": "open-loop-modal"},
+    {"name": "open-loop-modal", "label": "open-loop-modal-linear-theory",
+     "options": {"damping_ratio": 0.03, "frequency_scale": 1.0, "imu": {"use_roll_acc": True, "ay_jerk_psd": None}}},
+]
+
+
+def _fitted(kind: str) -> dict:
+    from cosim.observation import read_params_files
+
+    key = "linear-sp" if kind == "sp" else kind
+    return read_params_files({key: str(FITS / kind / "fill_50.yaml")}, 0.5, REPO)
+
+
+@pytest.fixture(scope="module")
+def cdlc() -> dict:
+    run = []
+    for item in OPEN_LOOP + [{"name": "ukf-dmtp-paper"}, {"name": "ukf-dmtp-full"}, {"name": "modal-kf"}]:
+        item = dict(item)
+        if isinstance(item.get("model_params"), str):
+            item["model_params"] = _fitted(item["model_params"])
+        run.append(item)
+    res = replay(read_truth(TRUTH / "f50_cdlc.h5"), ObserveOptions(observers=run, plot=False))
+    return res.metrics | {"warnings": res.warnings}
+
+
+def test_modal_kf_beats_every_open_loop_model(cdlc: dict) -> None:
+    """Images of the CFD surface -> float board -> modal-kf: at most half the Mx error of the
+    best open-loop model of any kind and parameter set (defaults, CFD-fitted, linear theory)."""
+    obs = cdlc["observers"]
+    best_open_loop = min(obs[lab["label"] if "label" in lab else lab["name"]]["Mx_error_Nm"] for lab in OPEN_LOOP)
+    assert obs["modal-kf"]["Mx_error_Nm"] <= 0.5 * best_open_loop
+    # the seed's comparison (observer vs the open-loop SP); measured 0.32 (the seed: 0.259)
+    assert obs["modal-kf"]["Mx_ratio_to_open-loop-sp"] <= 0.35
+    assert obs["modal-kf"]["Mx_rollcentre_ratio_to_open-loop-sp"] <= 0.4
+    assert obs["modal-kf"]["Fy_error_N"] < 0.5 * obs["open-loop-sp"]["Fy_error_N"]
+
+
+def test_no_estimate_jumps(cdlc: dict) -> None:
+    """Saturation edges (the board saturates ~9 % of the CDLC) cause no jumps: every
+    observer's largest one-sample Mx change is at most 3x the truth's own."""
+    for lab, m in cdlc["observers"].items():
+        assert m["max_step_Mx_Nm"] <= 3.0 * cdlc["truth_max_step_Mx_Nm"], lab
+
+
+def test_image_pipeline_on_cfd_surfaces(cdlc: dict) -> None:
+    sen = cdlc["sensing"]
+    assert sen["board_error_rms_deg"] <= 0.3
+    assert 0.03 < sen["saturated_fraction"] < 0.2  # the CDLC tilts the surface past 20 deg at times
+    assert cdlc["observers"]["modal-kf"]["observed_fraction"] == pytest.approx(sen["observed_fraction"], abs=1e-9)
+
+
+def test_long_saturation_is_reported(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The step steer holds the surface past the board's stop most of the time: the replay
+    says so, and the observers' observed fractions show it."""
+    out = tmp_path / "ss"
+    assert main(["observe", str(TRUTH / "f50_step_steer.h5"), "--ideal-board", "--observers",
+                 "open-loop-modal,modal-kf", "--out", str(out), "--quiet", "--no-plot"]) == 0
+    assert "saturated" in capsys.readouterr().err
+    doc = json.loads((out / "observe.json").read_text())
+    assert doc["metrics"]["sensing"]["saturated_fraction"] > 0.5
+    assert doc["metrics"]["observers"]["modal-kf"]["observed_fraction"] < 0.5
+    assert doc["warnings"] and doc["inputs"]["observers"] == [{"name": "open-loop-modal"}, {"name": "modal-kf"}]
+    assert (out / "observe.npz").is_file()
+
+
+def test_observe_cli_writes_its_inputs(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    assert main(["observe", str(TRUTH / "f50_slc.h5"), "--observers", "open-loop-sp,modal-kf",
+                 "--params-file", f"dmtp={FITS / 'dmtp' / 'fill_50.yaml'}", "--out", str(out), "--quiet"]) == 0
+    doc = json.loads((out / "observe.json").read_text())
+    assert doc["inputs"]["model_params_files"]["dmtp"].endswith("fill_50.yaml")
+    assert "versions" in doc and (out / "observe.png").is_file()
+    assert main(["observe", str(TRUTH / "f50_slc.h5"), "--observers", "no-such-observer", "--out", str(out)]) == 2
