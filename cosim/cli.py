@@ -300,20 +300,31 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_observe(a: argparse.Namespace) -> int:
+    from cosim.errors import SloshCosimError
+
+    try:
+        return _observe(a)
+    except (ParameterError, ScenarioError):
+        raise
+    except SloshCosimError as exc:  # truth files, parameter files: bad input, said without a traceback
+        print(str(exc), file=sys.stderr)
+        return EXIT_BAD_INPUT
+
+
+def _observe(a: argparse.Namespace) -> int:
     import yaml
 
     from cosim.observation import read_params_files
     from cosim.observe import DEFAULT_OBSERVERS, ObserveOptions, progress_bar, replay, write_outputs
-    from cosim.truth import TruthError, read_truth
+    from cosim.truth import read_truth
 
-    try:
-        truth = read_truth(a.truth, a.case)
-    except TruthError as exc:
-        print(str(exc), file=sys.stderr)
-        return EXIT_BAD_INPUT
+    truth = read_truth(a.truth, a.case)
     cfg: dict = {}
     if a.config:
-        cfg = yaml.safe_load(Path(a.config).read_text()) or {}
+        try:
+            cfg = yaml.safe_load(Path(a.config).read_text()) or {}
+        except yaml.YAMLError as exc:
+            raise ParameterError(f"{a.config}", "(YAML)", f"valid YAML ({exc})") from None
         bad = sorted(set(cfg) - {"observer", "sensing"}) if isinstance(cfg, dict) else ["(not a mapping)"]
         if bad:
             raise ParameterError(f"{a.config}: {bad[0]}", None, "a mapping with keys observer (model_params, run, "

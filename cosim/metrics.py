@@ -83,17 +83,24 @@ def sensing_metrics(sig: dict[str, np.ndarray]) -> dict[str, float]:
     return out
 
 
-def observer_run_metrics(sig: dict[str, np.ndarray], baselines: tuple[str, ...] = ("open-loop-sp", "open-loop-dmtp")
+def observer_run_metrics(sig: dict[str, np.ndarray],
+                         baselines: tuple[str, ...] = ("open-loop-sp", "open-loop-dmtp", "open-loop-modal")
                          ) -> dict[str, float]:
     """Per observer: time-averaged errors (seed Fig. 16g final values) of Mx, Fy, Fz against
-    the fluid backend's own loads (Mx about the tank centre) and of the SP angle against the
-    truth's SP angle, plus the Mx error ratio to each open-loop baseline present."""
+    the fluid backend's own loads (Mx about the tank centre, and about the trailer roll centre)
+    and of the SP angle against the truth's SP angle, plus the Mx error ratio to each open-loop
+    baseline present."""
     from cosim.observers.metrics import time_averaged_error
 
     labels = sorted(k[len("obs_"):-len("_Mx_Nm")] for k in sig if k.startswith("obs_") and k.endswith("_Mx_Nm"))
     out: dict[str, float] = {}
+    # the roll centre's depth below the tank centre, from the recorded moments (Mx_rc = Mx - d Fy)
+    fy = sig["liquid_Fy_N"]
+    d_rc = float(np.dot(sig["liquid_Mx_Nm"] - sig["liquid_Mx_rollcentre_Nm"], fy) / max(float(np.dot(fy, fy)), 1e-30))
     for lab in labels:
         out[f"observer_{lab}_Mx_error_Nm"] = time_averaged_error(sig[f"obs_{lab}_Mx_Nm"], sig["liquid_Mx_Nm"])
+        out[f"observer_{lab}_Mx_rollcentre_error_Nm"] = time_averaged_error(
+            sig[f"obs_{lab}_Mx_Nm"] - d_rc * sig[f"obs_{lab}_Fy_N"], sig["liquid_Mx_rollcentre_Nm"])
         out[f"observer_{lab}_Fy_error_N"] = time_averaged_error(sig[f"obs_{lab}_Fy_N"], sig["liquid_Fy_N"])
         out[f"observer_{lab}_Fz_error_N"] = time_averaged_error(sig[f"obs_{lab}_Fz_N"], sig["liquid_Fz_N"])
         if np.all(np.isfinite(sig.get("truth_theta_sp_rad", np.array([np.nan])))):

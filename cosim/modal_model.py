@@ -92,12 +92,6 @@ class ModalLiquid:
         self.c = 2.0 * self.opt.damping_ratio * self.omega
         self.n = n
         self.qs = QuasiStaticModel(tank, fill)
-        A = np.zeros((2 * n, 2 * n))
-        A[:n, n:] = np.eye(n)
-        A[n:, :n] = -np.diag(self.omega**2)
-        A[n:, n:] = -np.diag(self.c)
-        self.A = A
-        self.B = np.vstack([np.zeros((n, n)), np.diag(self.omega**2)])  # input: theta_eq
         self._disc: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     # --- inputs -----------------------------------------------------------------------------
@@ -126,9 +120,14 @@ class ModalLiquid:
         key = _ns(dt_s)
         if key not in self._disc:
             n2, n = 2 * self.n, self.n
+            A = np.zeros((n2, n2))
+            A[:n, n:] = np.eye(n)
+            A[n:, :n] = -np.diag(self.omega**2)
+            A[n:, n:] = -np.diag(self.c)
+            B = np.vstack([np.zeros((n, n)), np.diag(self.omega**2)])  # input: theta_eq
             M = np.zeros((n2 + 2 * n, n2 + 2 * n))
-            M[:n2, :n2] = self.A * dt_s
-            M[:n2, n2:n2 + n] = self.B * dt_s
+            M[:n2, :n2] = A * dt_s
+            M[:n2, n2:n2 + n] = B * dt_s
             M[n2:n2 + n, n2 + n:] = np.eye(n)
             E = scipy.linalg.expm(M)
             Phi, Ga, Gb = E[:n2, :n2], E[:n2, n2:n2 + n], E[:n2, n2 + n:]

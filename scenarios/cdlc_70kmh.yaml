@@ -2,7 +2,9 @@
 # each a 45 m change, 45 m hold and 45 m change back, at 70 km/h; default tank at 50 %.
 # The liquid is the embedded DMTP. The observers use the geometry-based DMTP / SP defaults;
 # the "true" liquid differs from them on purpose (5 % higher frequencies, 2/3 of the damping),
-# because observing a model with itself proves nothing (until CFD truth is available).
+# because observing a model with itself proves nothing. Against CFD truth (OpenFOAM, the same
+# manoeuvre) the observers are scored by `slosh-cosim observe data/truth/f50_cdlc.h5` and by
+# scenarios/cdlc_70kmh_openfoam.yaml.
 name: cdlc_70kmh
 description: Consecutive double lane change at 70 km/h, default tank 50 % water, DMTP liquid, observers
 stop_time_s: 25.0
@@ -39,8 +41,11 @@ observer:
     - name: open-loop-dmtp
     - name: ukf-dmtp-paper
     - name: ukf-dmtp-full
+    - name: open-loop-modal
+    - name: modal-kf
 expect:
   max_path_error_m: {max: 0.5}
   peak_LTR_trailer: {max: 0.9}
   observer_ukf-dmtp-full_Mx_ratio_to_open-loop-sp: {max: 1.0}
   observer_ukf-dmtp-paper_Mx_ratio_to_open-loop-sp: {max: 1.0}
+  observer_modal-kf_Mx_ratio_to_open-loop-sp: {max: 1.0}

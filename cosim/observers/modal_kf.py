@@ -15,7 +15,8 @@ with ``k_n`` for the board length of the sensing chain that feeds the observer. 
 raw board reading (``reading: raw``), every clean sample used, flagged (saturated, rejected)
 samples skipped, no hold-off: unobserved, the filter runs on its model. ``reading: smoothed``
 takes the chain's Luenberger output instead and models that smoother exactly (two more
-states; fed with the raw reading when the chain fed it, model propagation when it did not).
+states stepped at the sensor's rate: fed with the raw reading when the chain fed it, model
+propagation when the sample was flagged, unchanged between sensor samples).
 
 Outputs: the liquid loads from the modal model (Fy, Fz, Mx about the tank centre); the angle
 a controller's linearised SP wants is mode 1's (``theta_sp_rad``: the SP of linear theory is
@@ -29,7 +30,13 @@ mode (:func:`cosim.observers.base.white_accel_Q`): it stands for what the linear
 physics.
 
 Tuned defaults (one-way OpenFOAM 20 mm truth runs of SLC, DLC, left cornering and a step
-steer, ``data/truth``; the CDLC is never used for tuning): see :class:`ModalKFOptions`.
+steer, ``data/truth``, ideal board reading, grid over damping 0-0.05, frequency scale
+1.0-1.05, q and R; the CDLC is never used for tuning): damping ratio 0.01, frequency scale
+1.03, ``q = (0.02, 10)`` (mode 2 nearly free: the CFD carries far more second mode than
+linear forcing gives it, and the board sees it with ``k_2 = -0.136``; modelling that is what
+matters: with ``k_2 = 0`` the DLC error triples), ``R = 4e-3`` rad^2 (flat within 1 % for
+1e-3..1e-2). Mx error / open-loop SP's on the tuning cases: 0.34 (DLC), 0.58 (SLC, where
+the open-loop SP is unusually good), 0.09 (left cornering), 0.08 (step steer).
 """
 
 from __future__ import annotations
@@ -185,25 +192,30 @@ class ModalKF:
         raw = float(inp.theta_surf_raw_rad)
         return math.copysign(stop, raw) if abs(raw) >= stop - math.radians(0.5) else None
 
-    def _predict(self, dt: float, fed: bool) -> None:
-        """Model step from the previous update to this one (and the smoother states)."""
+    def _predict(self, dt: float, smoother_step: str | None) -> None:
+        """Model step from the previous update to this one, and the smoother states' step at
+        the sensor's rate: ``fed`` (the chain's smoother took this sample), ``propagated``
+        (a flagged sample: it only propagated its model) or None (no sensor sample now)."""
         nx, liq = self.nx, self.liquid
-        Phi, G0, G1 = liq.discrete(dt)
         u0, u1 = self.track.u_prev, self.track.u
         assert u0 is not None
+        Phi, G0, G1 = liq.discrete(dt)
         xm = Phi @ self.x[:nx] + G0 @ liq.equilibrium(u0) + G1 @ liq.equilibrium(u1)
         Q = self._process_noise(dt)
         if not self.smoothed:
             self.x = xm
             self.P = Phi @ self.P @ Phi.T + Q
             return
-        sm = self._smoother(dt)
+        sm = self._smoother(1.0 / self.sensor.rate_Hz)
         F = np.zeros((nx + 2, nx + 2))
         F[:nx, :nx] = Phi
         Qa = np.zeros_like(F)
         Qa[:nx, :nx] = Q
         s = self.x[nx:]
-        if fed:  # the chain's smoother took this raw sample: s = Ad s + Bd (h x + d)
+        if smoother_step is None:
+            F[nx:, nx:] = np.eye(2)
+            s_new = s
+        elif smoother_step == "fed":  # s = Ad s + Bd (h x + d) with this raw sample
             Bh = np.outer(sm.Bd, self.h)
             F[nx:, :nx] = Bh @ Phi
             F[nx:, nx:] = sm.Ad
@@ -211,7 +223,7 @@ class ModalKF:
             Qa[nx:, :nx] = Bh @ Q
             Qa[nx:, nx:] = Bh @ Q @ Bh.T + np.outer(sm.Bd, sm.Bd) * self.opt.R
             s_new = sm.Ad @ s + sm.Bd * (self.h @ xm + self.k_rest * liq.quasi_static_angle(u1))
-        else:    # it only propagated its model
+        else:
             F[nx:, nx:] = sm.Ap
             s_new = sm.Ap @ s
         self.x = np.concatenate([xm, s_new])
@@ -238,18 +250,18 @@ class ModalKF:
     def update(self, inp: ObserverInputs) -> Estimate:
         y = self._reading(inp)
         stepped = self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s)
-        fed = False
-        if self.smoothed and y is not None:
-            if not self._sm_started:  # the chain's smoother starts at its first clean sample
+        smoother_step = None
+        if self.smoothed and inp.theta_surf_rad is not None:  # a sensor sample: the chain's smoother stepped
+            if y is not None and not self._sm_started:  # it starts at its first clean sample
                 self.x[self.nx:] = (y, 0.0)
                 self._sm_started = True
                 y = None
-            else:
-                fed = True
+            elif self._sm_started:
+                smoother_step = "fed" if y is not None else "propagated"
         if not stepped:
             self.x[:self.nx] = self.liquid.static_state(self.track.u)  # start at rest relative to the tank
         else:
-            self._predict(checked_dt(inp, f"observer.{self.name}"), fed)
+            self._predict(checked_dt(inp, f"observer.{self.name}"), smoother_step)
             self.innovation = 0.0
             if y is not None:
                 self._correct(y)

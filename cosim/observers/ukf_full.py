@@ -2,11 +2,12 @@
 
 State ``x = [theta1, theta2, theta1', theta2']`` (tank axes; rad, rad/s), so the
 measurement corrects the angles *and* the rates, and the phase error of a mismatched model
-(seed Fig. 9b) is removed at its source instead of only being pulled back in angle. By
-default the state also carries the two states ``(s, s')`` of the sensing chain's Luenberger
-smoother (:class:`cosim.sensing.smoother.LuenbergerSmoother`, poles -5, -5), because the
-observer sees the *smoothed* reading, which lags the surface by ~12 deg and overshoots it by
-~15 % at the first sloshing mode (0.49 Hz): modelled, the lag costs nothing.
+(seed Fig. 9b) is removed at its source instead of only being pulled back in angle. The
+default measurement is the raw board reading. With ``reading: smoothed`` the state also
+carries the two states ``(s, s')`` of the sensing chain's Luenberger smoother
+(:class:`cosim.sensing.smoother.LuenbergerSmoother`, poles of the chain), because the
+smoothed reading lags the surface by ~12 deg and overshoots it by ~15 % at the first sloshing
+mode (0.49 Hz): modelled, the lag costs nothing (the chain must sample at the observer rate).
 
 - process: the DMTP itself, RK4 from the previous update to this one with the conditioned
   IMU inputs going linearly from u_{k-1} to u_k; the 2N + 1 sigma points in one batched C
@@ -17,8 +18,9 @@ observer sees the *smoothed* reading, which lags the surface by ~12 deg and over
   ``y_k = h_raw(x_k)`` when the chain took the sample (``sensor_ok``), ``s_k = Ap s_{k-1}``
   (model propagation, rate held) when it did not; the raw board noise enters through Bd
   (``Q_s = Bd Bd^T sensor_var``).
-- measurement: the smoothed reading ``y = s`` (smoother modelled) or ``y = h_raw(x)``
-  (``smoother_poles: null``), additive R. The raw board map ``h_raw``:
+- measurement: the raw reading ``y = h_raw(x)`` (default), the smoothed reading ``y = s``
+  (smoother modelled) or ``y = h_raw(x)`` against the smoothed reading (``smoother_poles:
+  null``), additive R. The raw board map ``h_raw``:
   ``measurement = "fusion"`` (the issue's map): ``g2(theta1, theta2) / K`` (eqs. 30 and 17,
   K as in the paper observer); ``"surface"``: the DMTP's own equivalent surface angle
   (mass-weighted track-normal / rod angles; what a DMTP surrogate backend reports), no K.

@@ -419,3 +419,24 @@ def test_killed_coordinator_run_resumes_with_the_same_loads(tmp_path: Path, monk
     finally:
         for c in cases:
             shutil.rmtree(c, ignore_errors=True)
+
+
+def test_two_way_cdlc_observers_against_cfd(tmp_path: Path) -> None:
+    """scenarios/cdlc_70kmh_openfoam.yaml (the CDLC with OpenFOAM as the liquid, ~4.5 min):
+    its expectations hold, among them modal-kf's Mx error ratio to the open-loop SP (<= 0.4,
+    measured 0.29) and to the open-loop modal liquid (<= 0.5)."""
+    import yaml
+
+    from cosim.api import RunOptions, run_scenario
+
+    doc = yaml.safe_load((REPO / "scenarios" / "cdlc_70kmh_openfoam.yaml").read_text())
+    doc["fluid"]["keep_case"] = False  # the shipped file keeps its case for --resume; a test cleans up
+    path = tmp_path / "cdlc_70kmh_openfoam.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    res = run_scenario(path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    assert res.status == "complete", res.message
+    names = {n for n, _, _ in res.expectations}
+    assert "observer_modal-kf_Mx_ratio_to_open-loop-sp" in names
+    assert res.expectations_met, [m for _, ok, m in res.expectations if not ok]
+    assert res.metrics["observer_modal-kf_observed_fraction"] > 0.8
+    assert res.metrics["sensing_rms_error_deg"] <= 0.3  # image pipeline on the live CFD surface
