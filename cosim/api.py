@@ -181,8 +181,11 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
             rec.write_csv(run_dir / "timeseries.csv", only)
         chain = getattr(coord, "chain", None)
         frames = (np.stack(chain.frames), np.array(chain.frame_times)) if chain is not None and chain.frames else None
+        surfaces = coord.surfaces.arrays() if coord.surfaces is not None else None
         if "hdf5" in sc.outputs.formats:
-            rec.write_hdf5(run_dir / "timeseries.h5", only, attrs, frames)
+            rec.write_hdf5(run_dir / "timeseries.h5", only, attrs, frames, surfaces)
+        elif surfaces is not None:
+            message = (message + "; " if message else "") + "outputs.surface_rate_Hz needs outputs.formats hdf5"
         elif frames is not None:
             message = (message + "; " if message else "") + "sensing.store_frames needs outputs.formats hdf5"
         man = getattr(coord, "man", None)

@@ -36,6 +36,7 @@ from cosim.errors import SloshCosimError
 from cosim.observation import ObservationChain
 from cosim.record import Recorder, SignalInfo
 from cosim.scenario import Scenario
+from cosim.sensing.surface import SurfaceTrack
 from cosim.stages import FluidAdapter, FluidInit, FluidReply
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
 
@@ -98,6 +99,9 @@ class Coordinator:
         self.fluid: FluidAdapter | None = None
         self.fmu_path: Path | None = None
         self.last_snapshot: tuple[dict[str, np.ndarray], dict[str, object]] | None = None
+        self.surfaces: SurfaceTrack | None = None
+        """Free-surface polylines recorded at ``outputs.surface_rate_Hz`` (None when off)."""
+        self.surface_every = 0
 
     # --- setup -----------------------------------------------------------------------------
     def vehicle_parameters(self) -> dict[str, float | int | bool]:
@@ -165,6 +169,12 @@ class Coordinator:
         self.path_error = 0.0
         self.y_ref = 0.0
 
+        if sc.outputs.surface_rate_Hz:
+            if "surface" not in self.fluid.capabilities:
+                raise CoordinatorError(f"outputs.surface_rate_Hz: fluid backend {sc.fluid.backend!r} gives no free surface")
+            self.surface_every = sc.steps_in(1.0 / sc.outputs.surface_rate_Hz, "outputs.surface_rate_Hz")
+            self.surfaces = SurfaceTrack(self.tank, self.fill)
+            self.surfaces.add(0.0, self.fluid.surface())
         self.chain = ObservationChain(sc, self.tank, self.fill, self.fluid, self.dir)
         self.chain.update(0.0, 0, self._named_outputs())
         self.recorder = Recorder(self._signal_infos() + self.chain.signals())
@@ -256,6 +266,8 @@ class Coordinator:
         self._events_and_gates(t1)
         if self.state.k % self.rec_every == 0:
             self._record(t1)
+        if self.surfaces is not None and self.state.k % self.surface_every == 0:
+            self.surfaces.add(t1, self.fluid.surface())
 
     def _vehicle_step(self, t: float, steer: float, speed: float, F: np.ndarray) -> None:
         assert self.vehicle is not None
@@ -390,6 +402,8 @@ class Coordinator:
                 "y_ref": self.y_ref, "implicit_iterations": self.state.implicit_iterations,
                 "events": [e.__dict__ for e in self.state.events],
                 "n_rows": len(self.recorder.rows)}  # rows are append-only: a count is enough
+        if self.surfaces is not None:
+            arrays.update(self.surfaces.arrays())
         return {k: np.array(v, copy=True) for k, v in arrays.items()}, meta
 
     def restore_snapshot(self, arrays: dict[str, np.ndarray], meta: dict) -> None:  # type: ignore[type-arg]
@@ -414,6 +428,8 @@ class Coordinator:
         self.state.implicit_iterations = int(meta["implicit_iterations"])
         self.state.events = [FiredEvent(**e) for e in meta["events"]]
         self.recorder.rows = [r for r in arrays["rows"][: int(meta["n_rows"])]]
+        if self.surfaces is not None:
+            self.surfaces.restore(arrays)
 
     # --- run -------------------------------------------------------------------------------
     def run(self) -> RunState:

@@ -91,9 +91,11 @@ class Recorder:
         write_atomic(path, buf.getvalue())
 
     def write_hdf5(self, path: Path, only: list[str] | None = None, attrs: dict[str, Any] | None = None,
-                   frames: tuple[np.ndarray, np.ndarray] | None = None) -> None:
+                   frames: tuple[np.ndarray, np.ndarray] | None = None,
+                   extra: dict[str, np.ndarray] | None = None) -> None:
         """One dataset per signal (attributes unit, description) under ``/signals``; sensor
-        frames (n, h, w) uint8 with their times under ``/frames`` if given."""
+        frames (n, h, w) uint8 with their times under ``/frames`` if given; ``extra`` arrays
+        at their paths (e.g. ``surface/t_s``)."""
         import h5py
 
         keep = self.signals if only is None else [self.signals[self.index[n]] for n in only]
@@ -111,7 +113,31 @@ class Recorder:
                 from cosim.sensing.render import frames_to_hdf5
 
                 frames_to_hdf5(h5.create_group("frames"), frames[0], frames[1])
+            for k, v in (extra or {}).items():
+                h5.create_dataset(k, data=v, compression="gzip")
         os.replace(tmp, path)
+
+
+def open_hdf5(path: Path, error: type[Exception], missing: str) -> Any:
+    """``h5py.File(path, "r")``, or ``error`` naming the file: ``missing`` when there is no
+    such file, what HDF5 says when it is not one."""
+    import h5py
+
+    if not path.is_file():
+        raise error(f"{path}: {missing}")
+    try:
+        return h5py.File(path, "r")
+    except OSError as exc:
+        raise error(f"{path}: not an HDF5 file ({exc})") from None
+
+
+def h5_attr(v: Any) -> Any:
+    """An HDF5 attribute as a plain Python value (bytes decoded, numpy scalars unwrapped)."""
+    if isinstance(v, bytes):
+        v = v.decode()
+    if isinstance(v, np.generic):
+        return v.item()
+    return v
 
 
 def read_timeseries(run_dir: Path) -> dict[str, np.ndarray]:

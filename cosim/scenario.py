@@ -191,6 +191,10 @@ class OutputsSpec(_Strict):
     checkpoint_every_s: float = Field(1.0, ge=0.0, le=3600.0,
                                       description="simulated time between in-memory checkpoints that an "
                                                   "interrupted or failed run saves for --resume (0: none)")
+    surface_rate_Hz: float = Field(0.0, ge=0.0, le=1000.0,
+                                   description="record the fluid's free-surface polyline at this rate into "
+                                               "timeseries.h5 (0: none; needs hdf5): the run is then a truth "
+                                               "file for slosh-cosim observe")
 
 
 class ConditionSpec(_Strict):

@@ -18,7 +18,9 @@ Conventions)::
     surface/points     (sum(lengths), 2) polyline points (y, z) [m], each sample's by increasing y
 
 A dataset file (:mod:`cosim.dataset.store`) whose cases recorded surfaces holds the same
-arrays per case; :func:`read_truth` reads either (a dataset needs the case name) and
+arrays per case, and so does a run directory whose scenario set ``outputs.surface_rate_Hz``
+(two-way co-simulation: the liquid's loads and surface under the vehicle's motion);
+:func:`read_truth` reads any of the three (a dataset needs the case name) and
 :func:`write_truth` writes the flat file (``slosh-cosim dataset export``).
 """
 
@@ -34,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from cosim.errors import SloshCosimError
+from cosim.record import h5_attr, open_hdf5
 from cosim.sensing.surface import SurfacePolyline
 from cosim.tank import EllipticalTank
 
@@ -102,20 +105,24 @@ def _check(path: Path, name: str, t: np.ndarray, u: np.ndarray, loads: np.ndarra
         raise _fail(path, f"{name}surface/t_s must be increasing and inside t_s")
 
 
+RUN_SIGNALS = {"u": ("tank_ay_mps2", "tank_az_mps2", "trailer_roll_rad", "trailer_roll_rate_radps",
+                     "trailer_roll_acc_radps2"),
+               "loads": ("liquid_Fy_N", "liquid_Fz_N", "liquid_Mx_Nm")}
+"""Signals of a run's ``timeseries.h5`` that make the truth's ``u`` and ``loads``."""
+
+
 def read_truth(path: str | Path, case: str | None = None) -> Truth:
-    """A truth file, or the case ``case`` of a dataset file whose cases recorded surfaces."""
+    """A truth file, the case ``case`` of a dataset file whose cases recorded surfaces, or a
+    run directory that recorded surfaces (``outputs.surface_rate_Hz``)."""
     import h5py
 
     p = Path(path)
-    if not p.is_file():
-        raise TruthError(f"{p}: no such truth file")
-    try:
-        f = h5py.File(p, "r")
-    except OSError as exc:
-        raise TruthError(f"{p}: not an HDF5 file ({exc})") from None
-    with f:
-        fmt = f.attrs.get("format")
-        fmt = fmt.decode() if isinstance(fmt, bytes) else fmt
+    if p.is_dir():
+        if case is not None:
+            raise TruthError(f"{p}: a run directory holds one run; --case {case} is for dataset files")
+        return _from_run(p)
+    with open_hdf5(p, TruthError, "no such truth file") as f:
+        fmt = h5_attr(f.attrs.get("format"))
         if fmt != FORMAT:
             from cosim.dataset.store import FORMAT as DATASET_FORMAT
             if fmt != DATASET_FORMAT:
@@ -125,8 +132,7 @@ def read_truth(path: str | Path, case: str | None = None) -> Truth:
     if case is not None:
         raise TruthError(f"{p}: a truth file holds one run; --case {case} is for dataset files")
     with h5py.File(p, "r") as f:
-        attrs = {k: (v.decode() if isinstance(v, bytes) else v.item() if isinstance(v, np.generic) else v)
-                 for k, v in f.attrs.items()}
+        attrs = {k: h5_attr(v) for k, v in f.attrs.items()}
         missing = [k for k in ATTRS if k not in attrs]
         if missing:
             raise _fail(p, f"missing attribute(s) {', '.join(missing)}")
@@ -163,6 +169,43 @@ def _from_dataset(p: Path, case: str | None) -> Truth:
                                    "case_attrs": {k: v for k, v in c.attrs.items()}}, default=str),
              "versions": json.dumps(ds.meta.get("versions", {}))}
     return Truth(case, ds.tank, c.fill, c.t_s, c.u, c.loads, s["t_s"], s["lengths"], s["points"], attrs)
+
+
+def _from_run(run: Path) -> Truth:
+    import h5py
+    import yaml
+
+    from cosim.scenario import TankSpec
+
+    h5, sc_file = run / "timeseries.h5", run / "scenario.resolved.yaml"
+    if not h5.is_file() or not sc_file.is_file():
+        raise TruthError(f"{run}: not a run directory with timeseries.h5 and scenario.resolved.yaml")
+    with h5py.File(h5, "r") as f:
+        if "surface" not in f:
+            raise TruthError(f"{run}: the run recorded no free surface (set outputs.surface_rate_Hz, e.g. 50, "
+                             f"and outputs.formats with hdf5)")
+        sig = f["signals"]
+        missing = [n for names in RUN_SIGNALS.values() for n in names if n not in sig] + \
+            [n for n in ("time_s", "liquid_Mx_rollcentre_Nm") if n not in sig]
+        if missing:
+            raise TruthError(f"{run}: timeseries.h5 lacks the signal(s) {', '.join(missing)} (outputs.signals: all)")
+        t = np.asarray(sig["time_s"][()], float)
+        u = np.column_stack([sig[n][()] for n in RUN_SIGNALS["u"]])
+        loads = np.column_stack([sig[n][()] for n in RUN_SIGNALS["loads"]])
+        mx_rc = np.asarray(sig["liquid_Mx_rollcentre_Nm"][()], float)
+        st, sl, sp = (np.asarray(f["surface"][k][()], float) for k in ("t_s", "lengths", "points"))
+    _check(run, "timeseries.h5: ", t, u, loads, st, sl, sp)
+    doc = yaml.safe_load(sc_file.read_text())
+    tank_spec = TankSpec.model_validate(doc.get("tank", {}))
+    fy = loads[:, 0]
+    d_rc = float(np.dot(loads[:, 2] - mx_rc, fy) / max(float(np.dot(fy, fy)), 1e-30))
+    info = json.loads((run / "run.json").read_text()) if (run / "run.json").is_file() else {}
+    attrs = {"name": doc.get("name", run.name), "description": doc.get("description", ""),
+             "roll_centre_depth_m": d_rc,
+             "source": json.dumps({"run_dir": run.name, "scenario": doc.get("name"), "fluid": doc.get("fluid"),
+                                   "status": info.get("status")}, default=str),
+             "versions": json.dumps(info.get("versions", {}))}
+    return Truth(str(attrs["name"]), tank_spec.tank(), tank_spec.fill, t, u, loads, st, sl, sp, attrs)
 
 
 def write_truth(path: str | Path, truth: Truth) -> Path:

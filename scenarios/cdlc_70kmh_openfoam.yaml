@@ -51,6 +51,7 @@ observer:
     - name: modal-kf
 outputs:
   checkpoint_every_s: 1.0
+  surface_rate_Hz: 50   # the CFD free surface into timeseries.h5: the run is a truth file (data/truth/cdlc_70kmh_openfoam.h5)
 expect:
   max_path_error_m: {max: 0.5}
   peak_LTR_trailer: {max: 0.9}

@@ -112,3 +112,36 @@ def test_shipped_truth_spec_lists_the_shipped_files() -> None:
     for p in (REPO / "data" / "truth").glob("*.h5"):
         tr = read_truth(p)
         assert tr.rate_Hz >= 100 and tr.surface_rate_Hz >= 50 and p.stat().st_size < 4e6
+
+
+def test_a_run_that_records_surfaces_is_a_truth(tmp_path: Path) -> None:
+    """outputs.surface_rate_Hz: the run's timeseries.h5 holds the polylines, survives an
+    interruption and --resume unchanged, and reads as a truth file (two-way co-simulation)."""
+    import yaml
+
+    from cosim.api import RunOptions, run_scenario
+
+    doc = yaml.safe_load((REPO / "scenarios" / "smoke.yaml").read_text())
+    doc.setdefault("outputs", {})["surface_rate_Hz"] = 50
+    sc = tmp_path / "smoke_surfaces.yaml"
+    sc.write_text(yaml.safe_dump(doc))
+
+    def interrupt(t: float, stop: float, wall: float) -> None:
+        if t >= 2.37:
+            raise KeyboardInterrupt
+
+    out, full = tmp_path / "interrupted", tmp_path / "full"
+    assert run_scenario(sc, RunOptions(out_dir=out, plot=False, progress=interrupt)).status == "incomplete"
+    assert main(["run", "--resume", str(out), "--quiet", "--no-plot"]) == 0
+    run_scenario(sc, RunOptions(out_dir=full, plot=False))
+    with h5py.File(out / "timeseries.h5") as a, h5py.File(full / "timeseries.h5") as b:
+        for k in ("t_s", "lengths", "points"):
+            np.testing.assert_array_equal(a["surface"][k][()], b["surface"][k][()], err_msg=k)
+    tr = read_truth(full)
+    assert tr.surface_rate_Hz == pytest.approx(50.0) and tr.t_s[-1] == pytest.approx(doc["stop_time_s"])
+    assert tr.attrs["roll_centre_depth_m"] == pytest.approx(1.25, abs=1e-6)  # the builtin FMU's
+    assert main(["dataset", "export", str(full), "--out", str(tmp_path / "t")]) == 0
+    again = read_truth(tmp_path / "t" / f"{doc['name']}.h5")
+    np.testing.assert_array_equal(again.loads, tr.loads)
+    with pytest.raises(TruthError, match="not a run directory"):
+        read_truth(REPO / "scenarios")

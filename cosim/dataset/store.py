@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from cosim.errors import SloshCosimError
+from cosim.record import h5_attr, open_hdf5
 from cosim.scenario import TankShapeSpec
 from cosim.tank import EllipticalTank
 
@@ -123,35 +124,19 @@ def write_dataset(path: Path, meta: dict[str, Any], cases: list[tuple[dict[str, 
     os.replace(tmp, path)
 
 
-def _attr(v: Any) -> Any:
-    if isinstance(v, bytes):
-        v = v.decode()
-    if isinstance(v, np.generic):
-        return v.item()
-    return v
-
-
 def load_dataset(path: str | Path) -> Dataset:
     """Read a dataset file (raises :class:`DatasetError` naming the file and what is wrong)."""
-    import h5py
-
     p = Path(path)
-    if not p.is_file():
-        raise DatasetError(f"{p}: no such dataset file (make one with: slosh-cosim dataset generate SPEC.yaml)")
-    try:
-        f = h5py.File(p, "r")
-    except OSError as exc:
-        raise DatasetError(f"{p}: not an HDF5 file ({exc})") from None
-    with f:
-        if _attr(f.attrs.get("format")) != FORMAT:
-            raise DatasetError(f"{p}: format attribute is {_attr(f.attrs.get('format'))!r}, expected {FORMAT!r}")
-        meta = {k: _attr(v) for k, v in f.attrs.items()}
+    with open_hdf5(p, DatasetError, "no such dataset file (make one with: slosh-cosim dataset generate SPEC.yaml)") as f:
+        if h5_attr(f.attrs.get("format")) != FORMAT:
+            raise DatasetError(f"{p}: format attribute is {h5_attr(f.attrs.get('format'))!r}, expected {FORMAT!r}")
+        meta = {k: h5_attr(v) for k, v in f.attrs.items()}
         for k in ("tank", "fluid", "versions", "spec_resolved"):
             if isinstance(meta.get(k), str):
                 meta[k] = json.loads(meta[k])
         cases = []
         for name, g in f["cases"].items():
-            a = {k: _attr(v) for k, v in g.attrs.items()}
+            a = {k: h5_attr(v) for k, v in g.attrs.items()}
             surf = {k: g["surface"][k][()] for k in ("t_s", "lengths", "points")} if "surface" in g else None
             cases.append(CaseData(name, float(a["fill"]), str(a["kind"]), float(a["amplitude_mps2"]),
                                   float(a["period_s"]), g["t_s"][()], g["u"][()], g["loads"][()],

@@ -29,9 +29,9 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     i = dss.add_parser("info", help="list a dataset's settings and cases")
     i.add_argument("dataset")
     i.set_defaults(fn=cmd_dataset_info)
-    x = dss.add_parser("export", help="write each case that recorded free surfaces as a truth file "
-                                      "(cosim/truth.py layout; scored by slosh-cosim observe)")
-    x.add_argument("dataset")
+    x = dss.add_parser("export", help="write each case that recorded free surfaces (or a run directory that "
+                                      "did) as a truth file (cosim/truth.py layout; scored by slosh-cosim observe)")
+    x.add_argument("dataset", help="dataset file, or a run directory (outputs.surface_rate_Hz > 0)")
     x.add_argument("--out", required=True, help="folder for the truth files (<case>.h5)")
     x.add_argument("--case", action="append", help="only this case (repeatable)")
     x.set_defaults(fn=cmd_dataset_export)
@@ -76,6 +76,11 @@ def cmd_dataset_export(a: argparse.Namespace) -> int:
     from cosim.truth import TruthError, read_truth, write_truth
 
     try:
+        if Path(a.dataset).is_dir():
+            truth = read_truth(a.dataset)
+            path = write_truth(Path(a.out) / f"{truth.name}.h5", truth)
+            print(f"{a.dataset} -> {path} ({path.stat().st_size / 1e6:.2f} MB)")
+            return 0
         ds = load_dataset(a.dataset)
         names = a.case or [c.name for c in ds.cases if c.surface is not None]
         if not names:

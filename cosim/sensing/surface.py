@@ -202,6 +202,13 @@ class SurfaceTrack:
                 "surface/lengths": np.array([p.shape[0] for p in self.pts], float),
                 "surface/points": np.vstack(self.pts) if self.pts else np.zeros((0, 2))}
 
+    def restore(self, arrays: dict[str, np.ndarray]) -> None:
+        """Continue from what :meth:`arrays` returned (a checkpoint)."""
+        ends = np.cumsum(arrays["surface/lengths"].astype(int))
+        pts = arrays["surface/points"]
+        self.t = [float(v) for v in arrays["surface/t_s"]]
+        self.pts = [pts[a:b].copy() for a, b in zip(np.concatenate([[0], ends[:-1]]), ends)]
+
 
 # --- construction from pendulum / quasi-static models -------------------------------------
 @lru_cache(maxsize=64)
