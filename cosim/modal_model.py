@@ -29,6 +29,14 @@ the whole liquid at the c.g. of the tilted level surface), so a liquid at rest u
 steady specific force has exactly the quasi-static loads, and each mode adds the momentum
 its bob carries away from equilibrium (first order in ``d_n``).
 
+``mode1_moment = "tilted-cg"`` (default) replaces mode 1's first-order moment
+``-m_1 g H_1 d_1`` by the same share of the exact moment the whole liquid's c.g. would give at
+the mode's angle: ``alpha_1 [M(theta_1) - M(theta_eq,1)]`` with
+``M(theta) = m (z_cg(theta) f_y - y_cg(theta) f_z)`` (tilted-surface c.g., exact) and
+``alpha_1 = -m_1 g H_1 / M'(0)``: identical for small angles, it follows the c.g. locus's
+curvature at the 10-20 deg the first mode reaches in lane changes (on the one-way CFD truth
+runs it takes 2-11 % off the modal observer's Mx error, on every tuning case).
+
 Time stepping: exact for inputs linear in time over the step (first-order hold of
 ``theta_eq``), one 2N x 2N transition matrix per distinct step, keyed by the step in
 nanoseconds. State order ``[theta_1..theta_N, theta_1'..theta_N']`` [rad, rad/s].
@@ -48,6 +56,9 @@ from cosim.pendulum.models import QuasiStaticModel
 from cosim.tank import EllipticalTank
 
 
+MODE1_MOMENTS = ("tilted-cg", "linear")
+
+
 @dataclass(frozen=True)
 class ModalOptions:
     """How the modal liquid is built.
@@ -57,16 +68,20 @@ class ModalOptions:
         damping_ratio: modal damping ratio zeta of every mode [-].
         frequency_scale: multiplies every omega_n [-] (CFD sloshing at finite amplitude runs a
             few per cent above linear theory).
+        mode1_moment: ``tilted-cg`` or ``linear`` (module docstring).
     """
 
     n_modes: int = 2
     damping_ratio: float = 0.03
     frequency_scale: float = 1.0
+    mode1_moment: str = "tilted-cg"
 
     def __post_init__(self) -> None:
         check_range("n_modes", self.n_modes, ge=1, le=MAX_MODES)
         check_range("damping_ratio", self.damping_ratio, ge=0.0, le=1.0)
         check_range("frequency_scale", self.frequency_scale, gt=0.5, lt=2.0)
+        if self.mode1_moment not in MODE1_MOMENTS:
+            raise ValueError(f"mode1_moment: got {self.mode1_moment!r}; allowed: {list(MODE1_MOMENTS)}")
 
 
 def _ns(dt_s: float) -> int:
@@ -92,6 +107,10 @@ class ModalLiquid:
         self.c = 2.0 * self.opt.damping_ratio * self.omega
         self.n = n
         self.qs = QuasiStaticModel(tank, fill)
+        eps = 1e-4
+        slope = -self.qs.liquid_mass_kg * self.g * (tank.cg_tilted(fill, eps)[0] - tank.cg_tilted(fill, -eps)[0]) / (2 * eps)
+        self.alpha1 = -self.mass_kg[0] * self.g * self.hinge_z_m[0] / slope
+        """Mode 1's share of the whole liquid's c.g. moment per angle [-] (``tilted-cg``)."""
         self._disc: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     # --- inputs -----------------------------------------------------------------------------
@@ -153,9 +172,21 @@ class ModalLiquid:
     def loads(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
         """(Fy [N], Fz [N], Mx [N m]) of the liquid on the tank, tank axes, Mx about the tank
         centre (module docstring)."""
+        eq = self.equilibrium(u)
         d = np.array(x, float)
-        d[:self.n] -= self.equilibrium(u)
-        return self.qs.loads(np.zeros(0), u) + self.load_matrix() @ d
+        d[:self.n] -= eq
+        J = self.load_matrix()
+        out = self.qs.loads(np.zeros(0), u) + J @ d
+        if self.opt.mode1_moment == "tilted-cg":
+            out[2] += self.alpha1 * (self._cg_moment(float(x[0]), u) - self._cg_moment(float(eq[0]), u)) - J[2, 0] * d[0]
+        return out
+
+    def _cg_moment(self, theta: float, u: np.ndarray) -> float:
+        """Moment [N m] about the tank centre of the whole liquid at the c.g. of a surface
+        tilted by ``theta``, under the specific force of ``u``."""
+        fy, fz = self.specific_force(u)
+        y, z = self.tank.cg_tilted(self.fill, theta)
+        return self.qs.liquid_mass_kg * (z * fy - y * fz)
 
     def quasi_static_angle(self, u: np.ndarray) -> float:
         """Exact quasi-static free-surface angle [rad] under ``u`` (what the higher modes follow)."""

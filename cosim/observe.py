@@ -88,70 +88,78 @@ class ObserveResult:
     warnings: list[str]
 
 
+class _TruthSurfaces:
+    """The truth's free surface as the fluid the observation chain reads (it only reads)."""
+
+    name = "truth"
+    capabilities = frozenset({"surface"})
+    pendulum = None
+
+    def __init__(self, truth: Truth) -> None:
+        t0 = float(truth.t_s[0])
+        self.by_step = {round((float(t) - t0) * truth.rate_Hz): s for t, s in truth.surfaces()}
+        self.k = 0
+
+    def surface(self) -> Any:
+        return self.by_step[self.k]
+
+
 def replay(truth: Truth, opt: ObserveOptions) -> ObserveResult:
-    """Run the sensing chain and the observers over ``truth`` (module docstring)."""
+    """Run the sensing chain and the observers over ``truth`` (module docstring): the same
+    :class:`cosim.observation.ObservationChain` a co-simulation runs, one macro step per truth
+    sample, the truth's surfaces as the fluid's."""
     from cosim.errors import ParameterError
-    from cosim.observers import ObserverInputs, create_all
+    from cosim.observation import ObservationChain
     from cosim.observers.imu import imu_of_kinematics
     from cosim.observers.metrics import time_averaged_error
-    from cosim.sensing.stage import SensingConfig, SensingStage
+    from cosim.scenario import Scenario
+    from pydantic import ValidationError
 
     tank, fill = truth.tank, truth.fill
-    rate = truth.rate_Hz
-    srate = truth.surface_rate_Hz
+    rate, srate = truth.rate_Hz, truth.surface_rate_Hz
     if "rate_Hz" in opt.sensing:
         raise ParameterError("sensing.rate_Hz", opt.sensing["rate_Hz"], "not given: the truth's surface rate is used")
     ratio = rate / srate
-    if abs(ratio - round(ratio)) > 1e-6:
-        raise ParameterError("truth surface rate", srate, f"a whole fraction of the sample rate {rate:g} Hz")
-    every = round(ratio)
-    cfg = SensingConfig(**{**opt.sensing, "rate_Hz": srate})
-    stage = SensingStage(cfg, tank, fill)
-    observers = create_all({"model_params": opt.model_params, "run": opt.observers}, tank=tank, fill=fill,
-                           sensor=cfg.context(tank, fill))
-    rng = np.random.default_rng(opt.seed)
+    if abs(ratio - round(ratio)) > 1e-6 or not np.allclose(truth.surface_t_s * srate, np.round(truth.surface_t_s * srate)):
+        raise ParameterError("truth surface/t_s", srate, f"surfaces on a grid that divides the sample rate {rate:g} Hz")
     n = truth.t_s.size
+    try:
+        sc = Scenario.model_validate({
+            "name": f"observe-{truth.name}", "stop_time_s": (n - 1) / rate, "seed": opt.seed,
+            "tank": {"a_m": tank.a_m, "b_m": tank.b_m, "length_m": tank.length_m, "fill": fill,
+                     "liquid": {"density_kgpm3": tank.rho_kgpm3}},
+            "coupling": {"macro_step_s": 1.0 / rate},
+            "sensing": {**opt.sensing, "rate_Hz": srate},
+            "observer": {"rate_Hz": rate, "imu_noise_variance": opt.imu_noise_variance,
+                         "model_params": opt.model_params, "run": opt.observers}})
+    except ValidationError as exc:
+        e = exc.errors()[0]
+        raise ParameterError(".".join(str(x) for x in e["loc"]), e.get("input"), e["msg"]) from None
+    surfaces = _TruthSurfaces(truth)
+    chain = ObservationChain(sc, tank, fill, surfaces)  # type: ignore[arg-type]
+    assert chain.sensing is not None
     f_y, rate_x = imu_of_kinematics(truth.u, tank.g_mps2)
-    sigma = math.sqrt(opt.imu_noise_variance)
-    surf_index = {round(float(t) * rate): s for t, s in truth.surfaces()}
-    est = {lab: np.full((n, 4), np.nan) for lab in observers}
-    used = {lab: np.zeros(n) for lab in observers}
-    sensor = np.full((n, 4), np.nan)  # true, measured, smoothed, ok
+    est = {lab: np.full((n, 4), np.nan) for lab in chain.observers}
+    sensor = np.full((n, 4), np.nan)  # ideal, measured, smoothed, clean
     flags = {"saturated": 0, "rejected": 0, "samples": 0}
-    failures: dict[str, str] = {}
-    t_prev: float | None = None
     for k in range(n):
-        t = float(truth.t_s[k])
-        kk = round(t * rate)
-        r = None
-        if k % every == 0 and kk in surf_index:
-            r = stage.update(t, surf_index[kk], rng)
+        surfaces.k = k
+        chain.update(k / rate, k, {"tank_specific_force_y_mps2": float(f_y[k]),
+                                          "trailer_roll_rate_radps": float(rate_x[k])})
+        if k % chain.sense_every == 0 and chain.reading is not None:
+            r = chain.reading
             flags["samples"] += 1
             flags["saturated"] += int(r.saturated)
             flags["rejected"] += int(not r.quality_ok)
             sensor[k] = (r.theta_surf_true_rad, r.theta_surf_measured_rad, r.theta_surf_smoothed_rad,
                          float(r.quality_ok and not r.saturated))
-        inp = ObserverInputs(
-            t_s=t, dt_s=0.0 if t_prev is None else t - t_prev,
-            imu_ay_mps2=float(f_y[k]) + sigma * rng.standard_normal(),
-            imu_roll_rate_radps=float(rate_x[k]) + sigma * rng.standard_normal(),
-            theta_surf_rad=None if r is None else r.theta_surf_smoothed_rad,
-            sensor_ok=bool(r is not None and r.quality_ok and not r.saturated),
-            theta_surf_raw_rad=None if r is None else r.theta_surf_measured_rad)
-        t_prev = t
-        for lab, ob in observers.items():
-            if lab in failures:
-                continue
-            try:
-                e = ob.update(inp)
-            except Exception as exc:  # noqa: BLE001 - one diverging observer must not end the replay
-                failures[lab] = f"t = {t:.3f} s: {type(exc).__name__}: {str(exc).splitlines()[0][:300] if str(exc) else ''}"
-                continue
-            est[lab][k] = (e.theta_sp_rad, *e.loads)
-            used[lab][k] = e.extra.get("sensor_used", 0.0)
+        for lab, e in chain.estimates.items():
+            est[lab][k] = e
         if opt.progress is not None and (k % 250 == 0 or k == n - 1):
             opt.progress(k + 1, n)
-
+    failures = {lab: f"t = {t:.3f} s: {err}" for lab, (t, err) in chain.failures.items()}
+    used = chain.observed_fractions()
+    observers = chain.observers
     d_rc = opt.roll_centre_depth_m
     if d_rc is None:
         d_rc = float(truth.attrs.get("roll_centre_depth_m", default_roll_centre_depth_m()))
@@ -167,7 +175,7 @@ def replay(truth: Truth, opt: ObserveOptions) -> ObserveResult:
             "Mx_rollcentre_error_Nm": time_averaged_error(E[:, 3] - d_rc * E[:, 1], truth_mx_rc),
             "Fy_error_N": time_averaged_error(E[:, 1], truth.loads[:, 0]),
             "Fz_error_N": time_averaged_error(E[:, 2], truth.loads[:, 1]),
-            "observed_fraction": float(used[lab].sum() / max(flags["samples"], 1)),
+            "observed_fraction": used[lab],
             "max_step_Mx_Nm": float(np.max(np.abs(np.diff(E[:, 3])))),
         }
     for base in BASELINES:
@@ -186,13 +194,14 @@ def replay(truth: Truth, opt: ObserveOptions) -> ObserveResult:
     sens = {"samples": flags["samples"], "saturated_fraction": flags["saturated"] / nsamp,
             "rejected_fraction": flags["rejected"] / nsamp,
             "observed_fraction": float(np.nansum(sensor[:, 3]) / nsamp),
-            "board_length_m": stage.board_length_m,
+            "board_length_m": chain.sensing.board_length_m,
             "board_error_rms_deg": float(np.degrees(np.sqrt(np.mean((sensor[ok_rows, 1] - sensor[ok_rows, 0]) ** 2))))
             if ok_rows.any() else math.nan}
     warnings = []
     if sens["saturated_fraction"] > SATURATION_WARN:
         warnings.append(f"the float board was saturated {100 * sens['saturated_fraction']:.0f} % of the time "
-                        f"(+-{math.degrees(cfg.board_range_rad):.0f} deg): the observers ran on their models alone then")
+                        f"(+-{math.degrees(chain.sensing.config.board_range_rad):.0f} deg): the observers ran on "
+                        "their models alone then")
     for lab, why in failures.items():
         warnings.append(f"observer {lab} failed at {why}")
     metrics = {"truth": truth.name, "n_samples": n, "duration_s": float(truth.t_s[-1] - truth.t_s[0]),

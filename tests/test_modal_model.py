@@ -116,3 +116,19 @@ def test_quasi_static_limit() -> None:
     u = _u(2.0)
     ref = qs.loads(np.zeros(0), u)
     np.testing.assert_allclose(liq.loads(x, u), ref, rtol=0, atol=2e-3 * abs(ref[2]) + 1.0)
+
+
+def test_tilted_cg_moment_is_the_linear_one_at_small_angles() -> None:
+    """mode1_moment tilted-cg: the first-order moment of mode 1 for small deviations, and the
+    c.g. locus's curvature for large ones (it differs from the linear map at 15 deg)."""
+    nl = ModalLiquid(TANK, 0.5, ModalOptions(mode1_moment="tilted-cg"))
+    lin = ModalLiquid(TANK, 0.5, ModalOptions(mode1_moment="linear"))
+    u = _u()
+    for dev, rel in ((1e-4, 1e-3), (math.radians(15), None)):
+        x = nl.static_state(u)
+        x[0] += dev
+        a, b = nl.loads(x, u)[2] - nl.loads(nl.static_state(u), u)[2], lin.loads(x, u)[2] - lin.loads(lin.static_state(u), u)[2]
+        if rel is None:
+            assert abs(a - b) > 0.02 * abs(b)
+        else:
+            assert a == pytest.approx(b, rel=rel)

@@ -35,8 +35,9 @@ steer, ``data/truth``, ideal board reading, grid over damping 0-0.05, frequency 
 1.03, ``q = (0.02, 10)`` (mode 2 nearly free: the CFD carries far more second mode than
 linear forcing gives it, and the board sees it with ``k_2 = -0.136``; modelling that is what
 matters: with ``k_2 = 0`` the DLC error triples), ``R = 4e-3`` rad^2 (flat within 1 % for
-1e-3..1e-2). Mx error / open-loop SP's on the tuning cases: 0.34 (DLC), 0.58 (SLC, where
-the open-loop SP is unusually good), 0.09 (left cornering), 0.08 (step steer).
+1e-3..1e-2), mode 1's moment along the exact c.g. locus (``tilted-cg``). Mx error / open-loop
+SP's on the tuning cases: 0.33 (DLC), 0.57 (SLC, where the open-loop SP is unusually good),
+0.08 (left cornering), 0.08 (step steer).
 """
 
 from __future__ import annotations
@@ -82,6 +83,8 @@ class ModalKFOptions:
         n_modes: modes with dynamics (1..10); higher ones are quasi-static.
         damping_ratio: modal damping ratio of every mode [-].
         frequency_scale: multiplies every linear-theory frequency [-].
+        mode1_moment: ``tilted-cg`` (mode 1's moment follows the exact c.g. locus) or ``linear``
+            (:class:`cosim.modal_model.ModalOptions`).
         q: white angular-acceleration noise intensity per mode [rad^2/s^3] (one value for
             all modes, or one per mode).
         R: variance of the board reading's error [rad^2] (raw reading: sensor noise plus
@@ -100,6 +103,7 @@ class ModalKFOptions:
     n_modes: int = 2
     damping_ratio: float = 0.01
     frequency_scale: float = 1.03
+    mode1_moment: str = "tilted-cg"
     q: float | tuple[float, ...] = (0.02, 10.0)
     R: float = 4e-3
     P0_angle: float = 1e-4
@@ -109,7 +113,7 @@ class ModalKFOptions:
     imu: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        ModalOptions(self.n_modes, self.damping_ratio, self.frequency_scale)
+        ModalOptions(self.n_modes, self.damping_ratio, self.frequency_scale, self.mode1_moment)
         q = (float(self.q),) * self.n_modes if isinstance(self.q, (int, float)) else tuple(float(v) for v in self.q)
         if len(q) == 2 and self.n_modes != 2 and self.q == ModalKFOptions.q:  # the default: mode 1, then the rest
             q = (q[0],) + (q[1],) * (self.n_modes - 1)
@@ -139,7 +143,7 @@ class ModalKF:
         self.opt: ModalKFOptions = parse_options(f"observer.{self.name}", ModalKFOptions, options)
         imu = parse_options(f"observer.{self.name}.imu", ImuOptions, {**IMU_DEFAULTS, **self.opt.imu})
         self.liquid = ModalLiquid(tank, fill, ModalOptions(self.opt.n_modes, self.opt.damping_ratio,
-                                                           self.opt.frequency_scale))
+                                                           self.opt.frequency_scale, self.opt.mode1_moment))
         self.sensor = sensor
         n = self.opt.n_modes
         self.k = board_slopes(tank, fill, sensor.board_length_m, n)
