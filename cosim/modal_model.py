@@ -111,6 +111,8 @@ class ModalLiquid:
         slope = -self.qs.liquid_mass_kg * self.g * (tank.cg_tilted(fill, eps)[0] - tank.cg_tilted(fill, -eps)[0]) / (2 * eps)
         self.alpha1 = -self.mass_kg[0] * self.g * self.hinge_z_m[0] / slope
         """Mode 1's share of the whole liquid's c.g. moment per angle [-] (``tilted-cg``)."""
+        self.J = self._load_matrix()
+        """(3, 2N) loads per unit (theta - theta_eq, theta') of each mode (first order)."""
         self._disc: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
 
     # --- inputs -----------------------------------------------------------------------------
@@ -124,6 +126,7 @@ class ModalLiquid:
         """theta_eq,n (n,) [rad]: where each mode's pendulum would hang under ``u``."""
         fy, fz = self.specific_force(u)
         return np.arctan2(-(fy - float(u[4]) * self.bob_z_m), fz)
+
 
     def rest_state(self) -> np.ndarray:
         return np.zeros(2 * self.n)
@@ -155,12 +158,15 @@ class ModalLiquid:
 
     def step(self, x: np.ndarray, u0: np.ndarray, u1: np.ndarray, dt_s: float) -> np.ndarray:
         """State after ``dt_s`` [s] from ``x`` with inputs linear from ``u0`` to ``u1``."""
+        return self.step_eq(x, self.equilibrium(u0), self.equilibrium(u1), dt_s)
+
+    def step_eq(self, x: np.ndarray, eq0: np.ndarray, eq1: np.ndarray, dt_s: float) -> np.ndarray:
+        """:meth:`step` with the equilibrium angles of ``u0`` and ``u1`` given."""
         Phi, G0, G1 = self.discrete(dt_s)
-        return Phi @ x + G0 @ self.equilibrium(u0) + G1 @ self.equilibrium(u1)
+        return Phi @ x + G0 @ eq0 + G1 @ eq1
 
     # --- outputs ----------------------------------------------------------------------------
-    def load_matrix(self) -> np.ndarray:
-        """(3, 2N): loads per unit (theta - theta_eq, theta') of each mode [N, N m per rad...]."""
+    def _load_matrix(self) -> np.ndarray:
         n, m, L, c = self.n, self.mass_kg, self.length_m, self.c
         J = np.zeros((3, 2 * n))
         J[0, :n] = m * self.g
@@ -169,22 +175,23 @@ class ModalLiquid:
         J[2, n:] = -self.bob_z_m * c * m * L
         return J
 
-    def loads(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+    def loads(self, x: np.ndarray, u: np.ndarray, eq: np.ndarray | None = None) -> np.ndarray:
         """(Fy [N], Fz [N], Mx [N m]) of the liquid on the tank, tank axes, Mx about the tank
-        centre (module docstring)."""
-        eq = self.equilibrium(u)
+        centre (module docstring); ``eq``: ``equilibrium(u)`` if the caller has it."""
+        if eq is None:
+            eq = self.equilibrium(u)
         d = np.array(x, float)
         d[:self.n] -= eq
-        J = self.load_matrix()
-        out = self.qs.loads(np.zeros(0), u) + J @ d
+        out = self.qs.loads(np.zeros(0), u) + self.J @ d
         if self.opt.mode1_moment == "tilted-cg":
-            out[2] += self.alpha1 * (self._cg_moment(float(x[0]), u) - self._cg_moment(float(eq[0]), u)) - J[2, 0] * d[0]
+            fy, fz = self.specific_force(u)
+            out[2] += (self.alpha1 * (self._cg_moment(float(x[0]), fy, fz) - self._cg_moment(float(eq[0]), fy, fz))
+                       - self.J[2, 0] * d[0])
         return out
 
-    def _cg_moment(self, theta: float, u: np.ndarray) -> float:
+    def _cg_moment(self, theta: float, fy: float, fz: float) -> float:
         """Moment [N m] about the tank centre of the whole liquid at the c.g. of a surface
-        tilted by ``theta``, under the specific force of ``u``."""
-        fy, fz = self.specific_force(u)
+        tilted by ``theta``, under the specific force (fy, fz) [m/s^2]."""
         y, z = self.tank.cg_tilted(self.fill, theta)
         return self.qs.liquid_mass_kg * (z * fy - y * fz)
 

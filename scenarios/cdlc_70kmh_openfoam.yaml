@@ -2,7 +2,7 @@
 # the real CFD as the liquid: OpenFOAM interFoam on a 20 mm staircase section of the default
 # tank (~8.8k cells). The float-board sensor sees rendered images of the CFD free surface
 # (alpha = 0.5 iso-line); the observers run on it as in cdlc_70kmh.yaml. Cost measured on
-# this 2-core machine: 264 s wall for the 25 s (one rank, six observers and image sensing on);
+# this 2-core machine: 256 s wall for the 25 s (one rank, six observers and image sensing on);
 # n_procs: 2 is ~1.6x faster for the solver at this mesh (benchmarks/bench_openfoam.py).
 # Restart data every second in the case folder (a kept temp dir slosh-openfoam-*; set
 # fluid.case_dir to place it). Needs OpenFOAM (see scenarios/openfoam_smoke.yaml).
@@ -55,7 +55,7 @@ outputs:
 expect:
   max_path_error_m: {max: 0.5}
   peak_LTR_trailer: {max: 0.9}
-  # against this CFD (measured: 0.29, 0.35, 0.78, 0.84); the seed reports 0.259
+  # against this CFD (measured: 0.28, 0.36, 0.78, 0.84); the seed reports 0.259
   observer_modal-kf_Mx_ratio_to_open-loop-sp: {max: 0.4}
   observer_modal-kf_Mx_ratio_to_open-loop-modal: {max: 0.5}
   observer_ukf-dmtp-full_Mx_ratio_to_open-loop-sp: {max: 1.0}

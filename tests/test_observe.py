@@ -61,6 +61,17 @@ def test_modal_kf_beats_every_open_loop_model(cdlc: dict) -> None:
     assert obs["modal-kf"]["Fy_error_N"] < 0.5 * obs["open-loop-sp"]["Fy_error_N"]
 
 
+def test_two_way_truth() -> None:
+    """The two-way OpenFOAM CDLC (the vehicle carried the CFD liquid), replayed from its run."""
+    res = replay(read_truth(TRUTH / "cdlc_70kmh_openfoam.h5"),
+                 ObserveOptions(observers=[{"name": "open-loop-sp"}, {"name": "open-loop-modal"}, {"name": "modal-kf"}],
+                                plot=False))
+    kf = res.metrics["observers"]["modal-kf"]
+    assert kf["Mx_ratio_to_open-loop-sp"] <= 0.3  # measured 0.24 (seeds 1-6: 0.24-0.30)
+    assert kf["Mx_ratio_to_open-loop-modal"] <= 0.5
+    assert kf["max_step_Mx_Nm"] <= 3.0 * res.metrics["truth_max_step_Mx_Nm"]
+
+
 def test_no_estimate_jumps(cdlc: dict) -> None:
     """Saturation edges (the board saturates ~9 % of the CDLC) cause no jumps: every
     observer's largest one-sample Mx change is at most 3x the truth's own."""

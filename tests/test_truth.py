@@ -108,7 +108,10 @@ def test_shipped_truth_spec_lists_the_shipped_files() -> None:
 
     spec = load_dataset_spec(REPO / "data" / "observer_truth.yaml")
     names = {c.name for c in expand_cases(spec, REPO / "data")}
-    assert names == {p.stem for p in (REPO / "data" / "truth").glob("*.h5")}
+    # the one-way runs of the spec, and the two-way run of scenarios/cdlc_70kmh_openfoam.yaml
+    assert {p.stem for p in (REPO / "data" / "truth").glob("*.h5")} == names | {"cdlc_70kmh_openfoam"}
+    two_way = read_truth(REPO / "data" / "truth" / "cdlc_70kmh_openfoam.h5")
+    assert "openfoam" in two_way.attrs["source"] and two_way.t_s[-1] == pytest.approx(25.0)
     for p in (REPO / "data" / "truth").glob("*.h5"):
         tr = read_truth(p)
         assert tr.rate_Hz >= 100 and tr.surface_rate_Hz >= 50 and p.stat().st_size < 4e6

@@ -117,8 +117,7 @@ class ImuConditioner:
         self._rate_prev = 0.0
         self._xf = np.zeros(2)
         self._ay_f = 0.0
-        self._ay_x = np.zeros(2)
-        self._ay_P = np.zeros((2, 2))
+        self._ay_kf = (0.0, 0.0, 0.0, 0.0, 0.0)  # a_y Kalman filter: a, a', P00, P01, P11
         self.started = False
 
     def _inputs(self, ay_f: float) -> np.ndarray:
@@ -133,8 +132,7 @@ class ImuConditioner:
         self._rate_prev = float(rate_radps)
         self._xf = np.array([float(rate_radps), 0.0])
         self._ay_f = float(ay_mps2)
-        self._ay_x = np.array([float(ay_mps2), 0.0])
-        self._ay_P = np.diag([self.opt.ay_noise_var, 1.0])
+        self._ay_kf = (float(ay_mps2), 0.0, self.opt.ay_noise_var, 0.0, 1.0)
         self.started = True
         return self._inputs(self._ay_f)
 
@@ -162,15 +160,19 @@ class ImuConditioner:
 
 
     def _ay_kalman(self, z: float, dt: float) -> float:
-        q, x, P = float(self.opt.ay_jerk_psd), self._ay_x, self._ay_P
-        x = np.array([x[0] + dt * x[1], x[1]])
-        F = np.array([[1.0, dt], [0.0, 1.0]])
-        P = F @ P @ F.T + q * np.array([[dt**3 / 3.0, dt**2 / 2.0], [dt**2 / 2.0, dt]])
-        k = P[:, 0] / (P[0, 0] + self.opt.ay_noise_var)
-        x = x + k * (z - x[0])
-        P = P - np.outer(k, P[0, :])
-        self._ay_x, self._ay_P = x, 0.5 * (P + P.T)
-        return float(x[0])
+        """One predict + update of the (a_y, a_y') filter (scalar arithmetic: it runs per sample)."""
+        q = float(self.opt.ay_jerk_psd)
+        a, da, p00, p01, p11 = self._ay_kf
+        a = a + dt * da
+        p00, p01, p11 = (p00 + 2.0 * dt * p01 + dt * dt * p11 + q * dt**3 / 3.0, p01 + dt * p11 + q * dt * dt / 2.0,
+                         p11 + q * dt)
+        s = p00 + self.opt.ay_noise_var
+        k0, k1 = p00 / s, p01 / s
+        r = z - a
+        a, da = a + k0 * r, da + k1 * r
+        p00, p01, p11 = p00 - k0 * p00, p01 - k0 * p01, p11 - k1 * p01
+        self._ay_kf = (a, da, p00, p01, p11)
+        return a
 
 
 class InputTrack:

@@ -164,6 +164,8 @@ class ModalKF:
         self.innovation = 0.0
         self._sm_started = False
         self.observed = False
+        self._eq = self._eq_prev = np.zeros(self.opt.n_modes)  # equilibrium angles of this / the previous update
+        self._th_qs = 0.0  # quasi-static surface angle of this update [rad]
 
     # --- pieces -----------------------------------------------------------------------------
     def _process_noise(self, dt: float) -> np.ndarray:
@@ -201,10 +203,8 @@ class ModalKF:
         the sensor's rate: ``fed`` (the chain's smoother took this sample), ``propagated``
         (a flagged sample: it only propagated its model) or None (no sensor sample now)."""
         nx, liq = self.nx, self.liquid
-        u0, u1 = self.track.u_prev, self.track.u
-        assert u0 is not None
         Phi, G0, G1 = liq.discrete(dt)
-        xm = Phi @ self.x[:nx] + G0 @ liq.equilibrium(u0) + G1 @ liq.equilibrium(u1)
+        xm = Phi @ self.x[:nx] + G0 @ self._eq_prev + G1 @ self._eq
         Q = self._process_noise(dt)
         if not self.smoothed:
             self.x = xm
@@ -226,7 +226,7 @@ class ModalKF:
             Qa[:nx, nx:] = Q @ Bh.T
             Qa[nx:, :nx] = Bh @ Q
             Qa[nx:, nx:] = Bh @ Q @ Bh.T + np.outer(sm.Bd, sm.Bd) * self.opt.R
-            s_new = sm.Ad @ s + sm.Bd * (self.h @ xm + self.k_rest * liq.quasi_static_angle(u1))
+            s_new = sm.Ad @ s + sm.Bd * (self.h @ xm + self.k_rest * self._th_qs)
         else:
             F[nx:, nx:] = sm.Ap
             s_new = sm.Ap @ s
@@ -240,14 +240,15 @@ class ModalKF:
             pred, R = float(self.x[self.nx]), 1e-12  # the smoothed output is a state
         else:
             H = self.h
-            pred, R = float(H @ self.x) + self.k_rest * self.liquid.quasi_static_angle(self.track.u), self.opt.R
+            pred, R = float(H @ self.x) + self.k_rest * self._th_qs, self.opt.R
         PH = self.P @ H
         S = float(H @ PH) + R
         K = PH / S
         self.innovation = y - pred
         self.x = self.x + K * self.innovation
-        IKH = np.eye(self.x.size) - np.outer(K, H)
-        self.P = IKH @ self.P @ IKH.T + R * np.outer(K, K)  # Joseph form
+        # Joseph form (I - K H) P (I - K H)^T + K R K^T, expanded for a scalar measurement
+        KPH = np.outer(K, PH)
+        self.P = self.P - KPH - KPH.T + S * np.outer(K, K)
         self.P = 0.5 * (self.P + self.P.T)
 
     # --- the update -------------------------------------------------------------------------
@@ -262,8 +263,11 @@ class ModalKF:
                 y = None
             elif self._sm_started:
                 smoother_step = "fed" if y is not None else "propagated"
+        liq, u = self.liquid, self.track.u
+        self._eq_prev, self._eq = (self._eq if stepped else None), liq.equilibrium(u)
+        self._th_qs = liq.quasi_static_angle(u)
         if not stepped:
-            self.x[:self.nx] = self.liquid.static_state(self.track.u)  # start at rest relative to the tank
+            self.x[:self.nx] = np.concatenate([self._eq, np.zeros(self.opt.n_modes)])  # at rest relative to the tank
         else:
             self._predict(checked_dt(inp, f"observer.{self.name}"), smoother_step)
             self.innovation = 0.0
@@ -272,13 +276,13 @@ class ModalKF:
             else:
                 stop = self._stop(inp)
                 if stop is not None:
-                    pred = float(self.h @ self.x) + self.k_rest * self.liquid.quasi_static_angle(self.track.u)
+                    pred = float(self.h @ self.x) + self.k_rest * self._th_qs
                     if abs(pred) < abs(stop):  # the board says: at least at the stop
                         self._correct(stop)
         self.observed = y is not None
         n = self.opt.n_modes
         x = self.x[:self.nx]
-        fy, fz, mx = self.liquid.loads(x, self.track.u)
+        fy, fz, mx = liq.loads(x, u, self._eq)
         extra: dict[str, float] = {f"theta{j + 1}_rad": float(x[j]) for j in range(n)}
         extra.update({f"theta{j + 1}_rate_radps": float(x[n + j]) for j in range(n)})
         extra.update({"theta_rate_radps": float(x[n]), "P": float(self.P[0, 0]), "innovation_rad": self.innovation,
@@ -288,7 +292,7 @@ class ModalKF:
 
 @register("open-loop-modal")
 class OpenLoopModal(ModalKF):
-    """The modal liquid of ``modal-kf`` driven by the conditioned IMU only (no float board)."""
+    """The modal liquid of modal-kf driven by the conditioned IMU only (no float board)."""
 
     name = "open-loop-modal"
     uses_sensor = False

@@ -222,10 +222,11 @@ class QuasiStaticModel:
         self.tank = tank
         self.fill = check_range("fill", fill, gt=0.0, lt=1.0, why="area fill ratio")
         self.I0 = check_range("quasi-static.roll_inertia_kgm2", roll_inertia_kgm2, ge=0.0, unit="kg m^2")
+        self._m = tank.liquid_mass_kg(self.fill)
 
     @property
     def liquid_mass_kg(self) -> float:
-        return self.tank.liquid_mass_kg(self.fill)
+        return self._m
 
     def rest_state(self) -> np.ndarray:
         return np.zeros(0)
