@@ -25,6 +25,7 @@ import numpy as np
 
 from cosim.coordinator import Coordinator
 from cosim.metrics import (
+    SATURATION_WARN,
     check_expectations,
     compute_metrics,
     fusion_comparison_metrics,
@@ -34,9 +35,6 @@ from cosim.metrics import (
 from cosim.record import versions, write_atomic, write_json
 from cosim.scenario import Scenario, dump_scenario, load_scenario
 
-
-SATURATION_WARN = 0.05
-"""A run whose float board is saturated more than this fraction of its samples says so."""
 
 CHECKPOINT = "checkpoint.npz"
 CHECKPOINT_META = "checkpoint.json"

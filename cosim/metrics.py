@@ -11,6 +11,11 @@ import math
 import numpy as np
 
 
+SATURATION_WARN = 0.05
+"""A run (or replay) whose float board is saturated more than this fraction of its samples
+says so: the observers ran on their models alone then."""
+
+
 def _peak(x: np.ndarray) -> float:
     return float(np.max(np.abs(x))) if x.size else float("nan")
 

@@ -6,11 +6,12 @@ under known tank motion. The replay:
 1. IMU: the trailer's lateral specific force at the tank and its roll rate, from the truth's
    kinematics ``u`` (:func:`cosim.observers.imu.imu_of_kinematics`), plus white noise of variance
    ``imu_noise_variance`` (seed: 0.001), at the truth's sample rate.
-2. Sensing (:class:`cosim.sensing.stage.SensingStage`) at the truth's surface rate: each CFD
-   polyline rendered to an image and read by the image pipeline and the float board
-   (``use_images``, default), or its ideal board reading (``use_images: false``).
-3. Every observer on the same inputs (:func:`cosim.observers.create_all`, the scenario
-   ``observer:`` section's shape), one update per truth sample.
+2. Sensing at the truth's surface rate: each CFD polyline rendered to an image and read by
+   the image pipeline and the float board (``use_images``, default), or its ideal board
+   reading (``use_images: false``).
+3. Every observer on the same inputs (the scenario ``observer:`` section's shape), one update
+   per truth sample. Steps 1-3 are the co-simulation's own
+   :class:`cosim.observation.ObservationChain`, fed with the truth's surfaces.
 4. Scores per observer (seed Fig. 16g time-averaged absolute errors, final values): Mx about
    the tank centre, Mx about the trailer roll centre (``Mx - d Fy`` with the roll centre
    ``d`` below the tank centre), Fy; ratios of the Mx errors to each open-loop baseline run
@@ -35,9 +36,8 @@ from typing import Any
 
 import numpy as np
 
+from cosim.metrics import SATURATION_WARN
 from cosim.truth import Truth
-
-from cosim.api import SATURATION_WARN
 
 DEFAULT_OBSERVERS = ("open-loop-sp", "open-loop-dmtp", "open-loop-modal", "ukf-dmtp-paper", "ukf-dmtp-full",
                      "modal-kf")

@@ -64,7 +64,7 @@ def test_damping_ratio_sets_the_decay() -> None:
     zeta = 0.04
     liq = ModalLiquid(TANK, 0.5, ModalOptions(n_modes=1, damping_ratio=zeta))
     x, dt = np.array([0.05, 0.0]), 0.005
-    peaks, prev, rising = [], 0.05, False
+    peaks, prev = [], 0.05
     for _ in range(4000):
         x = liq.step(x, _u(), _u(), dt)
         if x[1] < 0 <= prev and x[0] > 0:

@@ -30,7 +30,6 @@ Lengths [m], angles [rad], tank axes (y left, z up), small-amplitude linear theo
 
 from __future__ import annotations
 
-import math
 from functools import lru_cache
 
 import numpy as np
@@ -121,4 +120,3 @@ def board_reading(k: np.ndarray, theta_modes: np.ndarray, theta_qs: float | np.n
 
 __all__ = ["board_reading", "board_slopes", "mode2_blind_length_m", "mode_angle_coefficients", "physical_K",
            "span_slopes"]
-_ = math
