@@ -14,18 +14,21 @@ Options (scenario ``fluid:`` section besides ``backend``):
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
 from adapters.registry import register
-from cosim.pendulum.defaults import default_params, scaled_params
-from cosim.pendulum.models import PendulumModel, SloshModel, make_model
-from cosim.pendulum.params import params_from_dict
-from cosim.sensing.surface import SurfaceDescription, surface_from_model
 from cosim.stages import FluidInit, FluidReply
+
+if TYPE_CHECKING:
+    from cosim.pendulum.models import PendulumModel, SloshModel
+    from cosim.sensing.surface import SurfaceDescription
+
+# the pendulum stack (sympy-derived kernels) is imported when a surrogate starts: reading a
+# scenario only needs the options model below
 
 
 class SurrogateOptions(BaseModel):
@@ -59,6 +62,9 @@ class SurrogateFluid:
         self._phase = "created"
 
     def _params(self, init: FluidInit):  # type: ignore[no-untyped-def]
+        from cosim.pendulum.defaults import default_params, scaled_params
+        from cosim.pendulum.params import params_from_dict
+
         if self.kind in ("quasi-static", "rigid"):
             return None
         values: dict[str, Any] = {}
@@ -78,6 +84,8 @@ class SurrogateFluid:
         return params
 
     def start(self, init: FluidInit) -> FluidReply:
+        from cosim.pendulum.models import PendulumModel, make_model
+
         if self._phase != "created":
             raise RuntimeError(f"{self.name}: start() called twice")
         self.model = make_model(self.kind, init.tank, init.fill, self._params(init))
@@ -113,6 +121,8 @@ class SurrogateFluid:
 
     def surface(self) -> SurfaceDescription:
         """The free surface implied by the current state (:func:`cosim.sensing.surface.surface_from_model`)."""
+        from cosim.sensing.surface import surface_from_model
+
         if self.model is None:
             raise RuntimeError(f"{self.name}: surface() before start()")
         return surface_from_model(self.model, self.x, self._u)
@@ -131,6 +141,8 @@ class SurrogateFluid:
 
     @property
     def pendulum(self) -> PendulumModel | None:
+        from cosim.pendulum.models import PendulumModel
+
         return self.model if isinstance(self.model, PendulumModel) else None
 
 

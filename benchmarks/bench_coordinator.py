@@ -21,7 +21,7 @@ from adapters.registry import register
 from adapters.surrogate import SurrogateOptions
 from cosim.coordinator import Coordinator
 from cosim.scenario import load_scenario
-from cosim.sensing.stage import SensingConfig
+from cosim.sensing.config import SensingConfig
 from cosim.stages import FluidInit, FluidReply
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
 from pathlib import Path

@@ -30,7 +30,7 @@ import numpy as np
 from cosim.sensing import pipeline as pipeline_now
 from cosim.sensing import render as render_now
 from cosim.sensing.floatboard import FloatBoardSensor, ideal_board_reading
-from cosim.sensing.stage import SensingConfig
+from cosim.sensing.config import SensingConfig
 from cosim.sensing.surface import SurfacePolyline
 from cosim.tank import EllipticalTank
 

@@ -11,10 +11,7 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
-
-from cosim.errors import ParameterError
-from cosim.scenario import ScenarioError
+from cosim.errors import ParameterError, ScenarioError
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_EXPECT = 0, 1, 2, 3
 
@@ -158,6 +155,8 @@ def _cmd_animate(a: argparse.Namespace) -> int:
                   file=sys.stderr)
             return EXIT_BAD_INPUT
         frames, times = frames_from_hdf5(f["frames"])
+    import numpy as np
+
     fps = a.fps or (1.0 / float(np.median(np.diff(times))) if len(times) > 1 else 10.0)
     print(animate(frames, fps, Path(a.out) if a.out else run / "sensor.mp4"))
     return EXIT_OK

@@ -57,3 +57,13 @@ def check_range(
     if not ok:
         raise ParameterError(field, value, allowed)
     return v
+
+
+class ScenarioError(SloshCosimError):
+    """One or more problems in a scenario file; ``problems`` lists (line, field, message)."""
+
+    def __init__(self, file: str, problems: list[tuple[int | None, str, str]]) -> None:
+        self.file = file
+        self.problems = problems
+        lines = [f"{file}:{line if line else '?'}: {loc}: {msg}" for line, loc, msg in problems]
+        super().__init__("\n".join(lines))

@@ -59,7 +59,7 @@ class ObserveOptions:
     Attributes:
         observers: the ``observer.run`` list (``[{name, label?, options?, model_params?}]``).
         model_params: shared model parameters by kind (``observer.model_params``).
-        sensing: :class:`cosim.sensing.stage.SensingConfig` fields (rate_Hz is the truth's
+        sensing: :class:`cosim.sensing.config.SensingConfig` fields (rate_Hz is the truth's
             surface rate and may not be given).
         imu_noise_variance: variance of the IMU noise [(m/s^2)^2 and (rad/s)^2].
         seed: seed of the noise generator.

@@ -21,8 +21,8 @@ from pydantic import (
     model_validator,
 )
 
-from cosim.errors import SloshCosimError
-from cosim.sensing.stage import SensingConfig
+from cosim.errors import ScenarioError
+from cosim.sensing.config import SensingConfig
 from cosim.tank import EllipticalTank
 
 
@@ -297,9 +297,9 @@ class Scenario(_Strict):
                 self.steps_in(1.0 / rate, where, f"{where} {rate} must divide the macro rate {1.0 / h:g} Hz "
                                                  "a whole number of times")
         if self.observer is not None:
-            from cosim.observers import available
+            from cosim.observers import BUILTIN
 
-            names = available()
+            names = set(BUILTIN) | _registered_observers()
             for i, r in enumerate(self.observer.run):
                 if r.name not in names:
                     raise ValueError(f"observer.run[{i}].name: got {r.name!r}; allowed: {sorted(names)}")
@@ -322,16 +322,6 @@ class Scenario(_Strict):
 
 
 # --- loading with line numbers ----------------------------------------------------------
-
-
-class ScenarioError(SloshCosimError):
-    """One or more problems in a scenario file; ``problems`` lists (line, field, message)."""
-
-    def __init__(self, file: str, problems: list[tuple[int | None, str, str]]) -> None:
-        self.file = file
-        self.problems = problems
-        lines = [f"{file}:{line if line else '?'}: {loc}: {msg}" for line, loc, msg in problems]
-        super().__init__("\n".join(lines))
 
 
 def _line_map(node: yaml.Node, path: tuple = (), out: dict | None = None) -> dict[tuple, int]:
@@ -473,6 +463,14 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
     if problems or sc is None:
         raise ScenarioError(file, problems)
     return sc
+
+
+def _registered_observers() -> set[str]:
+    """Observer names registered beyond the built-in ones (only if the observer stack is loaded)."""
+    import sys
+
+    base = sys.modules.get("cosim.observers.base")
+    return set(base.available()) if base is not None else set()
 
 
 def _backend_problems(fluid: dict[str, Any], lines: dict[tuple, int]) -> list[tuple[int | None, str, str]]:

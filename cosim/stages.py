@@ -111,6 +111,6 @@ class SensorContext:
     @classmethod
     def default(cls, tank: EllipticalTank, fill: float) -> SensorContext:
         """The default sensing configuration's board on ``tank`` at ``fill``."""
-        from cosim.sensing.stage import SensingConfig
+        from cosim.sensing.config import SensingConfig
 
         return SensingConfig().context(tank, fill)

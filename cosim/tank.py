@@ -27,9 +27,6 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-from scipy.integrate import quad
-from scipy.optimize import brentq
-
 from cosim.errors import check_range
 
 G_STANDARD_MPS2 = 9.81
@@ -42,6 +39,8 @@ def segment_half_angle(fill: float) -> float:
 
     Solves ``(alpha - sin(alpha) cos(alpha)) / pi = fill`` for alpha in [0, pi].
     """
+    from scipy.optimize import brentq
+
     f = check_range("fill", fill, ge=0.0, le=1.0, why="area fill ratio")
     if f == 0.0:
         return 0.0
@@ -202,6 +201,8 @@ class EllipticalTank:
 
         Whole barrel [kg m^2], upright surface; integral of (y^2 + z^2) rho dA times length.
         """
+        from scipy.integrate import quad
+
         al = segment_half_angle(fill)
         if al == 0.0:
             return 0.0

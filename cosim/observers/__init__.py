@@ -11,14 +11,26 @@ the liquid loads from the trailer IMU and the float-board sensor.
 - :mod:`.harness`: offline evaluation (truth model + synthetic measurements -> observers).
 """
 
-from cosim.observers.base import (
-    Estimate,
-    Observer,
-    ObserverInputs,
-    available,
-    create,
-    create_all,
-    register,
-)
+from __future__ import annotations
 
-__all__ = ["Estimate", "Observer", "ObserverInputs", "available", "create", "create_all", "register"]
+import importlib
+from typing import Any
+
+BUILTIN: dict[str, str] = {
+    "open-loop-sp": "openloop", "open-loop-dmtp": "openloop", "ukf-dmtp-paper": "ukf_paper",
+    "ukf-dmtp-full": "ukf_full", "open-loop-modal": "modal_kf", "modal-kf": "modal_kf",
+}
+"""Built-in observer names -> their module in this package (``@register`` checks the entry),
+so that a scenario's observer names are validated without importing the filters."""
+
+_PUBLIC = ("Estimate", "Observer", "ObserverInputs", "available", "create", "create_all", "register")
+__all__ = ["BUILTIN", *_PUBLIC]
+
+
+def __getattr__(name: str) -> Any:
+    # the observer stack (filterpy, the pendulum kernels) loads on first use
+    if name not in _PUBLIC:
+        raise AttributeError(f"module 'cosim.observers' has no attribute {name!r}")
+    value = getattr(importlib.import_module("cosim.observers.base"), name)
+    globals()[name] = value
+    return value

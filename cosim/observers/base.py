@@ -16,6 +16,7 @@ several side by side on the same :class:`ObserverInputs`.
 
 from __future__ import annotations
 
+import importlib
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
@@ -26,6 +27,7 @@ from filterpy.kalman import JulierSigmaPoints, UnscentedKalmanFilter
 from scipy.linalg.lapack import dpotrf
 
 from cosim.errors import ParameterError, check_range
+from cosim.observers import BUILTIN
 from cosim.pendulum import (
     AngleFusion,
     PendulumModel,
@@ -107,6 +109,9 @@ def register(name: str) -> Callable[[type], type]:
     def deco(cls: type) -> type:
         if name in _REGISTRY:
             raise ValueError(f"observer {name!r} is already registered")
+        module = cls.__module__.rsplit(".", 1)[-1]
+        if cls.__module__.startswith("cosim.observers.") and BUILTIN.get(name) != module:
+            raise ValueError(f"observer {name!r}: add it to cosim.observers.BUILTIN as {name!r}: {module!r}")
         doc = (cls.__doc__ or "").strip().splitlines()
         _REGISTRY[name] = (cls, doc[0] if doc else "")
         cls.name = name
@@ -178,7 +183,8 @@ def create_all(section: Mapping[str, Any], *, tank: EllipticalTank, fill: float,
 
 def _load_builtin() -> None:
     # importing the modules runs their @register decorators
-    from cosim.observers import modal_kf, openloop, ukf_full, ukf_paper  # noqa: F401
+    for module in sorted(set(BUILTIN.values())):
+        importlib.import_module(f"cosim.observers.{module}")
 
 
 # --- options ------------------------------------------------------------------------------

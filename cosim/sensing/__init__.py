@@ -2,54 +2,40 @@
 
 surface description -> :mod:`.render` (image) -> :mod:`.pipeline` (theta_surf from edges) ->
 :mod:`.floatboard` (board geometry, eq. 16, level meter) -> :mod:`.smoother` (Luenberger);
-:mod:`.stage` runs the chain as one coordinator stage, :mod:`.calibration` fits K of eq. 17.
+:mod:`.stage` runs the chain as one coordinator stage, :mod:`.calibration` fits K of eq. 17,
+:mod:`.config` holds its settings and :mod:`.board_modes` what the board sees of each mode.
+
+The names below are loaded on first use (``from cosim.sensing import X`` imports X's module
+only), so that reading a scenario does not import OpenCV or SciPy's signal stack.
 """
 
-from cosim.sensing.calibration import (
-    ChainError,
-    FreeSloshingRun,
-    calibrate_K,
-    calibrate_K_from_model,
-    chain_error,
-    free_sloshing_run,
-    rms_error_rad,
-)
-from cosim.sensing.floatboard import (
-    BoardGeometry,
-    BoardReading,
-    FloatBoardSensor,
-    LevelMeter,
-    ideal_board_reading,
-)
-from cosim.sensing.pipeline import ImagePipeline, PipelineConfig, PipelineResult
-from cosim.sensing.render import (
-    ImageGeometry,
-    RenderConfig,
-    Renderer,
-    animate,
-    frames_from_hdf5,
-    frames_to_hdf5,
-)
-from cosim.sensing.smoother import LuenbergerSmoother
-from cosim.sensing.stage import (
-    READING_UNITS,
-    SensingConfig,
-    SensingStage,
-    SensorReading,
-)
-from cosim.sensing.surface import (
-    SurfaceDescription,
-    SurfaceField,
-    SurfaceLine,
-    SurfacePolyline,
-    surface_from_model,
-)
+from __future__ import annotations
 
-__all__ = [
-    "READING_UNITS", "BoardGeometry", "BoardReading", "ChainError", "FloatBoardSensor", "FreeSloshingRun",
-    "ImageGeometry", "ImagePipeline", "LevelMeter", "LuenbergerSmoother", "PipelineConfig", "PipelineResult",
-    "RenderConfig", "Renderer", "SensingConfig", "SensingStage", "SensorReading", "SurfaceDescription",
-    "SurfaceField", "SurfaceLine", "SurfacePolyline", "animate", "calibrate_K", "calibrate_K_from_model",
-    "chain_error", "frames_from_hdf5", "frames_to_hdf5", "free_sloshing_run", "ideal_board_reading",
-    "rms_error_rad", "surface_from_model",
-]
+import importlib
+from typing import Any
+
+_WHERE = {
+    "ChainError": "calibration", "FreeSloshingRun": "calibration", "calibrate_K": "calibration",
+    "calibrate_K_from_model": "calibration", "chain_error": "calibration", "free_sloshing_run": "calibration",
+    "rms_error_rad": "calibration",
+    "BoardGeometry": "floatboard", "BoardReading": "floatboard", "FloatBoardSensor": "floatboard",
+    "LevelMeter": "floatboard", "ideal_board_reading": "floatboard",
+    "ImagePipeline": "pipeline", "PipelineConfig": "pipeline", "PipelineResult": "pipeline",
+    "ImageGeometry": "render", "RenderConfig": "render", "Renderer": "render", "animate": "render",
+    "frames_from_hdf5": "render", "frames_to_hdf5": "render",
+    "LuenbergerSmoother": "smoother",
+    "SensingConfig": "config",
+    "READING_UNITS": "stage", "SensingStage": "stage", "SensorReading": "stage",
+    "SurfaceDescription": "surface", "SurfaceField": "surface", "SurfaceLine": "surface",
+    "SurfacePolyline": "surface", "surface_from_model": "surface",
+}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _WHERE:
+        raise AttributeError(f"module 'cosim.sensing' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"cosim.sensing.{_WHERE[name]}"), name)
+    globals()[name] = value
+    return value

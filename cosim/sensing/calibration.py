@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.errors import ParameterError, check_range
-from cosim.sensing.stage import SensingConfig, SensingStage, SensorReading
+from cosim.sensing.config import SensingConfig
+from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.sensing.surface import surface_from_model
 
 

@@ -21,11 +21,12 @@ Also here: storing frames in the run's HDF5 file and writing an animation of a r
 
 from __future__ import annotations
 
+# OpenCV is imported inside the functions that draw: reading a scenario must not load it.
+
 import math
 from dataclasses import dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from cosim.errors import check_range
@@ -132,6 +133,8 @@ class Renderer:
 
     def liquid_cover(self, surface: SurfaceDescription) -> np.ndarray:
         """Liquid area coverage (0..1, float32) of each pixel, before clipping to the tank."""
+        import cv2
+
         if isinstance(surface, SurfaceField):
             return self._field_cover(surface)
         if isinstance(surface, SurfaceLine):
@@ -148,6 +151,8 @@ class Renderer:
         return np.clip(cov, 0.0, 1.0, out=cov)
 
     def _field_cover(self, f: SurfaceField) -> np.ndarray:
+        import cv2
+
         y, z = np.meshgrid(self.col_y_m, self.row_z_m)
         map_x = ((y - f.y0_m) / f.dy_m - 0.5).astype(np.float32)
         map_y = ((z - f.z0_m) / f.dz_m - 0.5).astype(np.float32)
@@ -155,6 +160,8 @@ class Renderer:
 
     def render(self, surface: SurfaceDescription, rng: np.random.Generator | None = None) -> np.ndarray:
         """One frame (height_px, width_px) uint8. ``rng`` is required when noise is enabled."""
+        import cv2
+
         img = self.liquid_cover(surface)
         img *= self._liq_gain
         img += self._base
@@ -211,6 +218,8 @@ def frames_from_hdf5(h5group) -> tuple[np.ndarray, np.ndarray]:
 def animate(frames: np.ndarray, fps: float, out_path: str | Path) -> Path:
     """Write frames (n, h, w) uint8 as an MP4 (cv2.VideoWriter, 'mp4v'); if that codec is not
     available, write a GIF (Pillow) next to it instead. Returns the path actually written."""
+    import cv2
+
     frames = np.asarray(frames)
     if frames.ndim != 3 or frames.dtype != np.uint8 or frames.shape[0] == 0:
         raise ValueError(f"animate: frames must be (n>0, h, w) uint8; got {frames.shape} {frames.dtype}")

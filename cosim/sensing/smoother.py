@@ -28,10 +28,20 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.signal import cont2discrete
 
 from cosim.errors import ParameterError, check_range
+
+
+def check_poles(poles_radps: tuple[complex, complex]) -> np.ndarray:
+    """The smoother's two poles as an array, or a ParameterError saying what is allowed."""
+    p = np.asarray(poles_radps, dtype=complex)
+    if p.shape != (2,) or not np.all(np.isfinite(p)):
+        raise ParameterError("smoother.poles_radps", poles_radps, "two finite poles [rad/s]")
+    if np.any(p.real >= 0.0) or np.any(p.real < -1000.0):
+        raise ParameterError("smoother.poles_radps", poles_radps, "-1000 <= Re(p) < 0 [rad/s] (stable)")
+    if abs(p[0].imag + p[1].imag) > 1e-9 * max(1.0, abs(p[0])) or (p[0].imag != 0 and abs(p[0].real - p[1].real) > 1e-9):
+        raise ParameterError("smoother.poles_radps", poles_radps, "real poles or a complex-conjugate pair")
+    return p
 
 
 class LuenbergerSmoother:
@@ -54,14 +64,11 @@ class LuenbergerSmoother:
                  omega_radps: float = 0.0) -> None:
         self.dt_s = check_range("smoother.dt_s", dt_s, gt=0.0, le=1.0, unit="s")
         self.omega_radps = check_range("smoother.omega_radps", omega_radps, ge=0.0, le=100.0, unit="rad/s")
+        from scipy.linalg import expm
+        from scipy.signal import cont2discrete
+
         self.A = np.array([[0.0, 1.0], [-self.omega_radps**2, 0.0]])
-        p = np.asarray(poles_radps, dtype=complex)
-        if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise ParameterError("smoother.poles_radps", poles_radps, "two finite poles [rad/s]")
-        if np.any(p.real >= 0.0) or np.any(p.real < -1000.0):
-            raise ParameterError("smoother.poles_radps", poles_radps, "-1000 <= Re(p) < 0 [rad/s] (stable)")
-        if abs(p[0].imag + p[1].imag) > 1e-9 * max(1.0, abs(p[0])) or (p[0].imag != 0 and abs(p[0].real - p[1].real) > 1e-9):
-            raise ParameterError("smoother.poles_radps", poles_radps, "real poles or a complex-conjugate pair")
+        p = check_poles(poles_radps)
         self.poles_radps = p
         l1, l2 = float(-(p[0] + p[1]).real), float((p[0] * p[1]).real) - self.omega_radps**2
         self.L = np.array([[l1], [l2]])

@@ -36,12 +36,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cosim.errors import ParameterError, check_range
-from cosim.pendulum.models import SloshModel
 from cosim.tank import EllipticalTank
+
+if TYPE_CHECKING:
+    from cosim.pendulum.models import SloshModel
 
 
 @dataclass(frozen=True)

@@ -90,7 +90,7 @@ def test_animate_falls_back_to_gif_without_codec(tank, tmp_path, rng, monkeypatc
         def release(self) -> None:
             pass
 
-    monkeypatch.setattr("cosim.sensing.render.cv2.VideoWriter", NoCodec)
+    monkeypatch.setattr("cv2.VideoWriter", NoCodec)  # render imports OpenCV when it draws
     frames = np.stack([Renderer(tank).render(SurfaceLine.level(tank, 0.5, 0.1), rng)] * 3)
     out = animate(frames, 5.0, tmp_path / "run.mp4")
     assert out.suffix == ".gif" and out.stat().st_size > 0
