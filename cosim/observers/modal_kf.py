@@ -60,6 +60,7 @@ from cosim.observers.base import (
 )
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.sensing.board_modes import board_slopes
+from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.stages import SensorContext
 from cosim.tank import EllipticalTank
 
@@ -153,7 +154,9 @@ class ModalKF:
         self.smoothed = self.opt.reading == "smoothed"
         self.nx = 2 * n
         self._Q: dict[int, np.ndarray] = {}
-        self._sm: dict[int, Any] = {}
+        self._sm = (LuenbergerSmoother(sensor.smoother_poles_radps, 1.0 / sensor.rate_Hz, sensor.smoother_omega_radps)
+                    if self.smoothed else None)
+        """The chain's smoother, at the sensor's rate (``reading: smoothed``)."""
         self.reset()
 
     def reset(self) -> None:
@@ -173,15 +176,6 @@ class ModalKF:
         if key not in self._Q:
             self._Q[key] = white_accel_Q(self.opt.q, dt)
         return self._Q[key]
-
-    def _smoother(self, dt: float) -> Any:
-        from cosim.sensing.smoother import LuenbergerSmoother
-
-        key = round(dt * 1e9)
-        if key not in self._sm:
-            s = self.sensor
-            self._sm[key] = LuenbergerSmoother(s.smoother_poles_radps, dt, s.smoother_omega_radps)
-        return self._sm[key]
 
     def _reading(self, inp: ObserverInputs) -> float | None:
         if not self.uses_sensor or not inp.sensor_ok:
@@ -210,7 +204,8 @@ class ModalKF:
             self.x = xm
             self.P = Phi @ self.P @ Phi.T + Q
             return
-        sm = self._smoother(1.0 / self.sensor.rate_Hz)
+        sm = self._sm
+        assert sm is not None
         F = np.zeros((nx + 2, nx + 2))
         F[:nx, :nx] = Phi
         Qa = np.zeros_like(F)
