@@ -108,3 +108,17 @@ def test_observe_cli_writes_its_inputs(tmp_path: Path) -> None:
     assert doc["inputs"]["model_params_files"]["dmtp"].endswith("fill_50.yaml")
     assert "versions" in doc and (out / "observe.png").is_file()
     assert main(["observe", str(TRUTH / "f50_slc.h5"), "--observers", "no-such-observer", "--out", str(out)]) == 2
+
+
+def test_modelled_smoother_at_the_sensor_rate() -> None:
+    """The truth's board samples at 50 Hz, the observers at 100 Hz: with the chain's smoother
+    modelled exactly (stepped at the sensor's samples), the smoothed reading carries the raw
+    reading's information, and the estimates are the raw ones."""
+    run = [{"name": "modal-kf"}, {"name": "modal-kf", "label": "modal-smoothed", "options": {"reading": "smoothed"}},
+           {"name": "ukf-dmtp-full"},
+           {"name": "ukf-dmtp-full", "label": "full-smoothed",
+            "options": {"reading": "smoothed", "R": 1e-7, "sensor_var": 4e-3}}]  # the raw R as the raw noise
+    m = replay(read_truth(TRUTH / "f50_dlc.h5"),
+               ObserveOptions(observers=run, sensing={"use_images": False}, plot=False)).metrics["observers"]
+    assert m["modal-smoothed"]["Mx_error_Nm"] == pytest.approx(m["modal-kf"]["Mx_error_Nm"], rel=0.01)
+    assert m["full-smoothed"]["Mx_error_Nm"] == pytest.approx(m["ukf-dmtp-full"]["Mx_error_Nm"], rel=0.01)

@@ -7,16 +7,17 @@ default measurement is the raw board reading. With ``reading: smoothed`` the sta
 carries the two states ``(s, s')`` of the sensing chain's Luenberger smoother
 (:class:`cosim.sensing.smoother.LuenbergerSmoother`, poles of the chain), because the
 smoothed reading lags the surface by ~12 deg and overshoots it by ~15 % at the first sloshing
-mode (0.49 Hz): modelled, the lag costs nothing (the chain must sample at the observer rate).
+mode (0.49 Hz): modelled, the lag costs nothing.
 
 - process: the DMTP itself, RK4 from the previous update to this one with the conditioned
   IMU inputs going linearly from u_{k-1} to u_k; the 2N + 1 sigma points in one batched C
   call. Additive process noise: white angular-acceleration noise of intensity ``q[j]``
   [rad^2/s^3] on each degree of freedom, discretised as
   ``Q_j = q_j [[dt^3/3, dt^2/2], [dt^2/2, dt]]`` on the (angle_j, rate_j) pair.
-  Smoother states: exactly the chain's discrete update, ``s_k = Ad s_{k-1} + Bd y_k`` with
-  ``y_k = h_raw(x_k)`` when the chain took the sample (``sensor_ok``), ``s_k = Ap s_{k-1}``
-  (model propagation, rate held) when it did not; the raw board noise enters through Bd
+  Smoother states: exactly the chain's discrete update at each sensor sample,
+  ``s_k = Ad s_{k-1} + Bd y_k`` with ``y_k = h_raw(x_k)`` when the chain took the sample
+  (``sensor_ok``), ``s_k = Ap s_{k-1}`` (model propagation, rate held) when it was flagged,
+  unchanged between sensor samples; the raw board noise enters through Bd
   (``Q_s = Bd Bd^T sensor_var``).
 - measurement: the raw reading ``y = h_raw(x)`` (default), the smoothed reading ``y = s``
   (smoother modelled) or ``y = h_raw(x)`` against the smoothed reading (``smoother_poles:
@@ -191,12 +192,13 @@ class FullUKF:
                                                             1e-7 if self.smoother else 1e-5)
         self.nx = model.state_size
         n = self.nx + (2 if self.smoother else 0)
-        self._sm: LuenbergerSmoother | None = None
-        self._sm_dt = -1
+        self._sm = (LuenbergerSmoother((self.smoother_poles[0], self.smoother_poles[1]), 1.0 / sensor.rate_Hz)
+                    if self.smoother else None)
+        """The chain's smoother, at the sensor's rate (``reading: smoothed`` with the smoother modelled)."""
         self.points = sigma_points(n, self.opt.kappa)
         self._stepper = model.stepper(n=2 * n + 1)
         self.ukf = BatchedUKF(n, 1, self._hx, self._fx_batch, self.points)
-        self._Q_dt: tuple[int, bool, np.ndarray] = (-1, False, np.zeros((n, n)))
+        self._Q_dt: tuple[int, str | None, np.ndarray] = (-1, None, np.zeros((n, n)))
         self.reset()
 
     def reset(self) -> None:
@@ -209,7 +211,7 @@ class FullUKF:
         self.ukf.P = np.diag(p0)
         self.innovation = 0.0
         self._sm_started = False
-        self._fed = False
+        self._sm_step: str | None = None  # this update's smoother step: fed, propagated or None
 
     # --- measurement map of the raw float board and of the modelled smoother --------------
     def _theta_surf(self, X: np.ndarray) -> np.ndarray:
@@ -220,14 +222,6 @@ class FullUKF:
             return surface_angle_many(self.model, X)
         return fuse_many(self.fusion, X[:, 0], X[:, 1]) / self.K  # (30), (17)
 
-    def _smoother_for(self, dt: float) -> LuenbergerSmoother:
-        key = round(dt * 1e9)  # the step in ns: float steps jitter in the last digits
-        if self._sm is None or self._sm_dt != key:
-            p = self.smoother_poles
-            assert p is not None
-            self._sm, self._sm_dt = LuenbergerSmoother((p[0], p[1]), dt), key
-        return self._sm
-
     def _fx_batch(self, X: np.ndarray, dt: float) -> np.ndarray:
         nx = self.nx
         self._stepper.x[...] = X[:, :nx]
@@ -235,12 +229,15 @@ class FullUKF:
         out = np.empty_like(X)
         out[:, :nx] = self._stepper.x
         if self.smoother:
-            sm = self._smoother_for(dt)
+            sm = self._sm
+            assert sm is not None
             S = X[:, nx:]
-            if self._fed:  # the chain's smoother took this sample: s_k = Ad s_{k-1} + Bd y_k
+            if self._sm_step == "fed":  # the chain's smoother took this sample: s_k = Ad s_{k-1} + Bd y_k
                 out[:, nx:] = S @ sm.Ad.T + np.outer(self._theta_surf(out[:, :nx]), sm.Bd)
-            else:          # it only propagated its model (rate held)
+            elif self._sm_step == "propagated":  # a flagged sample: it only propagated its model
                 out[:, nx:] = S @ sm.Ap.T
+            else:  # no sensor sample at this update
+                out[:, nx:] = S
         return out
 
     def _hx(self, x: np.ndarray) -> np.ndarray:
@@ -249,14 +246,16 @@ class FullUKF:
         return self._theta_surf(x[None, :self.nx])
 
     def _Q(self, dt: float) -> np.ndarray:
-        if self._Q_dt[0] != round(dt * 1e9) or self._Q_dt[1] != self._fed:
+        fed = self._sm_step == "fed"
+        if self._Q_dt[0] != round(dt * 1e9) or (self._Q_dt[1] == "fed") != fed:
             n = self.ukf.x.size
             Q = np.zeros((n, n))
             Q[:self.nx, :self.nx] = white_accel_Q(self.opt.q, dt)
-            if self.smoother and self._fed:
-                Bd = self._smoother_for(dt).Bd
+            if self.smoother and fed:
+                assert self._sm is not None
+                Bd = self._sm.Bd
                 Q[self.nx:, self.nx:] = np.outer(Bd, Bd) * self.opt.sensor_var  # raw noise through Bd
-            self._Q_dt = (round(dt * 1e9), self._fed, Q)
+            self._Q_dt = (round(dt * 1e9), self._sm_step, Q)
         return self._Q_dt[2]
 
     def update(self, inp: ObserverInputs) -> Estimate:
@@ -264,9 +263,12 @@ class FullUKF:
         ukf = self.ukf
         stepped = self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s)
         if self.smoother:
-            # the chain's smoother is fed when the reading is clean; it starts (rate 0) at its
+            # the chain's smoother steps at each sensor sample (theta_surf_rad given): fed when
+            # the reading is clean, model propagation when flagged; it starts (rate 0) at its
             # first clean sample, where its output equals that sample
-            self._fed = y is not None and self._sm_started
+            self._sm_step = None
+            if inp.theta_surf_rad is not None and self._sm_started:
+                self._sm_step = "fed" if inp.sensor_ok else "propagated"
             if y is not None and not self._sm_started:
                 nx = self.nx
                 ukf.x[nx:] = (y, 0.0)

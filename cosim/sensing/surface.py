@@ -47,6 +47,10 @@ if TYPE_CHECKING:
     from cosim.pendulum.models import SloshModel
 
 
+MAX_SURFACE_ANGLE_RAD = 1.54
+"""Steepest surface a model's state is drawn with [rad] (88 deg; SurfaceLine allows < 1.55)."""
+
+
 @dataclass(frozen=True)
 class SurfaceLine:
     """Straight free surface ``-sin(theta) y + cos(theta) z = offset_m`` in tank axes.
@@ -262,6 +266,9 @@ def surface_from_model(model: SloshModel, x: np.ndarray, u: np.ndarray, n_points
     """
     tank, fill = model.tank, model.fill
     theta = float(model.surface_angle(x, u))
+    # a surface within a degree of vertical (the vehicle rolling over) is drawn at that limit:
+    # the board is long saturated by then, and a z(y) surface must exist for the renderer
+    theta = min(max(theta, -MAX_SURFACE_ANGLE_RAD), MAX_SURFACE_ANGLE_RAD)
     line = SurfaceLine.level(tank, fill, theta)
     if getattr(model, "kind", "") not in ("dmtp", "tpsp"):
         return line

@@ -84,3 +84,13 @@ def test_polyline_validation():
         SurfacePolyline(np.array([0.0, 0.0, 1.0]), np.zeros(3))
     with pytest.raises(ParameterError, match="surface.theta_rad"):
         SurfaceLine(1.6, 0.0)
+
+
+def test_a_near_vertical_model_surface_is_drawn_at_the_limit(tank) -> None:
+    """A liquid tipped past 88 deg (the vehicle rolling over) still gives a surface the chain
+    can draw and read (saturated), instead of ending the run."""
+    from cosim.sensing.surface import MAX_SURFACE_ANGLE_RAD
+
+    model = make_model("sp", tank, 0.5)
+    surf = surface_from_model(model, np.array([1.565, 0.0]), U0)
+    assert isinstance(surf, SurfaceLine) and surf.theta_rad == pytest.approx(MAX_SURFACE_ANGLE_RAD)
