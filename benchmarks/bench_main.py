@@ -1,0 +1,135 @@
+"""The README's main command as a user runs it, side by side with its parts (not a test).
+
+    python benchmarks/bench_main.py [--repeats 3]
+
+Measured in one run, best of ``--repeats``, on a cached build (the FMU and the kernels are
+built once before timing):
+
+- process start to exit of ``slosh-cosim run scenarios/cdlc_70kmh.yaml --no-plot``: as shipped
+  (sensing without images, six observers), with ``sensing.use_images: true`` (the seed's chain),
+  and the loop only (no sensing, no observers); with each run's own ``wall_time_s`` and
+  ``real_time_factor`` from metrics.json (setup included);
+- a bare fmpy loop of the same FMU over the same 2500 steps (the floor);
+- ``slosh-cosim --help``, ``slosh-cosim validate`` and ``python -c "import numpy"``;
+- each stage's share of the images-on run (cProfile, in process): vehicle FMU, fluid, sensing,
+  each observer, recording, the rest.
+
+Targets (issue "25x faster than real time"): real_time_factor >= 25 with images on, its run
+<= 2x the loop-only run, the whole process <= 2 s; --help and validate <= 0.5 s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import json
+import pstats
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_coordinator import bare_fmpy  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+MAIN = REPO / "scenarios" / "cdlc_70kmh.yaml"
+
+
+def _variant(tmp: Path, name: str, edit) -> Path:  # type: ignore[no-untyped-def]
+    doc = yaml.safe_load(MAIN.read_text())
+    edit(doc)
+    doc["name"] = f"{doc['name']}_{name}"
+    path = tmp / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(doc))
+    return path
+
+
+def _process(args: list[str], repeats: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        subprocess.run(args, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _run(scenario: Path, out: Path, repeats: int) -> tuple[float, float, float]:
+    """(process wall [s], run wall_time_s [s], real_time_factor) of the best process run."""
+    best = (float("inf"), 0.0, 0.0)
+    for i in range(repeats):
+        d = out / f"{scenario.stem}-{i}"
+        t0 = time.perf_counter()
+        subprocess.run(["slosh-cosim", "run", str(scenario), "--out", str(d), "--no-plot", "--quiet"], check=False,
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        wall = time.perf_counter() - t0
+        m = json.loads((d / "metrics.json").read_text())
+        if wall < best[0]:
+            best = (wall, float(m["wall_time_s"]), float(m["real_time_factor"]))
+    return best
+
+
+STAGES = (  # (stage, predicate on (file, function) of a profiled call)
+    ("vehicle FMU", lambda f, fn: f.endswith("cosim/vehicle.py") and fn == "step"),
+    ("fluid", lambda f, fn: f.endswith("cosim/coordinator.py") and fn == "_fluid_step"),
+    ("sensing", lambda f, fn: f.endswith("cosim/sensing/stage.py") and fn == "update"),
+    ("recording", lambda f, fn: f.endswith("cosim/coordinator.py") and fn == "_record"),
+)
+
+
+def stage_shares(scenario: Path, out: Path) -> list[tuple[str, float]]:
+    from cosim.api import RunOptions, run_scenario
+
+    prof = cProfile.Profile()
+    t0 = time.perf_counter()
+    prof.enable()
+    run_scenario(scenario, RunOptions(out_dir=out / "profiled", plot=False))
+    prof.disable()
+    total = time.perf_counter() - t0
+    st = pstats.Stats(prof).stats  # type: ignore[attr-defined]
+    rows: dict[str, float] = {}
+    for (f, _, fn), (_, _, _, cum, _) in st.items():
+        for name, pred in STAGES:
+            if pred(f, fn):
+                rows[name] = rows.get(name, 0.0) + cum
+        if "/cosim/observers/" in f and fn == "update" and not f.endswith("base.py"):
+            rows[f"observer {Path(f).stem}"] = rows.get(f"observer {Path(f).stem}", 0.0) + cum
+    rows["rest (setup, metrics, I/O, coordinator)"] = total - sum(rows.values())
+    return [(k, v / total) for k, v in rows.items()] + [("total [s, profiled]", total)]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeats", type=int, default=3)
+    a = ap.parse_args()
+    with tempfile.TemporaryDirectory() as td:
+        tmp = Path(td)
+        images = _variant(tmp, "images", lambda d: d["sensing"].update({"use_images": True}))
+        loop = _variant(tmp, "loop", lambda d: [d.pop(k) for k in ("sensing", "observer", "expect")])
+        subprocess.run(["slosh-cosim", "run", str(loop), "--out", str(tmp / "warm"), "--no-plot", "--quiet"],
+                       check=True, stdout=subprocess.DEVNULL)  # builds the FMU and kernels once
+        rows = [("main command (as shipped)", *_run(MAIN, tmp, a.repeats)),
+                ("main command, images on", *_run(images, tmp, a.repeats)),
+                ("loop only (no sensing, no observers)", *_run(loop, tmp, a.repeats))]
+        bare = bare_fmpy(2500, 0.01, a.repeats)
+        print(f"{'case':40s} {'process s':>10s} {'run s':>8s} {'x real time':>12s}")
+        for name, wall, run, rtf in rows:
+            print(f"{name:40s} {wall:10.2f} {run:8.2f} {rtf:12.1f}")
+        print(f"{'bare fmpy loop, 2500 steps':40s} {'':>10s} {bare:8.2f} {25.0 / bare:12.1f}")
+        print(f"ratios: images-on run / loop-only run = {rows[1][2] / rows[2][2]:.2f} (target <= 2); "
+              f"loop-only run / bare fmpy = {rows[2][2] / bare:.2f}")
+        helps = _process(["slosh-cosim", "--help"], a.repeats)
+        val = _process(["slosh-cosim", "validate", str(MAIN)], a.repeats)
+        npy = _process([sys.executable, "-c", "import numpy"], a.repeats)
+        print(f"slosh-cosim --help {helps:.2f} s, validate {val:.2f} s, python -c 'import numpy' {npy:.2f} s "
+              f"(ratios {helps / npy:.2f}, {val / npy:.2f}; target <= 0.5 s and <= 1.5x numpy)")
+        print("stage shares of the images-on run (cProfile, in process):")
+        for name, share in stage_shares(images, tmp):
+            print(f"  {name:40s} {share:8.3f}" if not name.startswith("total") else f"  {name:40s} {share:8.2f}")
+
+
+if __name__ == "__main__":
+    main()
