@@ -31,8 +31,8 @@ from cosim.dataset.spec import (
     load_dataset_spec,
 )
 from cosim.dataset.store import write_dataset
-from cosim.sensing.surface import SurfaceTrack
 from cosim.record import versions, write_atomic, write_json
+from cosim.sensing.surface import SurfaceTrack
 
 
 def part_path(parts: Path, case: CaseDef, key: str) -> Path:

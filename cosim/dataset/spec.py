@@ -211,24 +211,21 @@ def scenario_kinematics(path: Path, tank: TankShapeSpec, fill: float, rate_Hz: f
     The scenario runs as written (its own fluid backend carries the liquid for the vehicle)
     but without its sensing and observer stages and expectations.
     """
-    from cosim.coordinator import Coordinator
+    from cosim.coordinator import KINEMATICS, Coordinator
     from cosim.scenario import TankSpec, load_scenario
 
     sc = load_scenario(path)
     sc = sc.model_copy(update={"tank": TankSpec(**tank.model_dump(), fill=fill), "sensing": None,
-                               "observer": None, "expect": {}})
-    every = sc.steps_in(1.0 / rate_Hz, "rate_Hz")
+                               "observer": None, "expect": {},
+                               "outputs": sc.outputs.model_copy(update={"rate_Hz": rate_Hz})})
+    sc.steps_in(1.0 / rate_Hz, "rate_Hz")  # the recorder samples every whole number of macro steps
     coord = Coordinator(sc, path.parent)
     try:
-        coord.setup()
-        rows = [coord.u.copy()]
-        while coord.state.k < sc.n_steps and coord.state.stopped_by is None:
-            coord.step()
-            if coord.state.k % every == 0:
-                rows.append(coord.u.copy())
+        coord.run()
+        sig = coord.recorder.as_dict()
     finally:
         coord.close()
-    return np.array(rows)
+    return np.column_stack([sig[name] for name in KINEMATICS])
 
 
 def _num(v: float) -> str:
