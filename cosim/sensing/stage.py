@@ -10,8 +10,10 @@ Using the readings: a sample is a measurement only when ``quality_ok and not sat
 ``saturated`` samples are clipped at the board's +-range (or outside the fill design window),
 ``quality_ok = False`` samples carry NaN in ``theta_surf_measured_rad``. The smoother takes
 only measurements: across flagged samples it propagates its model (a clipped reading is not
-the surface, and every observer that models the smoother assumes exactly this). ``theta_surf_true_rad`` is what a perfect board would read on the same surface
+the surface, and every observer that models the smoother assumes exactly this).
+``theta_surf_true_rad`` is what a perfect board would read on the same surface
 (:func:`cosim.sensing.floatboard.ideal_board_reading`), the reference for the chain's error.
+The chain's settings are :class:`cosim.sensing.config.SensingConfig`.
 """
 
 from __future__ import annotations
