@@ -270,7 +270,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw = sub.add_parser("sweep", help="run a parameter sweep with Dask; summary table and plot")
     add_sweep_args(sw)
     sw.set_defaults(fn=_cmd_sweep)
-    from adapters.serve import add_arguments as _fluid_serve_arguments
+    from adapters.serve_args import add_arguments as _fluid_serve_arguments
 
     fsv = sub.add_parser("fluid-serve", help="serve a registered fluid backend to an external-files / "
                                              "external-zmq coordinator (adapters/PROTOCOL.md)")

@@ -10,8 +10,6 @@ import os
 import sys
 from pathlib import Path
 
-from cosim.dataset.spec import DatasetSpecError
-from cosim.dataset.store import DatasetError
 
 
 def add_arguments(sub: argparse._SubParsersAction) -> None:
@@ -95,7 +93,7 @@ def cmd_dataset_export(a: argparse.Namespace) -> int:
 
 def cmd_dataset_generate(a: argparse.Namespace) -> int:
     from cosim.dataset.generate import generate_dataset, part_path
-    from cosim.dataset.spec import case_key, expand_cases, load_dataset_spec
+    from cosim.dataset.spec import DatasetSpecError, case_key, expand_cases, load_dataset_spec
 
     try:
         if a.dry_run:
@@ -123,7 +121,7 @@ def cmd_dataset_generate(a: argparse.Namespace) -> int:
 
 
 def cmd_dataset_info(a: argparse.Namespace) -> int:
-    from cosim.dataset.store import load_dataset
+    from cosim.dataset.store import DatasetError, load_dataset
 
     try:
         ds = load_dataset(a.dataset)
@@ -139,7 +137,7 @@ def cmd_dataset_info(a: argparse.Namespace) -> int:
 
 
 def cmd_fit(a: argparse.Namespace) -> int:
-    from cosim.dataset.store import load_dataset
+    from cosim.dataset.store import DatasetError, load_dataset
     from cosim.fitting.ga import GASettings
     from cosim.fitting.report import fit_dataset
     from cosim.fitting.space import FIT_KINDS
@@ -160,7 +158,7 @@ def cmd_fit(a: argparse.Namespace) -> int:
 
 
 def cmd_errormap(a: argparse.Namespace) -> int:
-    from cosim.dataset.store import load_dataset
+    from cosim.dataset.store import DatasetError, load_dataset
     from cosim.errormap import compute_errors, write_errormap
 
     try:
@@ -187,6 +185,8 @@ def cmd_errormap(a: argparse.Namespace) -> int:
 
 def cmd_spectrum(a: argparse.Namespace) -> int:
     import numpy as np
+
+    from cosim.dataset.store import DatasetError
 
     from cosim.pendulum.defaults import modes
     from cosim.spectrum import load_spectrum, plot_spectrum

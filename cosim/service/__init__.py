@@ -5,6 +5,22 @@ Modules: :mod:`protocol` (versioned JSON messages, pydantic), :mod:`jobs` (SQLit
 :mod:`client` (the ``submit / status / cancel / jobs`` side).
 """
 
-from cosim.service.protocol import MAX_MESSAGE_BYTES, PROTOCOL_VERSION
+from __future__ import annotations
 
-__all__ = ["MAX_MESSAGE_BYTES", "PROTOCOL_VERSION"]
+import importlib
+from typing import Any
+
+DEFAULT_PORT = 5570
+"""The service's default command port (events on the next one)."""
+
+_WHERE = {"MAX_MESSAGE_BYTES": "cosim.service.protocol", "PROTOCOL_VERSION": "cosim.service.protocol"}
+__all__ = ["DEFAULT_PORT", *sorted(_WHERE)]
+
+def __getattr__(name: str) -> Any:
+    # loaded on first use, so that building the CLI's parser imports none of it
+    if name not in _WHERE:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_WHERE[name]), name)
+    globals()[name] = value
+    return value
+

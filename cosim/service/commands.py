@@ -30,7 +30,7 @@ def add_connection_args(p: argparse.ArgumentParser) -> None:
 
 
 def add_serve_args(p: argparse.ArgumentParser) -> None:
-    from cosim.service.server import DEFAULT_PORT
+    from cosim.service import DEFAULT_PORT
 
     p.add_argument("--dir", help=f"service directory: job table, run directories (default $SLOSH_COSIM_SERVICE_DIR "
                                  f"or ./{DEFAULT_DIR})")

@@ -35,11 +35,11 @@ from typing import Any
 import zmq
 
 from cosim.record import write_atomic
+from cosim.service import DEFAULT_PORT
 from cosim.service.jobs import JobStore, utc_now
 from cosim.service.protocol import (MAX_MESSAGE_BYTES, Cancel, JobInfo, ListJobs, Ping, ProgressEvent, ProtocolError,
                                     Result, Status, Submit, decode_request, encode, error_reply, ok_reply)
 
-DEFAULT_PORT = 5570
 """Default command port; events are published on the next port."""
 
 WORKER_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
