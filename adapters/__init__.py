@@ -5,17 +5,9 @@ Adding a backend touches one place: a module that calls :func:`adapters.registry
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from cosim.lazy import lazy_attributes
 
 _WHERE = {"available": "adapters.registry", "create": "adapters.registry", "register": "adapters.registry"}
 __all__ = sorted(_WHERE)
 
-def __getattr__(name: str) -> Any:
-    # loaded on first use, so that building the CLI's parser imports none of it
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_WHERE[name]), name)
-    globals()[name] = value
-    return value
-
+__getattr__ = lazy_attributes(__name__, _WHERE)  # loaded on first use: the CLI's parser imports none of it

@@ -13,8 +13,7 @@ the liquid loads from the trailer IMU and the float-board sensor.
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from cosim.lazy import lazy_attributes
 
 BUILTIN: dict[str, str] = {
     "open-loop-sp": "openloop", "open-loop-dmtp": "openloop", "ukf-dmtp-paper": "ukf_paper",
@@ -26,11 +25,5 @@ so that a scenario's observer names are validated without importing the filters.
 _PUBLIC = ("Estimate", "Observer", "ObserverInputs", "available", "create", "create_all", "register")
 __all__ = ["BUILTIN", *_PUBLIC]
 
-
-def __getattr__(name: str) -> Any:
-    # the observer stack (filterpy, the pendulum kernels) loads on first use
-    if name not in _PUBLIC:
-        raise AttributeError(f"module 'cosim.observers' has no attribute {name!r}")
-    value = getattr(importlib.import_module("cosim.observers.base"), name)
-    globals()[name] = value
-    return value
+# the observer stack (filterpy, the pendulum kernels) loads on first use
+__getattr__ = lazy_attributes(__name__, {name: "cosim.observers.base" for name in _PUBLIC})

@@ -11,8 +11,7 @@ only), so that reading a scenario does not import OpenCV or SciPy's signal stack
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from cosim.lazy import lazy_attributes
 
 _WHERE = {
     "ChainError": "calibration", "FreeSloshingRun": "calibration", "calibrate_K": "calibration",
@@ -32,10 +31,4 @@ _WHERE = {
 
 __all__ = sorted(_WHERE)
 
-
-def __getattr__(name: str) -> Any:
-    if name not in _WHERE:
-        raise AttributeError(f"module 'cosim.sensing' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"cosim.sensing.{_WHERE[name]}"), name)
-    globals()[name] = value
-    return value
+__getattr__ = lazy_attributes(__name__, {k: f"cosim.sensing.{v}" for k, v in _WHERE.items()})

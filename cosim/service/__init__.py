@@ -7,8 +7,7 @@ Modules: :mod:`protocol` (versioned JSON messages, pydantic), :mod:`jobs` (SQLit
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from cosim.lazy import lazy_attributes
 
 DEFAULT_PORT = 5570
 """The service's default command port (events on the next one)."""
@@ -16,11 +15,4 @@ DEFAULT_PORT = 5570
 _WHERE = {"MAX_MESSAGE_BYTES": "cosim.service.protocol", "PROTOCOL_VERSION": "cosim.service.protocol"}
 __all__ = ["DEFAULT_PORT", *sorted(_WHERE)]
 
-def __getattr__(name: str) -> Any:
-    # loaded on first use, so that building the CLI's parser imports none of it
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_WHERE[name]), name)
-    globals()[name] = value
-    return value
-
+__getattr__ = lazy_attributes(__name__, _WHERE)  # loaded on first use: the CLI's parser imports none of it

@@ -9,19 +9,11 @@
 
 from __future__ import annotations
 
-import importlib
-from typing import Any
+from cosim.lazy import lazy_attributes
 
 _WHERE = {"SweepResult": "cosim.sweep.runner", "run_sweep": "cosim.sweep.runner", "Case": "cosim.sweep.spec",
           "SweepError": "cosim.sweep.spec", "SweepFile": "cosim.sweep.spec", "expand_sweep": "cosim.sweep.spec",
           "load_sweep": "cosim.sweep.spec"}
 __all__ = sorted(_WHERE)
 
-def __getattr__(name: str) -> Any:
-    # loaded on first use, so that building the CLI's parser imports none of it
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_WHERE[name]), name)
-    globals()[name] = value
-    return value
-
+__getattr__ = lazy_attributes(__name__, _WHERE)  # loaded on first use: the CLI's parser imports none of it
