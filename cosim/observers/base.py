@@ -23,8 +23,6 @@ from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
 
 import numpy as np
-from filterpy.kalman import JulierSigmaPoints, UnscentedKalmanFilter
-from scipy.linalg.lapack import dpotrf
 
 from cosim.errors import ParameterError, check_range
 from cosim.observers import BUILTIN
@@ -332,81 +330,6 @@ def white_accel_Q(q: tuple[float, ...] | np.ndarray, dt: float) -> np.ndarray:
         Q[j, n + j] = Q[n + j, j] = qj * dt**2 / 2.0
         Q[n + j, n + j] = qj * dt
     return Q
-
-
-# --- UKF pieces (filterpy underneath) ------------------------------------------------------
-
-
-class CholeskyError(ArithmeticError):
-    """A covariance lost positive definiteness (the filter is broken: fail loudly)."""
-
-
-def cholesky_upper(A: np.ndarray) -> np.ndarray:
-    """Upper factor U with ``U.T @ U = A`` of the symmetrised ``A`` (filterpy's sigma-point
-    convention: the rows of U are the columns of the lower factor L of eq. 35).
-
-    Raises CholeskyError naming the matrix when ``A`` is not positive definite.
-    """
-    S = 0.5 * (A + A.T)
-    U, info = dpotrf(S, lower=0, clean=1)  # LAPACK, without numpy's per-call checks
-    if info != 0 or not np.all(np.isfinite(U)):
-        raise CholeskyError(f"Cholesky factorisation failed (eq. 35): matrix not positive definite "
-                            f"(LAPACK info {info}); eigenvalues {np.linalg.eigvalsh(S)!r}, matrix {S.tolist()!r}")
-    return U
-
-
-class SeedSigmaPoints(JulierSigmaPoints):
-    """filterpy's Julier sigma points (the seed's eq. 36 and, corrected, eq. 41), with the
-    points formed in one vectorised expression instead of a loop over the columns."""
-
-    def sigma_points(self, x: Any, P: Any) -> np.ndarray:
-        x = np.atleast_1d(np.asarray(x, dtype=float))
-        if x.size != self.n:
-            raise ValueError(f"expected size(x) {self.n}, but size is {x.size}")
-        U = self.sqrt((self.n + self.kappa) * np.atleast_2d(P))  # rows: sqrt(N + kappa) col_i L
-        return np.vstack([x, x + U, x - U])                        # z_0, z_1..N, z_N+1..2N
-
-
-def sigma_points(n: int, kappa: float) -> SeedSigmaPoints:
-    """The seed's sigma points (eq. 36) and weights, corrected (DESIGN section 4):
-    ``kappa / (N + kappa)`` for i = 0 and ``1 / (2 (N + kappa))`` otherwise, i = 0..2N."""
-    if not n + kappa > 0.0:
-        raise ParameterError("kappa", kappa, f"N + kappa > 0 (N = {n})")
-    return SeedSigmaPoints(n, kappa=kappa, sqrt_method=cholesky_upper)
-
-
-class BatchedUKF(UnscentedKalmanFilter):
-    """filterpy's UKF with the sigma points propagated in one batched call.
-
-    ``fx_batch(sigmas (2N+1, N), dt) -> (2N+1, N)`` replaces the per-point ``fx`` loop
-    (the DMTP sigma points go through the C Stepper at once); everything else (unscented
-    transform, gain, update) is filterpy's. Covariances are symmetrised after every step.
-    """
-
-    def __init__(self, dim_x: int, dim_z: int, hx: Callable[..., np.ndarray],
-                 fx_batch: Callable[[np.ndarray, float], np.ndarray], points: JulierSigmaPoints) -> None:
-        super().__init__(dim_x=dim_x, dim_z=dim_z, dt=1.0, hx=hx, fx=None, points=points,
-                         sqrt_fn=cholesky_upper)
-        self.fx_batch = fx_batch
-
-    def compute_process_sigmas(self, dt: float, fx: Any = None, **fx_args: Any) -> None:
-        sigmas = self.points_fn.sigma_points(self.x, self.P)
-        self.sigmas_f = np.asarray(self.fx_batch(sigmas, dt), dtype=float)
-
-    def cross_variance(self, x: np.ndarray, z: np.ndarray, sigmas_f: np.ndarray,
-                       sigmas_h: np.ndarray) -> np.ndarray:
-        """Eq. (48), vectorised: sum_i W_i (x_i - x)(z_i - z)^T."""
-        dx = sigmas_f - x[None, :]
-        dz = sigmas_h - z[None, :]
-        return (dx * self.Wc[:, None]).T @ dz
-
-    def predict(self, dt: float | None = None, UT: Any = None, fx: Any = None, **fx_args: Any) -> None:
-        super().predict(dt=dt)
-        self.P = 0.5 * (self.P + self.P.T)
-
-    def update(self, z: Any, R: Any = None, UT: Any = None, hx: Any = None, **hx_args: Any) -> None:
-        super().update(z, R=R)
-        self.P = 0.5 * (self.P + self.P.T)
 
 
 def checked_dt(inp: ObserverInputs, where: str) -> float:

@@ -58,7 +58,6 @@ import numpy as np
 from cosim.errors import check_range
 from cosim.observers.base import (
     READINGS,
-    BatchedUKF,
     Estimate,
     ObserverInputs,
     SensorGate,
@@ -71,11 +70,11 @@ from cosim.observers.base import (
     parse_options,
     register,
     resolve_K,
-    sigma_points,
     surface_angle_many,
     white_accel_Q,
 )
 from cosim.observers.imu import ImuOptions, InputTrack
+from cosim.observers.ukf import UKF, sigma_points
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
 from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.stages import SensorContext
@@ -190,6 +189,7 @@ class FullUKF:
         self.gate = SensorGate(self.opt.holdoff_s, raw=self.opt.reading == "raw")
         self.R = self.opt.R if self.opt.R is not None else (4e-3 if self.opt.reading == "raw" else
                                                             1e-7 if self.smoother else 1e-5)
+        self._R = np.array([[self.R]])
         self.nx = model.state_size
         n = self.nx + (2 if self.smoother else 0)
         self._sm = (LuenbergerSmoother((self.smoother_poles[0], self.smoother_poles[1]), 1.0 / sensor.rate_Hz)
@@ -197,7 +197,7 @@ class FullUKF:
         """The chain's smoother, at the sensor's rate (``reading: smoothed`` with the smoother modelled)."""
         self.points = sigma_points(n, self.opt.kappa)
         self._stepper = model.stepper(n=2 * n + 1)
-        self.ukf = BatchedUKF(n, 1, self._hx, self._fx_batch, self.points)
+        self.ukf = UKF(self.points, self._fx_batch, self._hx)
         self._Q_dt: tuple[int, str | None, np.ndarray] = (-1, None, np.zeros((n, n)))
         self.reset()
 
@@ -240,10 +240,10 @@ class FullUKF:
                 out[:, nx:] = S
         return out
 
-    def _hx(self, x: np.ndarray) -> np.ndarray:
+    def _hx(self, X: np.ndarray) -> np.ndarray:
         if self.smoother:
-            return x[self.nx:self.nx + 1].copy()
-        return self._theta_surf(x[None, :self.nx])
+            return X[:, self.nx:self.nx + 1]
+        return self._theta_surf(X[:, :self.nx])[:, None]
 
     def _Q(self, dt: float) -> np.ndarray:
         fed = self._sm_step == "fed"
@@ -282,10 +282,9 @@ class FullUKF:
             ukf.Q = self._Q(dt)
             ukf.predict(dt)
             if y is None:
-                ukf.update(None)
                 self.innovation = 0.0
             else:
-                ukf.update(np.array([y]), R=np.array([[self.R]]))
+                ukf.update(np.array([y]), self._R)
                 self.innovation = float(ukf.y[0])
         x = ukf.x
         if self.dmtp:

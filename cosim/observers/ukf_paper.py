@@ -10,7 +10,8 @@ with g1 the decomposition (29) (closest DMTP angles to the previous ones, eqs. 2
 g2 the fusion (30) and the DMTP rates carried from the previous step (they are not part of
 the filter state, so the measurement never corrects them directly: the paper's choice).
 
-UKF (33)-(51), built on filterpy with the seed's sigma points and the corrected weights:
+UKF (33)-(51), :class:`cosim.observers.ukf.UKF` with the seed's sigma points and the corrected
+weights:
 
 - prediction: joint variable z = [theta, w] (N = 2), mean [theta_hat, 0], covariance
   diag(P_hat, Q) (33-34); 2N + 1 = 5 sigma points (35-36) through (32) (38); prior mean and
@@ -18,12 +19,12 @@ UKF (33)-(51), built on filterpy with the seed's sigma points and the corrected 
 - correction: z = [theta, n], covariance diag(P_prior, R) (42-44); observation (45)
   ``y = theta / K + n`` where y is the float-board reading theta_surf and K the constant of
   eq. (17) ``theta = K theta_surf`` (the seed writes (45) with the same letter K; read with
-  (17) it is the reciprocal); (46)-(51) by filterpy's update. (45) is linear, so the
+  (17) it is the reciprocal); (46)-(51) by the filter's update. (45) is linear, so the
   augmented n is the same as an additive R.
 
-In filterpy the two-element filter state is exactly the joint variable: its second slot is
-w during the prediction and n during the correction (its prior variance is set to R by the
-"process noise" ``Q_filterpy = diag(0, R)``).
+The filter's two-element state is exactly the joint variable: its second slot is w during
+the prediction and n during the correction (its prior variance is set to R by the "process
+noise" ``Q = diag(0, R)`` of the filter).
 
 The nominal DMTP after each step: the alpha-weighted mean of the 5 propagated DMTP sigma
 states, with its angles projected (g1) onto the posterior theta. Flagged or missing sensor
@@ -54,7 +55,6 @@ import numpy as np
 from cosim.errors import check_range
 from cosim.observers.base import (
     READINGS,
-    BatchedUKF,
     Estimate,
     ObserverInputs,
     SensorGate,
@@ -67,9 +67,9 @@ from cosim.observers.base import (
     parse_options,
     register,
     resolve_K,
-    sigma_points,
 )
 from cosim.observers.imu import ImuOptions, InputTrack
+from cosim.observers.ukf import UKF, sigma_points
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
 from cosim.stages import SensorContext
 from cosim.tank import EllipticalTank
@@ -143,7 +143,9 @@ class PaperUKF:
         self.gate = SensorGate(self.opt.holdoff_s, raw=self.opt.reading == "raw")
         self.points = sigma_points(self.N, self.opt.kappa)
         self._stepper = model.stepper(n=2 * self.N + 1)
-        self.ukf = BatchedUKF(self.N, 1, self._hx, self._fx_batch, self.points)
+        self.ukf = UKF(self.points, self._fx_batch, self._hx)
+        self._R0 = np.zeros((1, 1))
+        self._Q = np.diag([0.0, self.opt.R])  # prior of the n slot (43)
         self.reset()
 
     def reset(self) -> None:
@@ -166,8 +168,8 @@ class PaperUKF:
         out[:, 0] = fuse_many(self.fusion, X[:, 0], X[:, 1])  # g2, (30)
         return out
 
-    def _hx(self, z: np.ndarray) -> np.ndarray:
-        return np.array([z[0] / self.K + z[1]])  # (45): y = theta / K + n
+    def _hx(self, Z: np.ndarray) -> np.ndarray:
+        return (Z[:, 0] / self.K + Z[:, 1])[:, None]  # (45): y = theta / K + n
 
     def update(self, inp: ObserverInputs) -> Estimate:
         y = self.gate.reading(inp)
@@ -176,14 +178,13 @@ class PaperUKF:
             ukf = self.ukf
             ukf.x = np.array([self.theta, 0.0])               # (34)
             ukf.P = np.diag([self.P, self.opt.Q])
-            ukf.Q = np.diag([0.0, self.opt.R])                # prior of the n slot (43)
+            ukf.Q = self._Q
             ukf.predict(dt)                                   # (35)-(41)
             Xm = self.ukf.Wm @ self._stepper.x                # nominal DMTP: mean of the sigma states
             if y is None:
-                ukf.update(None)
                 self.innovation = 0.0
             else:
-                ukf.update(np.array([y]), R=np.zeros((1, 1)))  # (42)-(51)
+                ukf.update(np.array([y]), self._R0)          # (42)-(51)
                 self.innovation = float(ukf.y[0])
             self.theta = float(ukf.x[0])
             self.P = float(ukf.P[0, 0])
