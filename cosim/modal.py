@@ -34,13 +34,16 @@ import functools
 import math
 from dataclasses import dataclass
 
-import numpy as np
-import scipy.linalg
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
-from scipy.spatial import Delaunay, cKDTree
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
+import numpy as np
+
+from cosim.memo import disk_memo
 from cosim.tank import EllipticalTank
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = [
     "LateralMode",
@@ -191,6 +194,8 @@ def _ellipse_mesh(a: float, b: float, depth: float, resolution: int) -> _Mesh:
     lattice = np.vstack(rows) if rows else np.zeros((0, 2))
     lattice = lattice[(lattice[:, 0] / a) ** 2 + (lattice[:, 1] / b) ** 2 < 1.0]
     dense_t = np.linspace(0.0, t_c, 20 * len(t_wall))
+    from scipy.spatial import cKDTree
+
     d_wall, _ = cKDTree(np.column_stack([a * np.sin(dense_t), -b * np.cos(dense_t)])).query(lattice)
     d_min = np.minimum.reduce([d_wall, lattice[:, 0], z_s - lattice[:, 1]])
     interior = lattice[d_min > 0.55 * size(lattice[:, 1])]
@@ -248,6 +253,8 @@ def _rect_mesh(width: float, depth: float, n_y: int, n_z: int) -> _Mesh:
 
 
 def _delaunay(pts: np.ndarray) -> np.ndarray:
+    from scipy.spatial import Delaunay
+
     tri = Delaunay(pts).simplices
     p = pts[tri]
     area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
@@ -262,6 +269,8 @@ def _delaunay(pts: np.ndarray) -> np.ndarray:
 
 
 def _vertex_adjacency(tri: np.ndarray, n: int) -> sp.csr_matrix:
+    import scipy.sparse as sp
+
     e = np.vstack([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
     e = np.vstack([e, e[:, ::-1]])
     adj = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
@@ -330,6 +339,8 @@ class _System:
 
 
 def _assemble(mesh: _Mesh) -> _System:
+    import scipy.sparse as sp
+
     nodes, tri = mesh.nodes, mesh.tri
     n = len(nodes)
     X = nodes[tri]  # (ne, 6, 2)
@@ -381,6 +392,9 @@ class _RawModes:
 
 def _solve(mesh: _Mesh, n_modes: int) -> _RawModes:
     """Lowest antisymmetric Steklov modes on a half-domain mesh."""
+    import scipy.linalg
+    import scipy.sparse.linalg as spla
+
     sysm = _assemble(mesh)
     n = len(mesh.nodes)
     on_surf = np.zeros(n, bool)
@@ -506,7 +520,26 @@ def lateral_modes(
     return _lateral_modes_cached(r(a_m), r(b_m), r(depth_m), int(n_modes), r(g_mps2), r(rho_kgpm3), int(resolution))
 
 
+def _encode(r: ModalResult) -> dict[str, Any]:
+    head = {k: getattr(r, k) for k in ("a_m", "b_m", "depth_m", "g_mps2", "rho_kgpm3", "liquid_mass_kg_per_m")}
+    modes = [{**{k: getattr(m, k) for k in ("omega_radps", "freq_Hz", "mass_kg_per_m", "mass_fraction",
+                                             "pendulum_length_m", "hinge_z_m")},
+              "surface_y_m": m.surface_y_m.tolist(), "surface_shape": m.surface_shape.tolist()} for m in r.modes]
+    return {**head, "modes": modes}
+
+
+def _decode(d: dict[str, Any]) -> ModalResult:
+    modes = []
+    for m in d["modes"]:
+        y, eta = np.array(m["surface_y_m"], float), np.array(m["surface_shape"], float)
+        y.setflags(write=False)
+        eta.setflags(write=False)
+        modes.append(LateralMode(**{**m, "surface_y_m": y, "surface_shape": eta}))
+    return ModalResult(**{**d, "modes": tuple(modes)})
+
+
 @functools.lru_cache(maxsize=256)
+@disk_memo("modes", (Path(__file__), Path(__file__).with_name("tank.py")), _encode, _decode)
 def _lateral_modes_cached(a: float, b: float, depth: float, n_modes: int, g: float, rho: float,
                           resolution: int) -> ModalResult:
     mesh = _ellipse_mesh(a, b, depth, resolution)

@@ -3,16 +3,21 @@ corrected weights (eq. 41), and the predict / update of eqs. (37)-(51), in a few
 expressions per step.
 
 The same algorithm as filterpy's ``UnscentedKalmanFilter`` with ``JulierSigmaPoints`` (the
-reference it is tested against to 1e-9, ``tests/observers/test_ukf.py``), without its general
-machinery: the sigma points go through the process and measurement maps in one batched call
-each (the DMTP sigma points are one C call), and nothing is copied or logged per step.
+reference both paths are tested against to 1e-9, ``tests/observers/test_ukf.py``), without its
+general machinery: the sigma points go through the process and measurement maps in one
+batched call each (the DMTP sigma points are one C call), and the filter's own arithmetic
+(Cholesky, sigma points, moments, gain) is compiled (``_ukf.c``, built on first use like the
+pendulum kernels), with this module's NumPy expressions as the fallback.
 As in filterpy 2.0, :meth:`UKF.update` uses sigma points redrawn from the prior mean and
 covariance (not the propagated ones). Covariances are symmetrised after every step.
 """
 
 from __future__ import annotations
 
+import ctypes
 from collections.abc import Callable
+from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
 
@@ -72,6 +77,29 @@ def sigma_points(n: int, kappa: float) -> SigmaPoints:
 
 
 BatchMap = Callable[[np.ndarray], np.ndarray]
+_C_SOURCE = Path(__file__).resolve().with_name("_ukf.c")
+_dp = ctypes.POINTER(ctypes.c_double)
+
+
+@lru_cache(maxsize=1)
+def _clib() -> ctypes.CDLL | None:
+    """The compiled UKF steps, or None (NumPy path: no compiler or SLOSH_COSIM_KERNELS=numpy)."""
+    from cosim.pendulum.native import compiled
+
+    lib = compiled(_C_SOURCE, "ukf", "observer UKF")
+    if lib is None:
+        return None
+    L, D = ctypes.c_long, ctypes.c_double
+    lib.ukf_sigma.argtypes = [L, D, _dp, _dp, _dp]
+    lib.ukf_predict_finish.argtypes = [L, D, _dp, _dp, _dp, _dp, _dp, _dp]
+    lib.ukf_update.argtypes = [L, L, _dp, _dp, _dp, _dp, _dp, _dp, _dp, _dp, _dp, _dp]
+    for f in (lib.ukf_sigma, lib.ukf_predict_finish, lib.ukf_update):
+        f.restype = ctypes.c_int
+    return lib
+
+
+MAX_STATE, MAX_MEASUREMENT = 16, 8
+"""Sizes the compiled path handles (``UKF_MAX_N``, ``UKF_MAX_M`` in ``_ukf.c``)."""
 
 
 class UKF:
@@ -81,54 +109,123 @@ class UKF:
         points: the sigma points and weights.
         fx_batch: ``fx_batch(sigmas (2N+1, N), dt [s]) -> (2N+1, N)``, the process map.
         hx_batch: ``hx_batch(sigmas (2N+1, N)) -> (2N+1, M)``, the measurement map.
+        dim_z: M, the measurement size.
+        native: use the compiled steps (``_ukf.c``) when available; False: the NumPy path.
 
-    Attributes (read and set between steps): ``x`` (N,), ``P`` (N, N), ``Q`` (N, N) additive
-    process noise of the next :meth:`predict`; after an :meth:`update` with a measurement:
-    ``y`` innovation (M,), ``S`` its covariance (M, M), ``K`` the gain (N, M).
+    Attributes (read, set or changed in place between steps): ``x`` (N,), ``P`` (N, N),
+    ``Q`` (N, N) additive process noise of the next :meth:`predict`; after an :meth:`update`
+    with a measurement: ``y`` innovation (M,), ``S`` its covariance (M, M), ``K`` the gain
+    (N, M). The maps get the filter's own sigma-point buffer: they must not keep it.
     """
 
     def __init__(self, points: SigmaPoints, fx_batch: Callable[[np.ndarray, float], np.ndarray],
-                 hx_batch: BatchMap) -> None:
+                 hx_batch: BatchMap, dim_z: int = 1, native: bool = True) -> None:
         n = points.n
         self.points = points
         self.fx_batch = fx_batch
         self.hx_batch = hx_batch
         self.Wm = points.Wm
         self.Wc = points.Wc
-        self.x = np.zeros(n)
-        self.P = np.eye(n)
-        self.Q = np.zeros((n, n))
+        self._x = np.zeros(n)
+        self._P = np.eye(n)
+        self._Q = np.zeros((n, n))
         self.sigmas_f = np.zeros((2 * n + 1, n))
-        self.y = np.zeros(0)
-        self.S = np.zeros((0, 0))
-        self.K = np.zeros((n, 0))
+        self.y = np.zeros(dim_z)
+        self.S = np.zeros((dim_z, dim_z))
+        self.K = np.zeros((n, dim_z))
+        lib = _clib() if native and n <= MAX_STATE and dim_z <= MAX_MEASUREMENT else None
+        self.native = lib is not None
+        if lib is not None:
+            self._lib = lib
+            self._sig = np.zeros((2 * n + 1, n))
+            self._sf = np.zeros((2 * n + 1, n))
+            self._h = np.zeros((2 * n + 1, dim_z))
+            self._z = np.zeros(dim_z)
+            self._R = np.zeros((dim_z, dim_z))
+            ptr = {k: getattr(self, k).ctypes.data_as(_dp) for k in ("_x", "_P", "_Q", "_sig", "_sf", "_h", "_z",
+                                                                      "_R", "y", "S", "K", "Wm", "sigmas_f")}
+            c = float(n + points.kappa)
+            self._sigma_args = (n, c, ptr["_x"], ptr["_P"], ptr["_sig"])
+            self._finish_args = (n, c, ptr["Wm"], ptr["_sf"], ptr["_Q"], ptr["_x"], ptr["_P"], ptr["sigmas_f"])
+            self._update_args = (n, dim_z, ptr["Wm"], ptr["sigmas_f"], ptr["_h"], ptr["_z"], ptr["_R"], ptr["_x"],
+                                 ptr["_P"], ptr["y"], ptr["S"], ptr["K"])
+
+    # the state and covariances live in buffers the compiled path points at: assignments copy
+    @property
+    def x(self) -> np.ndarray:
+        return self._x
+
+    @x.setter
+    def x(self, value: np.ndarray) -> None:
+        self._x[...] = value
+
+    @property
+    def P(self) -> np.ndarray:
+        return self._P
+
+    @P.setter
+    def P(self, value: np.ndarray) -> None:
+        self._P[...] = value
+
+    @property
+    def Q(self) -> np.ndarray:
+        return self._Q
+
+    @Q.setter
+    def Q(self, value: np.ndarray) -> None:
+        self._Q[...] = value
+
+    def _check(self, status: int, what: str, matrix: Callable[[], np.ndarray]) -> None:
+        if status == 1:
+            cholesky_upper(matrix())  # raises the CholeskyError that names the matrix
+            raise CholeskyError(f"Cholesky factorisation failed ({what}): matrix {matrix().tolist()!r}")
+        if status != 0:
+            raise CholeskyError(f"UKF {what}: non-finite state {self._x.tolist()!r}")
 
     def predict(self, dt: float) -> None:
         """Eqs. (35)-(41): the sigma points of (x, P) through the process map, plus Q."""
-        sf = np.asarray(self.fx_batch(self.points.sigma_points(self.x, self.P), dt), dtype=float)
-        x = self.Wm @ sf
-        d = sf - x
-        P = (d.T * self.Wc) @ d + self.Q
-        self.x = x
-        self.P = 0.5 * (P + P.T)
-        self.sigmas_f = self.points.sigma_points(self.x, self.P)
+        if not self.native:
+            return self._predict_numpy(dt)
+        lib = self._lib
+        scaled = lambda: (self.points.n + self.points.kappa) * self._P  # noqa: E731
+        self._check(lib.ukf_sigma(*self._sigma_args), "eq. 35, prior", scaled)
+        self._sf[...] = self.fx_batch(self._sig, dt)
+        self._check(lib.ukf_predict_finish(*self._finish_args), "eq. 40, predicted covariance", scaled)
+        return None
 
     def update(self, z: np.ndarray | None, R: np.ndarray) -> None:
         """Eqs. (42)-(51) with additive measurement noise ``R`` (M, M); None: no measurement
         (the prior is kept)."""
         if z is None:
             return
-        sh = np.atleast_2d(np.asarray(self.hx_batch(self.sigmas_f), dtype=float))
-        if sh.shape[0] != self.sigmas_f.shape[0]:
-            sh = sh.T
+        if not self.native:
+            return self._update_numpy(z, R)
+        self._h[...] = np.reshape(self.hx_batch(self.sigmas_f), self._h.shape)
+        self._z[...] = np.reshape(z, self._z.shape)
+        self._R[...] = R
+        self._check(self._lib.ukf_update(*self._update_args), "eq. 47, innovation covariance", lambda: self.S)
+        return None
+
+    # --- the NumPy path (same algorithm, same order of operations) ----------------------
+    def _predict_numpy(self, dt: float) -> None:
+        sf = np.asarray(self.fx_batch(self.points.sigma_points(self._x, self._P), dt), dtype=float)
+        x = self.Wm @ sf
+        d = sf - x
+        P = (d.T * self.Wc) @ d + self._Q
+        self._x[...] = x
+        self._P[...] = 0.5 * (P + P.T)
+        self.sigmas_f = self.points.sigma_points(self._x, self._P)
+
+    def _update_numpy(self, z: np.ndarray, R: np.ndarray) -> None:
+        sh = np.reshape(np.asarray(self.hx_batch(self.sigmas_f), dtype=float), (self.sigmas_f.shape[0], -1))
         zp = self.Wm @ sh
         dz = sh - zp
         Wdz = dz.T * self.Wc
         S = Wdz @ dz + R
-        Pxz = Wdz @ (self.sigmas_f - self.x)  # (M, N): eq. (48) transposed
-        K = np.linalg.solve(S, Pxz).T if S.shape[0] > 1 else Pxz.T / S[0, 0]
+        Pxz = Wdz @ (self.sigmas_f - self._x)  # (M, N): eq. (48) transposed
+        K = np.linalg.solve(S, Pxz).T
         y = np.asarray(z, dtype=float).reshape(-1) - zp
-        self.x = self.x + K @ y
-        P = self.P - K @ S @ K.T
-        self.P = 0.5 * (P + P.T)
+        self._x[...] = self._x + K @ y
+        P = self._P - K @ S @ K.T
+        self._P[...] = 0.5 * (P + P.T)
         self.y, self.S, self.K = y, S, K

@@ -22,14 +22,21 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from pathlib import Path
 
 import numpy as np
-import scipy.linalg
-from scipy.optimize import least_squares
 
 from cosim.errors import ParameterError
+from cosim.memo import disk_memo
 from cosim.modal import ModalResult, lateral_modes
-from cosim.pendulum.params import DMTPParams, PendulumParams, SPParams, TPParams, TPSPParams
+from cosim.pendulum.params import (
+    DMTPParams,
+    PendulumParams,
+    SPParams,
+    TPParams,
+    TPSPParams,
+    params_from_dict,
+)
 from cosim.tank import EllipticalTank
 
 DEFAULT_DAMPING_RATIO = 0.01
@@ -68,6 +75,8 @@ def dmtp_linear_modes(m1: float, m2: float, ap: float, bp: float, r: float, g: f
 
     Returns (omega [rad/s] ascending, modal masses [kg], mode shapes (2, 2) columns).
     """
+    import scipy.linalg
+
     M = np.array([[(m1 + m2) * ap**2, m2 * ap * r], [m2 * ap * r, m2 * r**2]])
     K = np.diag([(m1 + m2) * g * bp, m2 * g * r])
     lam, vec = scipy.linalg.eigh(K, M)
@@ -104,6 +113,8 @@ def default_tpsp(tank: EllipticalTank, fill: float) -> TPSPParams:
 
 
 def default_dmtp(tank: EllipticalTank, fill: float) -> DMTPParams:
+    from scipy.optimize import least_squares
+
     mr = modes(tank, fill)
     md1, md2 = mr.modes[0], mr.modes[1]
     g = tank.g_mps2
@@ -169,14 +180,26 @@ def _fit_zc(tank: EllipticalTank, params: DMTPParams) -> float:
     return best
 
 
+_MAKERS = {"sp": default_sp, "linear-sp": default_sp, "tp": default_tp, "dmtp": default_dmtp, "tpsp": default_tpsp}
+
+_HERE = Path(__file__).resolve().parent
+_SOURCES = (Path(__file__).resolve(), _HERE / "params.py", _HERE / "_kernels.c", _HERE.parent / "modal.py",
+            _HERE.parent / "tank.py")
+"""What the defaults are computed from: a change to any of them recomputes the disk copy."""
+
+
+@lru_cache(maxsize=256)
+@disk_memo("pendulum-defaults", _SOURCES, dict, dict)
+def _default_values(kind: str, tank: EllipticalTank, fill: float) -> dict:
+    return _MAKERS[kind](tank, fill).as_dict()
+
+
 @lru_cache(maxsize=256)
 def default_params(kind: str, tank: EllipticalTank, fill: float) -> PendulumParams:
     """Default parameters of a pendulum ``kind`` (``sp``, ``linear-sp``, ``tp``, ``dmtp``, ``tpsp``)."""
-    makers = {"sp": default_sp, "linear-sp": default_sp, "tp": default_tp, "dmtp": default_dmtp,
-              "tpsp": default_tpsp}
-    if kind not in makers:
-        raise ValueError(f"kind: got {kind!r}; allowed: {sorted(makers)}")
-    return makers[kind](tank, fill)
+    if kind not in _MAKERS:
+        raise ValueError(f"kind: got {kind!r}; allowed: {sorted(_MAKERS)}")
+    return params_from_dict(kind, _default_values(kind, tank, float(fill)))
 
 
 def linear_frequencies_Hz(kind: str, params: PendulumParams, g: float) -> list[float]:

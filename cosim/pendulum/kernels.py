@@ -15,6 +15,15 @@ from cosim.pendulum.native import library
 
 _dp = ctypes.POINTER(ctypes.c_double)
 
+N_DOF: dict[str, int] = {"sp": 1, "tp": 1, "dmtp": 2, "tpsp": 2, "lsp": 1}
+"""Swing angles of each generated kernel (the run path must not import sympy to learn it;
+tested equal to :func:`cosim.pendulum.derive.model_specs`)."""
+
+
+def kernel_params(name: str) -> tuple[str, ...]:
+    """Parameter names of kernel ``name`` in kernel order, as generated (``g_mps2`` last)."""
+    return tuple(getattr(py, f"{name.upper()}_PARAMS"))
+
 
 def _ptr(a: np.ndarray) -> ctypes._Pointer:  # type: ignore[name-defined]
     return a.ctypes.data_as(_dp)

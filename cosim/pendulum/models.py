@@ -18,8 +18,7 @@ from typing import Protocol
 import numpy as np
 
 from cosim.errors import check_range
-from cosim.pendulum.derive import model_specs
-from cosim.pendulum.kernels import Kernels, Stepper
+from cosim.pendulum.kernels import N_DOF, Kernels, Stepper, kernel_params
 from cosim.pendulum.params import (
     DMTPParams,
     PendulumParams,
@@ -83,9 +82,7 @@ def kernels_for(kind: str, native: bool = True) -> Kernels:
     """The (shared, cached) kernels of a pendulum kind."""
     key = (_KERNEL_OF[kind], native)
     if key not in _KERNELS:
-        spec_name = "sp" if key[0] == "lsp" else key[0]
-        spec = model_specs()[spec_name]
-        _KERNELS[key] = Kernels(key[0], len(spec.params), len(spec.dofs), prefer_native=native)
+        _KERNELS[key] = Kernels(key[0], len(kernel_params(key[0])), N_DOF[key[0]], prefer_native=native)
     return _KERNELS[key]
 
 
@@ -116,7 +113,7 @@ class PendulumModel:
         self.kernels = kernels_for(kind, native)
         self.n_dof = self.kernels.n_dof
         self.state_size = self.kernels.state_size
-        names = model_specs()[_KERNEL_OF[kind] if kind != "linear-sp" else "sp"].params
+        names = kernel_params(_KERNEL_OF[kind])
         self._pindex = {n: i for i, n in enumerate(names)}
 
     def param(self, name: str) -> float:

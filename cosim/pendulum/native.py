@@ -1,10 +1,11 @@
-"""Compile the generated C kernels on first use and call them through ctypes.
+"""Compile the project's C sources on first use and call them through ctypes.
 
-The shared library is cached per content hash of ``_kernels.c`` under
+Each shared library is cached per content hash of its source under
 ``$SLOSH_COSIM_CACHE/kernels`` (default ``~/.cache/slosh-cosim/kernels``), so it is built once
-per machine and rebuilt only when the generated code changes. Set
-``SLOSH_COSIM_KERNELS=numpy`` to force the NumPy kernels (no compiler needed); if no C
-compiler works, the NumPy kernels are used and a warning says so.
+per machine and rebuilt only when the code changes. Sources: the generated pendulum kernels
+(``_kernels.c``, :func:`library`) and the observers' UKF (``cosim/observers/_ukf.c``). Set
+``SLOSH_COSIM_KERNELS=numpy`` to force the NumPy paths (no compiler needed); if no C compiler
+works, the NumPy paths are used and a warning says so.
 """
 
 from __future__ import annotations
@@ -36,34 +37,43 @@ def _compiler() -> str | None:
     return None
 
 
-def _build(target: Path) -> None:
+def _build(source: Path, target: Path, what: str) -> None:
     cc = _compiler()
     if cc is None:
         raise OSError("no C compiler found (tried $CC, cc, gcc, clang)")
     target.parent.mkdir(parents=True, exist_ok=True)
-    print(f"compiling pendulum kernels (first use) -> {target}", file=sys.stderr)
+    print(f"compiling {what} (first use) -> {target}", file=sys.stderr)
     with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
         out = Path(tmp) / target.name
-        cmd = [cc, "-O2", "-fPIC", "-shared", "-o", str(out), str(C_SOURCE), "-lm"]
+        cmd = [cc, "-O2", "-fPIC", "-shared", "-o", str(out), str(source), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
-            raise OSError(f"compiling {C_SOURCE} failed ({' '.join(cmd)}):\n{proc.stderr}")
+            raise OSError(f"compiling {source} failed ({' '.join(cmd)}):\n{proc.stderr}")
         os.replace(out, target)  # atomic: a concurrent process never loads half a library
+
+
+def compiled(source: Path, name: str, what: str) -> ctypes.CDLL | None:
+    """The shared library ``lib<name>.so`` built from ``source`` (cached by content hash), or
+    None when the NumPy path must be used (``SLOSH_COSIM_KERNELS=numpy``, or no working
+    compiler: then a warning naming ``what`` says so)."""
+    if os.environ.get("SLOSH_COSIM_KERNELS", "").lower() == "numpy":
+        return None
+    digest = hashlib.sha256(source.read_bytes()).hexdigest()[:16]
+    target = cache_root() / "kernels" / digest / f"lib{name}.so"
+    try:
+        if not target.exists():
+            _build(source, target, what)
+        return ctypes.CDLL(str(target))
+    except OSError as exc:
+        warnings.warn(f"{what}: C code unavailable, using NumPy (slower): {exc}", stacklevel=3)
+        return None
 
 
 @lru_cache(maxsize=1)
 def library() -> ctypes.CDLL | None:
     """The loaded kernel library, or None when the NumPy kernels must be used."""
-    if os.environ.get("SLOSH_COSIM_KERNELS", "").lower() == "numpy":
-        return None
-    digest = hashlib.sha256(C_SOURCE.read_bytes()).hexdigest()[:16]
-    target = cache_root() / "kernels" / digest / "libpendulum.so"
-    try:
-        if not target.exists():
-            _build(target)
-        lib = ctypes.CDLL(str(target))
-    except OSError as exc:
-        warnings.warn(f"pendulum C kernels unavailable, using NumPy kernels (slower): {exc}", stacklevel=2)
+    lib = compiled(C_SOURCE, "pendulum", "pendulum kernels")
+    if lib is None:
         return None
     for m in MODELS:
         step = getattr(lib, f"{m}_step")

@@ -25,7 +25,7 @@ from typing import ClassVar
 import numpy as np
 
 from cosim.errors import ParameterError, check_range
-from cosim.pendulum.derive import model_specs
+from cosim.pendulum.kernels import kernel_params
 from cosim.tank import EllipticalTank
 
 _MAX_DAMPING_1PS = 50.0
@@ -97,7 +97,7 @@ class _Params:
             check_range(f"{self.kind}.z0_m", z0, ge=-tank.b_m, le=tank.b_m, unit="m")
         values = {"m0_kg": m0, "z0_m": z0, "I0_kgm2": getattr(self, "I0_kgm2"), "g_mps2": tank.g_mps2}
         values.update(self.kernel_values())
-        return np.array([values[n] for n in model_specs()[self.kind].params], dtype=float)
+        return np.array([values[n] for n in kernel_params(self.kind)], dtype=float)
 
     def _check_common(self) -> None:
         for f in fields(self):

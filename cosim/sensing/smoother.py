@@ -18,7 +18,7 @@ tank's first sloshing mode, 3.07 rad/s, with the default poles). Setting ``omega
 sloshing frequency removes that error at that frequency.
 
 Discretisation: exact for a measurement held constant over each sensor period T (zero-order
-hold, ``scipy.signal.cont2discrete``), so the discrete poles are exactly ``exp(p T)``. A missing
+hold: the matrix exponential of the augmented system), so the discrete poles are exactly ``exp(p T)``. A missing
 sample (NaN: the image pipeline rejected the frame) only propagates the model,
 ``xh <- expm(A T) xh``.
 """
@@ -65,16 +65,18 @@ class LuenbergerSmoother:
         self.dt_s = check_range("smoother.dt_s", dt_s, gt=0.0, le=1.0, unit="s")
         self.omega_radps = check_range("smoother.omega_radps", omega_radps, ge=0.0, le=100.0, unit="rad/s")
         from scipy.linalg import expm
-        from scipy.signal import cont2discrete
 
         self.A = np.array([[0.0, 1.0], [-self.omega_radps**2, 0.0]])
         p = check_poles(poles_radps)
         self.poles_radps = p
         l1, l2 = float(-(p[0] + p[1]).real), float((p[0] * p[1]).real) - self.omega_radps**2
         self.L = np.array([[l1], [l2]])
-        ad, bd, _, _, _ = cont2discrete((self.A - self.L @ self.C, self.L, self.C, np.zeros((1, 1))),
-                                        self.dt_s, method="zoh")
-        self.Ad, self.Bd = ad, bd[:, 0]
+        # zero-order hold: expm([[F, L], [0, 0]] T) = [[Ad, Bd], [0, 1]] with F = A - L C
+        aug = np.zeros((3, 3))
+        aug[:2, :2] = self.A - self.L @ self.C
+        aug[:2, 2:] = self.L
+        E = expm(aug * self.dt_s)
+        self.Ad, self.Bd = E[:2, :2], E[:2, 2].copy()
         self.Ap = expm(self.A * self.dt_s)
         self.x: np.ndarray | None = None
 

@@ -20,14 +20,14 @@ def _fx(x: np.ndarray, dt: float) -> np.ndarray:
 
 def _hx(x: np.ndarray, m: int) -> np.ndarray:
     """m nonlinear readings of the state."""
-    base = np.arctan2(np.sin(x[..., 0]) + 0.2 * x[..., 1], np.cos(x[..., 0]))
-    if m == 1:
-        return base[..., None]
-    return np.stack([base, x[..., 0] * x[..., -1] + 0.1 * x[..., 1] ** 2], axis=-1)
+    rows = [np.arctan2(np.sin(x[..., 0]) + 0.2 * x[..., 1], np.cos(x[..., 0])),
+            x[..., 0] * x[..., -1] + 0.1 * x[..., 1] ** 2, np.sin(x[..., 1] - x[..., 0])]
+    return np.stack(rows[:m], axis=-1)
 
 
-@pytest.mark.parametrize("n, m, kappa", [(2, 1, 1.0), (4, 1, 1.0), (4, 2, 0.5), (6, 2, 2.0)])
-def test_equals_filterpy_ukf(n: int, m: int, kappa: float) -> None:
+@pytest.mark.parametrize("native", [True, False], ids=["compiled", "numpy"])
+@pytest.mark.parametrize("n, m, kappa", [(2, 1, 1.0), (4, 1, 1.0), (4, 2, 0.5), (6, 2, 2.0), (6, 3, 1.0)])
+def test_equals_filterpy_ukf(n: int, m: int, kappa: float, native: bool) -> None:
     rng = np.random.default_rng(n + m)
     dt = 0.01
     A = rng.normal(size=(n, n))
@@ -39,7 +39,9 @@ def test_equals_filterpy_ukf(n: int, m: int, kappa: float) -> None:
     ref = UnscentedKalmanFilter(dim_x=n, dim_z=m, dt=dt, hx=lambda s: _hx(s, m), fx=_fx,
                                 points=JulierSigmaPoints(n, kappa=kappa))
     ref.x, ref.P, ref.Q = x0.copy(), P0.copy(), Q.copy()
-    ours = UKF(sigma_points(n, kappa), _fx, lambda S: _hx(S, m))
+    ours = UKF(sigma_points(n, kappa), _fx, lambda S: _hx(S, m), dim_z=m, native=native)
+    if native and not ours.native:
+        pytest.skip("no C compiler: the compiled UKF is unavailable (NumPy path tested)")
     ours.x, ours.P, ours.Q = x0.copy(), P0.copy(), Q.copy()
 
     truth = x0 + 0.05
@@ -61,8 +63,9 @@ def test_equals_filterpy_ukf(n: int, m: int, kappa: float) -> None:
     assert np.abs(ours.x - x0).max() > 0.05  # the state moved: the comparison is not trivial
 
 
-def test_a_broken_covariance_fails_loudly() -> None:
-    ukf = UKF(sigma_points(2, 1.0), _fx, lambda S: _hx(S, 1))
+@pytest.mark.parametrize("native", [True, False], ids=["compiled", "numpy"])
+def test_a_broken_covariance_fails_loudly(native: bool) -> None:
+    ukf = UKF(sigma_points(2, 1.0), _fx, lambda S: _hx(S, 1), native=native)
     ukf.P = np.array([[1.0, 2.0], [2.0, 1.0]])
     with pytest.raises(CholeskyError, match="not positive definite"):
         ukf.predict(0.01)

@@ -1,0 +1,138 @@
+/* The observers' unscented Kalman filter steps in C (cosim/observers/ukf.py holds the
+ * algorithm, its NumPy twin and the documentation; this file is its compiled path).
+ *
+ * Layout: row-major doubles. n = state size, np = 2n + 1 sigma points, m = measurement size.
+ * W: the sigma-point weights (mean and covariance weights are equal, eq. 41 corrected).
+ * All functions return 0 on success, 1 when a matrix is not positive definite (the caller
+ * raises with the matrix), 2 on a non-finite result.
+ */
+#include <math.h>
+#include <string.h>
+
+#define UKF_MAX_N 16
+#define UKF_MAX_M 8
+
+/* Lower Cholesky factor L (n x n, row-major) of the symmetrised c * A. */
+static int chol_lower(long n, double c, const double *A, double *L) {
+    for (long i = 0; i < n; i++) {
+        for (long j = 0; j <= i; j++) {
+            double s = c * 0.5 * (A[i * n + j] + A[j * n + i]);
+            for (long k = 0; k < j; k++) s -= L[i * n + k] * L[j * n + k];
+            if (i == j) {
+                if (!(s > 0.0) || !isfinite(s)) return 1;
+                L[i * n + i] = sqrt(s);
+            } else {
+                L[i * n + j] = s / L[j * n + j];
+            }
+        }
+        for (long j = i + 1; j < n; j++) L[i * n + j] = 0.0;
+    }
+    return 0;
+}
+
+/* Sigma points S (np x n) of (x, P) with spread c = n + kappa (eq. 36):
+ * S_0 = x, S_1+k = x + col_k(L), S_1+n+k = x - col_k(L), L L^T = c P. */
+int ukf_sigma(long n, double c, const double *x, const double *P, double *S) {
+    double L[UKF_MAX_N * UKF_MAX_N];
+    if (n > UKF_MAX_N) return 2;
+    if (chol_lower(n, c, P, L)) return 1;
+    for (long i = 0; i < n; i++) S[i] = x[i];
+    for (long k = 0; k < n; k++)
+        for (long i = 0; i < n; i++) {
+            S[(1 + k) * n + i] = x[i] + L[i * n + k];
+            S[(1 + n + k) * n + i] = x[i] - L[i * n + k];
+        }
+    return 0;
+}
+
+/* After the process map: x = W Sf, P = sym(sum W_i d_i d_i^T + Q) (eqs. 39-40), and the
+ * sigma points S redrawn from (x, P) for the update. */
+int ukf_predict_finish(long n, double c, const double *W, const double *Sf, const double *Q,
+                       double *x, double *P, double *S) {
+    long np = 2 * n + 1;
+    double d[UKF_MAX_N];
+    if (n > UKF_MAX_N) return 2;
+    for (long i = 0; i < n; i++) {
+        double s = 0.0;
+        for (long p = 0; p < np; p++) s += W[p] * Sf[p * n + i];
+        x[i] = s;
+    }
+    for (long i = 0; i < n * n; i++) P[i] = 0.0;
+    for (long p = 0; p < np; p++) {
+        for (long i = 0; i < n; i++) d[i] = Sf[p * n + i] - x[i];
+        for (long i = 0; i < n; i++)
+            for (long j = 0; j < n; j++) P[i * n + j] += W[p] * d[i] * d[j];
+    }
+    for (long i = 0; i < n; i++)
+        for (long j = 0; j < n; j++) P[i * n + j] += Q[i * n + j];
+    for (long i = 0; i < n; i++)
+        for (long j = 0; j < i; j++) {
+            double s = 0.5 * (P[i * n + j] + P[j * n + i]);
+            P[i * n + j] = P[j * n + i] = s;
+        }
+    for (long i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 2;
+    return ukf_sigma(n, c, x, P, S);
+}
+
+/* Update with the measurement sigmas H (np x m) of the redrawn points S, measurement z and
+ * noise R (m x m) (eqs. 42-51): y = z - W H, Sz = sum W dz dz^T + R, Pxz = sum W dx dz^T,
+ * K = Pxz Sz^-1, x += K y, P = sym(P - K Sz K^T). Outputs y (m), Sz (m x m), K (n x m). */
+int ukf_update(long n, long m, const double *W, const double *S, const double *H, const double *z,
+               const double *R, double *x, double *P, double *y, double *Sz, double *K) {
+    long np = 2 * n + 1;
+    double zp[UKF_MAX_M], dz[UKF_MAX_M], Pxz[UKF_MAX_N * UKF_MAX_M], L[UKF_MAX_M * UKF_MAX_M];
+    if (n > UKF_MAX_N || m > UKF_MAX_M) return 2;
+    for (long a = 0; a < m; a++) {
+        double s = 0.0;
+        for (long p = 0; p < np; p++) s += W[p] * H[p * m + a];
+        zp[a] = s;
+    }
+    for (long i = 0; i < m * m; i++) Sz[i] = R[i];
+    for (long i = 0; i < n * m; i++) Pxz[i] = 0.0;
+    for (long p = 0; p < np; p++) {
+        for (long a = 0; a < m; a++) dz[a] = H[p * m + a] - zp[a];
+        for (long a = 0; a < m; a++)
+            for (long b = 0; b < m; b++) Sz[a * m + b] += W[p] * dz[a] * dz[b];
+        for (long i = 0; i < n; i++) {
+            double dx = S[p * n + i] - x[i];
+            for (long a = 0; a < m; a++) Pxz[i * m + a] += W[p] * dx * dz[a];
+        }
+    }
+    /* K = Pxz Sz^-1 through the Cholesky factor of Sz: each row k of K solves Sz k = pxz */
+    if (chol_lower(m, 1.0, Sz, L)) return 1;
+    for (long i = 0; i < n; i++) {
+        double t[UKF_MAX_M];
+        for (long a = 0; a < m; a++) {
+            double s = Pxz[i * m + a];
+            for (long b = 0; b < a; b++) s -= L[a * m + b] * t[b];
+            t[a] = s / L[a * m + a];
+        }
+        for (long a = m - 1; a >= 0; a--) {
+            double s = t[a];
+            for (long b = a + 1; b < m; b++) s -= L[b * m + a] * K[i * m + b];
+            K[i * m + a] = s / L[a * m + a];
+        }
+    }
+    for (long a = 0; a < m; a++) y[a] = z[a] - zp[a];
+    for (long i = 0; i < n; i++) {
+        double s = 0.0;
+        for (long a = 0; a < m; a++) s += K[i * m + a] * y[a];
+        x[i] += s;
+    }
+    /* P -= K Sz K^T = Pxz K^T */
+    for (long i = 0; i < n; i++)
+        for (long j = 0; j < n; j++) {
+            double s = 0.0;
+            for (long a = 0; a < m; a++) s += Pxz[i * m + a] * K[j * m + a];
+            P[i * n + j] -= s;
+        }
+    for (long i = 0; i < n; i++)
+        for (long j = 0; j < i; j++) {
+            double s = 0.5 * (P[i * n + j] + P[j * n + i]);
+            P[i * n + j] = P[j * n + i] = s;
+        }
+    for (long i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 2;
+    return 0;
+}
