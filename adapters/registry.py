@@ -11,6 +11,12 @@ from cosim.stages import FluidAdapter
 
 _FACTORIES: dict[str, tuple[Callable[..., FluidAdapter], str, type[BaseModel]]] = {}
 
+_SURROGATES = ("dmtp", "tpsp", "sp", "linear-sp", "tp", "quasi-static", "rigid")
+BUILTIN: dict[str, str] = {**{k: "adapters.surrogate" for k in _SURROGATES}, "external-files": "adapters.external",
+                           "external-zmq": "adapters.external", "openfoam": "adapters.openfoam"}
+"""Built-in backend names -> the module that registers them, so that one backend's options are
+validated without importing the others (the external ones load the solver protocols)."""
+
 
 def register(name: str, description: str, options_model: type[BaseModel]
              ) -> Callable[[Callable[..., FluidAdapter]], Callable[..., FluidAdapter]]:
@@ -26,10 +32,15 @@ def register(name: str, description: str, options_model: type[BaseModel]
     return deco
 
 
-def _load_builtin() -> None:
-    import adapters.external  # noqa: F401  (external solvers over files / ZeroMQ)
-    import adapters.openfoam  # noqa: F401  (OpenFOAM interFoam; importing needs no OpenFOAM)
-    import adapters.surrogate  # noqa: F401  (registers the in-process surrogates)
+def _load_builtin(name: str | None = None) -> None:
+    """Import the module registering built-in backend ``name`` (None or a name that is not
+    built in: all of them, so that an error lists every allowed name)."""
+    import importlib
+
+    if name is not None and name in _FACTORIES:
+        return
+    for module in [BUILTIN[name]] if name in BUILTIN else sorted(set(BUILTIN.values())):
+        importlib.import_module(module)  # importing needs no OpenFOAM and no solver running
 
 
 def available() -> dict[str, str]:
@@ -40,7 +51,7 @@ def available() -> dict[str, str]:
 
 def options_model(name: str) -> type[BaseModel]:
     """The pydantic model of backend ``name``'s options."""
-    _load_builtin()
+    _load_builtin(name)
     if name not in _FACTORIES:
         raise ValueError(f"fluid.backend: got {name!r}; allowed: {sorted(_FACTORIES)}")
     return _FACTORIES[name][2]
@@ -48,7 +59,7 @@ def options_model(name: str) -> type[BaseModel]:
 
 def create(name: str, **kwargs: Any) -> FluidAdapter:
     """A new adapter of backend ``name`` (ValueError listing the allowed names otherwise)."""
-    _load_builtin()
+    _load_builtin(name)
     if name not in _FACTORIES:
         raise ValueError(f"fluid.backend: got {name!r}; allowed: {sorted(_FACTORIES)}")
     return _FACTORIES[name][0](**kwargs)

@@ -86,8 +86,8 @@ class Recorder:
         w = csv.writer(buf)
         w.writerow([f"{s.name} [{s.unit}]" if s.unit else s.name for s in keep])
         cols = [self.index[s.name] for s in keep]
-        for row in data[:, cols]:
-            w.writerow([repr(float(v)) for v in row])
+        # repr: the shortest text that reads back as the same float (what csv.writer would write)
+        buf.writelines(",".join(map(repr, row)) + "\r\n" for row in data[:, cols].tolist())
         write_atomic(path, buf.getvalue())
 
     def write_hdf5(self, path: Path, only: list[str] | None = None, attrs: dict[str, Any] | None = None,
@@ -106,7 +106,8 @@ class Recorder:
                 h5.attrs[k] = v
             grp = h5.create_group("signals")
             for s in keep:
-                ds = grp.create_dataset(s.name, data=data[:, self.index[s.name]], compression="gzip")
+                # uncompressed: gzip took most of the write time and saved little on float signals
+                ds = grp.create_dataset(s.name, data=data[:, self.index[s.name]])
                 ds.attrs["unit"] = s.unit
                 ds.attrs["description"] = s.description
             if frames is not None:

@@ -37,22 +37,31 @@ G_STANDARD_MPS2 = 9.81
 def segment_half_angle(fill: float) -> float:
     """Half-angle alpha [rad] of the unit-circle segment holding area fraction ``fill``.
 
-    Solves ``(alpha - sin(alpha) cos(alpha)) / pi = fill`` for alpha in [0, pi].
+    Solves ``(alpha - sin(alpha) cos(alpha)) / pi = fill`` for alpha in [0, pi]: Newton's
+    method kept inside a shrinking bracket (the left side is monotone in alpha), to round-off.
     """
-    from scipy.optimize import brentq
-
     f = check_range("fill", fill, ge=0.0, le=1.0, why="area fill ratio")
     if f == 0.0:
         return 0.0
     if f == 1.0:
         return math.pi
-    return brentq(
-        lambda al: (al - math.sin(al) * math.cos(al)) / math.pi - f,
-        0.0,
-        math.pi,
-        xtol=1e-15,
-        rtol=1e-15,
-    )
+    lo, hi, al = 0.0, math.pi, math.pi * f
+    for _ in range(200):
+        r = (al - math.sin(al) * math.cos(al)) / math.pi - f
+        if r == 0.0:
+            return al
+        if r > 0.0:
+            hi = al
+        else:
+            lo = al
+        slope = 2.0 * math.sin(al) ** 2 / math.pi
+        nxt = al - r / slope if slope > 0.0 else 0.5 * (lo + hi)
+        if not lo < nxt < hi:
+            nxt = 0.5 * (lo + hi)
+        if abs(nxt - al) <= 4e-16 * max(1.0, al) or hi - lo <= 4e-16:
+            return nxt
+        al = nxt
+    return al
 
 
 def centroid_distance(fill: float) -> float:
@@ -200,15 +209,14 @@ class EllipticalTank:
         """Roll moment of inertia of the liquid frozen as a rigid body, about its own c.g.
 
         Whole barrel [kg m^2], upright surface; integral of (y^2 + z^2) rho dA times length.
+        On the unit circle with ``z = -cos t`` (t from 0 to the segment half-angle alpha):
+        ``int y^2 dA = 2/3 int sin^4 t dt`` and ``int z^2 dA = 1/2 int sin^2 2t dt``, in closed form.
         """
-        from scipy.integrate import quad
-
         al = segment_half_angle(fill)
         if al == 0.0:
             return 0.0
-        zs = -math.cos(al)
-        iy2 = quad(lambda z: (2.0 / 3.0) * (1.0 - z * z) ** 1.5, -1.0, zs, epsabs=1e-14)[0]
-        iz2 = quad(lambda z: 2.0 * z * z * math.sqrt(max(0.0, 1.0 - z * z)), -1.0, zs, epsabs=1e-14)[0]
+        iy2 = (2.0 / 3.0) * (3.0 * al / 8.0 - math.sin(2.0 * al) / 4.0 + math.sin(4.0 * al) / 32.0)
+        iz2 = 0.5 * (al / 2.0 - math.sin(4.0 * al) / 8.0)
         a, b = self.a_m, self.b_m
         polar_centre = self.rho_kgpm3 * (a**3 * b * iy2 + a * b**3 * iz2) * self.length_m
         zcg = self.cg_upright_z_m(fill)

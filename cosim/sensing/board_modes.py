@@ -33,7 +33,6 @@ from __future__ import annotations
 from functools import lru_cache
 
 import numpy as np
-from scipy.optimize import brentq
 
 from cosim.errors import ParameterError
 from cosim.modal import MAX_MODES, ModalResult
@@ -106,6 +105,8 @@ def mode2_blind_length_m(tank: EllipticalTank, fill: float) -> float:
         if fa == 0.0:
             return float(a)
         if fa * fb < 0.0:
+            from scipy.optimize import brentq
+
             return float(brentq(k2, a, b, xtol=1e-6))
     raise ParameterError("board (mode-2 blind)", fill, f"a fill where k_2 changes sign between {lo:.3f} and "
                                                        f"{hi:.3f} m (k_2 there: {min(vals):.3g}..{max(vals):.3g})")
