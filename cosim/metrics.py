@@ -127,7 +127,7 @@ def fusion_comparison_metrics(sig: dict[str, np.ndarray], dmtp: object, tank: ob
     """Seed Fig. 12: the DMTP truth's angles fused to one SP angle by each method (cg, conv21,
     conv22), put through the SP force formula and compared with the DMTP's own loads:
     time-averaged errors of Fy, Fz, Mx per method (``fusion_<method>_<load>_error_<unit>``)."""
-    from cosim.observers.base import SPLoads, fused_rate
+    from cosim.observers.base import SPLoads, fuse_many, fused_rates_many
     from cosim.observers.metrics import time_averaged_error
     from cosim.pendulum.fusion import FUSION_METHODS, AngleFusion
 
@@ -142,7 +142,7 @@ def fusion_comparison_metrics(sig: dict[str, np.ndarray], dmtp: object, tank: ob
     out: dict[str, float] = {}
     for method in FUSION_METHODS:
         f = AngleFusion.for_dmtp(dmtp, method)  # type: ignore[arg-type]
-        loads = np.array([sp.loads(f.fuse(x[0], x[1]), fused_rate(f, x), u) for x, u in zip(X, U)])
+        loads = sp.loads_many(fuse_many(f, X[:, 0], X[:, 1]), fused_rates_many(f, X), U)
         for i, (name, unit) in enumerate((("Fy", "N"), ("Fz", "N"), ("Mx", "Nm"))):
             out[f"fusion_{method}_{name}_error_{unit}"] = time_averaged_error(loads[:, i], truth[:, i])
     return out

@@ -235,6 +235,11 @@ class SPLoads:
         fy, fz, mx = self._st.step(u, u, 0.0, 1, with_loads=True)[0]
         return float(fy), float(fz), float(mx)
 
+    def loads_many(self, theta_rad: np.ndarray, theta_rate_radps: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """:meth:`loads` of many samples at once: angles and rates (n,), inputs (n, 5) -> (n, 3)."""
+        X = np.column_stack([theta_rad, theta_rate_radps])
+        return self.model.kernels.accel_loads(self.model.p, X, np.asarray(U, float))[1]
+
 
 # --- DMTP pieces shared by the DMTP-based observers ---------------------------------------
 
@@ -245,6 +250,13 @@ def fuse_many(fusion: AngleFusion, th1: np.ndarray, th2: np.ndarray) -> np.ndarr
         return np.array([fusion.fuse(float(a), float(b)) for a, b in zip(th1, th2)])
     k = fusion.k_conv
     return k * th1 + (1.0 - k) * th2  # eq. (20)
+
+
+def fused_rates_many(fusion: AngleFusion, X: np.ndarray) -> np.ndarray:
+    """:func:`fused_rate` of many DMTP states (n, 4) [rad/s]."""
+    if fusion.method != "cg":
+        return fusion.k_conv * X[:, 2] + (1.0 - fusion.k_conv) * X[:, 3]
+    return np.array([fused_rate(fusion, x) for x in X])
 
 
 def fused_rate(fusion: AngleFusion, x: np.ndarray, eps_s: float = 1e-6) -> float:
