@@ -115,7 +115,8 @@ class ImuConditioner:
     def reset(self) -> None:
         self._phi = 0.0
         self._rate_prev = 0.0
-        self._xf = np.zeros(2)
+        self._xf = (0.0, 0.0)  # filtered roll rate and its derivative
+        self._filter: tuple[int, tuple[float, ...]] = (-1, ())  # (dt [ns], F and G as floats)
         self._ay_f = 0.0
         self._ay_kf = (0.0, 0.0, 0.0, 0.0, 0.0)  # a_y Kalman filter: a, a', P00, P01, P11
         self.started = False
@@ -123,14 +124,14 @@ class ImuConditioner:
     def _inputs(self, ay_f: float) -> np.ndarray:
         phi = self._phi
         yddot = (ay_f - self.g * math.sin(phi)) / math.cos(phi)
-        ddphi = float(self._xf[1]) if self.opt.use_roll_acc else 0.0
-        return np.array([yddot, 0.0, phi, float(self._xf[0]), ddphi])
+        ddphi = self._xf[1] if self.opt.use_roll_acc else 0.0
+        return np.array([yddot, 0.0, phi, self._xf[0], ddphi])
 
     def first(self, ay_mps2: float, rate_radps: float) -> np.ndarray:
         """Initialise at the first sample (roll angle 0, filters at the measured values)."""
         self._phi = 0.0
         self._rate_prev = float(rate_radps)
-        self._xf = np.array([float(rate_radps), 0.0])
+        self._xf = (float(rate_radps), 0.0)
         self._ay_f = float(ay_mps2)
         self._ay_kf = (float(ay_mps2), 0.0, self.opt.ay_noise_var, 0.0, 1.0)
         self.started = True
@@ -147,8 +148,14 @@ class ImuConditioner:
         else:
             self._phi += dt_s * mean_rate
         self._rate_prev = w
-        F, G = _rate_filter(float(dt_s), 2.0 * math.pi * self.opt.rate_cutoff_Hz, self.opt.rate_damping)
-        self._xf = F @ self._xf + G * w
+        key = round(dt_s * 1e9)  # the step in ns: a float dt jitters by rounding
+        if self._filter[0] != key:
+            F, G = _rate_filter(key * 1e-9, 2.0 * math.pi * self.opt.rate_cutoff_Hz, self.opt.rate_damping)
+            self._filter = (key, (float(F[0, 0]), float(F[0, 1]), float(F[1, 0]), float(F[1, 1]), float(G[0]),
+                                  float(G[1])))
+        f00, f01, f10, f11, g0, g1 = self._filter[1]
+        x0, x1 = self._xf
+        self._xf = (f00 * x0 + f01 * x1 + g0 * w, f10 * x0 + f11 * x1 + g1 * w)
         if self.opt.ay_jerk_psd is not None:
             self._ay_f = self._ay_kalman(float(ay_mps2), dt_s)
         elif self.opt.ay_cutoff_Hz is None:
