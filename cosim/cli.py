@@ -8,10 +8,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
-from cosim.errors import ParameterError, ScenarioError
+# One BLAS / OpenMP thread: the loop's matrices are tiny, and on a busy 2-core machine the
+# threads of a small product fight for the cores (the main command ran 18 % faster). Set
+# before NumPy loads; a value the user exported wins.
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+from cosim.errors import ParameterError, ScenarioError  # noqa: E402
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_EXPECT = 0, 1, 2, 3
 

@@ -118,6 +118,9 @@ class ImagePipeline:
     """The steps of seed section 6.2 (module docstring) for one tank and image geometry."""
 
     def __init__(self, tank: EllipticalTank, geometry: ImageGeometry, config: PipelineConfig | None = None) -> None:
+        # one OpenCV thread: on frames of ~100 x 60 px the thread hand-off costs more than the
+        # split saves (a frame took 25 % longer with OpenCV's default pool on 2 cores)
+        cv2.setNumThreads(1)
         self.tank = tank
         self.geometry = g = geometry
         self.config = cfg = config or PipelineConfig()
