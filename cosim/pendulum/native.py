@@ -37,7 +37,7 @@ def _compiler() -> str | None:
     return None
 
 
-def _build(source: Path, target: Path, what: str) -> None:
+def _build(source: Path, target: Path, what: str, opt: str) -> None:
     cc = _compiler()
     if cc is None:
         raise OSError("no C compiler found (tried $CC, cc, gcc, clang)")
@@ -45,24 +45,25 @@ def _build(source: Path, target: Path, what: str) -> None:
     print(f"compiling {what} (first use) -> {target}", file=sys.stderr)
     with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
         out = Path(tmp) / target.name
-        cmd = [cc, "-O2", "-fPIC", "-shared", "-o", str(out), str(source), "-lm"]
+        cmd = [cc, opt, "-fPIC", "-shared", "-o", str(out), str(source), "-lm"]
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:
             raise OSError(f"compiling {source} failed ({' '.join(cmd)}):\n{proc.stderr}")
         os.replace(out, target)  # atomic: a concurrent process never loads half a library
 
 
-def compiled(source: Path, name: str, what: str) -> ctypes.CDLL | None:
-    """The shared library ``lib<name>.so`` built from ``source`` (cached by content hash), or
-    None when the NumPy path must be used (``SLOSH_COSIM_KERNELS=numpy``, or no working
-    compiler: then a warning naming ``what`` says so)."""
+def compiled(source: Path, name: str, what: str, opt: str = "-O2") -> ctypes.CDLL | None:
+    """The shared library ``lib<name>.so`` built from ``source`` with optimisation ``opt``
+    (cached by content hash and flags), or None when the NumPy path must be used
+    (``SLOSH_COSIM_KERNELS=numpy``, or no working compiler: then a warning naming ``what`` says
+    so)."""
     if os.environ.get("SLOSH_COSIM_KERNELS", "").lower() == "numpy":
         return None
-    digest = hashlib.sha256(source.read_bytes()).hexdigest()[:16]
+    digest = hashlib.sha256(source.read_bytes() + (b"" if opt == "-O2" else opt.encode())).hexdigest()[:16]
     target = cache_root() / "kernels" / digest / f"lib{name}.so"
     try:
         if not target.exists():
-            _build(source, target, what)
+            _build(source, target, what, opt)
         return ctypes.CDLL(str(target))
     except OSError as exc:
         warnings.warn(f"{what}: C code unavailable, using NumPy (slower): {exc}", stacklevel=3)

@@ -23,8 +23,10 @@ from __future__ import annotations
 
 # OpenCV is imported inside the functions that draw: reading a scenario must not load it.
 
+import ctypes
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -38,6 +40,30 @@ BG, AIR, LIQUID = 90.0, 210.0, 50.0
 
 _NOISE_BANK = 8
 _NOISE_PAD = 16
+
+_C_SOURCE = Path(__file__).resolve().with_name("_render.c")
+_fp = ctypes.POINTER(ctypes.c_float)
+
+
+@lru_cache(maxsize=1)
+def _clib() -> ctypes.CDLL | None:
+    """The compiled per-pixel arithmetic (``_render.c``), or None (NumPy path)."""
+    from cosim.pendulum.native import compiled
+
+    lib = compiled(_C_SOURCE, "render", "image renderer", "-O3")  # -O3: the per-pixel loops vectorise
+    if lib is None:
+        return None
+    L, D, I = ctypes.c_long, ctypes.c_double, ctypes.c_int
+    lib.cover_line.argtypes = [L, L, _fp, _fp, D, D, D, _fp]
+    lib.cover_columns.argtypes = [L, L, _fp, _fp, _fp]
+    lib.compose.argtypes = [L, L, _fp, _fp, _fp, I, D, D, _fp, D, _fp, D, _fp, L, ctypes.POINTER(ctypes.c_uint8)]
+    for f in (lib.cover_line, lib.cover_columns, lib.compose):
+        f.restype = None
+    return lib
+
+
+def _ptr(a: np.ndarray) -> ctypes._Pointer:  # type: ignore[name-defined]
+    return a.ctypes.data_as(_fp)
 
 
 @dataclass(frozen=True)
@@ -105,9 +131,13 @@ class Renderer:
     """Draws surface descriptions of one tank at one resolution.
 
     Call order: construct -> ``render`` per frame (any number, any surface kind).
+    ``native``: the per-pixel arithmetic in C (``_render.c``) when available, else NumPy (the
+    two paths are tested to draw the same frames, to one gray level on rounding ties).
     """
 
-    def __init__(self, tank: EllipticalTank, config: RenderConfig | None = None) -> None:
+    def __init__(self, tank: EllipticalTank, config: RenderConfig | None = None, native: bool = True) -> None:
+        self._lib = _clib() if native else None
+        self.native = self._lib is not None
         self.tank = tank
         self.config = config or RenderConfig()
         self.geometry = g = ImageGeometry.for_tank(tank, self.config)
@@ -130,6 +160,12 @@ class Renderer:
         self._ramp_c = np.ascontiguousarray(self._y_px / -max(g.cx, 1.0))  # -1 (left) .. 1 (right)
         self._ramp_r = np.ascontiguousarray(self._z_px / -max(g.cy, 1.0))  # -1 (top) .. 1 (bottom)
         self._noise: np.ndarray | None = None
+        if self._lib is not None:
+            h, w = g.height_px, g.width_px
+            self._cov = np.zeros((h, w), np.float32)
+            self._row_z = np.ascontiguousarray(self._row_z_px[:, 0])
+            self._p = {k: _ptr(getattr(self, k)) for k in ("_y_px", "_row_z", "_cov", "_base", "_liq_gain",
+                                                           "_ramp_c", "_ramp_r")}
 
     def liquid_cover(self, surface: SurfaceDescription) -> np.ndarray:
         """Liquid area coverage (0..1, float32) of each pixel, before clipping to the tank."""
@@ -160,6 +196,10 @@ class Renderer:
 
     def render(self, surface: SurfaceDescription, rng: np.random.Generator | None = None) -> np.ndarray:
         """One frame (height_px, width_px) uint8. ``rng`` is required when noise is enabled."""
+        if self.config.noisy and rng is None:
+            raise ValueError("render: rng required when noise_sigma > 0")
+        if self._lib is not None:
+            return self._render_c(surface, rng)
         import cv2
 
         img = self.liquid_cover(surface)
@@ -167,8 +207,7 @@ class Renderer:
         img += self._base
         cfg = self.config
         if cfg.noisy:
-            if rng is None:
-                raise ValueError("render: rng required when noise_sigma > 0")
+            assert rng is not None
             n = rng.standard_normal(2)
             gc, gr = cfg.gradient * rng.uniform(-1.0, 1.0, 2)
             light = cv2.addWeighted(self._ramp_c, gc, self._ramp_r, gr, cfg.offset_sigma * n[1])
@@ -176,6 +215,37 @@ class Renderer:
             img += self._noise_frame(rng)
         np.clip(img, 0.0, 255.0, out=img)
         return img.astype(np.uint8)
+
+    def _render_c(self, surface: SurfaceDescription, rng: np.random.Generator | None) -> np.ndarray:
+        """:meth:`render` with the per-pixel work in C (same random draws, same order)."""
+        lib, p, g, cfg = self._lib, self._p, self.geometry, self.config
+        assert lib is not None
+        h, w = g.height_px, g.width_px
+        if isinstance(surface, SurfaceLine):
+            th = surface.theta_rad
+            lib.cover_line(h, w, p["_y_px"], p["_row_z"], math.sin(th), math.cos(th),
+                           0.5 + surface.offset_m * g.px_per_m, p["_cov"])
+            cov = p["_cov"]
+        elif isinstance(surface, SurfaceField):
+            cov_a = np.ascontiguousarray(np.clip(self._field_cover(surface), 0.0, 1.0), dtype=np.float32)
+            cov = _ptr(cov_a)
+        else:
+            zs = np.ascontiguousarray(np.asarray(surface.z_at(self.col_y_m)) * g.px_per_m, dtype=np.float32)
+            lib.cover_columns(h, w, _ptr(zs), p["_row_z"], p["_cov"])
+            cov = p["_cov"]
+        out = np.empty((h, w), np.uint8)
+        if cfg.noisy:
+            assert rng is not None
+            n = rng.standard_normal(2)
+            gc, gr = cfg.gradient * rng.uniform(-1.0, 1.0, 2)
+            noise = self._noise_frame(rng)
+            lib.compose(h, w, cov, p["_base"], p["_liq_gain"], 1, 1.0 + cfg.gain_sigma * float(n[0]), float(gc),
+                        p["_ramp_c"], float(gr), p["_ramp_r"], cfg.offset_sigma * float(n[1]), _ptr(noise),
+                        noise.strides[0] // noise.itemsize, out.ctypes.data_as(ctypes.POINTER(ctypes.c_uint8)))
+        else:
+            lib.compose(h, w, cov, p["_base"], p["_liq_gain"], 0, 1.0, 0.0, p["_ramp_c"], 0.0, p["_ramp_r"], 0.0,
+                        p["_base"], w, out.ctypes.data_as(ctypes.POINTER(ctypes.c_uint8)))
+        return out
 
     def _noise_frame(self, rng: np.random.Generator) -> np.ndarray:
         h, w = self.geometry.height_px, self.geometry.width_px

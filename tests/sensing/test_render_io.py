@@ -94,3 +94,26 @@ def test_animate_falls_back_to_gif_without_codec(tank, tmp_path, rng, monkeypatc
     frames = np.stack([Renderer(tank).render(SurfaceLine.level(tank, 0.5, 0.1), rng)] * 3)
     out = animate(frames, 5.0, tmp_path / "run.mp4")
     assert out.suffix == ".gif" and out.stat().st_size > 0
+
+
+@pytest.mark.parametrize("noise", [0.0, 4.0])
+def test_compiled_renderer_draws_the_numpy_frames(tank, noise):
+    """The C per-pixel path and the NumPy path: the same frames for straight, curved and
+    field surfaces, up to one gray level where float rounding straddles an integer."""
+    from cosim.sensing.surface import SurfaceField, SurfacePolyline
+
+    cfg = RenderConfig(noise_sigma=noise)
+    fast, ref = Renderer(tank, cfg), Renderer(tank, cfg, native=False)
+    if not fast.native:
+        pytest.skip("no C compiler: the compiled renderer is unavailable (NumPy path in use)")
+    y = np.linspace(-1.1, 1.1, 60)
+    yy, zz = np.meshgrid(np.linspace(-1.3, 1.3, 40), np.linspace(-1.0, 1.0, 30))
+    surfaces = [SurfaceLine.level(tank, 0.5, math.radians(a)) for a in (-25.0, -3.0, 0.0, 7.0, 30.0)]
+    surfaces += [SurfacePolyline(y, 0.06 * np.sin(4.0 * y) + 0.2 * y - 0.1)]
+    surfaces += [SurfaceField((zz < 0.15 * yy).astype(float), -1.3, -1.0, 2.6 / 40, 2.0 / 30)]
+    differing = 0
+    for k, s in enumerate(surfaces):
+        a, b = fast.render(s, np.random.default_rng(k)), ref.render(s, np.random.default_rng(k))
+        assert np.abs(a.astype(int) - b.astype(int)).max() <= 1, k
+        differing += np.count_nonzero(a != b)
+    assert differing <= 1e-3 * a.size * len(surfaces)
