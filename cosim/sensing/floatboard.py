@@ -39,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cosim.errors import ParameterError, check_range
+from cosim.sensing.compiled import clib, f64p, u8p
 from cosim.tank import EllipticalTank
 
 
@@ -150,16 +151,25 @@ def _design_lengths(g: BoardGeometry, tank: EllipticalTank) -> tuple[float, floa
 
 
 # --- the board as a line fit ----------------------------------------------------------------
-def fit_board_line(y_m: np.ndarray, z_m: np.ndarray, board_length_m: float) -> tuple[float, float, int]:
+def fit_board_line(y_m: np.ndarray, z_m: np.ndarray, board_length_m: float, native: bool = True
+                   ) -> tuple[float, float, int]:
     """Orthogonal least-squares line through the surface points under the board.
 
     The board is centred on the rod (y = 0) and spans ``board_length_m`` along the surface:
     a first fit over ``|y| <= L/2`` sets the direction, the second keeps the points whose
-    distance along that line from the rod point is at most L/2.
+    distance along that line from the rod point is at most L/2. Non-finite points are
+    ignored. ``native``: the compiled fit (``_pipeline.c``) when available, else NumPy.
 
     Returns:
         (theta [rad], z at the rod [m], number of points used); (nan, nan, n) if < 2 points.
     """
+    lib = clib() if native else None
+    if lib is not None:
+        y, z = np.ascontiguousarray(y_m, dtype=np.float64), np.ascontiguousarray(z_m, dtype=np.float64)
+        work, out = np.empty(y.size, np.uint8), np.empty(3)
+        lib.board_fit(y.size, y.ctypes.data_as(f64p), z.ctypes.data_as(f64p), float(board_length_m),
+                      work.ctypes.data_as(u8p), out.ctypes.data_as(f64p))
+        return float(out[0]), float(out[1]), int(out[2])
     y, z = np.asarray(y_m, float), np.asarray(z_m, float)
     ok = np.isfinite(y) & np.isfinite(z)
     y, z = y[ok], z[ok]

@@ -47,6 +47,7 @@ import cv2
 import numpy as np
 
 from cosim.errors import check_range
+from cosim.sensing.compiled import PTR, f32p, i16p, i32p, u8p, clib
 from cosim.sensing.floatboard import fit_board_line
 from cosim.sensing.render import ImageGeometry
 from cosim.tank import EllipticalTank
@@ -117,7 +118,8 @@ class PipelineResult:
 class ImagePipeline:
     """The steps of seed section 6.2 (module docstring) for one tank and image geometry."""
 
-    def __init__(self, tank: EllipticalTank, geometry: ImageGeometry, config: PipelineConfig | None = None) -> None:
+    def __init__(self, tank: EllipticalTank, geometry: ImageGeometry, config: PipelineConfig | None = None,
+                 native: bool = True) -> None:
         # one OpenCV thread: on frames of ~100 x 60 px the thread hand-off costs more than the
         # split saves (a frame took 25 % longer with OpenCV's default pool on 2 cores)
         cv2.setNumThreads(1)
@@ -131,6 +133,10 @@ class ImagePipeline:
         inside = (y / (tank.a_m - m)) ** 2 + (z / (tank.b_m - m)) ** 2 < 1.0
         self.mask = np.where(inside, 255, 0).astype(np.uint8)
         self._windows: dict = {}
+        self._lib = clib() if native else None
+        self.native = self._lib is not None
+        """The per-point steps run compiled (``_pipeline.c``); False: the NumPy path."""
+        self._buf: dict[str, _Buffer] | None = None
 
     def window(self, board_length_m: float, z_band_m: tuple[float, float] | None) -> tuple[int, int, int, int]:
         """Pixel window (row0, row1, col0, col1) that can hold the surface under the board:
@@ -180,6 +186,29 @@ class ImagePipeline:
         off[peak] = np.clip(0.5 * (g0[peak] - g2[peak]) / den[peak], -0.5, 0.5)
         return (cols + c0).astype(np.float32), rows + r0 + off
 
+    def board_points(self, image: np.ndarray, board_length_m: float, z_band_m: tuple[float, float] | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Steps 1-3: the sub-pixel edge points under the board's columns, as (Y, Z) float32
+        pixel units in tank orientation (``Y = y px_per_m``, ``Z = z px_per_m``) and their
+        image column (int32), in the row-major order of the edge map."""
+        g = self.geometry
+        win = self.window(board_length_m, z_band_m)
+        half = 0.5 * board_length_m * g.px_per_m
+        if self._lib is None:
+            cols, rows = self.edge_points(image, win)
+            Y = (g.cx - cols).astype(np.float32)
+            Z = (g.cy - rows).astype(np.float32)
+            sel = np.abs(Y) <= half
+            return Y[sel], Z[sel], cols[sel].astype(np.int32)
+        e, gray = self.edges(image, win)
+        gy = np.ascontiguousarray(cv2.Sobel(gray, cv2.CV_16S, 0, 1, ksize=3))
+        e = np.ascontiguousarray(e)
+        h, w = e.shape
+        buf = self._buffers(h * w)
+        n = self._lib.edge_points(h, w, e.ctypes.data_as(u8p), gy.ctypes.data_as(i16p), win[0], win[2], g.cx, g.cy,
+                                  half, h * w, buf["Y"].p, buf["Z"].p, buf["col"].p)
+        return buf["Y"].a[:n].copy(), buf["Z"].a[:n].copy(), buf["col"].a[:n].copy()
+
     def process(self, image: np.ndarray, board_length_m: float,
                 z_band_m: tuple[float, float] | None = None) -> PipelineResult:
         """theta_surf and quality of one frame, the board being ``board_length_m`` long.
@@ -188,18 +217,32 @@ class ImagePipeline:
         axes); edges are only extracted there (a cost saving, see :func:`surface_band_m`).
         """
         cfg, g = self.config, self.geometry
-        cols, rows = self.edge_points(image, self.window(board_length_m, z_band_m))
-        # pixel units in tank orientation: Y = y * px_per_m, Z = z * px_per_m
-        Y = (g.cx - cols).astype(np.float32)
-        Z = (g.cy - rows).astype(np.float32)
-        half = 0.5 * board_length_m * g.px_per_m
-        span = 2.0 * half
-        sel = np.abs(Y) <= half
-        guide = _robust_line(Y[sel], Z[sel])
+        Y, Z, col = self.board_points(image, board_length_m, z_band_m)
+        guide = _robust_line(Y, Z)
         if guide is None:
-            return PipelineResult(math.nan, math.nan, math.nan, int(sel.sum()), math.nan, 0.0, False,
+            return PipelineResult(math.nan, math.nan, math.nan, int(Y.size), math.nan, 0.0, False,
                                   "too few edge points")
-        Y, Z, col = Y[sel], Z[sel], cols[sel].astype(np.int32)
+        read = self._read_numpy if self._lib is None else self._read_c
+        theta, z0, n_fit, n, outlier_fraction, coverage, max_jump, max_gap = read(Y, Z, col, guide, board_length_m)
+        if not math.isfinite(theta):
+            return PipelineResult(math.nan, math.nan, math.nan, n_fit, math.nan, 0.0, False, "too few edge points")
+        flags = []
+        if n < cfg.min_point_fraction * board_length_m * g.px_per_m:
+            flags.append("too few edge points")
+        if outlier_fraction > cfg.max_outlier_fraction:
+            flags.append("splash")
+        if coverage < cfg.min_coverage or max_gap > cfg.max_gap_fraction or max_jump > cfg.max_jump_px:
+            flags.append("surface broken")
+        ok = not flags
+        return PipelineResult(theta if ok else math.nan, float(z0) if ok else math.nan, theta, n,
+                              outlier_fraction, coverage, ok, ",".join(flags))
+
+    def _read_numpy(self, Y: np.ndarray, Z: np.ndarray, col: np.ndarray, guide: tuple[float, float],
+                    board_length_m: float) -> tuple[float, float, int, int, float, float, float, float]:
+        """Steps 4-5 and the quality measures: (theta, z0 [m], points in the fit, points under
+        the fitted board, outlier fraction, coverage, largest jump [px], largest gap fraction)."""
+        cfg, g = self.config, self.geometry
+        half = 0.5 * board_length_m * g.px_per_m
         tg, zg = guide
         c, sn = math.cos(tg), math.sin(tg)
         r = c * (Z - zg) - sn * Y  # px off the guide line
@@ -216,9 +259,9 @@ class ImagePipeline:
         # 45 deg locally leaves several edge pixels in a column, around the true height)
         w = (~extra).astype(np.float64)
         ys, zs = Y[first], np.bincount(idx, w * Z) / np.bincount(idx, w)
-        theta, z0, n_fit = fit_board_line(ys / g.px_per_m, zs / g.px_per_m, board_length_m)
+        theta, z0, n_fit = fit_board_line(ys / g.px_per_m, zs / g.px_per_m, board_length_m, native=False)
         if not math.isfinite(theta):
-            return PipelineResult(math.nan, math.nan, math.nan, n_fit, math.nan, 0.0, False, "too few edge points")
+            return math.nan, math.nan, n_fit, 0, math.nan, 0.0, 0.0, 0.0
         c, sn = math.cos(theta), math.sin(theta)
         # quality over the edge points under the board (along the fitted line)
         board = np.abs(Y * c + (Z - z0 * g.px_per_m) * sn) <= half
@@ -234,16 +277,44 @@ class ImagePipeline:
         max_jump = float(jump.max()) if jump.size else 0.0
         gaps = np.diff(np.concatenate(([c_lo - 1], surf_col[inside], [c_hi + 1]))) - 1
         max_gap = float(gaps.max()) / n_cols
-        flags = []
-        if n < cfg.min_point_fraction * span:
-            flags.append("too few edge points")
-        if outlier_fraction > cfg.max_outlier_fraction:
-            flags.append("splash")
-        if coverage < cfg.min_coverage or max_gap > cfg.max_gap_fraction or max_jump > cfg.max_jump_px:
-            flags.append("surface broken")
-        ok = not flags
-        return PipelineResult(theta if ok else math.nan, float(z0) if ok else math.nan, theta, n,
-                              outlier_fraction, coverage, ok, ",".join(flags))
+        return theta, z0, n_fit, n, outlier_fraction, coverage, max_jump, max_gap
+
+    def _read_c(self, Y: np.ndarray, Z: np.ndarray, col: np.ndarray, guide: tuple[float, float],
+                board_length_m: float) -> tuple[float, float, int, int, float, float, float, float]:
+        """:meth:`_read_numpy` in C (``_pipeline.c``)."""
+        lib, g, n = self._lib, self.geometry, Y.size
+        assert lib is not None
+        b = self._buffers(n)
+        Yc, Zc, cc = (np.ascontiguousarray(a) for a in (Y, Z, col))
+        status = lib.board_read(n, Yc.ctypes.data_as(f32p), Zc.ctypes.data_as(f32p), cc.ctypes.data_as(i32p),
+                                guide[0], guide[1], self.config.inlier_px, g.px_per_m, board_length_m, g.cx,
+                                b["r"].p, b["order"].p, b["ys"].p, b["zs"].p, b["surf_col"].p, b["surf_r"].p,
+                                b["extra"].p, b["work"].p, b["out"].p)
+        o = b["out"].a
+        if status == 2:
+            raise MemoryError("image pipeline: out of memory in board_read")
+        if status == 1:
+            return math.nan, math.nan, int(o[2]), 0, math.nan, 0.0, 0.0, 0.0
+        return float(o[0]), float(o[1]), int(o[2]), int(o[3]), float(o[4]), float(o[5]), float(o[6]), float(o[7])
+
+    def _buffers(self, n: int) -> dict[str, _Buffer]:
+        """Scratch arrays of at least ``n`` points for the compiled path (grown on demand)."""
+        if self._buf is None or self._buf["Y"].a.size < n:
+            m = max(n, 256)
+            self._buf = {k: _Buffer(np.zeros(size, dtype)) for k, (size, dtype) in {
+                "Y": (m, np.float32), "Z": (m, np.float32), "col": (m, np.int32), "r": (m, np.float32),
+                "order": (m, np.int64), "ys": (m, np.float64), "zs": (m, np.float64), "surf_col": (m, np.int32),
+                "surf_r": (m, np.float32), "extra": (m, np.uint8), "work": (m, np.uint8), "out": (8, np.float64),
+            }.items()}
+        return self._buf
+
+
+class _Buffer:
+    """A scratch array and its ctypes pointer (made once)."""
+
+    def __init__(self, a: np.ndarray) -> None:
+        self.a = a
+        self.p = a.ctypes.data_as(PTR[a.dtype.str])
 
 
 def surface_band_m(tank: EllipticalTank, fill: float, board_length_m: float,

@@ -124,3 +124,64 @@ def test_smooth_curved_surface_is_accepted_and_averaged(tank, rng):
     assert res.quality_ok, res.flags
     th_ideal, _ = ideal_board_reading(s, tank, L)
     assert abs(math.degrees(res.theta_rad - th_ideal)) < 0.5
+
+
+def _frames_for_comparison(tank, rng) -> list[tuple[np.ndarray, float]]:
+    """Clean, curved, stepped, splashed and empty frames, each with its board length."""
+    r = Renderer(tank)
+    g, board = r.geometry, BoardGeometry()
+    out = []
+    for fill in FILLS:
+        L = board.board_length_m(tank, fill)
+        for a in (-24.0, -9.0, 0.0, 4.0, 17.0):
+            out.append((r.render(SurfaceLine.level(tank, fill, math.radians(a)), rng), L))
+    L = board.board_length_m(tank, 0.5)
+    y = np.linspace(-1.3, 1.3, 300)
+    out.append((r.render(SurfacePolyline(y, 0.05 * np.sin(6.0 * y) + 0.1 * y), rng), L))
+    out.append((r.render(SurfacePolyline(y, np.where(y < 0.2, 0.0, 0.12) + 0.05 * y), rng), L))
+    img = r.render(SurfaceLine.level(tank, 0.5, 0.1), rng)
+    drops = np.random.default_rng(4)
+    for _ in range(12):
+        yc = drops.uniform(-L / 2, L / 2)
+        c, row = g.to_pixels(yc, math.tan(0.1) * yc + drops.uniform(0.05, 0.3))
+        cv2.circle(img, (int(c), int(row)), int(drops.integers(1, 4)), int(LIQUID), -1)
+    out.append((img, L))
+    out.append((r.render(SurfaceLine(0.0, -5.0), rng), 1.0))
+    return out
+
+
+def test_compiled_pipeline_equals_the_numpy_pipeline(tank, rng):
+    """The compiled per-point steps (_pipeline.c) against the NumPy path, frame by frame:
+    the same flags and counts, angles and heights to round-off."""
+    r = Renderer(tank)
+    fast, ref = ImagePipeline(tank, r.geometry), ImagePipeline(tank, r.geometry, native=False)
+    if not fast.native:
+        pytest.skip("no C compiler: the compiled pipeline is unavailable (NumPy path in use)")
+    flagged = 0
+    for img, L in _frames_for_comparison(tank, rng):
+        a, b = fast.process(img, L), ref.process(img, L)
+        assert (a.quality_ok, a.flags, a.n_points) == (b.quality_ok, b.flags, b.n_points)
+        for f in ("theta_rad", "z_rod_m", "theta_fit_rad", "outlier_fraction", "coverage"):
+            u, v = getattr(a, f), getattr(b, f)
+            assert (math.isnan(u) and math.isnan(v)) or abs(u - v) <= 1e-12, (f, u, v)
+        flagged += not a.quality_ok
+    assert flagged >= 3  # the stepped, splashed and empty frames: both branches compared
+
+
+def test_compiled_board_fit_equals_numpy(rng):
+    """floatboard.fit_board_line, compiled and NumPy, on noisy curved point sets (with
+    non-finite points and too few points)."""
+    from cosim.sensing import floatboard
+
+    if floatboard.clib() is None:
+        pytest.skip("no C compiler: the compiled board fit is unavailable")
+    for k in range(300):
+        n = int(rng.integers(0, 200))
+        y = rng.uniform(-1.2, 1.2, n)
+        z = 0.3 * y + 0.05 * np.sin(7.0 * y) + rng.normal(0.0, 0.01, n)
+        if n > 3 and k % 4 == 0:
+            z[2] = np.nan
+        L = float(rng.uniform(0.1, 2.5))
+        a, b = floatboard.fit_board_line(y, z, L), floatboard.fit_board_line(y, z, L, native=False)
+        assert a[2] == b[2]
+        assert (math.isnan(a[0]) and math.isnan(b[0])) or (abs(a[0] - b[0]) < 1e-12 and abs(a[1] - b[1]) < 1e-12)
