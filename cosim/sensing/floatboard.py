@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -203,11 +204,18 @@ def ideal_board_reading(surface, tank: EllipticalTank, board_length_m: float, n:
 
     if isinstance(surface, SurfaceLine):
         return surface.theta_rad, surface.offset_m / math.cos(surface.theta_rad)
-    half = 0.5 * board_length_m
-    y = np.linspace(-half, half, n)
+    y = _board_span(float(board_length_m), n)
     z = surface.z_at(y)
     theta, z0, _ = fit_board_line(y, z, board_length_m)
     return theta, z0
+
+
+@lru_cache(maxsize=16)
+def _board_span(board_length_m: float, n: int) -> np.ndarray:
+    """n equally spaced points over the board span [m] (read-only, shared)."""
+    y = np.linspace(-0.5 * board_length_m, 0.5 * board_length_m, n)
+    y.setflags(write=False)
+    return y
 
 
 # --- the magnetostrictive level meter -------------------------------------------------------

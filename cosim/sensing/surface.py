@@ -97,6 +97,15 @@ class SurfacePolyline:
         object.__setattr__(self, "y_m", y)
         object.__setattr__(self, "z_m", z)
 
+    @classmethod
+    def checked(cls, y_m: np.ndarray, z_m: np.ndarray) -> SurfacePolyline:
+        """A polyline from points the caller has already checked (float arrays, finite, y
+        strictly increasing): the model-to-surface path builds one per step."""
+        out = object.__new__(cls)
+        object.__setattr__(out, "y_m", y_m)
+        object.__setattr__(out, "z_m", z_m)
+        return out
+
     def z_at(self, y_m: np.ndarray) -> np.ndarray:
         y = np.asarray(y_m, dtype=float)
         z = np.interp(y, self.y_m, self.z_m)
@@ -238,19 +247,29 @@ def _mode2_moment_kgm(model: SloshModel, x: np.ndarray) -> float:
     p = model.params
     if model.kind == "tpsp":
         return p.m2_kg * p.L2_m * math.sin(float(x[1]))
-    v2, w2 = _dmtp_mode2(p.m1_kg, p.m2_kg, p.ap_m, p.bp_m, p.r_m, model.tank.g_mps2)
-    q2 = float(w2 @ np.array([x[0], x[0] + x[1]]))  # second modal coordinate of (theta1, psi)
-    th1, psi = v2 * q2
-    return (p.m1_kg + p.m2_kg) * p.ap_m * th1 + p.m2_kg * p.r_m * psi
+    (v0, v1), (w0, w1) = _dmtp_mode2(p.m1_kg, p.m2_kg, p.ap_m, p.bp_m, p.r_m, model.tank.g_mps2)
+    th1 = float(x[0])
+    q2 = w0 * th1 + w1 * (th1 + float(x[1]))  # second modal coordinate of (theta1, psi)
+    return (p.m1_kg + p.m2_kg) * p.ap_m * v0 * q2 + p.m2_kg * p.r_m * v1 * q2
 
 
 @lru_cache(maxsize=64)
-def _dmtp_mode2(m1: float, m2: float, ap: float, bp: float, r: float, g: float) -> tuple[np.ndarray, np.ndarray]:
+def _dmtp_mode2(m1: float, m2: float, ap: float, bp: float, r: float, g: float
+                ) -> tuple[tuple[float, float], tuple[float, float]]:
     """(second linear mode shape in (theta1, psi), the row of V^-1 extracting its coordinate)."""
     from cosim.pendulum.defaults import dmtp_linear_modes
 
     _, _, vec = dmtp_linear_modes(m1, m2, ap, bp, r, g)
-    return vec[:, 1].copy(), np.linalg.inv(vec)[1].copy()
+    v, w = vec[:, 1], np.linalg.inv(vec)[1]
+    return (float(v[0]), float(v[1])), (float(w[0]), float(w[1]))
+
+
+@lru_cache(maxsize=16)
+def _unit_span(n: int) -> np.ndarray:
+    """n equally spaced points on [-1, 1] (read-only, shared)."""
+    s = np.linspace(-1.0, 1.0, n)
+    s.setflags(write=False)
+    return s
 
 
 def surface_from_model(model: SloshModel, x: np.ndarray, u: np.ndarray, n_points: int = 97) -> SurfaceDescription:
@@ -279,11 +298,11 @@ def surface_from_model(model: SloshModel, x: np.ndarray, u: np.ndarray, n_points
     (y1, z1), (y2, z2) = tank.free_surface_chord(fill, theta)
     cy, cz = 0.5 * (y1 + y2), 0.5 * (z1 + z2)
     half = 0.5 * math.hypot(y2 - y1, z2 - z1)
-    s = np.linspace(-1.0, 1.0, n_points)
+    s = _unit_span(n_points)
     eta = amp_m * shape
     c, sn = math.cos(theta), math.sin(theta)
     y = cy + s * half * c - eta * sn
     z = cz + s * half * sn + eta * c
-    if np.any(np.diff(y) <= 0):  # wave too steep to be a graph z(y): keep the plane
+    if not np.all(y[1:] > y[:-1]):  # wave too steep to be a graph z(y): keep the plane
         return line
-    return SurfacePolyline(y, z)
+    return SurfacePolyline.checked(y, z)
