@@ -58,6 +58,7 @@ from cosim.observers.base import (
     register,
     white_accel_Q,
 )
+from cosim.observers.compiled import clib, dp
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.sensing.board_modes import board_slopes
 from cosim.sensing.smoother import LuenbergerSmoother
@@ -157,6 +158,16 @@ class ModalKF:
         self._sm = (LuenbergerSmoother(sensor.smoother_poles_radps, 1.0 / sensor.rate_Hz, sensor.smoother_omega_radps)
                     if self.smoothed else None)
         """The chain's smoother, at the sensor's rate (``reading: smoothed``)."""
+        # the raw-reading filter's steps run compiled (``_filters.c``) on buffers made once;
+        # the smoothed-reading filter (two more states, rarer) stays in NumPy
+        self._lib = None if self.smoothed else clib()
+        if self._lib is not None:
+            self._xb, self._Pb = np.zeros(self.nx), np.zeros((self.nx, self.nx))
+            self._w0, self._w1, self._T, self._innov = np.zeros(n), np.zeros(n), np.zeros((self.nx, self.nx)), np.zeros(1)
+            self._h = np.ascontiguousarray(self.h)
+            self._ptr = {k: getattr(self, k).ctypes.data_as(dp) for k in ("_xb", "_Pb", "_w0", "_w1", "_T", "_innov",
+                                                                        "_h")}
+            self._disc_ptr: dict[int, tuple] = {}
         self.reset()
 
     def reset(self) -> None:
@@ -164,6 +175,9 @@ class ModalKF:
         n = self.opt.n_modes
         self.x = np.zeros(self.nx + (2 if self.smoothed else 0))
         self.P = np.diag([self.opt.P0_angle] * n + [self.opt.P0_rate] * n + ([1e-6, 1e-6] if self.smoothed else []))
+        if self._lib is not None:  # the compiled steps work in place on these buffers
+            self._xb[...], self._Pb[...] = self.x, self.P
+            self.x, self.P = self._xb, self._Pb
         self.innovation = 0.0
         self._sm_started = False
         self.observed = False
@@ -197,6 +211,16 @@ class ModalKF:
         the sensor's rate: ``fed`` (the chain's smoother took this sample), ``propagated``
         (a flagged sample: it only propagated its model) or None (no sensor sample now)."""
         nx, liq = self.nx, self.liquid
+        if self._lib is not None:
+            key = round(dt * 1e9)
+            if key not in self._disc_ptr:
+                mats = (*(np.ascontiguousarray(a) for a in liq.discrete(dt)), np.ascontiguousarray(self._process_noise(dt)))
+                self._disc_ptr[key] = (mats, tuple(a.ctypes.data_as(dp) for a in mats))
+            p = self._ptr
+            self._w0[...], self._w1[...] = self._eq_prev, self._eq
+            self._lib.kf_predict(nx, self.opt.n_modes, *self._disc_ptr[key][1][:3], p["_w0"], p["_w1"],
+                                 self._disc_ptr[key][1][3], p["_xb"], p["_Pb"], p["_T"])
+            return
         Phi, G0, G1 = liq.discrete(dt)
         xm = Phi @ self.x[:nx] + G0 @ self._eq_prev + G1 @ self._eq
         Q = self._process_noise(dt)
@@ -236,6 +260,11 @@ class ModalKF:
         else:
             H = self.h
             pred, R = float(H @ self.x) + self.k_rest * self._th_qs, self.opt.R
+            if self._lib is not None:
+                p = self._ptr
+                self._lib.kf_correct(self.nx, p["_h"], pred, R, float(y), p["_xb"], p["_Pb"], p["_innov"])
+                self.innovation = float(self._innov[0])
+                return
         PH = self.P @ H
         S = float(H @ PH) + R
         K = PH / S
@@ -262,7 +291,8 @@ class ModalKF:
         self._eq_prev, self._eq = (self._eq if stepped else None), liq.equilibrium(u)
         self._th_qs = liq.quasi_static_angle(u)
         if not stepped:
-            self.x[:self.nx] = np.concatenate([self._eq, np.zeros(self.opt.n_modes)])  # at rest relative to the tank
+            self.x[:self.opt.n_modes] = self._eq  # at rest relative to the tank
+            self.x[self.opt.n_modes:self.nx] = 0.0
         else:
             self._predict(checked_dt(inp, f"observer.{self.name}"), smoother_step)
             self.innovation = 0.0

@@ -6,7 +6,7 @@ The same algorithm as filterpy's ``UnscentedKalmanFilter`` with ``JulierSigmaPoi
 reference both paths are tested against to 1e-9, ``tests/observers/test_ukf.py``), without its
 general machinery: the sigma points go through the process and measurement maps in one
 batched call each (the DMTP sigma points are one C call), and the filter's own arithmetic
-(Cholesky, sigma points, moments, gain) is compiled (``_ukf.c``, built on first use like the
+(Cholesky, sigma points, moments, gain) is compiled (``_filters.c``, built on first use like the
 pendulum kernels), with this module's NumPy expressions as the fallback.
 As in filterpy 2.0, :meth:`UKF.update` uses sigma points redrawn from the prior mean and
 covariance (not the propagated ones). Covariances are symmetrised after every step.
@@ -14,14 +14,12 @@ covariance (not the propagated ones). Covariances are symmetrised after every st
 
 from __future__ import annotations
 
-import ctypes
 from collections.abc import Callable
-from functools import lru_cache
-from pathlib import Path
 
 import numpy as np
 
 from cosim.errors import ParameterError
+from cosim.observers.compiled import MAX_MEASUREMENT, MAX_STATE, clib, dp
 
 
 class CholeskyError(ArithmeticError):
@@ -77,29 +75,6 @@ def sigma_points(n: int, kappa: float) -> SigmaPoints:
 
 
 BatchMap = Callable[[np.ndarray], np.ndarray]
-_C_SOURCE = Path(__file__).resolve().with_name("_ukf.c")
-_dp = ctypes.POINTER(ctypes.c_double)
-
-
-@lru_cache(maxsize=1)
-def _clib() -> ctypes.CDLL | None:
-    """The compiled UKF steps, or None (NumPy path: no compiler or SLOSH_COSIM_KERNELS=numpy)."""
-    from cosim.pendulum.native import compiled
-
-    lib = compiled(_C_SOURCE, "ukf", "observer UKF")
-    if lib is None:
-        return None
-    L, D = ctypes.c_long, ctypes.c_double
-    lib.ukf_sigma.argtypes = [L, D, _dp, _dp, _dp]
-    lib.ukf_predict_finish.argtypes = [L, D, _dp, _dp, _dp, _dp, _dp, _dp]
-    lib.ukf_update.argtypes = [L, L, _dp, _dp, _dp, _dp, _dp, _dp, _dp, _dp, _dp, _dp]
-    for f in (lib.ukf_sigma, lib.ukf_predict_finish, lib.ukf_update):
-        f.restype = ctypes.c_int
-    return lib
-
-
-MAX_STATE, MAX_MEASUREMENT = 16, 8
-"""Sizes the compiled path handles (``UKF_MAX_N``, ``UKF_MAX_M`` in ``_ukf.c``)."""
 
 
 class UKF:
@@ -110,7 +85,7 @@ class UKF:
         fx_batch: ``fx_batch(sigmas (2N+1, N), dt [s]) -> (2N+1, N)``, the process map.
         hx_batch: ``hx_batch(sigmas (2N+1, N)) -> (2N+1, M)``, the measurement map.
         dim_z: M, the measurement size.
-        native: use the compiled steps (``_ukf.c``) when available; False: the NumPy path.
+        native: use the compiled steps (``_filters.c``) when available; False: the NumPy path.
 
     Attributes (read, set or changed in place between steps): ``x`` (N,), ``P`` (N, N),
     ``Q`` (N, N) additive process noise of the next :meth:`predict`; after an :meth:`update`
@@ -133,7 +108,7 @@ class UKF:
         self.y = np.zeros(dim_z)
         self.S = np.zeros((dim_z, dim_z))
         self.K = np.zeros((n, dim_z))
-        lib = _clib() if native and n <= MAX_STATE and dim_z <= MAX_MEASUREMENT else None
+        lib = clib() if native and n <= MAX_STATE and dim_z <= MAX_MEASUREMENT else None
         self.native = lib is not None
         if lib is not None:
             self._lib = lib
@@ -142,7 +117,7 @@ class UKF:
             self._h = np.zeros((2 * n + 1, dim_z))
             self._z = np.zeros(dim_z)
             self._R = np.zeros((dim_z, dim_z))
-            ptr = {k: getattr(self, k).ctypes.data_as(_dp) for k in ("_x", "_P", "_Q", "_sig", "_sf", "_h", "_z",
+            ptr = {k: getattr(self, k).ctypes.data_as(dp) for k in ("_x", "_P", "_Q", "_sig", "_sf", "_h", "_z",
                                                                       "_R", "y", "S", "K", "Wm", "sigmas_f")}
             c = float(n + points.kappa)
             self._sigma_args = (n, c, ptr["_x"], ptr["_P"], ptr["_sig"])

@@ -34,10 +34,17 @@ def _inputs(n: int, seed: int = 3, board: str = "raw") -> list[ObserverInputs]:
     return out
 
 
-def test_equals_filterpy_kalman_filter() -> None:
-    """The same linear problem through filterpy's KalmanFilter: x and P to 1e-9."""
+@pytest.mark.parametrize("compiled", [True, False], ids=["compiled", "numpy"])
+def test_equals_filterpy_kalman_filter(compiled: bool) -> None:
+    """The same linear problem through filterpy's KalmanFilter: x and P to 1e-9, for the
+    compiled filter steps (_filters.c) and their NumPy twin."""
     ob = create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR)
     assert isinstance(ob, ModalKF)
+    if compiled and ob._lib is None:
+        pytest.skip("no C compiler: the compiled filter steps are unavailable (NumPy path tested)")
+    if not compiled:
+        ob._lib = None  # force the NumPy steps
+        ob.reset()
     liq, n = ob.liquid, ob.nx
     kf = KalmanFilter(dim_x=n, dim_z=1, dim_u=2 * ob.opt.n_modes)
     kf.R = np.array([[ob.opt.R]])

@@ -1,5 +1,7 @@
-/* The observers' unscented Kalman filter steps in C (cosim/observers/ukf.py holds the
- * algorithm, its NumPy twin and the documentation; this file is its compiled path).
+/* The observers' filter arithmetic in C: the unscented Kalman filter steps (cosim/observers/
+ * ukf.py holds the algorithm, its NumPy twin and the documentation) and the linear Kalman
+ * filter steps of modal-kf (cosim/observers/modal_kf.py, likewise). Loaded by
+ * cosim/observers/compiled.py.
  *
  * Layout: row-major doubles. n = state size, np = 2n + 1 sigma points, m = measurement size.
  * W: the sigma-point weights (mean and covariance weights are equal, eq. 41 corrected).
@@ -135,4 +137,58 @@ int ukf_update(long n, long m, const double *W, const double *S, const double *H
     for (long i = 0; i < n; i++)
         if (!isfinite(x[i])) return 2;
     return 0;
+}
+
+/* Linear KF prediction with an input: x = Phi x + G0 w0 + G1 w1, P = Phi P Phi^T + Q
+ * (x, P: n; w0, w1: m; Phi n x n, G0, G1 n x m, Q n x n). T: n x n scratch. */
+void kf_predict(long n, long m, const double *Phi, const double *G0, const double *G1, const double *w0,
+                const double *w1, const double *Q, double *x, double *P, double *T) {
+    double xn[UKF_MAX_N];
+    if (n > UKF_MAX_N) return;
+    for (long i = 0; i < n; i++) {
+        double s = 0.0;
+        for (long j = 0; j < n; j++) s += Phi[i * n + j] * x[j];
+        for (long j = 0; j < m; j++) s += G0[i * m + j] * w0[j] + G1[i * m + j] * w1[j];
+        xn[i] = s;
+    }
+    memcpy(x, xn, (size_t)n * sizeof(double));
+    for (long i = 0; i < n; i++) /* T = Phi P */
+        for (long j = 0; j < n; j++) {
+            double s = 0.0;
+            for (long k = 0; k < n; k++) s += Phi[i * n + k] * P[k * n + j];
+            T[i * n + j] = s;
+        }
+    for (long i = 0; i < n; i++) /* P = T Phi^T + Q */
+        for (long j = 0; j < n; j++) {
+            double s = 0.0;
+            for (long k = 0; k < n; k++) s += T[i * n + k] * Phi[j * n + k];
+            P[i * n + j] = s + Q[i * n + j];
+        }
+}
+
+/* Linear KF correction by one scalar measurement y = h x + pred_offset + v, var(v) = R, in
+ * Joseph form: K = P h / S, S = h P h + R, x += K (y - pred), P = P - K (Ph)^T - (Ph) K^T
+ * + S K K^T, symmetrised. Returns the innovation y - pred through *innovation. */
+void kf_correct(long n, const double *h, double pred, double R, double y, double *x, double *P,
+                double *innovation) {
+    double PH[UKF_MAX_N], K[UKF_MAX_N];
+    if (n > UKF_MAX_N) return;
+    double S = R;
+    for (long i = 0; i < n; i++) {
+        double s = 0.0;
+        for (long j = 0; j < n; j++) s += P[i * n + j] * h[j];
+        PH[i] = s;
+    }
+    for (long i = 0; i < n; i++) S += h[i] * PH[i];
+    for (long i = 0; i < n; i++) K[i] = PH[i] / S;
+    const double r = y - pred;
+    for (long i = 0; i < n; i++) x[i] += K[i] * r;
+    for (long i = 0; i < n; i++)
+        for (long j = 0; j < n; j++) P[i * n + j] += -K[i] * PH[j] - PH[i] * K[j] + S * K[i] * K[j];
+    for (long i = 0; i < n; i++)
+        for (long j = 0; j < i; j++) {
+            const double s = 0.5 * (P[i * n + j] + P[j * n + i]);
+            P[i * n + j] = P[j * n + i] = s;
+        }
+    *innovation = r;
 }
