@@ -8,6 +8,7 @@ rollback at any time after setup.
 
 from __future__ import annotations
 
+import ctypes
 import shutil
 import sys
 from dataclasses import dataclass
@@ -18,6 +19,10 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import SloshCosimError
+
+
+_FMI2_WARNING = 1
+"""fmi2Warning: statuses above it (discard, error, fatal, pending) are failures."""
 
 
 class VehicleError(SloshCosimError):
@@ -122,18 +127,37 @@ class VehicleFMU:
                 raise VehicleError(f"vehicle output {n!r}: only Real outputs are read per step")
         self._output_names = list(outputs)
         self._output_vrs = [self.variables[n].vr for n in outputs]
+        # the per-step calls go straight to the FMU's C functions with buffers made here
+        # (fmpy's wrappers build new ctypes arrays on every call: most of a step's cost)
+        self._vr_in = (ctypes.c_uint * len(self._input_vrs))(*self._input_vrs)
+        self._vr_out = (ctypes.c_uint * len(self._output_vrs))(*self._output_vrs)
+        self._in = np.zeros(len(self._input_vrs))
+        self._out = np.zeros(len(self._output_vrs))
+        self._in_p = self._in.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        self._out_p = self._out.ctypes.data_as(ctypes.POINTER(ctypes.c_double))
+        self._raw = {k: self._fmu._functions[k] for k in ("fmi2SetReal", "fmi2GetReal", "fmi2DoStep")}
+
+    def _status(self, status: int, what: str) -> None:
+        if status > _FMI2_WARNING:  # discard, error, fatal, pending: what fmpy raises for
+            raise VehicleError(f"vehicle: {what} failed: FMI status {status}")
 
     def set_inputs(self, values: np.ndarray | list[float]) -> None:
         self._require("running")
-        self._call("setReal(inputs)", self._fmu.setReal, self._input_vrs, [float(v) for v in values])
+        self._in[...] = values
+        self._status(self._raw["fmi2SetReal"](self._fmu.component, self._vr_in, len(self._in), self._in_p),
+                     "setReal(inputs)")
 
     def step(self, t_s: float, dt_s: float) -> None:
         self._require("running")
-        self._call(f"doStep at t={t_s:.6f} s", self._fmu.doStep, t_s, dt_s)
+        status = self._raw["fmi2DoStep"](self._fmu.component, t_s, dt_s, 1)
+        if status > _FMI2_WARNING:
+            self._status(status, f"doStep at t={t_s:.6f} s")
 
     def outputs(self) -> np.ndarray:
         """The selected Real outputs, in :meth:`select` order."""
-        return np.array(self._fmu.getReal(self._output_vrs))
+        self._status(self._raw["fmi2GetReal"](self._fmu.component, self._vr_out, len(self._out), self._out_p),
+                     "getReal(outputs)")
+        return self._out.copy()
 
     def get(self, name: str) -> float | int | bool:
         v = self._var(name, "vehicle.get")
