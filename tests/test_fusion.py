@@ -9,7 +9,7 @@ import pytest
 
 from cosim.pendulum import FUSION_METHODS, AngleFusion
 from cosim.pendulum.defaults import default_dmtp
-from cosim.pendulum.fusion import decompose_paper
+from cosim.pendulum.fusion import decompose_many, decompose_paper
 from cosim.tank import EllipticalTank
 
 PARAMS = default_dmtp(EllipticalTank(), 0.5)
@@ -87,3 +87,12 @@ def test_cg_fusion_is_the_angle_of_the_centre_of_mass() -> None:
 def test_unknown_method_is_rejected() -> None:
     with pytest.raises(ValueError, match="allowed"):
         AngleFusion.for_dmtp(PARAMS, "mean")
+
+
+@pytest.mark.parametrize("method", FUSION_METHODS)
+def test_vectorised_decomposition_equals_the_scalar_one(method: str) -> None:
+    f = AngleFusion.for_dmtp(default_dmtp(EllipticalTank(), 0.5), method)
+    theta = np.linspace(-0.4, 0.4, 9)
+    a1, a2 = decompose_many(f, theta, 0.05, -0.02)
+    for t, b1, b2 in zip(theta, a1, a2):
+        assert (b1, b2) == pytest.approx(f.decompose(float(t), 0.05, -0.02), abs=1e-15)

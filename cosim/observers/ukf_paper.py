@@ -71,6 +71,7 @@ from cosim.observers.base import (
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.observers.ukf import UKF, sigma_points
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
+from cosim.pendulum.fusion import decompose_many
 from cosim.stages import SensorContext
 from cosim.tank import EllipticalTank
 
@@ -158,10 +159,8 @@ class PaperUKF:
 
     # --- the process model (32), batched over the sigma points -----------------------------
     def _fx_batch(self, Z: np.ndarray, dt: float) -> np.ndarray:
-        th10, th20 = float(self.x[0]), float(self.x[1])
         X = self._stepper.x
-        for i, (th, w) in enumerate(Z):
-            X[i, 0], X[i, 1] = self.fusion.decompose(float(th + w), th10, th20)  # g1, (29)
+        X[:, 0], X[:, 1] = decompose_many(self.fusion, Z[:, 0] + Z[:, 1], float(self.x[0]), float(self.x[1]))  # g1, (29)
         X[:, 2:] = self.x[2:]
         self._stepper.step(self.track.u_prev, self.track.u, dt, self.opt.nsub, with_loads=False)  # (31)
         out = np.zeros_like(Z)

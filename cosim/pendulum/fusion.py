@@ -24,6 +24,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from cosim.pendulum.params import DMTPParams
 
 FUSION_METHODS: tuple[str, ...] = ("cg", "conv21", "conv22")
@@ -103,6 +105,19 @@ class AngleFusion:
         if abs(self.fuse(t1, t2) - theta) > 1e-9:
             raise ArithmeticError(f"cg decomposition did not converge for theta={theta!r}")
         return t1, t2
+
+
+def decompose_many(fusion: AngleFusion, theta: np.ndarray, theta10: float, theta20: float
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """:meth:`AngleFusion.decompose` of many angles ``theta`` (n,) from one prior [rad]
+    (vectorised for the convex methods, whose g1 is linear)."""
+    if fusion.method == "cg":
+        pairs = np.array([fusion.decompose(float(t), theta10, theta20) for t in theta])
+        return pairs[:, 0], pairs[:, 1]
+    k = fusion.k_conv
+    w1, w2 = k, 1.0 - k
+    lam = (np.asarray(theta, float) - (w1 * theta10 + w2 * theta20)) / (w1 * w1 + w2 * w2)
+    return theta10 + lam * w1, theta20 + lam * w2
 
 
 def decompose_paper(theta: float, theta10: float, theta20: float, k_conv: float) -> tuple[float, float]:
