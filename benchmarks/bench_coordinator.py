@@ -75,20 +75,35 @@ def loop_time(backend: str, repeats: int = 3, sensing: SensingConfig | None = No
 
 
 def bare_fmpy(n_steps: int, h: float, repeats: int = 3) -> float:
+    """The same FMU over ``n_steps`` through fmpy's own API (set 6 inputs, doStep, get all
+    Real outputs): what a plain fmpy script costs (best of ``repeats``) [s]."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+
+    path = builtin_fmu_path()
+    md = read_model_description(str(path))
+    vrs = {v.name: v.valueReference for v in md.modelVariables}
+    ins = [vrs[n] for n in ("steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N", "liquid_Fy_N",
+                            "liquid_Fz_N", "liquid_Mx_Nm")]
+    outs = [v.valueReference for v in md.modelVariables if v.causality == "output" and v.type == "Real"]
     best = float("inf")
     for _ in range(repeats):
-        v = VehicleFMU(builtin_fmu_path(), "bare")
-        v.setup({"initial_speed_mps": 70 / 3.6})
-        outs = [x.name for x in v.variables.values() if x.causality == "output" and x.type == "Real"]
-        v.select(["steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N", "liquid_Fy_N", "liquid_Fz_N",
-                  "liquid_Mx_Nm"], outs)
+        unzip = extract(str(path))
+        fmu = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
+                        instanceName="bare")
+        fmu.instantiate()
+        fmu.setupExperiment(startTime=0.0)
+        fmu.setReal([vrs["initial_speed_mps"]], [70 / 3.6])
+        fmu.enterInitializationMode()
+        fmu.exitInitializationMode()
         t0 = time.perf_counter()
         for k in range(n_steps):
-            v.set_inputs([0.0, 70 / 3.6, 0.0, 0.0, 0.0, 0.0])
-            v.step(k * h, h)
-            v.outputs()
+            fmu.setReal(ins, [0.0, 70 / 3.6, 0.0, 0.0, 0.0, 0.0])
+            fmu.doStep(k * h, h)
+            fmu.getReal(outs)
         best = min(best, time.perf_counter() - t0)
-        v.close()
+        fmu.terminate()
+        fmu.freeInstance()
     return best
 
 

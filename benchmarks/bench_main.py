@@ -11,8 +11,9 @@ built once before timing):
   ``real_time_factor`` from metrics.json (setup included);
 - a bare fmpy loop of the same FMU over the same 2500 steps (the floor);
 - ``slosh-cosim --help``, ``slosh-cosim validate`` and ``python -c "import numpy"``;
-- each stage's share of the images-on run (cProfile, in process): vehicle FMU, fluid, sensing,
-  each observer, recording, the rest.
+- each stage's share of the images-on run (in process, a wall clock around each stage's
+  method): vehicle FMU, fluid, driver, sensing (model surface, render, pipeline), each
+  observer, recording; and start-up + finish (process time minus the run's own).
 
 Targets (issue "25x faster than real time"): real_time_factor >= 25 with images on, its run
 <= 2x the loop-only run, the whole process <= 2 s; --help and validate <= 0.5 s.
@@ -21,9 +22,7 @@ Targets (issue "25x faster than real time"): real_time_factor >= 25 with images 
 from __future__ import annotations
 
 import argparse
-import cProfile
 import json
-import pstats
 import subprocess
 import sys
 import tempfile
@@ -72,33 +71,57 @@ def _run(scenario: Path, out: Path, repeats: int) -> tuple[float, float, float]:
     return best
 
 
-STAGES = (  # (stage, predicate on (file, function) of a profiled call)
-    ("vehicle FMU", lambda f, fn: f.endswith("cosim/vehicle.py") and fn == "step"),
-    ("fluid", lambda f, fn: f.endswith("cosim/coordinator.py") and fn == "_fluid_step"),
-    ("sensing", lambda f, fn: f.endswith("cosim/sensing/stage.py") and fn == "update"),
-    ("recording", lambda f, fn: f.endswith("cosim/coordinator.py") and fn == "_record"),
+STAGES = (  # (share, module, class, method): wall time inside these calls, in process
+    ("vehicle FMU", "cosim.vehicle", "VehicleFMU", "step"),
+    ("fluid", "cosim.coordinator", "Coordinator", "_fluid_step"),
+    ("driver", "cosim.coordinator", "Coordinator", "_steer_command"),
+    ("sensing: model surface", "adapters.surrogate", "SurrogateFluid", "surface"),
+    ("sensing: render", "cosim.sensing.render", "Renderer", "render"),
+    ("sensing: image pipeline", "cosim.sensing.pipeline", "ImagePipeline", "process"),
+    ("sensing: stage (all)", "cosim.sensing.stage", "SensingStage", "update"),
+    ("sensing + observers (the chain)", "cosim.observation", "ObservationChain", "update"),
+    ("recording", "cosim.coordinator", "Coordinator", "_record"),
 )
+OBSERVERS = (("cosim.observers.openloop", "OpenLoopSP"), ("cosim.observers.openloop", "OpenLoopDMTP"),
+             ("cosim.observers.ukf_paper", "PaperUKF"), ("cosim.observers.ukf_full", "FullUKF"),
+             ("cosim.observers.modal_kf", "ModalKF"))
 
 
-def stage_shares(scenario: Path, out: Path) -> list[tuple[str, float]]:
+def stage_shares(scenario: Path, out: Path) -> list[tuple[str, float, float]]:
+    """(stage, seconds, share of the run) of one in-process run, timed by wrapping each
+    stage's method with a wall clock (nested stages overlap: "observers (all)" includes the
+    sensing stage it calls; each observer's row is its own update)."""
+    import functools
+    import importlib
+
     from cosim.api import RunOptions, run_scenario
 
-    prof = cProfile.Profile()
+    spent: dict[str, float] = {}
+
+    def wrap(label: str, module: str, cls: str, meth: str) -> None:
+        owner = getattr(importlib.import_module(module), cls)
+        fn = getattr(owner, meth)
+
+        @functools.wraps(fn)
+        def timed(*a, **k):  # type: ignore[no-untyped-def]
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                spent[label] = spent.get(label, 0.0) + time.perf_counter() - t0
+
+        setattr(owner, meth, timed)
+
+    for label, module, cls, meth in STAGES:
+        wrap(label, module, cls, meth)
+    for module, cls in OBSERVERS:
+        wrap(f"  observer {cls}", module, cls, "update")
     t0 = time.perf_counter()
-    prof.enable()
-    run_scenario(scenario, RunOptions(out_dir=out / "profiled", plot=False))
-    prof.disable()
+    res = run_scenario(scenario, RunOptions(out_dir=out / "timed", plot=False))
     total = time.perf_counter() - t0
-    st = pstats.Stats(prof).stats  # type: ignore[attr-defined]
-    rows: dict[str, float] = {}
-    for (f, _, fn), (_, _, _, cum, _) in st.items():
-        for name, pred in STAGES:
-            if pred(f, fn):
-                rows[name] = rows.get(name, 0.0) + cum
-        if "/cosim/observers/" in f and fn == "update" and not f.endswith("base.py"):
-            rows[f"observer {Path(f).stem}"] = rows.get(f"observer {Path(f).stem}", 0.0) + cum
-    rows["rest (setup, metrics, I/O, coordinator)"] = total - sum(rows.values())
-    return [(k, v / total) for k, v in rows.items()] + [("total [s, profiled]", total)]
+    rows = [(k, v, v / res.wall_time_s) for k, v in spent.items()]
+    return rows + [("run (wall_time_s)", res.wall_time_s, 1.0), ("run_scenario call (incl. writing results)", total,
+                                                          total / res.wall_time_s)]
 
 
 def main() -> None:
@@ -126,9 +149,11 @@ def main() -> None:
         npy = _process([sys.executable, "-c", "import numpy"], a.repeats)
         print(f"slosh-cosim --help {helps:.2f} s, validate {val:.2f} s, python -c 'import numpy' {npy:.2f} s "
               f"(ratios {helps / npy:.2f}, {val / npy:.2f}; target <= 0.5 s and <= 1.5x numpy)")
-        print("stage shares of the images-on run (cProfile, in process):")
-        for name, share in stage_shares(images, tmp):
-            print(f"  {name:40s} {share:8.3f}" if not name.startswith("total") else f"  {name:40s} {share:8.2f}")
+        print(f"start-up and finish of the images-on command (process - run): {rows[1][1] - rows[1][2]:.2f} s")
+        print("stages of the images-on run (in process, wall clock around each stage):")
+        print(f"  {'stage':44s} {'s':>7s} {'share':>7s}")
+        for name, sec, share in stage_shares(images, tmp):
+            print(f"  {name:44s} {sec:7.2f} {share:7.3f}")
 
 
 if __name__ == "__main__":

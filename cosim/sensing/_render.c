@@ -27,15 +27,20 @@ void cover_line(long h, long w, const float *y_px, const float *row_z_px, double
 /* Liquid coverage of a surface z(y) sampled per column (zs_px: surface z * px_per_m of each
  * column): the vertical pixel distance turned into a normal one by the local slope. */
 void cover_columns(long h, long w, const float *zs_px, const float *row_z_px, float *cov) {
+    float cos_t[4096], top[4096]; /* w <= 4096 (RenderConfig) */
+    if (w > 4096) return;
     for (long c = 0; c < w; c++) {
         float slope;
         if (w < 2) slope = 0.0f;
         else if (c == 0) slope = zs_px[1] - zs_px[0];
         else if (c == w - 1) slope = zs_px[w - 1] - zs_px[w - 2];
         else slope = 0.5f * (zs_px[c + 1] - zs_px[c - 1]);
-        const float cos_t = 1.0f / sqrtf(1.0f + slope * slope);
-        const float top = zs_px[c] * cos_t + 0.5f;
-        for (long r = 0; r < h; r++) cov[r * w + c] = clip01(top - row_z_px[r] * cos_t);
+        cos_t[c] = 1.0f / sqrtf(1.0f + slope * slope);
+        top[c] = zs_px[c] * cos_t[c] + 0.5f;
+    }
+    for (long r = 0; r < h; r++) { /* row by row: contiguous writes, vectorised */
+        const float z = row_z_px[r];
+        for (long c = 0; c < w; c++) cov[r * w + c] = clip01(top[c] - z * cos_t[c]);
     }
 }
 

@@ -56,7 +56,7 @@ def _clib() -> ctypes.CDLL | None:
     L, D, I = ctypes.c_long, ctypes.c_double, ctypes.c_int
     lib.cover_line.argtypes = [L, L, _fp, _fp, D, D, D, _fp]
     lib.cover_columns.argtypes = [L, L, _fp, _fp, _fp]
-    lib.compose.argtypes = [L, L, _fp, _fp, _fp, I, D, D, _fp, D, _fp, D, _fp, L, ctypes.POINTER(ctypes.c_uint8)]
+    lib.compose.argtypes = [L, L, _fp, _fp, _fp, I, D, D, _fp, D, _fp, D, ctypes.c_void_p, L, ctypes.c_void_p]
     for f in (lib.cover_line, lib.cover_columns, lib.compose):
         f.restype = None
     return lib
@@ -166,6 +166,8 @@ class Renderer:
             self._row_z = np.ascontiguousarray(self._row_z_px[:, 0])
             self._p = {k: _ptr(getattr(self, k)) for k in ("_y_px", "_row_z", "_cov", "_base", "_liq_gain",
                                                            "_ramp_c", "_ramp_r")}
+            self._out = np.zeros((h, w), np.uint8)
+            self._out_addr = self._out.ctypes.data
 
     def liquid_cover(self, surface: SurfaceDescription) -> np.ndarray:
         """Liquid area coverage (0..1, float32) of each pixel, before clipping to the tank."""
@@ -233,27 +235,41 @@ class Renderer:
             zs = np.ascontiguousarray(np.asarray(surface.z_at(self.col_y_m)) * g.px_per_m, dtype=np.float32)
             lib.cover_columns(h, w, _ptr(zs), p["_row_z"], p["_cov"])
             cov = p["_cov"]
-        out = np.empty((h, w), np.uint8)
         if cfg.noisy:
             assert rng is not None
             n = rng.standard_normal(2)
             gc, gr = cfg.gradient * rng.uniform(-1.0, 1.0, 2)
-            noise = self._noise_frame(rng)
+            addr, stride = self._noise_window(rng)
             lib.compose(h, w, cov, p["_base"], p["_liq_gain"], 1, 1.0 + cfg.gain_sigma * float(n[0]), float(gc),
-                        p["_ramp_c"], float(gr), p["_ramp_r"], cfg.offset_sigma * float(n[1]), _ptr(noise),
-                        noise.strides[0] // noise.itemsize, out.ctypes.data_as(ctypes.POINTER(ctypes.c_uint8)))
+                        p["_ramp_c"], float(gr), p["_ramp_r"], cfg.offset_sigma * float(n[1]), addr, stride,
+                        self._out_addr)
         else:
             lib.compose(h, w, cov, p["_base"], p["_liq_gain"], 0, 1.0, 0.0, p["_ramp_c"], 0.0, p["_ramp_r"], 0.0,
-                        p["_base"], w, out.ctypes.data_as(ctypes.POINTER(ctypes.c_uint8)))
-        return out
+                        self._base.ctypes.data, w, self._out_addr)
+        return self._out.copy()
+
+    def _noise_window(self, rng: np.random.Generator) -> tuple[int, int]:
+        """:meth:`_noise_frame` as (address of its first element, row stride in elements)."""
+        bank, base = self._noise_bank(rng)
+        k, i, j = (int(v) for v in rng.integers(0, (_NOISE_BANK, _NOISE_PAD + 1, _NOISE_PAD + 1)))
+        _, rows, cols = bank.shape
+        return base + bank.itemsize * ((k * rows + i) * cols + j), cols
 
     def _noise_frame(self, rng: np.random.Generator) -> np.ndarray:
         h, w = self.geometry.height_px, self.geometry.width_px
-        if self._noise is None:
-            self._noise = (self.config.noise_sigma * rng.standard_normal(
-                (_NOISE_BANK, h + _NOISE_PAD, w + _NOISE_PAD))).astype(np.float32)
+        bank, _ = self._noise_bank(rng)
         k, i, j = (int(v) for v in rng.integers(0, (_NOISE_BANK, _NOISE_PAD + 1, _NOISE_PAD + 1)))
-        return self._noise[k, i:i + h, j:j + w]
+        return bank[k, i:i + h, j:j + w]
+
+    def _noise_bank(self, rng: np.random.Generator) -> tuple[np.ndarray, int]:
+        """The camera-noise bank (drawn from ``rng`` on first use) and its address: each frame
+        takes a random window of one of its images (cheap, and still reproducible)."""
+        if self._noise is None:
+            h, w = self.geometry.height_px, self.geometry.width_px
+            self._noise = np.ascontiguousarray((self.config.noise_sigma * rng.standard_normal(
+                (_NOISE_BANK, h + _NOISE_PAD, w + _NOISE_PAD))).astype(np.float32))
+            self._noise_addr = self._noise.ctypes.data
+        return self._noise, self._noise_addr
 
 
 # --- frames in HDF5 and as an animation -----------------------------------------------------
