@@ -48,9 +48,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
 
 from cosim.errors import check_range
+from cosim.linalg import expm
 from cosim.modal import MAX_MODES
 from cosim.pendulum.models import QuasiStaticModel
 from cosim.tank import EllipticalTank
@@ -151,7 +151,7 @@ class ModalLiquid:
             M[:n2, :n2] = A * dt_s
             M[:n2, n2:n2 + n] = B * dt_s
             M[n2:n2 + n, n2 + n:] = np.eye(n)
-            E = scipy.linalg.expm(M)
+            E = expm(M)
             Phi, Ga, Gb = E[:n2, :n2], E[:n2, n2:n2 + n], E[:n2, n2 + n:]
             self._disc[key] = (Phi, Ga - Gb, Gb)
         return self._disc[key]

@@ -158,14 +158,16 @@ def read_timeseries(run_dir: Path) -> dict[str, np.ndarray]:
 
 def versions() -> dict[str, str]:
     """Versions of the package, Python and the libraries a result depends on."""
-    import fmpy
-    import numpy
-    import scipy
+    from importlib.metadata import PackageNotFoundError, version
 
     import cosim
 
-    out = {"slosh-cosim": cosim.__version__, "python": sys.version.split()[0], "platform": platform.platform(),
-           "numpy": numpy.__version__, "scipy": scipy.__version__, "fmpy": fmpy.__version__}
+    out = {"slosh-cosim": cosim.__version__, "python": sys.version.split()[0], "platform": platform.platform()}
+    for pkg in ("numpy", "scipy", "fmpy"):  # from the installed metadata: no need to import SciPy for it
+        try:
+            out[pkg] = version(pkg)
+        except PackageNotFoundError:
+            out[pkg] = "not installed"
     try:
         import subprocess
 

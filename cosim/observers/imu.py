@@ -38,9 +38,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import scipy.linalg
 
 from cosim.errors import check_range
+from cosim.linalg import expm
 
 
 def imu_of_kinematics(u: np.ndarray, g_mps2: float) -> tuple[np.ndarray, np.ndarray]:
@@ -97,7 +97,7 @@ def _rate_filter(dt: float, wc: float, zeta: float) -> tuple[np.ndarray, np.ndar
     B = np.array([0.0, wc * wc])
     M = np.zeros((3, 3))
     M[:2, :2], M[:2, 2] = A * dt, B * dt
-    E = scipy.linalg.expm(M)
+    E = expm(M)
     return E[:2, :2].copy(), E[:2, 2].copy()
 
 

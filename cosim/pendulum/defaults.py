@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.errors import ParameterError
+from cosim.linalg import eigh_generalised
 from cosim.memo import disk_memo
 from cosim.modal import ModalResult, lateral_modes
 from cosim.pendulum.params import (
@@ -75,11 +76,9 @@ def dmtp_linear_modes(m1: float, m2: float, ap: float, bp: float, r: float, g: f
 
     Returns (omega [rad/s] ascending, modal masses [kg], mode shapes (2, 2) columns).
     """
-    import scipy.linalg
-
     M = np.array([[(m1 + m2) * ap**2, m2 * ap * r], [m2 * ap * r, m2 * r**2]])
     K = np.diag([(m1 + m2) * g * bp, m2 * g * r])
-    lam, vec = scipy.linalg.eigh(K, M)
+    lam, vec = eigh_generalised(K, M)
     b = M @ np.array([1.0 / ap, 0.0])
     gam = vec.T @ b
     mu = np.einsum("in,ij,jn->n", vec, M, vec)

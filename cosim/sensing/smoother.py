@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from cosim.errors import ParameterError, check_range
+from cosim.linalg import expm
 
 
 def check_poles(poles_radps: tuple[complex, complex]) -> np.ndarray:
@@ -64,8 +65,6 @@ class LuenbergerSmoother:
                  omega_radps: float = 0.0) -> None:
         self.dt_s = check_range("smoother.dt_s", dt_s, gt=0.0, le=1.0, unit="s")
         self.omega_radps = check_range("smoother.omega_radps", omega_radps, ge=0.0, le=100.0, unit="rad/s")
-        from scipy.linalg import expm
-
         self.A = np.array([[0.0, 1.0], [-self.omega_radps**2, 0.0]])
         p = check_poles(poles_radps)
         self.poles_radps = p
