@@ -88,10 +88,11 @@ def default_run_dir(sc: Scenario) -> Path:
     return Path("runs") / f"{sc.name}-{stamp}"
 
 
-def run_scenario(path: str | Path, options: RunOptions | None = None) -> RunResult:
-    """Load, validate and run the scenario file ``path``; see :func:`run_loaded`."""
+def run_scenario(path: str | Path, options: RunOptions | None = None, loaded: Scenario | None = None) -> RunResult:
+    """Load, validate and run the scenario file ``path``; see :func:`run_loaded`. ``loaded``:
+    the caller's own ``load_scenario(path)``, not parsed twice."""
     p = Path(path)
-    sc = load_scenario(p)
+    sc = loaded if loaded is not None else load_scenario(p)
     return run_loaded(sc, p.read_text(), p.resolve().parent, options or RunOptions(), source=str(p))
 
 

@@ -46,7 +46,6 @@ class _Progress:
 
 def _cmd_run(a: argparse.Namespace) -> int:
     from cosim.api import RunOptions, resume_run, run_scenario
-    from cosim.junit import write_junit
     from cosim.scenario import load_scenario
 
     if a.resume:
@@ -59,10 +58,12 @@ def _cmd_run(a: argparse.Namespace) -> int:
         sc = load_scenario(a.scenario)
     opts = RunOptions(out_dir=Path(a.out) if a.out else None, plot=not a.no_plot,
                       progress=None if a.quiet else _Progress(sc.name))
-    res = resume_run(a.resume, opts) if a.resume else run_scenario(a.scenario, opts)
+    res = resume_run(a.resume, opts) if a.resume else run_scenario(a.scenario, opts, loaded=sc)
     if not a.quiet:
         sys.stderr.write("\n")
     if a.junit:
+        from cosim.junit import write_junit
+
         write_junit(Path(a.junit), sc.name, res.status, res.message, res.expectations, res.wall_time_s)
     print(f"run directory: {res.run_dir}")
     if res.status != "complete":
