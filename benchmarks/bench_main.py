@@ -6,12 +6,12 @@ Measured in one run, best of ``--repeats``, on a cached build (the FMU and the k
 built once before timing):
 
 - process start to exit of ``slosh-cosim run scenarios/cdlc_70kmh.yaml --no-plot``: as shipped
-  (sensing without images, six observers), with ``sensing.use_images: true`` (the seed's chain),
-  and the loop only (no sensing, no observers); with each run's own ``wall_time_s`` and
-  ``real_time_factor`` from metrics.json (setup included);
+  (rendered images into the float board, six observers), with ``sensing.use_images: false``
+  (the ideal board reading), and the loop only (no sensing, no observers); with each run's own
+  ``wall_time_s`` and ``real_time_factor`` from metrics.json (setup included);
 - a bare fmpy loop of the same FMU over the same 2500 steps (the floor);
 - ``slosh-cosim --help``, ``slosh-cosim validate`` and ``python -c "import numpy"``;
-- each stage's share of the images-on run (in process, a wall clock around each stage's
+- each stage's share of the main command's run (in process, a wall clock around each stage's
   method): vehicle FMU, fluid, driver, sensing (model surface, render, pipeline), each
   observer, recording; and start-up + finish (process time minus the run's own).
 
@@ -130,29 +130,29 @@ def main() -> None:
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as td:
         tmp = Path(td)
-        images = _variant(tmp, "images", lambda d: d["sensing"].update({"use_images": True}))
+        no_images = _variant(tmp, "no_images", lambda d: d["sensing"].update({"use_images": False}))
         loop = _variant(tmp, "loop", lambda d: [d.pop(k) for k in ("sensing", "observer", "expect")])
         subprocess.run(["slosh-cosim", "run", str(loop), "--out", str(tmp / "warm"), "--no-plot", "--quiet"],
                        check=True, stdout=subprocess.DEVNULL)  # builds the FMU and kernels once
-        rows = [("main command (as shipped)", *_run(MAIN, tmp, a.repeats)),
-                ("main command, images on", *_run(images, tmp, a.repeats)),
+        rows = [("main command (as shipped, images on)", *_run(MAIN, tmp, a.repeats)),
+                ("main command, images off", *_run(no_images, tmp, a.repeats)),
                 ("loop only (no sensing, no observers)", *_run(loop, tmp, a.repeats))]
         bare = bare_fmpy(2500, 0.01, a.repeats)
         print(f"{'case':40s} {'process s':>10s} {'run s':>8s} {'x real time':>12s}")
         for name, wall, run, rtf in rows:
             print(f"{name:40s} {wall:10.2f} {run:8.2f} {rtf:12.1f}")
         print(f"{'bare fmpy loop, 2500 steps':40s} {'':>10s} {bare:8.2f} {25.0 / bare:12.1f}")
-        print(f"ratios: images-on run / loop-only run = {rows[1][2] / rows[2][2]:.2f} (target <= 2); "
+        print(f"ratios: images-on run / loop-only run = {rows[0][2] / rows[2][2]:.2f} (target <= 2); "
               f"loop-only run / bare fmpy = {rows[2][2] / bare:.2f}")
         helps = _process(["slosh-cosim", "--help"], a.repeats)
         val = _process(["slosh-cosim", "validate", str(MAIN)], a.repeats)
         npy = _process([sys.executable, "-c", "import numpy"], a.repeats)
         print(f"slosh-cosim --help {helps:.2f} s, validate {val:.2f} s, python -c 'import numpy' {npy:.2f} s "
               f"(ratios {helps / npy:.2f}, {val / npy:.2f}; target <= 0.5 s and <= 1.5x numpy)")
-        print(f"start-up and finish of the images-on command (process - run): {rows[1][1] - rows[1][2]:.2f} s")
-        print("stages of the images-on run (in process, wall clock around each stage):")
+        print(f"start-up and finish of the main command (process - run): {rows[0][1] - rows[0][2]:.2f} s")
+        print("stages of the main command's run (in process, wall clock around each stage):")
         print(f"  {'stage':44s} {'s':>7s} {'share':>7s}")
-        for name, sec, share in stage_shares(images, tmp):
+        for name, sec, share in stage_shares(MAIN, tmp):
             print(f"  {name:44s} {sec:7.2f} {share:7.3f}")
 
 

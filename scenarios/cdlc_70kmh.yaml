@@ -33,6 +33,7 @@ coupling:
   mode: added-mass
 sensing:
   rate_Hz: 100
+  use_images: true   # the mission's chain: rendered images -> edges -> float board
 observer:
   rate_Hz: 100
   imu_noise_variance: 0.001

@@ -108,7 +108,7 @@ def test_fig12_fusion_comparison_metrics_reproduce_the_seeds_ranking(cdlc_runs: 
 
 
 def test_a_diverging_observer_is_reported_and_the_run_goes_on(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from cosim.observers.base import CholeskyError
+    from cosim.observers.ukf import CholeskyError
     from cosim.observers.ukf_full import FullUKF
 
     real = FullUKF.update
