@@ -78,8 +78,8 @@ class Path:
 
     def nearest(self, x: float, y: float) -> int:
         """Index of the path point nearest to (x, y), searched near the previous answer."""
-        c = self._near
-        lo, hi = max(0, c - 40), min(len(self.X), c + 400)
+        c = self._near  # a vehicle moves < 0.5 m (2 points) per step: a window of +-10 m is plenty
+        lo, hi = max(0, c - 40), min(len(self.X), c + 40)
         i = lo + int(np.argmin((self.X[lo:hi] - x) ** 2 + (self.Y[lo:hi] - y) ** 2))
         if i in (lo, hi - 1) and (lo > 0 or hi < len(self.X)):
             i = int(np.argmin((self.X - x) ** 2 + (self.Y - y) ** 2))

@@ -71,6 +71,7 @@ class VehicleFMU:
         self._fmu = FMU2Slave(guid=md.guid, unzipDirectory=self._unzip,
                               modelIdentifier=md.coSimulation.modelIdentifier, instanceName=instance_name)
         self._phase = "created"
+        self._get_slots: dict[str, tuple] = {}
         self._output_names: list[str] = []
         self._output_vrs: list[int] = []
         self._input_vrs: list[int] = []
@@ -160,12 +161,17 @@ class VehicleFMU:
         return self._out.copy()
 
     def get(self, name: str) -> float | int | bool:
-        v = self._var(name, "vehicle.get")
-        if v.type == "Real":
-            return self._fmu.getReal([v.vr])[0]
-        if v.type == "Integer":
-            return self._fmu.getInteger([v.vr])[0]
-        return self._fmu.getBoolean([v.vr])[0]
+        """One variable's current value (read per step by the recorder: a buffer per name)."""
+        slot = self._get_slots.get(name)
+        if slot is None:
+            v = self._var(name, "vehicle.get")
+            ctype, fn = {"Real": (ctypes.c_double, "fmi2GetReal"), "Integer": (ctypes.c_int, "fmi2GetInteger")
+                         }.get(v.type, (ctypes.c_int, "fmi2GetBoolean"))
+            slot = ((ctypes.c_uint * 1)(v.vr), (ctype * 1)(), self._fmu._functions[fn], v.type)
+            self._get_slots[name] = slot
+        vr, buf, fn, kind = slot
+        self._status(fn(self._fmu.component, vr, 1, buf), f"get({name})")
+        return float(buf[0]) if kind == "Real" else int(buf[0]) if kind == "Integer" else bool(buf[0])
 
     def get_state(self) -> object:
         self._require("running")
