@@ -21,6 +21,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
 from adapters.registry import register
+from cosim.yamlio import load_yaml
 from cosim.stages import FluidInit, FluidReply
 
 if TYPE_CHECKING:
@@ -72,7 +73,14 @@ class SurrogateFluid:
             path = (self.base_dir / self.options.params_file).resolve()
             if not path.is_file():
                 raise ValueError(f"fluid.params_file: {path} does not exist")
-            loaded = yaml.safe_load(path.read_text()) or {}
+            try:
+                loaded = load_yaml(path.read_text()) or {}
+            except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+                raise ValueError(f"fluid.params_file: {path}: not a readable YAML parameter file "
+                                 f"({type(exc).__name__}{': line ' + str(exc.line) if getattr(exc, 'line', None) else ''})"
+                                 ) from None
+            if not isinstance(loaded, dict):
+                raise ValueError(f"fluid.params_file: {path}: not a mapping of parameters")
             values.update(loaded.get("params", loaded))
         if self.options.params:
             values.update(self.options.params)

@@ -324,12 +324,13 @@ def _observe(a: argparse.Namespace) -> int:
     from cosim.observation import read_params_files
     from cosim.observe import DEFAULT_OBSERVERS, ObserveOptions, progress_bar, replay, write_outputs
     from cosim.truth import read_truth
+    from cosim.yamlio import load_yaml
 
     truth = read_truth(a.truth, a.case)
     cfg: dict = {}
     if a.config:
         try:
-            cfg = yaml.safe_load(Path(a.config).read_text()) or {}
+            cfg = load_yaml(Path(a.config).read_text()) or {}
         except yaml.YAMLError as exc:
             raise ParameterError(f"{a.config}", "(YAML)", f"valid YAML ({exc})") from None
         bad = sorted(set(cfg) - {"observer", "sensing"}) if isinstance(cfg, dict) else ["(not a mapping)"]

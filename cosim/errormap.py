@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from cosim.yamlio import load_yaml
 from cosim.dataset.store import CaseData, Dataset
 from cosim.fitting.ga import loss_of
 from cosim.fitting.report import fill_tag
@@ -61,7 +62,7 @@ def load_fitted(fits: Path, kind: str, fill: float):  # type: ignore[no-untyped-
     p = fits / kind / f"{fill_tag(fill)}.yaml"
     if not p.is_file():
         return None
-    doc = yaml.safe_load(p.read_text()) or {}
+    doc = load_yaml(p.read_text()) or {}
     return params_from_dict(kind, dict(doc.get("params", doc)), where=f"{p}: params.")
 
 

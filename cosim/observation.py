@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import yaml
 
+from cosim.yamlio import load_yaml
 from cosim.errors import SloshCosimError
 from cosim.observers import ObserverInputs, create_all
 from cosim.observers.base import SPLoads, fused_rate
@@ -65,7 +66,10 @@ def read_params_files(files: Mapping[str, str], fill: float, base_dir: Path) -> 
         path = (base_dir / name).resolve()
         if not path.is_file():
             raise SloshCosimError(f"{where}: {path} does not exist")
-        doc = yaml.safe_load(path.read_text()) or {}
+        try:
+            doc = load_yaml(path.read_text()) or {}
+        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
+            raise SloshCosimError(f"{where}: {path}: not a readable YAML parameter file ({_reason(exc)})") from None
         if not isinstance(doc, dict):
             raise SloshCosimError(f"{where}: {path} is not a mapping")
         if "kind" in doc and doc["kind"] != kind and not (kind == "linear-sp" and doc["kind"] == "sp"):
@@ -75,6 +79,12 @@ def read_params_files(files: Mapping[str, str], fill: float, base_dir: Path) -> 
         values = doc.get("params", doc)
         out[kind] = {k: v for k, v in values.items() if v is not None and k not in ("kind", "fill")}
     return out
+
+
+def _reason(exc: BaseException) -> str:
+    """Why a file could not be read, without its content."""
+    line = getattr(exc, "line", None) or (getattr(getattr(exc, "problem_mark", None), "line", -1) + 1 or None)
+    return type(exc).__name__ + (f" at line {line}" if line else "")
 
 
 class ObservationChain:

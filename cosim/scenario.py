@@ -22,6 +22,7 @@ from pydantic import (
 )
 
 from cosim.errors import ScenarioError
+from cosim.yamlio import MAX_YAML_BYTES, compose_yaml
 from cosim.sensing.config import SensingConfig
 from cosim.tank import EllipticalTank
 
@@ -426,10 +427,26 @@ def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; raises :class:`ScenarioError` listing every problem."""
     p = Path(path)
+    return parse_scenario(read_text_file(p, ScenarioError), str(p))
+
+
+def read_text_file(p: Path, error: type[ScenarioError]) -> str:
+    """The UTF-8 text of file ``p`` (within :data:`cosim.yamlio.MAX_YAML_BYTES`), or ``error``
+    naming the file: missing, a directory, unreadable, too large or not text."""
+    if p.is_dir():
+        raise error(str(p), [(None, "(file)", "is a directory, not a scenario file")])
     if not p.is_file():
-        raise ScenarioError(str(p), [(None, "(file)", "no such file")])
-    text = p.read_text()
-    return parse_scenario(text, str(p))
+        raise error(str(p), [(None, "(file)", "no such file")])
+    try:
+        if p.stat().st_size > MAX_YAML_BYTES:
+            raise error(str(p), [(None, "(file)", f"larger than {MAX_YAML_BYTES} bytes: not a scenario")])
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise error(str(p), [(None, "(file)", f"cannot be read ({exc.strerror or exc})")]) from None
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(str(p), [(None, "(file)", f"not UTF-8 text (byte {exc.start})")]) from None
 
 
 def read_yaml_mapping(text: str, file: str, error: type[ScenarioError], what: str
@@ -437,8 +454,7 @@ def read_yaml_mapping(text: str, file: str, error: type[ScenarioError], what: st
     """(data, line of each key path) of YAML ``text`` that must be a mapping; otherwise raises
     ``error(file, problems)`` (``what`` says what the mapping should hold)."""
     try:
-        node = yaml.compose(text)
-        data = yaml.safe_load(text)
+        data, node = compose_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         raise error(file, [(mark.line + 1 if mark else None, "(yaml)", str(exc).replace("\n", " "))]) from None

@@ -173,9 +173,9 @@ def _from_dataset(p: Path, case: str | None) -> Truth:
 
 def _from_run(run: Path) -> Truth:
     import h5py
-    import yaml
 
     from cosim.scenario import TankSpec
+    from cosim.yamlio import load_yaml
 
     h5, sc_file = run / "timeseries.h5", run / "scenario.resolved.yaml"
     if not h5.is_file() or not sc_file.is_file():
@@ -195,7 +195,7 @@ def _from_run(run: Path) -> Truth:
         mx_rc = np.asarray(sig["liquid_Mx_rollcentre_Nm"][()], float)
         st, sl, sp = (np.asarray(f["surface"][k][()], float) for k in ("t_s", "lengths", "points"))
     _check(run, "timeseries.h5: ", t, u, loads, st, sl, sp)
-    doc = yaml.safe_load(sc_file.read_text())
+    doc = load_yaml(sc_file.read_text())
     tank_spec = TankSpec.model_validate(doc.get("tank", {}))
     fy = loads[:, 0]
     d_rc = float(np.dot(loads[:, 2] - mx_rc, fy) / max(float(np.dot(fy, fy)), 1e-30))

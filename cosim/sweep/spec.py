@@ -36,6 +36,7 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from cosim.yamlio import load_yaml
 from cosim.errors import SloshCosimError
 
 DEFAULT_METRICS = ["peak_LTR_trailer", "peak_ay_trailer_mps2", "rearward_amplification", "peak_liquid_Mx_Nm",
@@ -172,8 +173,8 @@ def load_sweep(path: str | Path) -> SweepFile:
     if not p.is_file():
         raise SweepError(str(p), ["no such file"])
     try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as exc:
+        data = load_yaml(p.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError, OSError) as exc:
         raise SweepError(str(p), [f"(yaml): {exc}".replace("\n", " ")]) from None
     if not isinstance(data, dict):
         raise SweepError(str(p), ["a sweep file is a mapping (name, base, axes or cases, ...)"])
@@ -193,7 +194,10 @@ def expand_sweep(path: str | Path) -> tuple[SweepFile, list[Case], Path]:
     base = (p.parent / sw.base).resolve()
     if not base.is_file():
         raise SweepError(str(p), [f"base: no such scenario file {base}"])
-    base_data = yaml.safe_load(base.read_text())
+    try:
+        base_data = load_yaml(base.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError, OSError) as exc:
+        raise SweepError(str(p), [f"base: {base}: {exc}".replace("\n", " ")]) from None
     if not isinstance(base_data, dict):
         raise SweepError(str(p), [f"base: {base} is not a scenario mapping"])
     if sw.axes is not None:
