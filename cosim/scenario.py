@@ -457,7 +457,8 @@ def read_yaml_mapping(text: str, file: str, error: type[ScenarioError], what: st
         data, node = compose_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        raise error(file, [(mark.line + 1 if mark else None, "(yaml)", str(exc).replace("\n", " "))]) from None
+        why = getattr(exc, "reason", None) or str(exc).replace("\n", " ")
+        raise error(file, [(mark.line + 1 if mark else None, "(yaml)", why)]) from None
     if not isinstance(data, dict):
         raise error(file, [(1, "(top level)", what)])
     return data, (_line_map(node) if node is not None else {})

@@ -29,10 +29,12 @@ MAX_DEPTH = 64
 
 
 class YamlLimitError(yaml.YAMLError):
-    """YAML refused by a limit of :mod:`cosim.yamlio`; ``line`` is 1-based (None if unknown)."""
+    """YAML refused by a limit of :mod:`cosim.yamlio`; ``line`` is 1-based (None if unknown),
+    ``reason`` the message without it."""
 
     def __init__(self, message: str, line: int | None = None) -> None:
         super().__init__(message if line is None else f"line {line}: {message}")
+        self.reason = message
         self.line = line
         self.problem_mark = None if line is None else yaml.Mark("<yaml>", 0, line - 1, 0, None, None)
 
