@@ -22,7 +22,7 @@ def test_an_alias_bomb_is_refused_at_once() -> None:
     t0 = time.perf_counter()
     with pytest.raises(YamlLimitError, match=r"line 2: aliases"):
         load_yaml(BOMB)
-    with pytest.raises(ScenarioError, match=r"line 2.*aliases"):
+    with pytest.raises(ScenarioError, match=r"bomb.yaml:2: .*aliases"):
         parse_scenario(BOMB, "bomb.yaml")
     assert time.perf_counter() - t0 < 1.0
 
@@ -31,7 +31,7 @@ def test_deep_nesting_duplicate_keys_and_size_are_refused() -> None:
     with pytest.raises(YamlLimitError, match=f"deeper than {MAX_DEPTH}"):
         load_yaml("[" * (MAX_DEPTH + 5) + "]" * (MAX_DEPTH + 5))
     assert load_yaml("[" * 10 + "1" + "]" * 10) is not None
-    with pytest.raises(ScenarioError, match=r"line 3.*duplicate key 'stop_time_s'"):
+    with pytest.raises(ScenarioError, match=r"dup.yaml:3: .*duplicate key .stop_time_s."):
         parse_scenario("name: x\nstop_time_s: 1.0\nstop_time_s: 2.0\n", "dup.yaml")
     with pytest.raises(YamlLimitError, match="exceed the limit"):
         load_yaml("a: " + "x" * (MAX_YAML_BYTES + 1))
