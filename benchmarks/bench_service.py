@@ -8,6 +8,7 @@ Run:  python benchmarks/bench_service.py [N_JOBS]
 from __future__ import annotations
 
 import json
+import os
 import signal
 import statistics
 import subprocess
@@ -28,14 +29,15 @@ def main() -> None:
     smoke = (REPO / "scenarios" / "smoke.yaml").read_text()
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
+        as_root = ["--allow-root"] if os.geteuid() == 0 else []  # a root benchmark machine must say so
         proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "serve", "--dir", str(d), "--port", "0",
-                                 "--workers", "2"], cwd=REPO)
+                                 "--workers", "2", *as_root], cwd=REPO)
         try:
             deadline = time.monotonic() + 30
             while not (d / "service.json").exists() and time.monotonic() < deadline:
                 time.sleep(0.05)
             info = json.loads((d / "service.json").read_text())
-            client = ServiceClient(info["endpoint"])
+            client = ServiceClient(info["endpoint"], token=(d / "token").read_text().strip())
             sub = zmq.Context.instance().socket(zmq.SUB)
             sub.setsockopt(zmq.SUBSCRIBE, b"job.")
             sub.connect(info["events"])

@@ -457,7 +457,10 @@ def read_yaml_mapping(text: str, file: str, error: type[ScenarioError], what: st
         data, node = compose_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
-        why = getattr(exc, "reason", None) or str(exc).replace("\n", " ")
+        # the problem only: PyYAML's own message quotes the offending line (a file's content
+        # must never be echoed: scenario files may be submitted to the service by path)
+        why = getattr(exc, "reason", None) or " ".join(
+            x for x in (getattr(exc, "context", None), getattr(exc, "problem", None)) if x) or type(exc).__name__
         raise error(file, [(mark.line + 1 if mark else None, "(yaml)", why)]) from None
     if not isinstance(data, dict):
         raise error(file, [(1, "(top level)", what)])

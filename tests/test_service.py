@@ -28,10 +28,16 @@ LONG = SMOKE.replace("stop_time_s: 6.0", "stop_time_s: 60.0").replace("name: smo
 """The smoke scenario run for 60 s simulated (a few seconds of wall time): a job to kill or cancel."""
 
 
-def _start(directory: Path, workers: int = 3) -> tuple[subprocess.Popen, ServiceClient, str]:
+ROOT = os.geteuid() == 0
+AS_ROOT = ["--allow-root"] if ROOT else []
+"""The test machine may run as root (CI containers): the service must then be told."""
+
+
+def _start(directory: Path, workers: int = 3, extra: tuple[str, ...] = ()) -> tuple[subprocess.Popen, ServiceClient, str]:
     (directory / "service.json").unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "serve", "--dir", str(directory), "--port", "0",
-                             "--workers", str(workers)], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+                             "--workers", str(workers), *AS_ROOT, *extra], cwd=REPO, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT)
     deadline = time.monotonic() + 30
     while not (directory / "service.json").exists():
         if proc.poll() is not None or time.monotonic() > deadline:
@@ -39,7 +45,7 @@ def _start(directory: Path, workers: int = 3) -> tuple[subprocess.Popen, Service
             raise RuntimeError(f"service did not start: {proc.stdout.read().decode() if proc.stdout else ''}")
         time.sleep(0.05)
     info = json.loads((directory / "service.json").read_text())
-    client = ServiceClient(info["endpoint"], timeout_s=10.0)
+    client = ServiceClient(info["endpoint"], token=(directory / "token").read_text().strip(), timeout_s=10.0)
     return proc, client, info["events"]
 
 
@@ -153,7 +159,10 @@ def test_bad_messages_get_error_replies(service: tuple[ServiceClient, str, Path]
         codes.append(reply["code"])
     assert codes[4] == codes[5] == codes[3] == "bad-version"
     assert codes[-1] == "too-large" and "exceeds the limit" in client.raw(BAD_FRAMES[-1])["error"]
-    assert "stop_time_s" in client.raw(BAD_FRAMES[10])["error"]
+    assert all(c != "internal" for c in codes)
+    # with the token, the submitted scenario itself is checked (a bad one: the field named)
+    authed = json.dumps({**json.loads(BAD_FRAMES[10]), "token": client.token}).encode()
+    assert "stop_time_s" in client.raw(authed)["error"]
     # a multi-frame request from a DEALER
     d = zmq.Context.instance().socket(zmq.DEALER)
     d.setsockopt(zmq.LINGER, 0)
@@ -210,11 +219,11 @@ def test_restart_fails_running_and_runs_queued(tmp_path: Path) -> None:
 
 def test_token_and_bind_rules(tmp_path: Path) -> None:
     with pytest.raises(ServiceConfigError, match="--allow-remote"):
-        ServiceConfig(tmp_path, host="0.0.0.0").check()
+        ServiceConfig(tmp_path, host="0.0.0.0", allow_root=ROOT).check()
     with pytest.raises(ServiceConfigError, match="token"):
-        ServiceConfig(tmp_path, host="0.0.0.0", allow_remote=True).check()
-    ServiceConfig(tmp_path, host="0.0.0.0", allow_remote=True, token="x" * 16).check()  # allowed, not bound here
-    svc = Service(ServiceConfig(tmp_path, port=0, token="s3cret-token-0123"))
+        ServiceConfig(tmp_path, host="0.0.0.0", allow_remote=True, allow_root=ROOT).check()
+    ServiceConfig(tmp_path, host="0.0.0.0", allow_remote=True, token="x" * 16, allow_root=ROOT).check()  # not bound
+    svc = Service(ServiceConfig(tmp_path, port=0, token="s3cret-token-0123", allow_root=ROOT))
     svc.bind()
     th = threading.Thread(target=svc.serve_forever, daemon=True)
     th.start()

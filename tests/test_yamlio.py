@@ -56,3 +56,11 @@ def test_file_errors_name_the_file_and_echo_nothing(tmp_path: Path) -> None:
         locked.chmod(0)
         with pytest.raises(ScenarioError, match="cannot be read"):
             load_scenario(locked)
+
+
+@pytest.mark.parametrize("text", ['name: x\nsecret: [TOPSECRET, {a: b\nstop_time_s: 1\n', 'name: "TOPSECRET\n'])
+def test_yaml_errors_quote_no_content(text: str) -> None:
+    """Syntax errors say what is wrong and where, not the line (PyYAML's message quotes it)."""
+    with pytest.raises(ScenarioError) as e:
+        parse_scenario(text, "f.yaml")
+    assert "TOPSECRET" not in str(e.value) and "f.yaml" in str(e.value)

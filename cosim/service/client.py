@@ -39,6 +39,15 @@ def endpoints_from_dir(directory: str | Path) -> tuple[str, str]:
     return str(info["endpoint"]), str(info["events"])
 
 
+def token_from_dir(directory: str | Path) -> str | None:
+    """The token a service keeps in ``<dir>/token`` (None when there is none or it cannot be
+    read: then the service answers ``unauthorized``)."""
+    try:
+        return (Path(directory) / "token").read_text().strip() or None
+    except OSError:
+        return None
+
+
 class ServiceClient:
     """Requests to one service endpoint.
 

@@ -39,7 +39,14 @@ def add_serve_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--pub-port", type=int, help="event (PUB) port (default port + 1)")
     p.add_argument("--workers", type=int, default=max(1, (os.cpu_count() or 2)), help="jobs running at once")
     p.add_argument("--allow-remote", action="store_true", help="allow a non-loopback --host (needs a token)")
-    p.add_argument("--token-file", help="file holding the shared-secret token (default $SLOSH_COSIM_TOKEN)")
+    p.add_argument("--token-file", help="file holding the shared-secret token (default $SLOSH_COSIM_TOKEN, else "
+                                        "DIR/token, created with mode 0600 at first start)")
+    p.add_argument("--jobs-root", help="the only directory submitted jobs may read or write files in "
+                                       "(default: the current directory)")
+    p.add_argument("--allow-solver-commands", nargs="*", metavar="EXE",
+                   help="let submitted scenarios launch external solvers: the built-in solver server, and "
+                        "`command:`s whose executable is one of EXE (default: no process may be started)")
+    p.add_argument("--allow-root", action="store_true", help="run even as root (the jobs then run as root)")
 
 
 def _endpoints(a: argparse.Namespace) -> tuple[str, str | None]:
@@ -54,9 +61,10 @@ def _endpoints(a: argparse.Namespace) -> tuple[str, str | None]:
 
 
 def _client(a: argparse.Namespace) -> Any:
-    from cosim.service.client import ServiceClient
+    from cosim.service.client import ServiceClient, token_from_dir
 
-    return ServiceClient(_endpoints(a)[0], timeout_s=a.timeout)
+    token = os.environ.get("SLOSH_COSIM_TOKEN") or token_from_dir(_service_dir(a))
+    return ServiceClient(_endpoints(a)[0], token=token, timeout_s=a.timeout)
 
 
 def _line(j: dict[str, Any]) -> str:
@@ -80,7 +88,7 @@ def _guard(fn: Any) -> Any:
             return 1
         except ServiceError as exc:
             print(f"service: {exc.code}: {exc}", file=sys.stderr)
-            return 2 if exc.code in ("bad-scenario", "invalid", "unknown-job") else 1
+            return 2 if exc.code in ("bad-scenario", "invalid", "unknown-job", "forbidden") else 1
     return wrapped
 
 
@@ -89,7 +97,10 @@ def cmd_serve(a: argparse.Namespace) -> int:
 
     token = Path(a.token_file).read_text().strip() if a.token_file else os.environ.get("SLOSH_COSIM_TOKEN")
     cfg = ServiceConfig(_service_dir(a), host=a.host, port=a.port, pub_port=a.pub_port, token=token or None,
-                        allow_remote=a.allow_remote, max_workers=a.workers)
+                        allow_remote=a.allow_remote, max_workers=a.workers,
+                        jobs_root=Path(a.jobs_root) if a.jobs_root else None,
+                        allow_solver_commands=a.allow_solver_commands is not None,
+                        solver_commands=tuple(a.allow_solver_commands or ()), allow_root=a.allow_root)
     try:
         return main_serve(cfg)
     except ServiceConfigError as exc:

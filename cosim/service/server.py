@@ -2,8 +2,20 @@
 
 Sockets: a ROUTER for commands (clients use REQ; one JSON frame per request, one per reply)
 and a PUB for events (topic ``job.<id>``). Bound to loopback by default; binding any other
-address needs ``allow_remote`` *and* a shared-secret token, checked on every request (the PUB
-socket carries only progress and states, no token and no scenario text).
+address needs ``allow_remote``. Every request must carry the shared-secret token, loopback
+included (any local user can reach a loopback port): the configured one, or the one the
+service writes at first start to ``<dir>/token`` with mode 0600, so that file permissions decide
+which local users may submit (the PUB socket carries only progress and states, no token and
+no scenario text).
+
+What a submitted scenario may do (:func:`check_submission`): read and write files only inside
+the jobs root (``jobs_root``: the scenario file and every ``*_file`` / ``*_dir`` option and
+parameter file it names, relative ones resolved against ``scenario_dir``, symlinks resolved;
+errors about a file given by path name its lines, never its content); start no process
+(the external backends' ``launch`` and ``command``) unless the service was started with
+``allow_solver_commands``, and then only commands whose executable is in ``solver_commands``.
+The service refuses to run as root unless ``allow_root`` (its jobs would run with root's
+rights).
 
 Jobs run one per spawned worker process (:mod:`cosim.service.worker`), at most
 ``max_workers`` at a time, queued in submission order. The loop reaps workers by exit code:
@@ -73,10 +85,18 @@ class ServiceConfig:
         host: bind address; loopback unless ``allow_remote``.
         port: command port (0 = a free port, written to service.json).
         pub_port: event port (None = ``port + 1``, or a free one when ``port`` is 0).
-        token: shared secret; required for a non-loopback ``host``.
+        token: shared secret checked on every request; None: the one in ``<directory>/token``
+            (created with mode 0600 at first start). A non-loopback ``host`` needs an explicit
+            one of at least 16 characters.
         allow_remote: explicit consent to bind a non-loopback address.
         max_workers: jobs running at once (worker processes).
         max_message_bytes: largest accepted request [bytes].
+        jobs_root: the only directory submitted jobs may read or write files in (None: the
+            current directory).
+        allow_solver_commands: submitted scenarios may launch external solvers.
+        solver_commands: with it, the executables a scenario's ``command`` may start (names
+            looked up on PATH, or paths); empty: only the built-in solver server.
+        allow_root: run even as root (the jobs then run as root).
     """
 
     directory: Path
@@ -87,8 +107,17 @@ class ServiceConfig:
     allow_remote: bool = False
     max_workers: int = 2
     max_message_bytes: int = MAX_MESSAGE_BYTES
+    jobs_root: Path | None = None
+    allow_solver_commands: bool = False
+    solver_commands: tuple[str, ...] = ()
+    allow_root: bool = False
 
     def check(self) -> None:
+        if hasattr(os, "geteuid") and os.geteuid() == 0 and not self.allow_root:
+            raise ServiceConfigError("refusing to run as root: submitted jobs would run with root's rights; run the "
+                                     "service as an unprivileged user, or pass --allow-root")
+        if self.solver_commands and not self.allow_solver_commands:
+            raise ServiceConfigError("solver commands given without --allow-solver-commands")
         if not is_loopback(self.host):
             if not self.allow_remote:
                 raise ServiceConfigError(f"--host {self.host}: not a loopback address; binding it needs --allow-remote "
@@ -131,6 +160,8 @@ class Service:
         self.dir = Path(config.directory).resolve()
         self.runs = self.dir / "runs"
         self.runs.mkdir(parents=True, exist_ok=True)
+        self.token = config.token or service_token(self.dir)
+        self.jobs_root = Path(config.jobs_root or Path.cwd()).resolve()
         self.store = JobStore(self.dir / "jobs.sqlite")
         for var in WORKER_THREAD_ENV:  # inherited by the spawned workers
             os.environ.setdefault(var, "1")
@@ -167,7 +198,8 @@ class Service:
         self.events_endpoint = self.pub.getsockopt(zmq.LAST_ENDPOINT).decode()
         write_atomic(self.dir / "service.json", json.dumps({
             "v": 1, "endpoint": self.endpoint, "events": self.events_endpoint, "pid": os.getpid(),
-            "host": socket.gethostname(), "started_utc": utc_now(), "token_required": bool(self.cfg.token),
+            "host": socket.gethostname(), "started_utc": utc_now(), "token_required": True,
+            "token_file": None if self.cfg.token else str(self.dir / TOKEN_FILE),
             "max_workers": self.cfg.max_workers}, indent=2))
         return self.endpoint, self.events_endpoint
 
@@ -237,8 +269,9 @@ class Service:
     def _handle(self, frame: bytes) -> dict[str, Any]:
         try:
             req = decode_request(frame, self.cfg.max_message_bytes)
-            if self.cfg.token and not hmac.compare_digest((req.token or "").encode(), self.cfg.token.encode()):
-                raise ProtocolError("unauthorized", "missing or wrong token")
+            if not hmac.compare_digest((req.token or "").encode(), self.token.encode()):
+                raise ProtocolError("unauthorized", "missing or wrong token (the service's token file, "
+                                                    "or SLOSH_COSIM_TOKEN)")
             if isinstance(req, Ping):
                 from cosim import __version__
 
@@ -278,23 +311,37 @@ class Service:
                                       "eta_s": r.eta_s, "pid": r.proc.pid})
 
     def _submit(self, req: Submit) -> dict[str, Any]:
-        from cosim.scenario import ScenarioError, parse_scenario
+        from cosim.scenario import ScenarioError, parse_scenario, read_text_file
 
         if (req.scenario_yaml is None) == (req.scenario_path is None):
             raise ProtocolError("invalid", "submit: give exactly one of scenario_yaml and scenario_path")
+        root = self.jobs_root
         if req.scenario_path is not None:
-            p = Path(req.scenario_path)
+            p = confined(root, root, req.scenario_path, "scenario_path")
             if not p.is_file():
-                raise ProtocolError("bad-scenario", f"scenario_path: no such file on the service's machine: {p}")
-            text, where, sdir = p.read_text(), str(p), str(p.resolve().parent)
+                raise ProtocolError("bad-scenario", "scenario_path: no such file in the service's jobs root")
+            try:
+                text = read_text_file(p, ScenarioError)
+            except ScenarioError as exc:
+                raise ProtocolError("bad-scenario", str(exc)) from None
+            where, sdir = str(p), p.parent
         else:
-            text, where, sdir = req.scenario_yaml or "", "<submitted scenario>", str(Path.cwd())
-        if req.scenario_dir is not None:
-            sdir = req.scenario_dir
+            text, where, sdir = req.scenario_yaml or "", "<submitted scenario>", root
+        if req.scenario_dir is not None:  # only where relative file names resolve: those are confined below
+            sdir = Path(req.scenario_dir) if Path(req.scenario_dir).is_absolute() else root / req.scenario_dir
         try:
             sc = parse_scenario(text, where)
         except ScenarioError as exc:
-            raise ProtocolError("bad-scenario", str(exc)) from None
+            if req.scenario_path is None:  # the client's own text: the full problem list
+                raise ProtocolError("bad-scenario", str(exc)) from None
+            # a file on the service's machine: where the problems are, never what the file says
+            lines = sorted({str(line) for line, _, _ in exc.problems if line})
+            raise ProtocolError("bad-scenario", f"scenario_path: {where}: not a valid scenario ({len(exc.problems)} "
+                                                f"problem(s), at line(s) {', '.join(lines) or '?'}); run `slosh-cosim "
+                                                f"validate` on it for the details") from None
+        if check_submission(text, sdir, root, self.cfg) == 0:
+            sdir = root  # names no file: a client's own directory (maybe on another machine) is of no use
+        sdir = str(sdir)
         job = self.store.add(req.name or sc.name, text, sdir, self.runs, sc.stop_time_s, req.plot)
         self._publish(job.id, "state", "queued")
         return ok_reply(job=job.model_dump(mode="json"))
@@ -391,13 +438,106 @@ class Service:
             pass
 
 
+TOKEN_FILE = "token"
+"""The service's token file in its directory (mode 0600: who can read it may submit)."""
+
+
+def service_token(directory: Path) -> str:
+    """The token in ``<directory>/token``, created (random, mode 0600) if there is none; a
+    token file that others can read or write is refused."""
+    import secrets
+    import stat
+
+    path = directory / TOKEN_FILE
+    try:
+        fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except FileExistsError:
+        mode = path.stat().st_mode
+        if mode & (stat.S_IRWXG | stat.S_IRWXO):
+            raise ServiceConfigError(f"{path}: readable or writable by others (mode {stat.filemode(mode)}); "
+                                     f"chmod 600 it or delete it for a new one") from None
+        token = path.read_text().strip()
+        if len(token) < 16:
+            raise ServiceConfigError(f"{path}: the token must be at least 16 characters")
+        return token
+    token = secrets.token_urlsafe(32)
+    with os.fdopen(fd, "w") as f:
+        f.write(token + "\n")
+    return token
+
+
+def confined(root: Path, base: Path, path: str, what: str) -> Path:
+    """``path`` (relative to ``base``) resolved, symlinks included; a ProtocolError naming
+    ``what`` (never the file's content) unless it lies inside ``root``."""
+    p = Path(path)
+    resolved = (p if p.is_absolute() else base / p).resolve()
+    if resolved != root and root not in resolved.parents:
+        raise ProtocolError("forbidden", f"{what}: outside the service's jobs root {root} (symlinks resolved)")
+    return resolved
+
+
+_LAUNCHING = ("external-files", "external-zmq")
+"""Backends that launch a solver process (``launch: true``, the default, or ``command``)."""
+
+
+def check_submission(text: str, scenario_dir: Path, root: Path, cfg: ServiceConfig) -> int:
+    """What a submitted scenario may do (module docstring); ProtocolError ``forbidden`` otherwise.
+    Returns how many files or directories it names (each inside the jobs root)."""
+    import shutil
+
+    from cosim.yamlio import load_yaml
+
+    data = load_yaml(text) or {}
+    fluid = data.get("fluid") or {}
+    if isinstance(fluid, dict) and fluid.get("backend") in _LAUNCHING and fluid.get("launch", True):
+        if not cfg.allow_solver_commands:
+            raise ProtocolError("forbidden", f"fluid.launch: backend {fluid['backend']} would start a solver process; "
+                                             "this service does not let submitted scenarios start processes "
+                                             "(serve --allow-solver-commands); use launch: false with a running solver")
+        command = fluid.get("command")
+        if command:
+            exe = shutil.which(str(command[0])) if isinstance(command, list) and command else None
+            allowed = {shutil.which(c) or str(Path(c).resolve()) for c in cfg.solver_commands}
+            if exe is None or exe not in allowed:
+                raise ProtocolError("forbidden", "fluid.command: its executable is not in the service's allow-list "
+                                                 "(serve --allow-solver-commands EXE ...)")
+    files = _file_options(data)
+    for where, value in files:
+        confined(root, scenario_dir, value, where)
+    return len(files)
+
+
+def _file_options(data: dict[str, Any]) -> list[tuple[str, str]]:
+    """(field, path) of every file or directory a scenario names: ``fluid.*_file``,
+    ``fluid.*_dir`` (the solvers' own options too) and ``observer.model_params_files.*``."""
+    out: list[tuple[str, str]] = []
+
+    def walk(prefix: str, d: Any) -> None:
+        if isinstance(d, dict):
+            for k, v in d.items():
+                key = f"{prefix}.{k}"
+                if isinstance(v, str) and (str(k).endswith("_file") or str(k).endswith("_dir")):
+                    out.append((key, v))
+                else:
+                    walk(key, v)
+
+    walk("fluid", data.get("fluid"))
+    obs = data.get("observer")
+    files = obs.get("model_params_files") if isinstance(obs, dict) else None
+    if isinstance(files, dict):
+        out += [(f"observer.model_params_files.{k}", str(v)) for k, v in files.items()]
+    return out
+
+
 def main_serve(cfg: ServiceConfig) -> int:
     """Run the service in the foreground; prints the endpoints. Returns the exit code."""
     svc = Service(cfg)
     cmd, ev = svc.bind()
     if svc.recovered:
         print(f"marked failed after a restart: {', '.join(svc.recovered)}", file=sys.stderr)
-    print(f"slosh-cosim service: commands {cmd}, events {ev}, directory {svc.dir}, workers {cfg.max_workers}",
-          flush=True)
+    print(f"slosh-cosim service: commands {cmd}, events {ev}, directory {svc.dir}, workers {cfg.max_workers}, "
+          f"jobs root {svc.jobs_root}", flush=True)
+    if not cfg.token:
+        print(f"clients authenticate with the token in {svc.dir / TOKEN_FILE} (mode 0600)", flush=True)
     svc.serve_forever()
     return 0
