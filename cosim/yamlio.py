@@ -4,13 +4,13 @@ hang or exhaust memory.
 Every YAML the project reads (scenarios, parameter files, sweep specs, truth lists, fit
 configurations) goes through :func:`load_yaml` / :func:`compose_yaml`:
 
-- at most :data:`MAX_YAML_BYTES` of UTF-8 text;
+- at most :data:`MAX_YAML_BYTES` of UTF-8 text (parsed by libyaml when PyYAML has it);
 - no aliases (``*name``): a 282-byte alias bomb expands to gigabytes, and no scenario needs
   them (anchors alone are harmless and allowed);
 - nesting at most :data:`MAX_DEPTH` levels;
 - no duplicate keys in a mapping (YAML says they are an error; PyYAML silently keeps the
   last one);
-- only the safe tags (plain data: PyYAML's ``SafeLoader``).
+- only the safe tags (plain data: PyYAML's safe loader).
 
 Violations raise :class:`YamlLimitError` (a ``yaml.YAMLError``, so existing handlers catch
 it) with the line, never the offending text.
@@ -22,8 +22,9 @@ from typing import Any
 
 import yaml
 
-MAX_YAML_BYTES = 4 << 20
-"""Largest YAML text read [bytes] (4 MiB: scenario and parameter files are a few kB)."""
+MAX_YAML_BYTES = 256 << 10
+"""Largest YAML text read [bytes] (256 KiB: the shipped YAML files are 2 kB at most, and a file
+at the limit, 16 000 keys, reads in about 0.5 s: the constructor is Python)."""
 MAX_DEPTH = 64
 """Deepest nesting of mappings and sequences."""
 
@@ -39,37 +40,41 @@ class YamlLimitError(yaml.YAMLError):
         self.problem_mark = None if line is None else yaml.Mark("<yaml>", 0, line - 1, 0, None, None)
 
 
-class _BoundedLoader(yaml.SafeLoader):
-    """SafeLoader refusing aliases, deep nesting and duplicate keys."""
+_Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+"""libyaml's parser when PyYAML has it (100x faster than the pure-Python one: a 1 MiB file
+parses in well under a second), else PyYAML's own; both with the safe constructor."""
 
-    def __init__(self, stream: str) -> None:
-        super().__init__(stream)
-        self._depth = 0
 
-    def compose_node(self, parent: Any, index: Any) -> Any:  # noqa: ANN401 - PyYAML's signature
-        if self.check_event(yaml.AliasEvent):
-            ev = self.peek_event()
+def _check_events(text: str) -> None:
+    """Refuse aliases and nesting deeper than MAX_DEPTH from the parser's event stream, before
+    any node is composed (so neither an alias bomb nor a deep document costs anything)."""
+    depth = 0
+    for ev in yaml.parse(text, Loader=_Loader):
+        if isinstance(ev, yaml.AliasEvent):
             raise YamlLimitError("aliases (*name) are not allowed", ev.start_mark.line + 1)
-        self._depth += 1
-        try:
-            if self._depth > MAX_DEPTH:
-                raise YamlLimitError(f"nested deeper than {MAX_DEPTH} levels", self.peek_event().start_mark.line + 1)
-            return super().compose_node(parent, index)
-        finally:
-            self._depth -= 1
+        if isinstance(ev, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
+            depth += 1
+            if depth > MAX_DEPTH:
+                raise YamlLimitError(f"nested deeper than {MAX_DEPTH} levels", ev.start_mark.line + 1)
+        elif isinstance(ev, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
+            depth -= 1
 
-    def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:  # noqa: ANN401
-        seen: set[Any] = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=True)
-            try:
-                dup = key in seen
-            except TypeError:  # an unhashable key: SafeConstructor reports it
-                break
-            if dup:
-                raise YamlLimitError(f"duplicate key {key!r}", key_node.start_mark.line + 1)
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
+
+def _check_keys(root: yaml.Node) -> None:
+    """Refuse duplicate keys in any mapping (YAML says they are an error)."""
+    stack = [root]
+    while stack:
+        node = stack.pop()
+        if isinstance(node, yaml.MappingNode):
+            keys: set[tuple[str, str]] = set()
+            for k, v in node.value:
+                if isinstance(k, yaml.ScalarNode):
+                    if (k.tag, k.value) in keys:
+                        raise YamlLimitError(f"duplicate key {k.value!r}", k.start_mark.line + 1)
+                    keys.add((k.tag, k.value))
+                stack += [k, v]
+        elif isinstance(node, yaml.SequenceNode):
+            stack += node.value
 
 
 def _check_size(text: str) -> None:
@@ -82,13 +87,16 @@ def compose_yaml(text: str) -> tuple[Any, yaml.Node | None]:
     """(data, root node) of one YAML document within the limits (module docstring); the node
     keeps the line of every key (for error messages)."""
     _check_size(text)
-    loader = _BoundedLoader(text)
+    _check_events(text)
+    loader = _Loader(text)
     try:
         node = loader.get_single_node()
-        data = loader.construct_document(node) if node is not None else None
+        if node is None:
+            return None, None
+        _check_keys(node)
+        return loader.construct_document(node), node
     finally:
         loader.dispose()
-    return data, node
 
 
 def load_yaml(text: str) -> Any:
