@@ -24,20 +24,27 @@ EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_EXPECT = 0, 1, 2, 3
 
 
 class _Progress:
-    """A one-line progress bar on stderr with the simulated-time rate."""
+    """Progress on stderr with the simulated-time rate: a one-line bar redrawn every 0.2 s on a
+    terminal; a plain line every 5 s (and at the end) when stderr is a file or a pipe (CI logs)."""
 
     def __init__(self, name: str) -> None:
         self.name = name
         self.last = -1.0
+        self.tty = sys.stderr.isatty()
 
     def __call__(self, t: float, stop: float, wall: float) -> None:
-        if wall - self.last < 0.2 and t < stop:
+        if wall - self.last < (0.2 if self.tty else 5.0) and t < stop:
             return
         self.last = wall
         frac = min(1.0, t / stop) if stop else 1.0
-        bar = "#" * int(30 * frac)
         rate = t / wall if wall > 0 else 0.0
         eta = (stop - t) / rate if rate > 0 else float("inf")
+        if not self.tty:
+            sys.stderr.write(f"{self.name}: {t:.2f}/{stop:.2f} s simulated ({100 * frac:.0f} %), {rate:.1f}x real "
+                             f"time, ETA {eta:.1f} s\n")
+            sys.stderr.flush()
+            return
+        bar = "#" * int(30 * frac)
         sys.stderr.write(f"\r{self.name} [{bar:<30s}] {t:7.2f}/{stop:.2f} s  {rate:6.1f}x real time  ETA {eta:5.1f} s")
         if t >= stop:
             sys.stderr.write("\n")
@@ -59,7 +66,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
     opts = RunOptions(out_dir=Path(a.out) if a.out else None, plot=not a.no_plot,
                       progress=None if a.quiet else _Progress(sc.name))
     res = resume_run(a.resume, opts) if a.resume else run_scenario(a.scenario, opts, loaded=sc)
-    if not a.quiet:
+    if not a.quiet and sys.stderr.isatty():
         sys.stderr.write("\n")
     if a.junit:
         from cosim.junit import write_junit

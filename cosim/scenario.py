@@ -427,7 +427,7 @@ def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple 
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario file; raises :class:`ScenarioError` listing every problem."""
     p = Path(path)
-    return parse_scenario(read_text_file(p, ScenarioError), str(p))
+    return parse_scenario(read_text_file(p, ScenarioError), str(p), p.resolve().parent)
 
 
 def read_text_file(p: Path, error: type[ScenarioError]) -> str:
@@ -467,8 +467,10 @@ def read_yaml_mapping(text: str, file: str, error: type[ScenarioError], what: st
     return data, (_line_map(node) if node is not None else {})
 
 
-def parse_scenario(text: str, file: str = "<string>") -> Scenario:
-    """Validate scenario YAML text (``file`` names it in messages)."""
+def parse_scenario(text: str, file: str = "<string>", base_dir: Path | None = None) -> Scenario:
+    """Validate scenario YAML text (``file`` names it in messages). With ``base_dir`` (where
+    its relative paths resolve) the parameter files it names are checked too: they exist, are
+    YAML mappings, and hold parameters of the right kind fitted at the scenario's fill."""
     data, lines = read_yaml_mapping(text, file, ScenarioError,
                                     "a scenario is a mapping of sections (name, stop_time_s, ...)")
     problems: list[tuple[int | None, str, str]] = []
@@ -480,9 +482,48 @@ def parse_scenario(text: str, file: str = "<string>") -> Scenario:
     fluid = data.get("fluid", {})
     if isinstance(fluid, dict):
         problems += _backend_problems(fluid, lines)
+    if sc is not None and base_dir is not None and not problems:
+        problems += _params_file_problems(sc, lines, base_dir)
     if problems or sc is None:
         raise ScenarioError(file, problems)
     return sc
+
+
+def _params_file_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path) -> list[tuple[int | None, str, str]]:
+    """The parameter files a scenario names (``fluid.params_file``, ``observer.model_params_files``)
+    checked before t = 0: present, a mapping, of the kind they are given for, fitted at the
+    scenario's fill (when the file says). One rule for the fluid and the observers."""
+    from cosim.yamlio import load_yaml
+
+    wanted: list[tuple[tuple, str, str]] = []  # (key path, file, kind)
+    extra = sc.fluid.model_extra or {}
+    if isinstance(extra.get("params_file"), str):
+        wanted.append((("fluid", "params_file"), extra["params_file"], sc.fluid.backend))
+    if sc.observer is not None:
+        for kind, name in (sc.observer.model_params_files or {}).items():
+            wanted.append((("observer", "model_params_files", kind), name, kind))
+    out: list[tuple[int | None, str, str]] = []
+    for key, name, kind in wanted:
+        where, line = ".".join(key), lines.get(key)
+        path = (base_dir / name).resolve()
+        if not path.is_file():
+            out.append((line, where, f"no such file {path}"))
+            continue
+        try:
+            doc = load_yaml(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeError, yaml.YAMLError) as exc:
+            out.append((line, where, f"{path}: not a readable YAML parameter file ({type(exc).__name__})"))
+            continue
+        if not isinstance(doc, dict):
+            out.append((line, where, f"{path}: not a mapping of parameters"))
+            continue
+        same = {kind, "sp" if kind == "linear-sp" else kind}
+        if "kind" in doc and doc["kind"] not in same:
+            out.append((line, where, f"{path} holds {doc['kind']} parameters (a {doc['kind']} fit), not {kind}"))
+        fill = doc.get("fill")
+        if isinstance(fill, (int, float)) and abs(float(fill) - sc.tank.fill) > 1e-6:
+            out.append((line, where, f"{path} was fitted at fill {fill}, the scenario's fill is {sc.tank.fill:g}"))
+    return out
 
 
 def _registered_observers() -> set[str]:

@@ -121,3 +121,23 @@ def test_missing_file_is_a_clear_error(tmp_path: Path) -> None:
 def test_schema_is_json_and_documents_units() -> None:
     text = json.dumps(json_schema())
     assert "macro_step_s" in text and "coupling (macro) step [s]" in text
+
+
+def test_parameter_files_are_checked_before_t0(tmp_path: Path) -> None:
+    """A missing parameter file, one of another kind, one fitted at another fill: each is a
+    ScenarioError at the field's line (exit 2), before anything runs or is written."""
+    sc = tmp_path / "s.yaml"
+    base = "name: pf\nstop_time_s: 1.0\ntank: {fill: 0.5}\nfluid:\n  backend: dmtp\n  params_file: %s\n"
+    (tmp_path / "sp.yaml").write_text("kind: sp\nfill: 0.5\nparams: {m1_kg: 1000}\n")
+    (tmp_path / "d70.yaml").write_text("kind: dmtp\nfill: 0.7\nparams: {m1_kg: 1000}\n")
+    (tmp_path / "list.yaml").write_text("- 1\n- 2\n")
+    for name, why in (("missing.yaml", "no such file"), ("sp.yaml", "holds sp parameters"),
+                      ("d70.yaml", "fitted at fill 0.7"), ("list.yaml", "not a mapping")):
+        sc.write_text(base % name)
+        with pytest.raises(ScenarioError, match=f"s.yaml:6: fluid.params_file: .*{why}"):
+            load_scenario(sc)
+    obs = ("name: pf\nstop_time_s: 1.0\nobserver:\n  model_params_files: {dmtp: sp.yaml}\n"
+           "  run: [{name: open-loop-dmtp}]\n")
+    sc.write_text(obs)
+    with pytest.raises(ScenarioError, match="observer.model_params_files.dmtp: .*holds sp parameters"):
+        load_scenario(sc)

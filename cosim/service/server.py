@@ -341,6 +341,12 @@ class Service:
                                                 f"validate` on it for the details") from None
         if check_submission(text, sdir, root, self.cfg) == 0:
             sdir = root  # names no file: a client's own directory (maybe on another machine) is of no use
+        else:  # its files are inside the jobs root: check them now, not when the job runs
+            try:
+                parse_scenario(text, where, sdir)
+            except ScenarioError as exc:
+                raise ProtocolError("bad-scenario", "; ".join(f"line {ln}: {loc}: {msg.split(': ', 1)[0]}"
+                                                              for ln, loc, msg in exc.problems)) from None
         sdir = str(sdir)
         job = self.store.add(req.name or sc.name, text, sdir, self.runs, sc.stop_time_s, req.plot)
         self._publish(job.id, "state", "queued")
