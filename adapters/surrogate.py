@@ -21,8 +21,8 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
 from adapters.registry import register
-from cosim.yamlio import load_yaml
 from cosim.stages import FluidInit, FluidReply
+from cosim.yamlio import load_yaml
 
 if TYPE_CHECKING:
     from cosim.pendulum.models import PendulumModel, SloshModel

@@ -24,15 +24,14 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import yaml
 
-from cosim.yamlio import load_yaml
 from cosim.dataset.store import CaseData, Dataset
 from cosim.fitting.ga import loss_of
 from cosim.fitting.report import fill_tag
 from cosim.fitting.space import FIT_KINDS
 from cosim.pendulum.params import params_from_dict
 from cosim.record import write_atomic
+from cosim.yamlio import load_yaml
 
 
 @dataclass(frozen=True)

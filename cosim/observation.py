@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from cosim.yamlio import load_yaml
 from cosim.errors import SloshCosimError
 from cosim.observers import ObserverInputs, create_all
 from cosim.observers.base import SPLoads, fused_rate
@@ -28,6 +27,7 @@ from cosim.scenario import ObserverSpec, Scenario
 from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.stages import FluidAdapter
 from cosim.tank import EllipticalTank
+from cosim.yamlio import load_yaml
 
 SENSOR_SIGNALS = (
     ("sensor_theta_true_rad", "rad", "ideal float-board reading of the surface, tank axes"),

@@ -1,6 +1,6 @@
 """A small unscented Kalman filter for the observers: the seed's sigma points (eq. 36), its
-corrected weights (eq. 41), and the predict / update of eqs. (37)-(51), in a few NumPy
-expressions per step.
+corrected weights (eq. 41), and the predict / update of eqs. (37)-(51), compiled, with a NumPy
+twin.
 
 The same algorithm as filterpy's ``UnscentedKalmanFilter`` with ``JulierSigmaPoints`` (the
 reference both paths are tested against to 1e-9, ``tests/observers/test_ukf.py``), without its

@@ -36,8 +36,8 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from cosim.yamlio import load_yaml
 from cosim.errors import SloshCosimError
+from cosim.yamlio import load_yaml
 
 DEFAULT_METRICS = ["peak_LTR_trailer", "peak_ay_trailer_mps2", "rearward_amplification", "peak_liquid_Mx_Nm",
                    "max_path_error_m"]
