@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from cosim.coordinator import Coordinator
+from cosim.errors import ParameterError
 from cosim.metrics import (
     SATURATION_WARN,
     check_expectations,
@@ -49,12 +50,15 @@ class RunOptions:
         plot: write the PNG plots at the end.
         progress: called as ``progress(t_s, stop_time_s, wall_s)``; None for silence.
         resume: continue the run in ``out_dir`` from its ``checkpoint.npz``.
+        overwrite: replace the results of an earlier run in ``out_dir`` (otherwise a directory
+            that holds one is refused: two runs' files must never mix).
     """
 
     out_dir: Path | None = None
     plot: bool = True
     progress: Callable[[float, float, float], None] | None = None
     resume: bool = False
+    overwrite: bool = False
 
 
 @dataclass
@@ -113,7 +117,82 @@ def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions,
                ) -> RunResult:
     """Run a validated scenario; writes the run directory whatever happens."""
     run_dir = Path(options.out_dir) if options.out_dir else default_run_dir(sc)
-    run_dir.mkdir(parents=True, exist_ok=True)
+    lock = claim_run_dir(run_dir, options)
+    try:
+        return _run_in(sc, text, scenario_dir, options, source, run_dir)
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+LOCK = ".lock"
+"""A run directory's lock file (the pid of the run writing it)."""
+RUN_FILES = ("scenario.yaml", "scenario.resolved.yaml", "run.json", "metrics.json", "events.json", "timeseries.csv",
+             "timeseries.h5", "error.txt")
+"""What a run writes in its directory (besides ``plots/`` and the checkpoint files)."""
+
+
+def claim_run_dir(run_dir: Path, options: RunOptions) -> Path:
+    """Make ``run_dir`` this run's own and return its lock file: a ParameterError (exit 2,
+    nothing written) when it is a file, cannot be created or written, is in use by another
+    live run, or holds an earlier run's results and neither ``resume`` nor ``overwrite`` is
+    asked (``overwrite`` then removes those results first)."""
+    where = "--out"
+    if run_dir.exists() and not run_dir.is_dir():
+        raise ParameterError(where, str(run_dir), "a directory (this is a file)")
+    try:
+        run_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ParameterError(where, str(run_dir), f"a directory that can be created ({exc.strerror or exc})") from None
+    if not os.access(run_dir, os.W_OK | os.X_OK):
+        raise ParameterError(where, str(run_dir), "a writable directory")
+    lock = run_dir / LOCK
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+        except FileExistsError:
+            holder = _lock_holder(lock)
+            if holder is not None:
+                raise ParameterError(where, str(run_dir), f"a directory no other run is writing (pid {holder} "
+                                                          f"holds {lock})") from None
+            lock.unlink(missing_ok=True)  # a killed run's lock: take it over
+            continue
+        with os.fdopen(fd, "w") as f:
+            f.write(f"{os.getpid()}\n")
+        break
+    else:
+        raise ParameterError(where, str(run_dir), f"a directory whose lock {lock} can be taken")
+    if not options.resume and (run_dir / "run.json").exists():
+        if not options.overwrite:
+            lock.unlink(missing_ok=True)
+            raise ParameterError(where, str(run_dir), "a new or empty run directory (it holds an earlier run: "
+                                                      "--overwrite replaces it, --resume continues it)")
+        import shutil
+
+        for name in (*RUN_FILES, CHECKPOINT, CHECKPOINT_META):
+            (run_dir / name).unlink(missing_ok=True)
+        shutil.rmtree(run_dir / "plots", ignore_errors=True)
+    return lock
+
+
+def _lock_holder(lock: Path) -> int | None:
+    """The pid in a lock file if that process is alive (and not this one), else None."""
+    try:
+        pid = int(lock.read_text().split()[0])
+    except (OSError, ValueError, IndexError):
+        return None
+    if pid == os.getpid():
+        return None
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return None
+    except PermissionError:
+        return pid  # alive, another user's
+    return pid
+
+
+def _run_in(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, source: str, run_dir: Path
+            ) -> RunResult:
     if not options.resume:
         write_atomic(run_dir / "scenario.yaml", text)
         write_atomic(run_dir / "scenario.resolved.yaml", dump_scenario(sc))
@@ -228,7 +307,7 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
             resume = (f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))}  "
                       f"({why}: starts again from t = 0)")
     else:
-        for f in (CHECKPOINT, CHECKPOINT_META):
+        for f in (CHECKPOINT, CHECKPOINT_META, "error.txt"):  # a completed run leaves no stale leftovers
             (run_dir / f).unlink(missing_ok=True)
     info = {
         "scenario": sc.name, "source": source, "status": status, "message": message,

@@ -64,7 +64,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
     else:
         sc = load_scenario(a.scenario)
     opts = RunOptions(out_dir=Path(a.out) if a.out else None, plot=not a.no_plot,
-                      progress=None if a.quiet else _Progress(sc.name))
+                      progress=None if a.quiet else _Progress(sc.name), overwrite=a.overwrite)
     res = resume_run(a.resume, opts) if a.resume else run_scenario(a.scenario, opts, loaded=sc)
     if not a.quiet and sys.stderr.isatty():
         sys.stderr.write("\n")
@@ -228,6 +228,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--resume", metavar="RUN_DIR", help="continue an interrupted or failed run from its checkpoint")
     r.add_argument("--quiet", action="store_true", help="no progress bar or summary")
     r.add_argument("--no-plot", action="store_true", help="skip the PNG plots")
+    r.add_argument("--overwrite", action="store_true", help="replace an earlier run's results in --out (refused "
+                                                            "otherwise: two runs' files never mix)")
     r.add_argument("--junit", help="write a JUnit XML report of the scenario's expectations")
     r.set_defaults(fn=_cmd_run)
     v = sub.add_parser("validate", help="check scenario files")

@@ -59,7 +59,8 @@ def run_job(scenario_yaml: str, scenario_dir: str, run_dir: str, conn: Connectio
     try:
         sc = parse_scenario(scenario_yaml, "<job>")
         res = run_loaded(sc, scenario_yaml, Path(scenario_dir), RunOptions(out_dir=Path(run_dir), plot=plot,
-                                                                          progress=progress), source="<service job>")
+                                                                          progress=progress, overwrite=True),
+                         source="<service job>")
         expectations = [{"metric": n, "passed": ok, "message": m} for n, ok, m in res.expectations]
         conn.send({"kind": "done", "status": res.status, "message": res.message,
                    "metrics": {**_plain(res.metrics), "expectations": expectations}})

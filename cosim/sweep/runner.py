@@ -66,7 +66,9 @@ def run_case(case: Case, scenario_dir: str, run_dir: str, plot: bool = False) ->
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / "case.json", {"index": case.index, "hash": case.hash, "overrides": case.overrides})
         sc = parse_scenario(case.text, f"case {case.index}")
-        res = run_loaded(sc, case.text, Path(scenario_dir), RunOptions(out_dir=d, plot=plot), source=f"sweep case {case.index}")
+        # a case that ran before without finishing runs again into its own directory
+        res = run_loaded(sc, case.text, Path(scenario_dir), RunOptions(out_dir=d, plot=plot, overwrite=True),
+                         source=f"sweep case {case.index}")
         return _row(case, res.status, res.message, res.metrics, time.perf_counter() - t0, ran=True)
     except Exception as exc:  # noqa: BLE001 - one bad case must not stop the sweep
         return _row(case, "failed", f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}".strip(), {},

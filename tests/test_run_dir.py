@@ -1,0 +1,67 @@
+"""A run directory belongs to one run: a second run into it, a live lock, a file or an
+unwritable path are bad input (exit 2, nothing written); --overwrite replaces, never mixes."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cosim.api import LOCK, RunOptions, run_loaded
+from cosim.errors import ParameterError
+from cosim.scenario import parse_scenario
+
+SHORT = "name: {name}\nstop_time_s: 0.05\n"
+
+
+def _run(out: Path, name: str = "a", **kw: object) -> object:
+    text = SHORT.format(name=name)
+    return run_loaded(parse_scenario(text), text, out.parent, RunOptions(out_dir=out, plot=False, **kw))
+
+
+def test_a_finished_directory_is_refused_unless_overwritten(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    assert _run(out, "first").status == "complete"
+    with pytest.raises(ParameterError, match="holds an earlier run"):
+        _run(out, "second")
+    assert json.loads((out / "run.json").read_text())["scenario"] == "first"  # untouched
+    assert _run(out, "second", overwrite=True).status == "complete"
+    assert json.loads((out / "run.json").read_text())["scenario"] == "second"
+    assert "name: second" in (out / "scenario.yaml").read_text()
+    assert not (out / LOCK).exists()
+
+
+def test_a_live_lock_refuses_and_a_stale_one_is_taken_over(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    out.mkdir()
+    holder = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        (out / LOCK).write_text(f"{holder.pid}\n")
+        with pytest.raises(ParameterError, match=f"pid {holder.pid} holds"):
+            _run(out)
+        assert not (out / "scenario.yaml").exists()
+    finally:
+        holder.kill()
+        holder.wait()
+    assert _run(out).status == "complete"  # the holder is gone: its lock is stale
+
+
+def test_bad_out_paths_exit_2(tmp_path: Path) -> None:
+    afile = tmp_path / "file"
+    afile.write_text("x")
+    with pytest.raises(ParameterError, match="this is a file"):
+        _run(afile)
+    sc = tmp_path / "s.yaml"
+    sc.write_text(SHORT.format(name="cli"))
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])}
+    cli = [sys.executable, "-m", "cosim.cli", "run", str(sc), "--no-plot", "--quiet", "--out"]
+    assert subprocess.run([*cli, str(afile)], env=env, capture_output=True).returncode == 2
+    if os.geteuid() != 0:  # root writes anywhere
+        ro = tmp_path / "ro"
+        ro.mkdir()
+        ro.chmod(0o500)
+        assert subprocess.run([*cli, str(ro / "run")], env=env, capture_output=True).returncode == 2
