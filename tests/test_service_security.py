@@ -131,6 +131,10 @@ def test_files_outside_the_jobs_root_are_refused_unread(service: tuple[Service, 
     with pytest.raises(ServiceError) as err:
         c.submit_yaml(leaky)
     assert err.value.code == "forbidden" and "fluid.params_file" in str(err.value)
+    evil_fmu = SMOKE + f"vehicle: {{fmu: {tmp_path / 'evil.fmu'}}}\n"  # native code from outside the root
+    with pytest.raises(ServiceError) as err:
+        c.submit_yaml(evil_fmu)
+    assert err.value.code == "forbidden" and "vehicle.fmu" in str(err.value)
     relative = with_fluid("fluid:\n  backend: dmtp\n  params_file: secret.txt\n")
     with pytest.raises(ServiceError) as err:  # relative to a directory outside the root
         c.submit_yaml(relative, scenario_dir=str(tmp_path))

@@ -9,8 +9,8 @@ which local users may submit (the PUB socket carries only progress and states, n
 no scenario text).
 
 What a submitted scenario may do (:func:`check_submission`): read and write files only inside
-the jobs root (``jobs_root``: the scenario file and every ``*_file`` / ``*_dir`` option and
-parameter file it names, relative ones resolved against ``scenario_dir``, symlinks resolved;
+the jobs root (``jobs_root``: the scenario file and every ``*_file`` / ``*_dir`` option,
+parameter file and FMU it names: whoever may write there decides what runs, relative ones resolved against ``scenario_dir``, symlinks resolved;
 errors about a file given by path name its lines, never its content); start no process
 (the external backends' ``launch`` and ``command``) unless the service was started with
 ``allow_solver_commands``, and then only commands whose executable is in ``solver_commands``.
@@ -515,7 +515,8 @@ def check_submission(text: str, scenario_dir: Path, root: Path, cfg: ServiceConf
 
 def _file_options(data: dict[str, Any]) -> list[tuple[str, str]]:
     """(field, path) of every file or directory a scenario names: ``fluid.*_file``,
-    ``fluid.*_dir`` (the solvers' own options too) and ``observer.model_params_files.*``."""
+    ``fluid.*_dir`` (the solvers' own options too), a ``vehicle.fmu`` other than the built-in
+    one and ``observer.model_params_files.*``."""
     out: list[tuple[str, str]] = []
 
     def walk(prefix: str, d: Any) -> None:
@@ -528,6 +529,10 @@ def _file_options(data: dict[str, Any]) -> list[tuple[str, str]]:
                     walk(key, v)
 
     walk("fluid", data.get("fluid"))
+    vehicle = data.get("vehicle")
+    fmu = vehicle.get("fmu") if isinstance(vehicle, dict) else None
+    if isinstance(fmu, str) and fmu != "builtin":  # native code the worker loads: only from the jobs root
+        out.append(("vehicle.fmu", fmu))
     obs = data.get("observer")
     files = obs.get("model_params_files") if isinstance(obs, dict) else None
     if isinstance(files, dict):
