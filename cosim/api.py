@@ -8,15 +8,18 @@ recorded is written in every case.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime as _dt
 import json
 import os
 import shlex
+import signal
 import sys
+import threading
 import time
 import traceback
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -223,7 +226,26 @@ def _run_in(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, so
     finally:
         coord.close()
     wall = time.perf_counter() - t0
-    return _finish(sc, coord, run_dir, status, message, wall, started, source, scenario_dir, options)
+    with _sigint_deferred() as interrupted:  # a Ctrl-C now would leave no run.json: finish first
+        result = _finish(sc, coord, run_dir, status, message, wall, started, source, scenario_dir, options)
+    if interrupted[0]:
+        raise KeyboardInterrupt(f"interrupted while writing the results; they are complete in {run_dir}")
+    return result
+
+
+@contextlib.contextmanager
+def _sigint_deferred() -> Iterator[list[bool]]:
+    """Hold SIGINT (Ctrl-C) back while the results are written; yields ``[interrupted]``. Only
+    in the main thread (signal handlers live there; elsewhere nothing changes)."""
+    hit = [False]
+    if threading.current_thread() is not threading.main_thread():
+        yield hit
+        return
+    old = signal.signal(signal.SIGINT, lambda *_: hit.__setitem__(0, True))
+    try:
+        yield hit
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def _save_checkpoint(coord: Coordinator, run_dir: Path) -> float | None:

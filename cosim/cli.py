@@ -1,7 +1,9 @@
 """``slosh-cosim``: a thin command line over the library (parse, call, exit code).
 
-Exit codes: 0 success; 1 run failed or interrupted; 2 bad input (scenario, arguments);
-3 the run completed but an ``expect`` bound was violated.
+Exit codes: 0 success; 1 run failed or interrupted during the simulation (what was computed is
+kept, resumable); 2 bad input (scenario, arguments); 3 the run completed but an ``expect``
+bound was violated; 130 interrupted (Ctrl-C) outside the simulation, e.g. while the results
+were written (which finishes first: they are complete).
 """
 
 from __future__ import annotations
@@ -404,9 +406,9 @@ def main(argv: list[str] | None = None) -> int:
     except FileNotFoundError as exc:
         print(f"{exc.filename}: no such file", file=sys.stderr)
         return EXIT_BAD_INPUT
-    except KeyboardInterrupt:
-        print("interrupted", file=sys.stderr)
-        return EXIT_FAILED
+    except KeyboardInterrupt as exc:
+        print(f"interrupted{': ' + str(exc) if str(exc) else ''}", file=sys.stderr)
+        return 130  # the shell's code for SIGINT
 
 
 if __name__ == "__main__":

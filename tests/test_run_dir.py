@@ -65,3 +65,29 @@ def test_bad_out_paths_exit_2(tmp_path: Path) -> None:
         ro.mkdir()
         ro.chmod(0o500)
         assert subprocess.run([*cli, str(ro / "run")], env=env, capture_output=True).returncode == 2
+
+
+def test_ctrl_c_while_writing_results_finishes_them_first(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """SIGINT arriving while the results are written: every file is still written, then the
+    interrupt is raised (the CLI exits 130)."""
+    import signal
+
+    import cosim.api as api
+
+    real = api.write_json
+    sent = []
+
+    def write_json(path: Path, obj: object) -> None:
+        if not sent:
+            sent.append(path.name)
+            os.kill(os.getpid(), signal.SIGINT)  # the user presses Ctrl-C now
+        real(path, obj)
+
+    monkeypatch.setattr(api, "write_json", write_json)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt, match="they are complete"):
+        _run(out)
+    assert sent == ["metrics.json"]
+    info = json.loads((out / "run.json").read_text())
+    assert info["status"] == "complete" and (out / "timeseries.h5").exists()
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
