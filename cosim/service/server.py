@@ -10,8 +10,9 @@ no scenario text).
 
 What a submitted scenario may do (:func:`check_submission`): read and write files only inside
 the jobs root (``jobs_root``: the scenario file and every ``*_file`` / ``*_dir`` option,
-parameter file and FMU it names: whoever may write there decides what runs, relative ones resolved against ``scenario_dir``, symlinks resolved;
-errors about a file given by path name its lines, never its content); start no process
+parameter file and FMU it names, relative ones resolved against ``scenario_dir``, symlinks
+resolved; whoever may write into the jobs root decides what runs; errors about a file given
+by path name its lines, never its content); start no process
 (the external backends' ``launch`` and ``command``) unless the service was started with
 ``allow_solver_commands``, and then only commands whose executable is in ``solver_commands``.
 The service refuses to run as root unless ``allow_root`` (its jobs would run with root's
@@ -489,8 +490,6 @@ _LAUNCHING = ("external-files", "external-zmq")
 def check_submission(text: str, scenario_dir: Path, root: Path, cfg: ServiceConfig) -> int:
     """What a submitted scenario may do (module docstring); ProtocolError ``forbidden`` otherwise.
     Returns how many files or directories it names (each inside the jobs root)."""
-    import shutil
-
     from cosim.yamlio import load_yaml
 
     data = load_yaml(text) or {}
@@ -502,15 +501,23 @@ def check_submission(text: str, scenario_dir: Path, root: Path, cfg: ServiceConf
                                              "(serve --allow-solver-commands); use launch: false with a running solver")
         command = fluid.get("command")
         if command:
-            exe = shutil.which(str(command[0])) if isinstance(command, list) and command else None
-            allowed = {shutil.which(c) or str(Path(c).resolve()) for c in cfg.solver_commands}
-            if exe is None or exe not in allowed:
+            first = str(command[0]) if isinstance(command, list) and command else ""
+            exe = _executable(sys.executable if first == "{python}" else first)
+            if exe is None or exe not in {_executable(c) for c in cfg.solver_commands}:
                 raise ProtocolError("forbidden", "fluid.command: its executable is not in the service's allow-list "
                                                  "(serve --allow-solver-commands EXE ...)")
     files = _file_options(data)
     for where, value in files:
         confined(root, scenario_dir, value, where)
     return len(files)
+
+
+def _executable(name: str) -> str | None:
+    """The real path of an executable given by name (looked up on PATH) or path, or None."""
+    import shutil
+
+    found = shutil.which(name)
+    return os.path.realpath(found) if found else None
 
 
 def _file_options(data: dict[str, Any]) -> list[tuple[str, str]]:
