@@ -32,6 +32,18 @@ static int chol_lower(long n, double c, const double *A, double *L) {
     return 0;
 }
 
+/* P = (P + P^T) / 2 in place; returns 2 if the state x has a non-finite entry, else 0. */
+static int symmetrise(long n, double *P, const double *x) {
+    for (long i = 0; i < n; i++)
+        for (long j = 0; j < i; j++) {
+            double s = 0.5 * (P[i * n + j] + P[j * n + i]);
+            P[i * n + j] = P[j * n + i] = s;
+        }
+    for (long i = 0; i < n; i++)
+        if (!isfinite(x[i])) return 2;
+    return 0;
+}
+
 /* Sigma points S (np x n) of (x, P) with spread c = n + kappa (eq. 36):
  * S_0 = x, S_1+k = x + col_k(L), S_1+n+k = x - col_k(L), L L^T = c P. */
 int ukf_sigma(long n, double c, const double *x, const double *P, double *S) {
@@ -67,13 +79,7 @@ int ukf_predict_finish(long n, double c, const double *W, const double *Sf, cons
     }
     for (long i = 0; i < n; i++)
         for (long j = 0; j < n; j++) P[i * n + j] += Q[i * n + j];
-    for (long i = 0; i < n; i++)
-        for (long j = 0; j < i; j++) {
-            double s = 0.5 * (P[i * n + j] + P[j * n + i]);
-            P[i * n + j] = P[j * n + i] = s;
-        }
-    for (long i = 0; i < n; i++)
-        if (!isfinite(x[i])) return 2;
+    if (symmetrise(n, P, x)) return 2;
     return ukf_sigma(n, c, x, P, S);
 }
 
@@ -129,14 +135,7 @@ int ukf_update(long n, long m, const double *W, const double *S, const double *H
             for (long a = 0; a < m; a++) s += Pxz[i * m + a] * K[j * m + a];
             P[i * n + j] -= s;
         }
-    for (long i = 0; i < n; i++)
-        for (long j = 0; j < i; j++) {
-            double s = 0.5 * (P[i * n + j] + P[j * n + i]);
-            P[i * n + j] = P[j * n + i] = s;
-        }
-    for (long i = 0; i < n; i++)
-        if (!isfinite(x[i])) return 2;
-    return 0;
+    return symmetrise(n, P, x);
 }
 
 /* Linear KF prediction with an input: x = Phi x + G0 w0 + G1 w1, P = Phi P Phi^T + Q
@@ -185,10 +184,6 @@ void kf_correct(long n, const double *h, double pred, double R, double y, double
     for (long i = 0; i < n; i++) x[i] += K[i] * r;
     for (long i = 0; i < n; i++)
         for (long j = 0; j < n; j++) P[i * n + j] += -K[i] * PH[j] - PH[i] * K[j] + S * K[i] * K[j];
-    for (long i = 0; i < n; i++)
-        for (long j = 0; j < i; j++) {
-            const double s = 0.5 * (P[i * n + j] + P[j * n + i]);
-            P[i * n + j] = P[j * n + i] = s;
-        }
+    symmetrise(n, P, x); /* the caller reads the state; a non-finite one shows there */
     *innovation = r;
 }
