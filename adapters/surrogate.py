@@ -17,12 +17,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field
 
 from adapters.registry import register
 from cosim.stages import FluidInit, FluidReply
-from cosim.yamlio import load_yaml
 
 if TYPE_CHECKING:
     from cosim.pendulum.models import PendulumModel, SloshModel
@@ -70,18 +68,10 @@ class SurrogateFluid:
             return None
         values: dict[str, Any] = {}
         if self.options.params_file:
-            path = (self.base_dir / self.options.params_file).resolve()
-            if not path.is_file():
-                raise ValueError(f"fluid.params_file: {path} does not exist")
-            try:
-                loaded = load_yaml(path.read_text()) or {}
-            except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-                raise ValueError(f"fluid.params_file: {path}: not a readable YAML parameter file "
-                                 f"({type(exc).__name__}{': line ' + str(exc.line) if getattr(exc, 'line', None) else ''})"
-                                 ) from None
-            if not isinstance(loaded, dict):
-                raise ValueError(f"fluid.params_file: {path}: not a mapping of parameters")
-            values.update(loaded.get("params", loaded))
+            from cosim.pendulum.params_file import read_params_file
+
+            # kind and fill were checked when the scenario was loaded (cosim.scenario)
+            values.update(read_params_file((self.base_dir / self.options.params_file).resolve(), "fluid.params_file"))
         if self.options.params:
             values.update(self.options.params)
         base = default_params(self.kind, init.tank, init.fill).as_dict()

@@ -16,7 +16,6 @@ from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from cosim.errors import SloshCosimError
 from cosim.observers import ObserverInputs, create_all
@@ -27,7 +26,6 @@ from cosim.scenario import ObserverSpec, Scenario
 from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.stages import FluidAdapter
 from cosim.tank import EllipticalTank
-from cosim.yamlio import load_yaml
 
 SENSOR_SIGNALS = (
     ("sensor_theta_true_rad", "rad", "ideal float-board reading of the surface, tank axes"),
@@ -60,31 +58,13 @@ def observer_model_params(obs: ObserverSpec, fill: float, base_dir: Path) -> dic
 def read_params_files(files: Mapping[str, str], fill: float, base_dir: Path) -> dict[str, dict[str, float]]:
     """Model parameters by kind from fitted parameter files (``slosh-cosim fit`` output), paths
     relative to ``base_dir``; a file of another kind or fill is an error."""
+    from cosim.pendulum.params_file import read_params_file
+
     out: dict[str, dict[str, float]] = {}
     for kind, name in files.items():
-        where = f"observer.model_params_files.{kind}"
-        path = (base_dir / name).resolve()
-        if not path.is_file():
-            raise SloshCosimError(f"{where}: {path} does not exist")
-        try:
-            doc = load_yaml(path.read_text()) or {}
-        except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
-            raise SloshCosimError(f"{where}: {path}: not a readable YAML parameter file ({_reason(exc)})") from None
-        if not isinstance(doc, dict):
-            raise SloshCosimError(f"{where}: {path} is not a mapping")
-        if "kind" in doc and doc["kind"] != kind and not (kind == "linear-sp" and doc["kind"] == "sp"):
-            raise SloshCosimError(f"{where}: {path} holds {doc['kind']} parameters, not {kind}")
-        if "fill" in doc and abs(float(doc["fill"]) - fill) > 1e-6:
-            raise SloshCosimError(f"{where}: {path} was fitted at fill {doc['fill']}, the scenario's fill is {fill:g}")
-        values = doc.get("params", doc)
-        out[kind] = {k: v for k, v in values.items() if v is not None and k not in ("kind", "fill")}
+        values = read_params_file((base_dir / name).resolve(), f"observer.model_params_files.{kind}", kind, fill)
+        out[kind] = {k: v for k, v in values.items() if v is not None}
     return out
-
-
-def _reason(exc: BaseException) -> str:
-    """Why a file could not be read, without its content."""
-    line = getattr(exc, "line", None) or (getattr(getattr(exc, "problem_mark", None), "line", -1) + 1 or None)
-    return type(exc).__name__ + (f" at line {line}" if line else "")
 
 
 class ObservationChain:

@@ -493,7 +493,7 @@ def _params_file_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path)
     """The parameter files a scenario names (``fluid.params_file``, ``observer.model_params_files``)
     checked before t = 0: present, a mapping, of the kind they are given for, fitted at the
     scenario's fill (when the file says). One rule for the fluid and the observers."""
-    from cosim.yamlio import load_yaml
+    from cosim.pendulum.params_file import ParamsFileError, read_params_file
 
     wanted: list[tuple[tuple, str, str]] = []  # (key path, file, kind)
     extra = sc.fluid.model_extra or {}
@@ -504,25 +504,11 @@ def _params_file_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path)
             wanted.append((("observer", "model_params_files", kind), name, kind))
     out: list[tuple[int | None, str, str]] = []
     for key, name, kind in wanted:
-        where, line = ".".join(key), lines.get(key)
-        path = (base_dir / name).resolve()
-        if not path.is_file():
-            out.append((line, where, f"no such file {path}"))
-            continue
+        where = ".".join(key)
         try:
-            doc = load_yaml(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeError, yaml.YAMLError) as exc:
-            out.append((line, where, f"{path}: not a readable YAML parameter file ({type(exc).__name__})"))
-            continue
-        if not isinstance(doc, dict):
-            out.append((line, where, f"{path}: not a mapping of parameters"))
-            continue
-        same = {kind, "sp" if kind == "linear-sp" else kind}
-        if "kind" in doc and doc["kind"] not in same:
-            out.append((line, where, f"{path} holds {doc['kind']} parameters (a {doc['kind']} fit), not {kind}"))
-        fill = doc.get("fill")
-        if isinstance(fill, (int, float)) and abs(float(fill) - sc.tank.fill) > 1e-6:
-            out.append((line, where, f"{path} was fitted at fill {fill}, the scenario's fill is {sc.tank.fill:g}"))
+            read_params_file((base_dir / name).resolve(), where, kind, sc.tank.fill)
+        except ParamsFileError as exc:
+            out.append((lines.get(key), where, exc.reason))
     return out
 
 
