@@ -35,6 +35,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from adapters import protocol as P
 from adapters.registry import register
+from adapters.solver_process import die_with_parent
 from cosim.errors import SloshCosimError
 from cosim.stages import FluidInit, FluidReply
 
@@ -104,7 +105,9 @@ class ExternalFluid:
         self._surface: Any = None
         self._surface_msg: Any = None
         self._k, self._t = -1, 0.0
-        self.dir = (Path(tempfile.mkdtemp(prefix="slosh-cosim-fluid-")) if self._tmp_dir
+        if self._tmp_dir:
+            _remove_dead_runs_dirs()
+        self.dir = (Path(tempfile.mkdtemp(prefix=f"{TMP_PREFIX}{os.getpid()}-")) if self._tmp_dir
                     else (self.base_dir / str(self.options.exchange_dir)).resolve())
         self.dir.mkdir(parents=True, exist_ok=True)
         self.log_path = self.dir / LOG_NAME
@@ -164,7 +167,7 @@ class ExternalFluid:
         try:
             self.proc = subprocess.Popen(cmd, stdout=self._log_file, stderr=subprocess.STDOUT,
                                          stdin=subprocess.DEVNULL, cwd=str(self.base_dir), env=env,
-                                         start_new_session=True)
+                                         start_new_session=True, preexec_fn=die_with_parent)
         except OSError as exc:
             raise ExternalFluidError(f"fluid {self.name}: start: cannot launch {cmd[0]!r}: {exc}") from None
 
@@ -329,7 +332,7 @@ class ExternalFluid:
             if work is not None and self.log_path.exists():  # the run directory keeps the solver log
                 Path(work).mkdir(parents=True, exist_ok=True)
                 shutil.copy2(self.log_path, Path(work) / LOG_NAME)
-            if self._tmp_dir and not self._failed:
+            if self._tmp_dir and (not self._failed or work is not None):  # a failure's log is in the run directory
                 shutil.rmtree(self.dir, ignore_errors=True)
 
     def _stop_process(self) -> None:
@@ -352,6 +355,24 @@ class ExternalFluid:
                 return
             except subprocess.TimeoutExpired:
                 continue
+
+
+TMP_PREFIX = "slosh-cosim-fluid-"
+"""Exchange folders in the temp folder: ``slosh-cosim-fluid-<pid of the run>-<random>``."""
+
+
+def _remove_dead_runs_dirs() -> None:
+    """Remove this user's exchange folders left by runs that were killed (their pid is gone)."""
+    for d in Path(tempfile.gettempdir()).glob(f"{TMP_PREFIX}*-*"):
+        try:
+            pid = int(d.name[len(TMP_PREFIX):].split("-", 1)[0])
+            if d.stat().st_uid != os.getuid() or pid == os.getpid():
+                continue
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            shutil.rmtree(d, ignore_errors=True)
+        except (ValueError, OSError):
+            continue
 
 
 def _factory(transport: Literal["files", "zmq"]):  # type: ignore[no-untyped-def]

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from cosim import checkpoint
 from cosim.coordinator import Coordinator
 from cosim.errors import ParameterError
 from cosim.metrics import (
@@ -38,10 +39,6 @@ from cosim.metrics import (
 )
 from cosim.record import versions, write_atomic, write_json
 from cosim.scenario import Scenario, dump_scenario, load_scenario
-
-
-CHECKPOINT = "checkpoint.npz"
-CHECKPOINT_META = "checkpoint.json"
 
 
 @dataclass
@@ -107,8 +104,8 @@ def resume_run(run_dir: str | Path, options: RunOptions | None = None) -> RunRes
     """Continue an interrupted or failed run from the checkpoint in its directory."""
     d = Path(run_dir)
     info = json.loads((d / "run.json").read_text()) if (d / "run.json").exists() else {}
-    if not (d / CHECKPOINT).exists():
-        raise FileNotFoundError(d / CHECKPOINT)
+    if not (d / checkpoint.CHECKPOINT).exists():
+        checkpoint.load(d)  # says what is missing (exit 2)
     sc = load_scenario(d / "scenario.yaml")
     src = info.get("source", str(d / "scenario.yaml"))
     scenario_dir = Path(info.get("scenario_dir", d))
@@ -122,7 +119,9 @@ def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions,
     run_dir = Path(options.out_dir) if options.out_dir else default_run_dir(sc)
     lock = claim_run_dir(run_dir, options)
     try:
-        return _run_in(sc, text, scenario_dir, options, source, run_dir)
+        # a damaged checkpoint is bad input: refused before anything in the directory changes
+        snap = checkpoint.load(run_dir, dump_scenario(sc)) if options.resume else None
+        return _run_in(sc, text, scenario_dir, options, source, run_dir, snap)
     finally:
         lock.unlink(missing_ok=True)
 
@@ -171,7 +170,7 @@ def claim_run_dir(run_dir: Path, options: RunOptions) -> Path:
                                                       "--overwrite replaces it, --resume continues it)")
         import shutil
 
-        for name in (*RUN_FILES, CHECKPOINT, CHECKPOINT_META):
+        for name in (*RUN_FILES, *checkpoint.FILES):
             (run_dir / name).unlink(missing_ok=True)
         shutil.rmtree(run_dir / "plots", ignore_errors=True)
     return lock
@@ -194,12 +193,20 @@ def _lock_holder(lock: Path) -> int | None:
     return pid
 
 
-def _run_in(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, source: str, run_dir: Path
-            ) -> RunResult:
+def _run_in(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, source: str, run_dir: Path,
+            snap: checkpoint.Snapshot | None) -> RunResult:
+    started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     if not options.resume:
         write_atomic(run_dir / "scenario.yaml", text)
         write_atomic(run_dir / "scenario.resolved.yaml", dump_scenario(sc))
-    started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        checkpoint.remove(run_dir)
+    # until the end replaces it: what a killed run leaves (and where --resume finds its inputs)
+    write_json(run_dir / "run.json", {
+        "scenario": sc.name, "source": source, "status": "running", "started_utc": started,
+        "message": f"if this run is no longer running it was killed: slosh-cosim run --resume "
+                   f"{shlex.quote(str(run_dir))} continues from its last checkpoint",
+        "versions": versions(), "scenario_dir": str(scenario_dir),
+        "command": " ".join(shlex.quote(a) for a in sys.argv)})
     t0 = time.perf_counter()
 
     def progress(t: float, stop: float) -> None:
@@ -210,11 +217,11 @@ def _run_in(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, so
     status, message = "complete", ""
     try:
         coord.setup()
-        if options.resume:
-            with np.load(run_dir / CHECKPOINT) as z:
-                arrays = {k: z[k] for k in z.files}
-            coord.restore_snapshot(arrays, json.loads((run_dir / CHECKPOINT_META).read_text()))
-        coord.run()
+        rows_on_disk = 0
+        if snap is not None:
+            coord.restore_snapshot(*snap)
+            rows_on_disk = len(coord.recorder.rows)
+        coord.run(on_checkpoint=checkpoint.CheckpointWriter(run_dir, coord.recorder, dump_scenario(sc), rows_on_disk))
         if coord.state.stopped_by:
             message = f"stopped by event {coord.state.stopped_by!r}"
     except KeyboardInterrupt:
@@ -246,20 +253,6 @@ def _sigint_deferred() -> Iterator[list[bool]]:
         yield hit
     finally:
         signal.signal(signal.SIGINT, old)
-
-
-def _save_checkpoint(coord: Coordinator, run_dir: Path) -> float | None:
-    """Write the coordinator's last in-memory snapshot; returns its time or None."""
-    snap = coord.last_snapshot
-    if snap is None:
-        return None
-    arrays, meta = snap
-    arrays = {**arrays, "rows": coord.recorder.array()[: int(meta["n_rows"])]}  # type: ignore[arg-type]
-    tmp = run_dir / f".{CHECKPOINT}.tmp.npz"
-    np.savez(tmp, **arrays)
-    os.replace(tmp, run_dir / CHECKPOINT)
-    write_json(run_dir / CHECKPOINT_META, meta)
-    return int(meta["k"]) * coord.h  # type: ignore[arg-type]
 
 
 def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, message: str, wall: float,
@@ -319,18 +312,20 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         write_json(run_dir / "events.json", [e.__dict__ for e in coord.state.events])
     resume = None
     if status != "complete":
-        t_ck = _save_checkpoint(coord, run_dir) if coord.vehicle is not None and hasattr(coord, "recorder") else None
+        k_ck = checkpoint.saved_step(run_dir)
+        t_ck = None if k_ck is None else k_ck * coord.h
         if t_ck is not None:
             resume = (f"slosh-cosim run --resume {shlex.quote(str(run_dir))}  "
                       f"(continues from the checkpoint at t = {t_ck:.3f} s)")
         else:
-            why = ("sensing/observer stages are not checkpointed yet" if getattr(coord, "chain", None) is not None
-                   and coord.chain.active else "no checkpoint yet")
-            resume = (f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))}  "
+            checkpoint.remove(run_dir)  # a rows file without its snapshot
+            why = ("an observer without state()/set_state() cannot be checkpointed"
+                   if getattr(coord, "chain", None) is not None and not coord.checkpointable else "no checkpoint yet")
+            resume = (f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))} --overwrite  "
                       f"({why}: starts again from t = 0)")
     else:
-        for f in (CHECKPOINT, CHECKPOINT_META, "error.txt"):  # a completed run leaves no stale leftovers
-            (run_dir / f).unlink(missing_ok=True)
+        checkpoint.remove(run_dir)  # a completed run leaves no stale leftovers
+        (run_dir / "error.txt").unlink(missing_ok=True)
     info = {
         "scenario": sc.name, "source": source, "status": status, "message": message,
         "started_utc": started, "wall_time_s": wall,

@@ -37,7 +37,9 @@ from cosim.observation import ObservationChain
 from cosim.record import Recorder, SignalInfo
 from cosim.scenario import Scenario
 from cosim.sensing.surface import SurfaceTrack
+from cosim.signals import COORDINATOR_SIGNALS
 from cosim.stages import FluidAdapter, FluidInit, FluidReply
+from cosim.state import from_disk, to_disk
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
 
 VEHICLE_INPUTS = ("steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N", "liquid_Fy_N", "liquid_Fz_N",
@@ -98,7 +100,6 @@ class Coordinator:
         self.vehicle: VehicleFMU | None = None
         self.fluid: FluidAdapter | None = None
         self.fmu_path: Path | None = None
-        self.last_snapshot: tuple[dict[str, np.ndarray], dict[str, object]] | None = None
         self.surfaces: SurfaceTrack | None = None
         """Free-surface polylines recorded at ``outputs.surface_rate_Hz`` (None when off)."""
         self.surface_every = 0
@@ -187,25 +188,7 @@ class Coordinator:
         v = self.vehicle.variables
         infos = [SignalInfo("time_s", "s", "simulated time")]
         infos += [SignalInfo(n, v[n].unit, v[n].description) for n in self.out_names]
-        infos += [
-            SignalInfo("wheel_lift", "1", "1 while any wheel has lifted off"),
-            SignalInfo("steering_wheel_angle_rad", "rad", "driver command (road wheel = this / steering ratio)"),
-            SignalInfo("target_speed_mps", "m/s", "speed command"),
-            SignalInfo("path_error_m", "m", "lateral distance of the front axle from the reference path, + left"),
-            SignalInfo("path_y_ref_m", "m", "reference path Y at the front axle"),
-            SignalInfo("liquid_Fx_N", "N", "longitudinal liquid load on the tank (rigid, -m a_x)"),
-            SignalInfo("liquid_Fy_N", "N", "lateral liquid load on the tank, tank axes"),
-            SignalInfo("liquid_Fz_N", "N", "vertical liquid load on the tank incl. weight, tank axes"),
-            SignalInfo("liquid_Mx_Nm", "N m", "liquid roll moment about the tank centre, ISO sign"),
-            SignalInfo("liquid_Mx_rollcentre_Nm", "N m",
-                       "liquid roll moment about the trailer roll centre below the tank (the seed's o2B point)"),
-            SignalInfo("coupling_Fx_N", "N", "longitudinal load given to the FMU"),
-            SignalInfo("coupling_Fy_N", "N", "lateral load given to the FMU"),
-            SignalInfo("coupling_Fz_N", "N", "vertical load given to the FMU"),
-            SignalInfo("coupling_Mx_Nm", "N m", "roll moment given to the FMU"),
-            SignalInfo("fluid_surface_angle_rad", "rad", "equivalent free-surface angle, tank axes"),
-            SignalInfo("implicit_iterations", "1", "fixed-point iterations of the last step (implicit mode)"),
-        ]
+        infos += [SignalInfo(n, u, d) for n, u, d in COORDINATOR_SIGNALS]
         infos += [SignalInfo(f"fluid_{n}", "rad/s" if "rate" in n else "rad", "fluid backend state")
                   for n in self.fluid.state_names]
         return infos
@@ -404,7 +387,15 @@ class Coordinator:
                 "n_rows": len(self.recorder.rows)}  # rows are append-only: a count is enough
         if self.surfaces is not None:
             arrays.update(self.surfaces.arrays())
+        if self.chain.active:
+            meta["chain"], chain_arrays = to_disk(self.chain.state(), "chain/")
+            arrays.update(chain_arrays)
         return {k: np.array(v, copy=True) for k, v in arrays.items()}, meta
+
+    @property
+    def checkpointable(self) -> bool:
+        """Whether :meth:`snapshot` captures the whole run (every stage can save its state)."""
+        return not self.chain.active or self.chain.checkpointable
 
     def restore_snapshot(self, arrays: dict[str, np.ndarray], meta: dict) -> None:  # type: ignore[type-arg]
         """Continue from a :meth:`snapshot` (after :meth:`setup` of the same scenario)."""
@@ -430,27 +421,31 @@ class Coordinator:
         self.recorder.rows = [r for r in arrays["rows"][: int(meta["n_rows"])]]
         if self.surfaces is not None:
             self.surfaces.restore(arrays)
+        if self.chain.active:
+            if "chain" not in meta:
+                raise CoordinatorError("checkpoint: it holds no sensing/observer state, this scenario has them")
+            self.chain.set_state(from_disk(meta["chain"], arrays))
 
     # --- run -------------------------------------------------------------------------------
-    def run(self) -> RunState:
+    def run(self, on_checkpoint: Callable[[tuple[dict[str, np.ndarray], dict[str, object]]], None] | None = None
+            ) -> RunState:
         """Step to the stop time or until a stop event; returns the final state.
 
-        Keeps an in-memory snapshot every ``outputs.checkpoint_every_s`` (see
-        :attr:`last_snapshot`) so that an interrupted or failed run can be resumed.
+        Every ``outputs.checkpoint_every_s`` of simulated time (when the run is
+        :attr:`checkpointable`) hands a :meth:`snapshot` to ``on_checkpoint`` (the run
+        directory keeps it on disk, so that an interrupted, failed or killed run resumes).
         """
         if self._phase == "created":
             self.setup()
         n = self.sc.n_steps
         every = self.sc.steps_in(self.sc.outputs.checkpoint_every_s, "outputs.checkpoint_every_s", minimum=0)
-        if self.chain.active:
-            every = 0  # sensing and observer stages keep internal state that is not checkpointed yet
+        if on_checkpoint is None or not self.checkpointable:
+            every = 0
         while self.state.k < n and self.state.stopped_by is None:
             self.step()
             if every and self.state.k % every == 0 and self.state.k < n:
-                self.last_snapshot = self.snapshot()
+                on_checkpoint(self.snapshot())
         return self.state
-
-
 
     def close(self) -> None:
         """Release the FMU and the fluid backend (always safe to call)."""

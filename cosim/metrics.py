@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from cosim.signals import BASELINES
+
 
 SATURATION_WARN = 0.05
 """A run (or replay) whose float board is saturated more than this fraction of its samples
@@ -88,9 +90,7 @@ def sensing_metrics(sig: dict[str, np.ndarray]) -> dict[str, float]:
     return out
 
 
-def observer_run_metrics(sig: dict[str, np.ndarray],
-                         baselines: tuple[str, ...] = ("open-loop-sp", "open-loop-dmtp", "open-loop-modal")
-                         ) -> dict[str, float]:
+def observer_run_metrics(sig: dict[str, np.ndarray], baselines: tuple[str, ...] = BASELINES) -> dict[str, float]:
     """Per observer: time-averaged errors (seed Fig. 16g final values) of Mx, Fy, Fz against
     the fluid backend's own loads (Mx about the tank centre, and about the trailer roll centre)
     and of the SP angle against the truth's SP angle, plus the Mx error ratio to each open-loop

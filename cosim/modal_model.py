@@ -138,9 +138,12 @@ class ModalLiquid:
     # --- dynamics ---------------------------------------------------------------------------
     def discrete(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(Phi, G0, G1): ``x_{k+1} = Phi x_k + G0 w_k + G1 w_{k+1}`` exact for ``w = theta_eq``
-        linear over the step ``dt_s`` [s] (cached per step in ns)."""
+        linear over the step ``dt_s`` [s] (cached per step in ns, and computed from that
+        rounded step: the matrices must not depend on which rounding of it came first, or a
+        resumed run would differ from an uninterrupted one)."""
         key = _ns(dt_s)
         if key not in self._disc:
+            dt_s = key * 1e-9
             n2, n = 2 * self.n, self.n
             A = np.zeros((n2, n2))
             A[:n, n:] = np.eye(n)

@@ -11,6 +11,7 @@ rate, each with white noise of variance ``observer.imu_noise_variance`` (seed: 0
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Mapping
 from pathlib import Path
@@ -24,19 +25,10 @@ from cosim.pendulum.fusion import AngleFusion
 from cosim.record import SignalInfo
 from cosim.scenario import ObserverSpec, Scenario
 from cosim.sensing.stage import SensingStage, SensorReading
+from cosim.signals import OBSERVER_SIGNALS, SENSOR_SIGNALS, TRUTH_SIGNALS
 from cosim.stages import FluidAdapter
+from cosim.state import State
 from cosim.tank import EllipticalTank
-
-SENSOR_SIGNALS = (
-    ("sensor_theta_true_rad", "rad", "ideal float-board reading of the surface, tank axes"),
-    ("sensor_theta_measured_rad", "rad", "float-board reading (NaN when the frame was rejected)"),
-    ("sensor_theta_smoothed_rad", "rad", "Luenberger-smoothed reading"),
-    ("sensor_theta_rate_radps", "rad/s", "Luenberger rate estimate"),
-    ("sensor_mean_height_m", "m", "measured liquid level at the rod above the tank bottom"),
-    ("sensor_quality_ok", "1", "1 when the image pipeline accepted the frame"),
-    ("sensor_saturated", "1", "1 when the board is at a stop or the fill is outside the design window"),
-)
-
 
 def _steps(sc: Scenario, period_s: float, where: str) -> int:
     # scenarios built with model_copy skip validation: check the rate here too
@@ -113,21 +105,54 @@ class ObservationChain:
     def active(self) -> bool:
         return self.sensing is not None or bool(self.observers)
 
+    # --- checkpoints ---------------------------------------------------------------------------
+    @property
+    def checkpointable(self) -> bool:
+        """True when every observer can save its state (the built-in ones all can)."""
+        return all(callable(getattr(ob, "state", None)) and callable(getattr(ob, "set_state", None))
+                   for ob in self.observers.values())
+
+    def state(self) -> State:
+        """Everything the chain carries from one step to the next (see :mod:`cosim.state`)."""
+        return {
+            "rng": self.rng.bit_generator.state,
+            "sensing": self.sensing.state() if self.sensing is not None else None,
+            "reading": dataclasses.asdict(self.reading) if self.reading is not None else None,
+            "frames": [f.copy() for f in self.frames], "frame_times": list(self.frame_times),
+            "observers": {label: ob.state() for label, ob in self.observers.items()},  # type: ignore[attr-defined]
+            "estimates": {k: list(v) for k, v in self.estimates.items()},
+            "failures": {k: list(v) for k, v in self.failures.items()},
+            "sensor_samples": self.sensor_samples, "readings_used": dict(self.readings_used),
+            "last_obs_t": self._last_obs_t,
+        }
+
+    def set_state(self, s: State) -> None:
+        """Continue from :meth:`state` of a chain built from the same scenario."""
+        if sorted(s["observers"]) != sorted(self.observers):
+            raise SloshCosimError(f"checkpoint: observers {sorted(s['observers'])}, this run's {sorted(self.observers)}")
+        self.rng.bit_generator.state = s["rng"]
+        if self.sensing is not None:
+            self.sensing.set_state(s["sensing"])
+        r = s["reading"]
+        self.reading = SensorReading(**r) if r is not None else None
+        self.frames = [np.asarray(f, np.uint8) for f in s["frames"]]
+        self.frame_times = [float(t) for t in s["frame_times"]]
+        for label, ob in self.observers.items():
+            ob.set_state(s["observers"][label])  # type: ignore[attr-defined]
+        self.estimates = {k: tuple(float(x) for x in v) for k, v in s["estimates"].items()}  # type: ignore[misc]
+        self.failures = {k: (float(v[0]), str(v[1])) for k, v in s["failures"].items()}
+        self.sensor_samples = int(s["sensor_samples"])
+        self.readings_used = {k: float(v) for k, v in s["readings_used"].items()}
+        self._last_obs_t = None if s["last_obs_t"] is None else float(s["last_obs_t"])
+
     def signals(self) -> list[SignalInfo]:
         out: list[SignalInfo] = []
         if self.sensing is not None:
             out += [SignalInfo(n, u, d) for n, u, d in SENSOR_SIGNALS]
         if self.observers:
-            out.append(SignalInfo("truth_theta_sp_rad", "rad",
-                                  "the fluid backend's own linearised-SP angle (DMTP: fusion g2; SP: theta)"))
-            out.append(SignalInfo("truth_sp_formula_Mx_Nm", "N m",
-                                  "SP force formula fed with the truth's own SP angle: the best any observer "
-                                  "of the SP angle can do"))
+            out += [SignalInfo(n, u, d) for n, u, d in TRUTH_SIGNALS]
             for label in self.observers:
-                out += [SignalInfo(f"obs_{label}_theta_sp_rad", "rad", f"observer {label}: SP angle"),
-                        SignalInfo(f"obs_{label}_Fy_N", "N", f"observer {label}: Fy (SP force formula)"),
-                        SignalInfo(f"obs_{label}_Fz_N", "N", f"observer {label}: Fz (SP force formula)"),
-                        SignalInfo(f"obs_{label}_Mx_Nm", "N m", f"observer {label}: Mx about the tank centre")]
+                out += [SignalInfo(f"obs_{label}_{n}", u, f"observer {label}: {d}") for n, u, d in OBSERVER_SIGNALS]
         return out
 
     def update(self, t_s: float, k: int, y: Mapping[str, float]) -> None:

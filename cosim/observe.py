@@ -37,11 +37,11 @@ from typing import Any
 import numpy as np
 
 from cosim.metrics import SATURATION_WARN
+from cosim.signals import BASELINES
 from cosim.truth import Truth
 
 DEFAULT_OBSERVERS = ("open-loop-sp", "open-loop-dmtp", "open-loop-modal", "ukf-dmtp-paper", "ukf-dmtp-full",
                      "modal-kf")
-BASELINES = ("open-loop-sp", "open-loop-dmtp", "open-loop-modal")
 
 
 def default_roll_centre_depth_m() -> float:

@@ -8,6 +8,7 @@ of a file are reported at once, each as ``FILE:LINE: field.path: what is wrong (
 from __future__ import annotations
 
 import dataclasses
+import re
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
@@ -190,8 +191,9 @@ class OutputsSpec(_Strict):
     rate_Hz: float = Field(100.0, gt=0.0, le=10000.0, description="recording rate; the macro rate must be a whole multiple")
     formats: list[Literal["csv", "hdf5"]] = Field(default_factory=lambda: ["csv", "hdf5"], min_length=1)
     checkpoint_every_s: float = Field(1.0, ge=0.0, le=3600.0,
-                                      description="simulated time between in-memory checkpoints that an "
-                                                  "interrupted or failed run saves for --resume (0: none)")
+                                      description="simulated time between checkpoints written to the run "
+                                                  "directory, from which an interrupted, failed or killed run "
+                                                  "resumes with --resume (0: none)")
     surface_rate_Hz: float = Field(0.0, ge=0.0, le=1000.0,
                                    description="record the fluid's free-surface polyline at this rate into "
                                                "timeseries.h5 (0: none; needs hdf5): the run is then a truth "
@@ -384,6 +386,24 @@ _TYPE_TAGS = {"float", "int", "bool", "str", "list", "dict", "tuple", "none", "l
               "function-after", "function-before", "function-wrap"}
 
 
+_FIELD = re.compile(r"^([A-Za-z_]\w*(?:\[\d+\])?(?:\.[A-Za-z_][\w-]*(?:\[\d+\])?)*)(?=[: ])")
+
+
+def _named_field(msg: str) -> tuple[tuple, str] | None:
+    """(key path, dotted name) of the field a validator message starts with
+    (``observer.run[0].name: ...``), the longest prefix of it that is a key path."""
+    m = _FIELD.match(msg)
+    if m is None:
+        return None
+    path: list[Any] = []
+    for part in m.group(1).split("."):
+        name, _, idx = part.partition("[")
+        path.append(name)
+        if idx:
+            path.append(int(idx.rstrip("]")))
+    return tuple(path), m.group(1)
+
+
 def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple = (), root: Any = None
                    ) -> list[tuple[int | None, str, str]]:
     """(line, field path, message) for each pydantic error, union members folded together
@@ -407,6 +427,12 @@ def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple 
             # else: a discriminated-union tag (e.g. 'cdlc'): not in the file, skip it
         line = lines.get(path)
         msg = err["msg"]
+        if err["type"] == "value_error":  # a validator's own message: it names the field itself
+            msg = msg.removeprefix("Value error, ")
+            named = _named_field(msg) if not path else None
+            if named is not None and named[0] in lines:
+                line, shown = lines[named[0]], [str(p) for p in named[0]]
+                msg = msg[len(named[1]):].lstrip(": ")
         if err["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
             allowed = _allowed_keys(loc, root)
             msg = "unknown key" + (f"; allowed: {', '.join(allowed)}" if allowed else "")
@@ -482,11 +508,40 @@ def parse_scenario(text: str, file: str = "<string>", base_dir: Path | None = No
     fluid = data.get("fluid", {})
     if isinstance(fluid, dict):
         problems += _backend_problems(fluid, lines)
+    if sc is not None and not problems:
+        problems += _name_problems(sc, lines)
     if sc is not None and base_dir is not None and not problems:
         problems += _params_file_problems(sc, lines, base_dir)
     if problems or sc is None:
         raise ScenarioError(file, problems)
     return sc
+
+
+def _name_problems(sc: Scenario, lines: dict[tuple, int]) -> list[tuple[int | None, str, str]]:
+    """``expect`` metrics and event signals this scenario's run cannot produce (misspelt, or
+    of a stage the scenario does not have), with the closest names."""
+    import difflib
+
+    from cosim.signals import metric_names, signal_names
+
+    def unknown(what: str, name: str, known: set[str]) -> str:
+        close = difflib.get_close_matches(name, sorted(known), n=3, cutoff=0.6)
+        hint = f"; did you mean {', '.join(close)}?" if close else ""
+        return f"{name!r} is not a {what} of this scenario's run{hint}"
+
+    out: list[tuple[int | None, str, str]] = []
+    metrics = metric_names(sc)
+    for name in sc.expect:
+        if name not in metrics:
+            out.append((lines.get(("expect", name)), f"expect.{name}",
+                        unknown("metric", name, metrics) + " (a run lists its metrics in metrics.json)"))
+    signals = signal_names(sc)
+    for i, ev in enumerate(sc.events):
+        s = ev.when.signal
+        if signals is not None and s not in signals and not s.startswith("fluid_"):
+            out.append((lines.get(("events", i, "when", "signal")), f"events.{i}.when.signal",
+                        unknown("signal", s, signals) + " (a run's signals are the timeseries.csv columns)"))
+    return out
 
 
 def _params_file_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path) -> list[tuple[int | None, str, str]]:

@@ -17,6 +17,7 @@ from cosim.api import RunOptions, run_loaded, run_scenario
 from cosim.cli import main as main_cli
 from cosim.coordinator import Coordinator, CoordinatorError
 from cosim.record import read_timeseries
+from cosim.errors import ScenarioError
 from cosim.scenario import load_scenario, parse_scenario
 from cosim.vehicle import VehicleError, VehicleFMU
 from tests.conftest import REPO
@@ -252,7 +253,13 @@ def test_cdlc_sloshing_liquid_raises_load_transfer_over_frozen_liquid(cdlc_runs:
 
 def test_unknown_event_signal_fails_clearly(tmp_path: Path) -> None:
     text = step_text("added-mass", stop=1.0) + "events:\n  - {when: {signal: ltr, op: '>', value: 1}}\n"
-    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    with pytest.raises(ScenarioError, match=r":7: events.0.when.signal: 'ltr' is not a signal"):
+        parse_scenario(text)  # before t = 0 (the builtin FMU's outputs are known)
+    # a scenario built in code skips that check (and a user's FMU is known only once loaded): the run says
+    good = parse_scenario(step_text("added-mass", stop=1.0) + "events:\n  - {when: {signal: LTR_trailer, op: '>', value: 1}}\n")
+    bad = good.model_copy(update={"events": [good.events[0].model_copy(update={"when": good.events[0].when.model_copy(
+        update={"signal": "ltr"})})]})
+    res = run_loaded(bad, text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
     assert res.status == "failed" and "events[0].when.signal: 'ltr' is not a signal" in res.message
 
 

@@ -47,6 +47,20 @@ def test_cdlc_observers_write_metrics_and_both_ukfs_beat_open_loop(cdlc_runs: di
         assert f["signals/obs_ukf-dmtp-full_Mx_Nm"].attrs["unit"] == "N m"
 
 
+def test_a_runs_metrics_and_signals_are_the_names_checked_before_t0(cdlc_runs: dict) -> None:
+    """What `expect:` and events are checked against when a scenario loads (cosim.signals) is
+    what a run really writes: a run with sensing, six observers and the DMTP liquid."""
+    from cosim.scenario import load_scenario
+    from cosim.signals import metric_names, signal_names
+
+    res = cdlc_runs["dmtp"]
+    sc = load_scenario(res.run_dir / "scenario.yaml")
+    assert set(res.metrics) <= metric_names(sc), sorted(set(res.metrics) - metric_names(sc))
+    recorded = {k for k in res.signals if not k.startswith("fluid_") or k == "fluid_surface_angle_rad"}
+    known = signal_names(sc)
+    assert known is not None and recorded == known, (sorted(recorded ^ known))
+
+
 STEP = """name: frames
 stop_time_s: 2.0
 manoeuvre: {type: step_steer, speed_kmh: 60, steering_wheel_deg: 40, start_s: 0.5}
@@ -73,22 +87,10 @@ def test_image_sensing_stores_frames_and_animates(tmp_path: Path) -> None:
     assert made and made[0].stat().st_size > 1000
 
 
-def test_runs_with_stages_say_they_restart_from_zero(tmp_path: Path) -> None:
-    def interrupt(t: float, stop: float, wall: float) -> None:
-        if t >= 1.5:
-            raise KeyboardInterrupt
-
-    res = run_loaded(parse_scenario(STEP), STEP, tmp_path,
-                     RunOptions(out_dir=tmp_path / "run", plot=False, progress=interrupt))
-    assert res.status == "incomplete"
-    info = json.loads((tmp_path / "run" / "run.json").read_text())
-    assert "not checkpointed yet: starts again from t = 0" in info["resume"]
-
-
 @pytest.mark.parametrize("text,fragment", [
-    ("observer: {run: [{name: kalman}]}", "observer.run[0].name: got 'kalman'"),
+    ("observer: {run: [{name: kalman}]}", "observer.run.0.name: got 'kalman'"),
     ("observer: {run: []}", "at least 1 item"),
-    ("observer: {rate_Hz: 30, run: [{name: open-loop-sp}]}", "observer.rate_Hz 30.0 must divide"),
+    ("observer: {rate_Hz: 30, run: [{name: open-loop-sp}]}", "observer.rate_Hz: 30.0 must divide"),
     ("sensing: {rate_Hz: 0}", "rate_Hz"),
     ("sensing: {board_range_rad: 2}", "range_rad"),
     ("sensing: {store_frames: true}", "store_frames needs use_images"),

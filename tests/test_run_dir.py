@@ -78,7 +78,7 @@ def test_ctrl_c_while_writing_results_finishes_them_first(tmp_path: Path, monkey
     sent = []
 
     def write_json(path: Path, obj: object) -> None:
-        if not sent:
+        if not sent and path.name != "run.json":  # not the "running" note written at the start
             sent.append(path.name)
             os.kill(os.getpid(), signal.SIGINT)  # the user presses Ctrl-C now
         real(path, obj)

@@ -52,7 +52,7 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
     (BASE + "tank:\n  fil: 0.5\n", 4, "tank.fil", "unknown key; allowed: a_m, b_m, fill"),
     (BASE + "coupling:\n  mode: semi\n", 4, "coupling.mode", "'explicit', 'added-mass' or 'implicit'"),
     (BASE + "coupling:\n  macro_step_s: 0.3\n", 4, "coupling.macro_step_s", "less than or equal to 0.1"),
-    (BASE + "coupling:\n  macro_step_s: 0.003\n", None, "(top level)", "whole number of macro steps"),
+    (BASE + "coupling:\n  macro_step_s: 0.003\n", 2, "stop_time_s", "whole number of macro steps"),
     (BASE + "coupling:\n  order: random\n", 4, "coupling.order", "'gauss-seidel' or 'jacobi'"),
     (BASE + "coupling:\n  fluid_every: 0\n", 4, "coupling.fluid_every", "greater than or equal to 1"),
     (BASE + "coupling:\n  implicit:\n    max_iterations: 0\n", 5, "coupling.implicit.max_iterations",
@@ -70,7 +70,14 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
     (BASE + "manoeuvre:\n  type: cdlc\n  speed_profile: [[0, 60], [0, 70]]\n", 5, "manoeuvre.speed_profile",
      "strictly increasing times"),
     (BASE + "manoeuvre:\n  type: cdlc\n  speed_kmh: fast\n", 5, "manoeuvre.speed_kmh", "valid number"),
-    (BASE + "outputs:\n  rate_Hz: 30\n", None, "(top level)", "must divide the macro rate"),
+    (BASE + "outputs:\n  rate_Hz: 30\n", 4, "outputs.rate_Hz", "must divide the macro rate"),
+    (BASE + "observer:\n  run:\n    - name: kalman\n", 5, "observer.run.0.name", "got 'kalman'; allowed: ['modal-kf'"),
+    (BASE + "observer:\n  rate_Hz: 30\n  run: [{name: open-loop-sp}]\n", 4, "observer.rate_Hz", "must divide"),
+    (BASE + "expect:\n  max_path_eror_m: {max: 1}\n", 4, "expect.max_path_eror_m", "did you mean max_path_error_m"),
+    (BASE + "expect:\n  sensing_rms_error_deg: {max: 1}\n", 4, "expect.sensing_rms_error_deg",
+     "not a metric of this scenario's run"),  # no sensing section
+    (BASE + "events:\n  - when: {signal: trailer_rol_rad, op: '>', value: 0.1}\n", 4, "events.0.when.signal",
+     "did you mean trailer_roll_rad"),
     (BASE + "outputs:\n  formats: [csv, parquet]\n", 4, "outputs.formats.1", "'csv' or 'hdf5'"),
     (BASE + "events:\n  - when: {signal: LTR_trailer, op: '=>', value: 0.8}\n", 4, "events.0.when.op", "'>', '>='"),
     (BASE + "events:\n  - when: {signal: LTR_trailer, op: '>', value: 0.8}\n    do: explode\n", 5, "events.0.do",
@@ -100,6 +107,7 @@ def test_malformed_scenarios_give_file_line_field_and_reason(tmp_path: Path, tex
     if line is not None:
         assert got_line == line, (problems, str(err.value))
     assert fragment in msg, msg
+    assert not msg.startswith("Value error"), msg  # pydantic's wrapping is not the user's business
     first = str(err.value).splitlines()[0]
     assert first.startswith(str(path) + ":")
 

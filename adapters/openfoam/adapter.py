@@ -37,6 +37,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from adapters.openfoam import case as C
+from adapters.solver_process import die_with_parent
 from cosim.errors import SloshCosimError
 from cosim.sensing.surface import SurfaceLine, SurfacePolyline
 from cosim.stages import FluidInit, FluidReply
@@ -316,7 +317,8 @@ class OpenFOAMFluid:
             pw = pwd.getpwuid(ug[0])
             env.update(HOME=pw.pw_dir, USER=pw.pw_name, LOGNAME=pw.pw_name)
         self.proc = subprocess.Popen(args, cwd=self.case, env=env, stdout=self._log,
-                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True, **kw)
+                                     stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL, start_new_session=True,
+                                     preexec_fn=die_with_parent, **kw)
         self._launched_at = start_time
         fdir = self.case / "postProcessing" / "forces" / f"{start_time:.12g}"
         self._forces_files = [fdir / "force.dat", fdir / "moment.dat"]
@@ -614,7 +616,11 @@ class OpenFOAMFluid:
         Path(work).mkdir(parents=True, exist_ok=True)
         for log in self.case.glob("log.*"):
             shutil.copy2(log, Path(work) / log.name)
-        (Path(work) / "case_dir.txt").write_text(f"{self.case}\n")
+        kept = Path(work) / "case_dir.txt"  # where the case is, for --resume and for a look: only if it stays
+        if self.options.keep_case or self._phase != "running":
+            kept.write_text(f"{self.case}\n")
+        else:
+            kept.unlink(missing_ok=True)
 
     def cost(self) -> float:
         """Wall seconds per simulated second so far (stepping only)."""

@@ -36,6 +36,7 @@ from cosim.pendulum import (
 from cosim.pendulum.defaults import default_params
 from cosim.pendulum.params import PendulumParams
 from cosim.stages import SensorContext
+from cosim.state import Stateful
 from cosim.tank import EllipticalTank
 
 
@@ -92,6 +93,16 @@ class Observer(Protocol):
     def reset(self) -> None: ...
 
     def update(self, inp: ObserverInputs) -> Estimate: ...
+
+
+class CheckpointableObserver(Observer, Protocol):
+    """An observer whose run state can be saved and restored (``cosim.state.Stateful`` gives
+    both from a ``STATE`` list): a run that hosts only such observers resumes from its
+    checkpoints bit for bit; with any other observer it restarts from t = 0."""
+
+    def state(self) -> dict[str, Any]: ...
+
+    def set_state(self, s: dict[str, Any]) -> None: ...
 
 
 ObserverFactory = Callable[..., Observer]
@@ -367,7 +378,7 @@ def sensor_reading(inp: ObserverInputs, raw: bool = False) -> float | None:
     return v if math.isfinite(v) else None
 
 
-class SensorGate:
+class SensorGate(Stateful):
     """Which float-board readings an observer uses.
 
     A flagged sample (``sensor_ok`` False: saturated board, broken surface) is not used, and
@@ -377,6 +388,8 @@ class SensorGate:
     Missing readings (None, NaN) are skipped without a hold-off. ``raw``: the board's own
     reading instead of the smoothed one.
     """
+
+    STATE = ("_t_flag",)
 
     def __init__(self, holdoff_s: float, raw: bool = False) -> None:
         self.holdoff_s = holdoff_s

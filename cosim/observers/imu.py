@@ -41,6 +41,7 @@ import numpy as np
 
 from cosim.errors import check_range
 from cosim.linalg import expm
+from cosim.state import Stateful
 
 
 def imu_of_kinematics(u: np.ndarray, g_mps2: float) -> tuple[np.ndarray, np.ndarray]:
@@ -101,11 +102,13 @@ def _rate_filter(dt: float, wc: float, zeta: float) -> tuple[np.ndarray, np.ndar
     return E[:2, :2].copy(), E[:2, 2].copy()
 
 
-class ImuConditioner:
+class ImuConditioner(Stateful):
     """Turns one IMU sample per update into model inputs ``u`` (see the module docstring).
 
     Call order: ``reset()`` -> ``first(ay, rate)`` -> ``next(ay, rate, dt)`` *.
     """
+
+    STATE = ("_phi", "_rate_prev", "_xf", "_ay_f", "_ay_kf", "started")
 
     def __init__(self, options: ImuOptions, g_mps2: float) -> None:
         self.opt = options
@@ -182,9 +185,11 @@ class ImuConditioner:
         return a
 
 
-class InputTrack:
+class InputTrack(Stateful):
     """The conditioned inputs of the previous and the current update, for stepping a model
     from one update to the next (inputs linear in between, like the fluid backends)."""
+
+    STATE = ("cond", "u_prev", "u")
 
     def __init__(self, options: ImuOptions, g_mps2: float) -> None:
         self.cond = ImuConditioner(options, g_mps2)

@@ -63,6 +63,7 @@ from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.sensing.board_modes import board_slopes
 from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.stages import SensorContext
+from cosim.state import Stateful
 from cosim.tank import EllipticalTank
 
 READINGS = ("raw", "smoothed")
@@ -134,11 +135,13 @@ class ModalKFOptions:
 
 
 @register("modal-kf")
-class ModalKF:
+class ModalKF(Stateful):
     """Kalman filter on the first lateral sloshing modes, float board modelled per mode."""
 
     name = "modal-kf"
     uses_sensor = True
+    STATE = ("track", "x", "P", "innovation", "_sm_started", "observed", "_eq", "_eq_prev", "_th_qs")
+    BUFFERS = ("x", "P")  # the compiled steps' buffers (raw reading); plain arrays otherwise
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
                  sensor: SensorContext) -> None:
@@ -187,8 +190,8 @@ class ModalKF:
     # --- pieces -----------------------------------------------------------------------------
     def _process_noise(self, dt: float) -> np.ndarray:
         key = round(dt * 1e9)
-        if key not in self._Q:
-            self._Q[key] = white_accel_Q(self.opt.q, dt)
+        if key not in self._Q:  # from the step in ns: the same matrix whichever rounding came first
+            self._Q[key] = white_accel_Q(self.opt.q, key * 1e-9)
         return self._Q[key]
 
     def _reading(self, inp: ObserverInputs) -> float | None:

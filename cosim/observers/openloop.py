@@ -31,6 +31,7 @@ from cosim.observers.base import (
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
 from cosim.stages import SensorContext
+from cosim.state import Stateful
 from cosim.tank import EllipticalTank
 
 
@@ -54,9 +55,10 @@ class OpenLoopOptions:
             raise ValueError(f"fusion: got {self.fusion!r}; allowed: {list(FUSION_METHODS)}")
 
 
-class _OpenLoop:
+class _OpenLoop(Stateful):
     kind = ""
     name = ""
+    STATE = ("track", "_stepper")
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
                  sensor: SensorContext) -> None:

@@ -20,6 +20,7 @@ import numpy as np
 
 from cosim.errors import ParameterError
 from cosim.observers.compiled import MAX_MEASUREMENT, MAX_STATE, clib, dp
+from cosim.state import Stateful
 
 
 class CholeskyError(ArithmeticError):
@@ -77,7 +78,7 @@ def sigma_points(n: int, kappa: float) -> SigmaPoints:
 BatchMap = Callable[[np.ndarray], np.ndarray]
 
 
-class UKF:
+class UKF(Stateful):
     """Unscented Kalman filter with additive noises and batched maps.
 
     Args:
@@ -92,6 +93,9 @@ class UKF:
     with a measurement: ``y`` innovation (M,), ``S`` its covariance (M, M), ``K`` the gain
     (N, M). The maps get the filter's own sigma-point buffer: they must not keep it.
     """
+
+    STATE = ("_x", "_P", "_Q", "sigmas_f", "y", "S", "K")
+    BUFFERS = STATE  # the compiled steps point at them
 
     def __init__(self, points: SigmaPoints, fx_batch: Callable[[np.ndarray, float], np.ndarray],
                  hx_batch: BatchMap, dim_z: int = 1, native: bool = True) -> None:

@@ -78,6 +78,7 @@ from cosim.observers.ukf import UKF, sigma_points
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
 from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.stages import SensorContext
+from cosim.state import Stateful
 from cosim.tank import EllipticalTank
 
 
@@ -158,10 +159,11 @@ class FullUKFOptions:
 
 
 @register("ukf-dmtp-full")
-class FullUKF:
+class FullUKF(Stateful):
     """UKF on the full DMTP state (both angles and rates), float board through the fusion map."""
 
     name = "ukf-dmtp-full"
+    STATE = ("track", "gate", "ukf", "innovation", "_sm_started", "_sm_step")
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
                  sensor: SensorContext) -> None:
@@ -250,7 +252,7 @@ class FullUKF:
         if self._Q_dt[0] != round(dt * 1e9) or (self._Q_dt[1] == "fed") != fed:
             n = self.ukf.x.size
             Q = np.zeros((n, n))
-            Q[:self.nx, :self.nx] = white_accel_Q(self.opt.q, dt)
+            Q[:self.nx, :self.nx] = white_accel_Q(self.opt.q, round(dt * 1e9) * 1e-9)  # as the cache key
             if self.smoother and fed:
                 assert self._sm is not None
                 Bd = self._sm.Bd

@@ -73,6 +73,7 @@ from cosim.observers.ukf import UKF, sigma_points
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
 from cosim.pendulum.fusion import decompose_many
 from cosim.stages import SensorContext
+from cosim.state import Stateful
 from cosim.tank import EllipticalTank
 
 
@@ -124,11 +125,12 @@ class PaperUKFOptions:
 
 
 @register("ukf-dmtp-paper")
-class PaperUKF:
+class PaperUKF(Stateful):
     """The seed's UKF: 1-D SP-angle state, DMTP inside the process model, eqs. (17)-(51)."""
 
     name = "ukf-dmtp-paper"
     N = 2  # joint dimension of [theta, w] and [theta, n]
+    STATE = ("track", "gate", "ukf", "theta", "P", "x", "innovation")
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
                  sensor: SensorContext) -> None:

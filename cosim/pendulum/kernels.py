@@ -12,6 +12,7 @@ import numpy as np
 
 from cosim.pendulum import _kernels_py as py
 from cosim.pendulum.native import library
+from cosim.state import Stateful
 
 _dp = ctypes.POINTER(ctypes.c_double)
 
@@ -140,7 +141,7 @@ class Kernels:
         return out[0] if single else out
 
 
-class Stepper:
+class Stepper(Stateful):
     """Fast repeated stepping of n instances with buffers owned by the stepper.
 
     The hot path for the co-simulation, the UKF sigma points and the genetic algorithm:
@@ -150,6 +151,9 @@ class Stepper:
         x: states (n, S), updated in place.
         loads: loads (n, 3) at the end of the last step.
     """
+
+    STATE = ("x",)
+    BUFFERS = ("x",)
 
     def __init__(self, kernels: Kernels, p: np.ndarray, x0: np.ndarray, shared_inputs: bool = True) -> None:
         self.kernels = kernels

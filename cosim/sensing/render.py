@@ -33,6 +33,7 @@ import numpy as np
 
 from cosim.errors import check_range
 from cosim.sensing.surface import SurfaceDescription, SurfaceField, SurfaceLine
+from cosim.state import State, Stateful, generator_from_state
 from cosim.tank import EllipticalTank
 
 BG, AIR, LIQUID = 90.0, 210.0, 50.0
@@ -127,7 +128,7 @@ class ImageGeometry:
         return (self.cx - np.asarray(col, float)) / self.px_per_m, (self.cy - np.asarray(row, float)) / self.px_per_m
 
 
-class Renderer:
+class Renderer(Stateful):
     """Draws surface descriptions of one tank at one resolution.
 
     Call order: construct -> ``render`` per frame (any number, any surface kind).
@@ -160,6 +161,7 @@ class Renderer:
         self._ramp_c = np.ascontiguousarray(self._y_px / -max(g.cx, 1.0))  # -1 (left) .. 1 (right)
         self._ramp_r = np.ascontiguousarray(self._z_px / -max(g.cy, 1.0))  # -1 (top) .. 1 (bottom)
         self._noise: np.ndarray | None = None
+        self._noise_drawn_from: dict | None = None  # the generator's state when the bank was drawn
         if self._lib is not None:
             h, w = g.height_px, g.width_px
             self._cov = np.zeros((h, w), np.float32)
@@ -266,10 +268,21 @@ class Renderer:
         takes a random window of one of its images (cheap, and still reproducible)."""
         if self._noise is None:
             h, w = self.geometry.height_px, self.geometry.width_px
+            self._noise_drawn_from = rng.bit_generator.state
             self._noise = np.ascontiguousarray((self.config.noise_sigma * rng.standard_normal(
                 (_NOISE_BANK, h + _NOISE_PAD, w + _NOISE_PAD))).astype(np.float32))
             self._noise_addr = self._noise.ctypes.data
         return self._noise, self._noise_addr
+
+    # the bank is megabytes of noise: a checkpoint keeps the generator state it came from
+    def state(self) -> State:
+        return {"noise_drawn_from": self._noise_drawn_from}
+
+    def set_state(self, s: State) -> None:
+        drawn_from = s["noise_drawn_from"]
+        self._noise, self._noise_drawn_from = None, None
+        if drawn_from is not None:
+            self._noise_bank(generator_from_state(drawn_from))
 
 
 # --- frames in HDF5 and as an animation -----------------------------------------------------

@@ -31,6 +31,7 @@ import numpy as np
 
 from cosim.errors import ParameterError, check_range
 from cosim.linalg import expm
+from cosim.state import Stateful
 
 
 def check_poles(poles_radps: tuple[complex, complex]) -> np.ndarray:
@@ -45,7 +46,7 @@ def check_poles(poles_radps: tuple[complex, complex]) -> np.ndarray:
     return p
 
 
-class LuenbergerSmoother:
+class LuenbergerSmoother(Stateful):
     """Smoothed theta_surf [rad] and its rate [rad/s] from samples every ``dt_s``.
 
     Call order: construct -> ``update(y)`` once per sensor period (``reset`` any time). The
@@ -60,6 +61,7 @@ class LuenbergerSmoother:
     """
 
     C = np.array([[1.0, 0.0]])
+    STATE = ("x",)
 
     def __init__(self, poles_radps: tuple[complex, complex] = (-5.0, -5.0), dt_s: float = 0.01,
                  omega_radps: float = 0.0) -> None:

@@ -30,6 +30,7 @@ from cosim.sensing.pipeline import ImagePipeline, surface_band_m
 from cosim.sensing.render import Renderer
 from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.sensing.surface import SurfaceDescription
+from cosim.state import Stateful
 from cosim.tank import EllipticalTank
 
 
@@ -69,8 +70,10 @@ READING_UNITS: dict[str, str] = {
 """Units of the recordable SensorReading fields (everything but ``frame``)."""
 
 
-class SensingStage:
+class SensingStage(Stateful):
     """The virtual free-surface sensor of one tank at one fill (module docstring)."""
+
+    STATE = ("smoother", "renderer", "_t0", "_k")
 
     def __init__(self, config: SensingConfig, tank: EllipticalTank, fill: float) -> None:
         self.config = config

@@ -421,6 +421,94 @@ def test_killed_coordinator_run_resumes_with_the_same_loads(tmp_path: Path, monk
             shutil.rmtree(c, ignore_errors=True)
 
 
+def _children(pid: int, name: str) -> list[int]:
+    """Pids of the descendants of ``pid`` whose command is ``name``."""
+    out, todo = [], [pid]
+    procs = {}
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text()
+                procs[int(d.name)] = (int(stat.rsplit(")", 1)[1].split()[1]), stat.split("(", 1)[1].rsplit(")", 1)[0])
+            except (OSError, ValueError):
+                continue
+    while todo:
+        parent = todo.pop()
+        for c, (ppid, comm) in procs.items():
+            if ppid == parent:
+                todo.append(c)
+                if comm == name:
+                    out.append(c)
+    return out
+
+
+def _running(pid: int) -> bool:
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] not in ("Z", "X")
+    except OSError:
+        return False
+
+
+def test_sigkilled_smoke_run_leaves_no_solver_and_resumes(tmp_path: Path) -> None:
+    """The OpenFOAM smoke scenario (images on) is SIGKILLed after its t = 1 s checkpoint: its
+    interFoam dies with it, and --resume continues from the CFD restart data to the end.
+
+    Not bit-identical, unlike the embedded backends: restarted, interFoam sets its first time
+    step by setInitialDeltaT (from the Courant number) where the uninterrupted run applies
+    setDeltaT's growth limits, so the step sequence after the restart differs. Measured: 0.03 N
+    on 47 kN of liquid weight (7e-7).
+    """
+    import subprocess
+    import sys
+
+    import yaml
+
+    from cosim.record import read_timeseries
+
+    doc = yaml.safe_load((REPO / "scenarios" / "openfoam_smoke.yaml").read_text())
+    doc.update(stop_time_s=1.5, expect={})
+    doc["fluid"].update(write_interval_s=0.5, max_time_s=2.0)
+    doc["outputs"] = {"rate_Hz": 100, "checkpoint_every_s": 0.5, "formats": ["csv"]}
+    path = tmp_path / "sc.yaml"
+    path.write_text(yaml.safe_dump(doc))
+
+    def start(*args: str) -> subprocess.Popen[bytes]:
+        return subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", *args, "--no-plot", "--quiet"], cwd=REPO,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+    full = start(str(path), "--out", str(tmp_path / "full"))
+    assert full.wait(timeout=600) == 0, full.stderr.read().decode()[-3000:]  # type: ignore[union-attr]
+    killed = tmp_path / "killed"
+    proc = start(str(path), "--out", str(killed))
+    deadline = time.monotonic() + 600
+    while True:
+        try:
+            with np.load(killed / "checkpoint.npz") as z:
+                if json.loads(str(z["meta_json"]))["k"] >= 100:
+                    break
+        except (OSError, ValueError, KeyError):
+            pass
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read().decode()[-3000:]  # type: ignore[union-attr]
+        time.sleep(0.05)
+    solvers = _children(proc.pid, "interFoam")
+    assert solvers, "the run's interFoam was not found"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    time.sleep(1.0)
+    assert not [p for p in solvers if _running(p)], "interFoam outlived the killed run"
+    res = start("--resume", str(killed))
+    assert res.wait(timeout=600) == 0, json.loads((killed / "run.json").read_text())["message"][:3000]
+    a, b = read_timeseries(tmp_path / "full"), read_timeseries(killed)
+    np.testing.assert_array_equal(a["time_s"], b["time_s"])
+    before = a["time_s"] <= 1.0 + 1e-9  # up to the checkpoint: the killed run's own rows, kept
+    for k in ("liquid_Fy_N", "liquid_Fz_N", "liquid_Mx_Nm", "sensor_theta_measured_rad"):
+        np.testing.assert_array_equal(a[k][before], b[k][before], err_msg=k)
+    err = max(float(np.max(np.abs(a[k] - b[k]))) for k in ("liquid_Fy_N", "liquid_Fz_N", "liquid_Mx_Nm"))
+    print(f"openfoam smoke SIGKILL + resume: max load difference {err:.3g} N")
+    m = TANK.rho_kgpm3 * math.pi * 1.24 * 0.90 * 0.5 * 11.0
+    assert err < 1e-6 * m * G
+
+
 def test_two_way_cdlc_observers_against_cfd(tmp_path: Path) -> None:
     """scenarios/cdlc_70kmh_openfoam.yaml (the CDLC with OpenFOAM as the liquid, ~4.5 min):
     its expectations hold, among them modal-kf's Mx error ratio to the open-loop SP (<= 0.4,

@@ -1,0 +1,110 @@
+"""Checkpoints of a run on disk, so that an interrupted, failed or killed run resumes.
+
+Two files in the run directory:
+
+    checkpoint.npz    the coordinator's latest snapshot (arrays, and its metadata as the JSON
+                      string ``meta_json``), replaced atomically: a run killed while writing it
+                      keeps the previous one
+    checkpoint.rows   the recorded rows as raw float64, appended at each checkpoint (the
+                      snapshot says how many rows are its own: anything past them is ignored)
+
+Rows go to their own append-only file because they grow with the run: rewriting them all at
+each checkpoint would cost O(n^2) over a long run. Both files are removed when the run
+completes. Loading needs no pickle (``allow_pickle=False``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from cosim.errors import ParameterError
+from cosim.record import Recorder
+
+CHECKPOINT = "checkpoint.npz"
+ROWS = "checkpoint.rows"
+FILES = (CHECKPOINT, ROWS)
+
+Snapshot = tuple[dict[str, np.ndarray], dict[str, Any]]
+"""(arrays, JSON-able metadata) of :meth:`cosim.coordinator.Coordinator.snapshot`."""
+
+
+class CheckpointWriter:
+    """Writes each snapshot it is given into ``run_dir`` (call it as ``writer(snapshot)``).
+
+    ``rows_on_disk``: rows a resumed run's checkpoint already holds (the rows file is cut
+    back to them: a killed run may have appended more). ``scenario``: the run's resolved
+    scenario text; its hash is saved so that a resume with another scenario is refused.
+    """
+
+    def __init__(self, run_dir: Path, recorder: Recorder, scenario: str, rows_on_disk: int = 0) -> None:
+        self.run_dir = run_dir
+        self.scenario_sha256 = scenario_hash(scenario)
+        self.recorder = recorder
+        self.n_cols = len(recorder.signals)
+        self.rows_on_disk = rows_on_disk
+        rows = run_dir / ROWS
+        with open(rows, "ab") as f:
+            f.truncate(rows_on_disk * self.n_cols * 8)
+
+    def __call__(self, snap: Snapshot) -> None:
+        arrays, meta = snap
+        n = int(meta["n_rows"])
+        if n > self.rows_on_disk:
+            block = np.ascontiguousarray(np.vstack(self.recorder.rows[self.rows_on_disk:n]), dtype="<f8")
+            with open(self.run_dir / ROWS, "ab") as f:
+                f.write(block.tobytes())
+            self.rows_on_disk = n
+        tmp = self.run_dir / f".{CHECKPOINT}.tmp.npz"
+        meta = {**meta, "n_cols": self.n_cols, "scenario_sha256": self.scenario_sha256}
+        np.savez(tmp, **arrays, meta_json=np.array(json.dumps(meta)))
+        os.replace(tmp, self.run_dir / CHECKPOINT)
+
+
+def scenario_hash(resolved_scenario: str) -> str:
+    return hashlib.sha256(resolved_scenario.encode()).hexdigest()
+
+
+def load(run_dir: Path, scenario: str | None = None) -> Snapshot:
+    """The run directory's checkpoint: (arrays incl. ``rows``, metadata); a ParameterError
+    (exit 2) when it is missing, unreadable or (``scenario`` given: the resolved scenario
+    text) was written by a run of another scenario."""
+    path = run_dir / CHECKPOINT
+    if not path.exists():
+        raise ParameterError("--resume", str(run_dir), f"a run directory with a {CHECKPOINT} (this run saved none: "
+                                                       "run its scenario again)")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files}
+        meta = json.loads(str(arrays.pop("meta_json")))
+        n, n_cols = int(meta["n_rows"]), int(meta["n_cols"])
+        flat = np.fromfile(run_dir / ROWS, dtype="<f8", count=n * n_cols)
+        if flat.size != n * n_cols:
+            raise ValueError(f"{ROWS} holds {flat.size // max(n_cols, 1)} rows, the checkpoint needs {n}")
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ParameterError("--resume", str(path), f"a readable checkpoint ({type(exc).__name__}: {exc})") from None
+    if scenario is not None and meta.get("scenario_sha256") != scenario_hash(scenario):
+        raise ParameterError("--resume", str(path), "a checkpoint of this run's scenario (scenario.yaml was changed "
+                                                   "after the checkpoint was written: run it anew with --overwrite)")
+    arrays["rows"] = flat.reshape(n, n_cols)
+    return arrays, meta
+
+
+def saved_step(run_dir: Path) -> int | None:
+    """Macro step k of the run directory's checkpoint, None when there is none (or it is unreadable)."""
+    if not (run_dir / CHECKPOINT).exists():
+        return None
+    try:
+        return int(load(run_dir)[1]["k"])
+    except (ParameterError, KeyError, ValueError, TypeError):
+        return None
+
+
+def remove(run_dir: Path) -> None:
+    for name in FILES:
+        (run_dir / name).unlink(missing_ok=True)

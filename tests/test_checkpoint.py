@@ -1,0 +1,260 @@
+"""Checkpoints on disk: every stateful stage saves and restores its state, and a run killed
+at any moment resumes to results bit-identical to an uninterrupted run."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from cosim import checkpoint
+from cosim.api import RunOptions, run_loaded
+from cosim.cli import EXIT_BAD_INPUT, main
+from cosim.observers import ObserverInputs, create
+from cosim.observers.base import _REGISTRY, available, register
+from cosim.record import read_timeseries
+from cosim.scenario import parse_scenario
+from cosim.sensing.config import SensingConfig
+from cosim.sensing.stage import SensingStage
+from cosim.sensing.surface import SurfaceLine
+from cosim.state import from_disk, to_disk
+from cosim.tank import EllipticalTank
+from tests.conftest import REPO
+
+TANK = EllipticalTank(a_m=1.24, b_m=0.90, length_m=11.0)
+FILL = 0.5
+
+
+def _inputs(n: int, h: float = 0.01) -> list[ObserverInputs]:
+    """A lane-change-like excitation with a board reading that is sometimes missing or flagged."""
+    out = []
+    for k in range(n):
+        t = k * h
+        ay = 3.0 * math.sin(1.7 * t) * (t > 0.2)
+        theta = 0.12 * math.sin(2.9 * t)
+        flagged = 120 <= k < 135
+        out.append(ObserverInputs(t, h if k else 0.0, ay + 0.01 * math.cos(37 * t), 0.05 * math.cos(1.7 * t),
+                                  None if k % 7 == 3 else theta, not flagged, theta + 0.002 * math.sin(53 * t)))
+    return out
+
+
+def _through_disk(state: dict[str, Any]) -> dict[str, Any]:
+    """What a resumed run gets back: the JSON tree through text, the arrays through npz."""
+    tree, arrays = to_disk(state)
+    return from_disk(json.loads(json.dumps(tree)), {k: np.array(v) for k, v in arrays.items()})
+
+
+def _estimate(e: Any) -> tuple:
+    return (e.theta_sp_rad, *e.loads, tuple(sorted(e.extra.items())))
+
+
+OBSERVER_CASES = [(name, {}) for name in sorted(available())] + [
+    ("modal-kf", {"reading": "smoothed"}),
+    ("ukf-dmtp-full", {"reading": "smoothed"}),
+    ("ukf-dmtp-full", {"model": "linear-sp", "q": [1e-2]}),
+    ("ukf-dmtp-paper", {"reading": "raw"}),
+    ("open-loop-dmtp", {"fusion": "cg"}),
+]
+
+
+@pytest.mark.parametrize("name,options", OBSERVER_CASES, ids=[f"{n}{o or ''}" for n, o in OBSERVER_CASES])
+def test_every_observer_continues_bit_for_bit_from_its_saved_state(name: str, options: dict) -> None:
+    inputs = _inputs(300)
+    ref = create(name, tank=TANK, fill=FILL, options=options)
+    expected = [_estimate(ref.update(i)) for i in inputs]
+    first = create(name, tank=TANK, fill=FILL, options=options)
+    for i in inputs[:150]:
+        first.update(i)
+    saved = _through_disk(first.state())  # type: ignore[attr-defined]
+    second = create(name, tank=TANK, fill=FILL, options=options)
+    second.set_state(saved)  # type: ignore[attr-defined]
+    got = [_estimate(second.update(i)) for i in inputs[150:]]
+    assert got == expected[150:]
+
+
+def test_the_sensing_stage_continues_bit_for_bit_with_camera_noise() -> None:
+    cfg = SensingConfig(rate_Hz=100, use_images=True)
+    surfaces = [SurfaceLine(0.2 * math.sin(0.03 * k), 0.002 * math.cos(0.05 * k)) for k in range(80)]
+
+    def run(stage: SensingStage, rng: np.random.Generator, ks: range) -> list[tuple]:
+        out = []
+        for k in ks:
+            r = stage.update(k * 0.01, surfaces[k], rng)
+            out.append((r.theta_surf_measured_rad, r.theta_surf_smoothed_rad, r.theta_surf_rate_radps, r.flags))
+        return out
+
+    expected = run(SensingStage(cfg, TANK, FILL), np.random.default_rng(5), range(80))
+    first, rng = SensingStage(cfg, TANK, FILL), np.random.default_rng(5)
+    run(first, rng, range(40))
+    saved, rng_state = _through_disk(first.state()), rng.bit_generator.state
+    second, rng2 = SensingStage(cfg, TANK, FILL), np.random.default_rng(999)
+    second.set_state(saved)
+    rng2.bit_generator.state = rng_state
+    assert run(second, rng2, range(40, 80)) == expected[40:]
+
+
+STEP = """name: frames
+stop_time_s: 2.0
+manoeuvre: {type: step_steer, speed_kmh: 60, steering_wheel_deg: 40, start_s: 0.5}
+sensing: {rate_Hz: 20, use_images: true, store_frames: true}
+observer:
+  rate_Hz: 50
+  run: [{name: open-loop-sp}, {name: ukf-dmtp-full, label: full}, {name: modal-kf}]
+outputs: {checkpoint_every_s: 0.5}
+"""
+
+
+def _interrupt_at(t_stop: float):  # type: ignore[no-untyped-def]
+    def progress(t: float, stop: float, wall: float) -> None:
+        if t >= t_stop:
+            raise KeyboardInterrupt
+    return progress
+
+
+def _same_runs(a: Path, b: Path) -> None:
+    sa, sb = read_timeseries(a), read_timeseries(b)
+    assert sa.keys() == sb.keys()
+    for k in sa:
+        np.testing.assert_array_equal(sa[k], sb[k], err_msg=k)
+    ma, mb = (json.loads((d / "metrics.json").read_text()) for d in (a, b))
+    for m in ("wall_time_s", "real_time_factor"):
+        ma.pop(m), mb.pop(m)
+    assert ma == mb
+
+
+def test_a_run_with_images_frames_and_observers_resumes_bit_for_bit(tmp_path: Path) -> None:
+    sc = parse_scenario(STEP)
+    full = run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "full", plot=False))
+    assert full.status == "complete"
+    cut = run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "cut", plot=False,
+                                                    progress=_interrupt_at(1.27)))
+    assert cut.status == "incomplete"
+    assert "--resume" in json.loads((tmp_path / "cut" / "run.json").read_text())["resume"]
+    assert main(["run", "--resume", str(tmp_path / "cut"), "--quiet", "--no-plot"]) == 0
+    _same_runs(tmp_path / "full", tmp_path / "cut")
+    import h5py
+
+    with h5py.File(tmp_path / "full" / "timeseries.h5") as f, h5py.File(tmp_path / "cut" / "timeseries.h5") as g:
+        np.testing.assert_array_equal(f["frames/frames"][()], g["frames/frames"][()])
+    assert not any((tmp_path / "cut" / n).exists() for n in checkpoint.FILES)
+
+
+class _Forgetful:
+    """An observer with no state()/set_state(): it cannot be checkpointed."""
+
+    def __init__(self, **kw: Any) -> None:
+        self.inner = create("open-loop-sp", tank=kw["tank"], fill=kw["fill"])
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    def update(self, inp: ObserverInputs):  # type: ignore[no-untyped-def]
+        return self.inner.update(inp)
+
+
+def test_a_run_with_an_observer_that_cannot_save_its_state_says_it_restarts(tmp_path: Path) -> None:
+    if "test-forgetful" not in _REGISTRY:
+        register("test-forgetful")(_Forgetful)
+    text = STEP.replace("{name: modal-kf}", "{name: test-forgetful}").replace("store_frames: true", "store_frames: false")
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False,
+                                                                      progress=_interrupt_at(1.27)))
+    assert res.status == "incomplete"
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert "cannot be checkpointed: starts again from t = 0" in info["resume"] and "--overwrite" in info["resume"]
+    assert not any((tmp_path / "run" / n).exists() for n in checkpoint.FILES)
+
+
+def test_a_damaged_checkpoint_is_a_clear_input_error(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    sc = parse_scenario(STEP)
+    run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "cut", plot=False, progress=_interrupt_at(1.27)))
+    rows = tmp_path / "cut" / checkpoint.ROWS
+    rows.write_bytes(rows.read_bytes()[:-100])  # fewer rows than the snapshot counts
+    capsys.readouterr()
+    assert main(["run", "--resume", str(tmp_path / "cut"), "--quiet", "--no-plot"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "checkpoint" in err and "Traceback" not in err
+    (tmp_path / "cut" / checkpoint.CHECKPOINT).unlink()
+    assert main(["run", "--resume", str(tmp_path / "cut"), "--quiet", "--no-plot"]) == EXIT_BAD_INPUT
+    assert "saved none" in capsys.readouterr().err
+
+
+def test_rows_appended_after_the_last_snapshot_are_dropped_on_resume(tmp_path: Path) -> None:
+    sc = parse_scenario(STEP)
+    run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "full", plot=False))
+    run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "cut", plot=False, progress=_interrupt_at(1.27)))
+    with open(tmp_path / "cut" / checkpoint.ROWS, "ab") as f:  # killed half-way through appending rows
+        f.write(b"\x00" * 1234)
+    assert main(["run", "--resume", str(tmp_path / "cut"), "--quiet", "--no-plot"]) == 0
+    _same_runs(tmp_path / "full", tmp_path / "cut")
+
+
+# --- the headline run, killed with SIGKILL ---------------------------------------------------
+
+def _saved_k(run_dir: Path) -> int:
+    try:
+        with np.load(run_dir / checkpoint.CHECKPOINT) as z:
+            return int(json.loads(str(z["meta_json"]))["k"])
+    except (OSError, ValueError, KeyError):
+        return -1
+
+
+def _start(args: list[str]) -> subprocess.Popen[bytes]:
+    return subprocess.Popen([sys.executable, "-m", "cosim.cli", "run", *args, "--no-plot", "--quiet"], cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+
+
+def _kill_after_checkpoint(proc: subprocess.Popen[bytes], run_dir: Path, k_min: int, extra_s: float) -> int:
+    """SIGKILL ``proc`` ``extra_s`` after its checkpoint reached step ``k_min``; returns that step."""
+    deadline = time.monotonic() + 120
+    while _saved_k(run_dir) < k_min:
+        assert proc.poll() is None, f"the run ended before step {k_min}: {proc.stderr.read().decode()[-2000:]}"  # type: ignore[union-attr]
+        assert time.monotonic() < deadline
+        time.sleep(0.02)
+    time.sleep(extra_s)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    return _saved_k(run_dir)
+
+
+def test_the_headline_cdlc_killed_twice_at_random_times_resumes_bit_for_bit(tmp_path: Path) -> None:
+    """scenarios/cdlc_70kmh.yaml (images, six observers) is SIGKILLed at a random moment,
+    resumed, SIGKILLed again and resumed to the end: the same results as an uninterrupted run."""
+    rng = random.Random(int(os.environ.get("SLOSH_TEST_SEED", time.time_ns() % 1000)))
+    scenario = str(REPO / "scenarios" / "cdlc_70kmh.yaml")
+    full = _start([scenario, "--out", str(tmp_path / "full")])
+    killed = tmp_path / "killed"
+    proc = _start([scenario, "--out", str(killed)])
+    k1 = _kill_after_checkpoint(proc, killed, rng.randrange(100, 1200, 100), rng.uniform(0.0, 0.15))
+    assert json.loads((killed / "run.json").read_text())["status"] == "running"  # what a killed run leaves
+    proc = _start(["--resume", str(killed)])
+    k2 = _kill_after_checkpoint(proc, killed, k1 + rng.randrange(100, 800, 100), rng.uniform(0.0, 0.15))
+    assert k2 > k1
+    print(f"headline CDLC killed after the checkpoints at steps {k1} and {k2}")
+    proc = _start(["--resume", str(killed)])
+    assert proc.wait() == 0 and full.wait() == 0, proc.stderr.read().decode()[-2000:]  # type: ignore[union-attr]
+    _same_runs(tmp_path / "full", killed)
+    assert json.loads((killed / "run.json").read_text())["status"] == "complete"
+    assert sorted(p.name for p in killed.iterdir()) == sorted(p.name for p in (tmp_path / "full").iterdir())
+
+
+def test_a_checkpoint_of_another_scenario_is_refused(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    sc = parse_scenario(STEP)
+    run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "cut", plot=False, progress=_interrupt_at(1.27)))
+    path = tmp_path / "cut" / "scenario.yaml"
+    path.write_text(path.read_text().replace("steering_wheel_deg: 40", "steering_wheel_deg: 45"))
+    before = {p.name: p.read_bytes() for p in (tmp_path / "cut").iterdir() if p.is_file()}
+    capsys.readouterr()
+    assert main(["run", "--resume", str(tmp_path / "cut"), "--quiet", "--no-plot"]) == EXIT_BAD_INPUT
+    assert "scenario.yaml was changed" in capsys.readouterr().err
+    after = {p.name: p.read_bytes() for p in (tmp_path / "cut").iterdir() if p.is_file()}
+    assert after == before  # refused before anything changed
