@@ -30,6 +30,7 @@ import signal
 import subprocess
 import tempfile
 import time
+import uuid
 from pathlib import Path
 from typing import Any
 
@@ -113,6 +114,7 @@ class OpenFOAMFluid:
         self.base_dir = Path(base_dir or Path.cwd())
         self.case: Path | None = None
         self.proc: subprocess.Popen | None = None
+        self._sync: Path | None = None  # this launch's barrier folder
         self._phase = "created"
         self._k = 0  # next macro step index
         self._t = 0.0
@@ -258,19 +260,33 @@ class OpenFOAMFluid:
                     C.field_body("[1 -1 -2 0 0 0 0]", "uniform 0", "type calculated; value uniform 0;"))
         if o.n_procs > 1:
             self._run_tool(["decomposePar", "-force"], "log.decomposePar")
-        sync = case / "sync"
-        sync.mkdir(exist_ok=True)
-        idle = int(max(600.0, 10.0 * o.timeout_s))
-        (sync / "barrier.sh").write_text(C.BARRIER.format(case=case, idle=idle))
+        (case / "sync").mkdir(exist_ok=True)
+
+    def _new_sync(self) -> Path:
+        """A fresh barrier folder for one solver launch (see :mod:`adapters.openfoam.case`):
+        its script and FIFOs; earlier launches' folders are removed."""
+        assert self.case is not None
+        root = self.case / "sync"
+        root.mkdir(exist_ok=True)
+        for old in root.iterdir():
+            if old.is_dir():
+                shutil.rmtree(old, ignore_errors=True)
+            else:
+                old.unlink(missing_ok=True)
+        sync = root / uuid.uuid4().hex[:12]
+        sync.mkdir()
+        idle = int(max(600.0, 10.0 * self.options.timeout_s))
+        (sync / "barrier.sh").write_text(C.BARRIER.format(sync=sync, idle=idle))
         (sync / "barrier.sh").chmod(0o755)
         for f in ("to_py", "to_of"):
             os.mkfifo(sync / f)
+        return sync
 
     def _write_control(self, start_time: float) -> None:
         assert self.case is not None
         C.foam_file(self.case / "system" / "controlDict", "dictionary", "controlDict",
                     C.control_dict(self.spec, self.case, start_time, self.dt0,
-                                   self.options.surface_every))
+                                   self.options.surface_every, self._sync))
 
     def _write_table(self, k: int, t0: float, dt: float, u0: np.ndarray, u1: np.ndarray, live: bool = False) -> None:
         assert self.case is not None
@@ -291,9 +307,9 @@ class OpenFOAMFluid:
     # --- process ---------------------------------------------------------------------------
     def _launch(self, start_time: float) -> None:
         assert self.case is not None
+        self._sync = self._new_sync()
         self._write_control(start_time)
         shutil.rmtree(self.case / "postProcessing" / "forces" / f"{start_time:.12g}", ignore_errors=True)
-        (self.case / "sync" / "abort").unlink(missing_ok=True)
         self._chown()
         if self._user() is not None:
             for parent in self.case.parents:
@@ -303,9 +319,8 @@ class OpenFOAMFluid:
                                           f"choose another case_dir")
         n = self.options.n_procs
         args = ["interFoam"] if n == 1 else ["mpirun", "-np", str(n), "interFoam", "-parallel"]
-        sync = self.case / "sync"
-        self._to_py = os.open(sync / "to_py", os.O_RDWR | os.O_NONBLOCK)
-        self._to_of = os.open(sync / "to_of", os.O_RDWR | os.O_NONBLOCK)
+        self._to_py = os.open(self._sync / "to_py", os.O_RDWR | os.O_NONBLOCK)
+        self._to_of = os.open(self._sync / "to_of", os.O_RDWR | os.O_NONBLOCK)
         self._buf = b""
         mode = "a" if self.log_path.exists() else "w"
         self._log = open(self.log_path, mode)  # noqa: SIM115  (open while the solver runs)

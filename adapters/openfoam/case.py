@@ -14,8 +14,10 @@ cut horizontally) so that the liquid area equals ``fill * pi a b`` exactly: the 
 the tank's, whatever the staircase area error.
 
 Lockstep (DESIGN section 8): ``systemCall`` (writeCalls, adjustableRunTime every macro step)
-runs ``sync/barrier.sh``: it says ``ready`` on the FIFO ``sync/to_py`` and blocks on
-``sync/to_of`` for ``go``. During the barrier the coordinator writes the next acceleration
+runs ``<sync>/barrier.sh``: it says ``ready`` on the FIFO ``<sync>/to_py`` and blocks on
+``<sync>/to_of`` for ``go``. ``<sync>`` is a new folder ``sync/<id>`` at every solver launch:
+a barrier left waiting by a killed solver (its ``go`` reader, its abort timer) holds the old
+FIFOs and can neither take the next solver's ``go`` nor stop it. During the barrier the coordinator writes the next acceleration
 table ``constant/accel<k%2>.dat`` and ``system/fvOptions.<k%2>``; ``timeActivatedFileUpdate``
 (listed after the barrier) copies the latter onto ``system/fvOptions`` in the same time step,
 so the re-read happens without lag (``fileModificationSkew 0``; the table is only re-read
@@ -150,7 +152,10 @@ tankMotion
 """
 
 
-def control_dict(spec: CaseSpec, case: Path, start_time: float, first_dt: float, surface_every: int = 1) -> str:
+def control_dict(spec: CaseSpec, case: Path, start_time: float, first_dt: float, surface_every: int = 1,
+                 sync: Path | None = None) -> str:
+    """controlDict of a launch at ``start_time``; ``sync``: the launch's barrier folder."""
+    sync = sync or case / "sync"
     H = spec.macro_step_s
     n = math.ceil(spec.max_time_s / H) + 2
     entries = "\n".join(f"        ({k * H:.12g} \"{case}/system/fvOptions.{k % 2}\")" for k in range(n))
@@ -227,14 +232,14 @@ functions
         writeControl    adjustableRunTime;
         writeInterval   {H:.12g};
         executeCalls    ();
-        writeCalls      ("{case}/sync/barrier.sh");
+        writeCalls      ("{sync}/barrier.sh");
         endCalls        ();
     }}
     stop
     {{
         type            abort;
         libs            ("libutilityFunctionObjects.so");
-        file            "{case}/sync/abort";
+        file            "{sync}/abort";
         action          noWriteNow;
     }}
     fileUpdate
@@ -388,12 +393,18 @@ BARRIER = """#!/bin/bash
 # coordinator, then wait for 'go'. Anything else, or no word within the idle timeout (the
 # coordinator died), asks the abort function object to stop the solver. systemCall runs on
 # every MPI rank in this build: only rank 0 talks, the others wait in the next reduction.
+# It waits in 1 s slices and gives up once its folder is gone (a later launch replaced it:
+# its solver was killed), so a killed run leaves no barrier waiting for ten minutes.
 [ "${{OMPI_COMM_WORLD_RANK:-${{PMI_RANK:-0}}}}" = "0" ] || exit 0
-exec 4<>"{case}/sync/to_py" 3<>"{case}/sync/to_of" || exit 1
+exec 4<>"{sync}/to_py" 3<>"{sync}/to_of" || exit 1
 printf 'ready\\n' >&4
-if read -t {idle:d} -u 3 cmd && [ "$cmd" = "go" ]; then
-    exit 0
-fi
-touch "{case}/sync/abort"
+for ((waited = 0; waited < {idle:d}; waited++)); do
+    if read -t 1 -u 3 cmd; then
+        [ "$cmd" = "go" ] && exit 0
+        break
+    fi
+    [ -p "{sync}/to_of" ] || exit 0
+done
+touch "{sync}/abort"
 exit 0
 """

@@ -492,12 +492,15 @@ def test_sigkilled_smoke_run_leaves_no_solver_and_resumes(tmp_path: Path) -> Non
         time.sleep(0.05)
     solvers = _children(proc.pid, "interFoam")
     assert solvers, "the run's interFoam was not found"
+    barriers = _children(proc.pid, "barrier.sh")  # when the kill finds the solver at its barrier
     os.kill(proc.pid, signal.SIGKILL)
     proc.wait()
     time.sleep(1.0)
     assert not [p for p in solvers if _running(p)], "interFoam outlived the killed run"
     res = start("--resume", str(killed))
     assert res.wait(timeout=600) == 0, json.loads((killed / "run.json").read_text())["message"][:3000]
+    time.sleep(1.5)
+    assert not [p for p in barriers if _running(p)], "the killed solver's barrier still waits"
     a, b = read_timeseries(tmp_path / "full"), read_timeseries(killed)
     np.testing.assert_array_equal(a["time_s"], b["time_s"])
     before = a["time_s"] <= 1.0 + 1e-9  # up to the checkpoint: the killed run's own rows, kept
