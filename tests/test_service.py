@@ -157,9 +157,12 @@ def test_bad_messages_get_error_replies(service: tuple[ServiceClient, str, Path]
         reply = client.raw(frame)
         assert reply["v"] == 1 and reply["ok"] is False and reply["error"], (frame[:60], reply)
         codes.append(reply["code"])
-    assert codes[4] == codes[5] == codes[3] == "bad-version"
+    assert codes[:3] == ["bad-json", "bad-json", "bad-message"]
+    # without the token a JSON object learns nothing more than that
+    assert set(codes[3:-1]) == {"unauthorized"}
     assert codes[-1] == "too-large" and "exceeds the limit" in client.raw(BAD_FRAMES[-1])["error"]
-    assert all(c != "internal" for c in codes)
+    authed = [client.raw(json.dumps({**json.loads(f), "token": client.token}).encode())["code"] for f in BAD_FRAMES[3:6]]
+    assert authed == ["bad-version"] * 3
     # with the token, the submitted scenario itself is checked (a bad one: the field named)
     authed = json.dumps({**json.loads(BAD_FRAMES[10]), "token": client.token}).encode()
     assert "stop_time_s" in client.raw(authed)["error"]

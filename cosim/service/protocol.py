@@ -20,6 +20,7 @@ Request types (``type``):
 
 from __future__ import annotations
 
+import hmac
 import json
 import math
 from typing import Annotated, Any, Literal, Union
@@ -121,16 +122,31 @@ class ProgressEvent(BaseModel):
     message: str = ""
 
 
-def decode_request(frame: bytes, max_bytes: int = MAX_MESSAGE_BYTES) -> Ping | Submit | ListJobs | Status | Cancel | Result:
-    """Parse and validate one request frame; raises :class:`ProtocolError` with a clear reason."""
+def decode_request(frame: bytes, max_bytes: int = MAX_MESSAGE_BYTES, token: str | None = None
+                   ) -> Ping | Submit | ListJobs | Status | Cancel | Result:
+    """Parse and validate one request frame; raises :class:`ProtocolError` with a clear reason.
+
+    ``token``: the service's secret. A frame is checked for it as soon as it is a JSON object,
+    before anything else is looked at: an unauthenticated peer learns nothing but
+    ``unauthorized`` about the protocol (beyond JSON framing and size).
+    """
     if len(frame) > max_bytes:
         raise ProtocolError("too-large", f"message of {len(frame)} bytes exceeds the limit of {max_bytes} bytes")
     try:
         data = json.loads(frame.decode("utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise ProtocolError("bad-json", f"not a UTF-8 JSON message: {exc}") from None
+    except RecursionError:
+        raise ProtocolError("bad-json", "JSON nested too deeply") from None
+    except ValueError as exc:  # e.g. an integer of more digits than Python converts
+        raise ProtocolError("bad-json", f"not a usable JSON message: {exc}") from None
     if not isinstance(data, dict):
         raise ProtocolError("bad-message", "a message is a JSON object")
+    if token is not None:
+        given = data.get("token")
+        if not (isinstance(given, str) and hmac.compare_digest(given.encode(), token.encode())):
+            raise ProtocolError("unauthorized", "missing or wrong token (the service's token file, "
+                                                "or SLOSH_COSIM_TOKEN)")
     if "v" not in data:
         raise ProtocolError("bad-version", f"field v (protocol version) missing; this service speaks v{PROTOCOL_VERSION}")
     if data["v"] != PROTOCOL_VERSION:

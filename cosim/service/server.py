@@ -30,7 +30,6 @@ directories), ``service.json`` (the bound endpoints and pid, while the service r
 
 from __future__ import annotations
 
-import hmac
 import ipaddress
 import json
 import multiprocessing as mp
@@ -269,10 +268,7 @@ class Service:
 
     def _handle(self, frame: bytes) -> dict[str, Any]:
         try:
-            req = decode_request(frame, self.cfg.max_message_bytes)
-            if not hmac.compare_digest((req.token or "").encode(), self.token.encode()):
-                raise ProtocolError("unauthorized", "missing or wrong token (the service's token file, "
-                                                    "or SLOSH_COSIM_TOKEN)")
+            req = decode_request(frame, self.cfg.max_message_bytes, token=self.token)
             if isinstance(req, Ping):
                 from cosim import __version__
 
@@ -319,7 +315,7 @@ class Service:
         root = self.jobs_root
         if req.scenario_path is not None:
             p = confined(root, root, req.scenario_path, "scenario_path")
-            if not p.is_file():
+            if not _is_file(p):
                 raise ProtocolError("bad-scenario", "scenario_path: no such file in the service's jobs root")
             try:
                 text = read_text_file(p, ScenarioError)
@@ -476,11 +472,22 @@ def service_token(directory: Path) -> str:
 def confined(root: Path, base: Path, path: str, what: str) -> Path:
     """``path`` (relative to ``base``) resolved, symlinks included; a ProtocolError naming
     ``what`` (never the file's content) unless it lies inside ``root``."""
-    p = Path(path)
-    resolved = (p if p.is_absolute() else base / p).resolve()
+    try:
+        p = Path(path)
+        resolved = (p if p.is_absolute() else base / p).resolve()
+    except (OSError, ValueError) as exc:  # too long, a NUL byte, a symlink loop
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else "not a usable path"
+        raise ProtocolError("forbidden", f"{what}: {reason}") from None
     if resolved != root and root not in resolved.parents:
         raise ProtocolError("forbidden", f"{what}: outside the service's jobs root {root} (symlinks resolved)")
     return resolved
+
+
+def _is_file(p: Path) -> bool:
+    try:
+        return p.is_file()
+    except OSError:
+        return False
 
 
 _LAUNCHING = ("external-files", "external-zmq")
@@ -506,6 +513,10 @@ def check_submission(text: str, scenario_dir: Path, root: Path, cfg: ServiceConf
             if exe is None or exe not in {_executable(c) for c in cfg.solver_commands}:
                 raise ProtocolError("forbidden", "fluid.command: its executable is not in the service's allow-list "
                                                  "(serve --allow-solver-commands EXE ...)")
+    if isinstance(fluid, dict) and fluid.get("run_as_user") is not None and not cfg.allow_solver_commands:
+        raise ProtocolError("forbidden", "fluid.run_as_user: a submitted scenario may not choose the user its solver "
+                                         "runs as (the service's SLOSH_OPENFOAM_USER decides; serve "
+                                         "--allow-solver-commands lifts this)")
     files = _file_options(data)
     for where, value in files:
         confined(root, scenario_dir, value, where)
