@@ -453,10 +453,11 @@ def test_sigkilled_smoke_run_leaves_no_solver_and_resumes(tmp_path: Path) -> Non
     """The OpenFOAM smoke scenario (images on) is SIGKILLed after its t = 1 s checkpoint: its
     interFoam dies with it, and --resume continues from the CFD restart data to the end.
 
-    Not bit-identical, unlike the embedded backends: restarted, interFoam sets its first time
-    step by setInitialDeltaT (from the Courant number) where the uninterrupted run applies
-    setDeltaT's growth limits, so the step sequence after the restart differs. Measured: 0.03 N
-    on 47 kN of liquid weight (7e-7).
+    Not bit-identical, unlike the embedded backends: OpenFOAM's Time::adjustDeltaT measures
+    the time to the next write from the start time, which after a restart is the restart time,
+    so the solver's time steps differ in the last bits (0.0050000000000000001 s instead of
+    0.0050000000000000044 s, from the logs) and the pressure solves, converged to a tolerance,
+    carry that on. Measured: 0.03 N on 47 kN of liquid weight (7e-7).
     """
     import subprocess
     import sys
