@@ -1,0 +1,30 @@
+"""The installed package (``pip install .``, the README's main command) carries every file the
+code reads at run time: the C sources compiled on first use and the FMU's sources. Checked
+against pyproject.toml's package data (building a wheel here would need the network for its
+build requirements); the CI runs the README's ``pip install .`` for real."""
+
+from __future__ import annotations
+
+import fnmatch
+import tomllib
+
+from tests.conftest import REPO
+
+
+def test_package_data_lists_every_source_the_code_compiles() -> None:
+    rules = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    needed = sorted(p.relative_to(REPO) for pkg in ("cosim", "adapters", "fmu") for pattern in ("*.c", "*.h", "*.xml")
+                    for p in (REPO / pkg).rglob(pattern) if "__pycache__" not in p.parts)
+    assert needed, "no sources found"
+
+    def packaged(path) -> bool:  # type: ignore[no-untyped-def]
+        for pkg, patterns in rules.items():
+            base = REPO.joinpath(*pkg.split("."))
+            if base in (REPO / path).parents:
+                rel = str((REPO / path).relative_to(base))
+                if any(fnmatch.fnmatch(rel, pat) for pat in patterns):
+                    return True
+        return False
+
+    missing = [str(p) for p in needed if not packaged(p)]
+    assert not missing, f"not in pyproject.toml [tool.setuptools.package-data]: {missing}"
