@@ -123,6 +123,9 @@ def _cmd_list(a: argparse.Namespace) -> int:
     import adapters
     from cosim.scenario import ManoeuvreSpec
 
+    if a.backend:
+        return _list_backend(a.backend)
+
     print("fluid backends:")
     for name, desc in adapters.available().items():
         print(f"  {name:14s} {desc}")
@@ -138,6 +141,43 @@ def _cmd_list(a: argparse.Namespace) -> int:
             print(f"  {name:14s} {desc}")
     except ImportError:
         print("  (none yet)")
+    return EXIT_OK
+
+
+def _list_backend(name: str) -> int:
+    """The options of fluid backend ``name``: what its ``fluid:`` section may hold."""
+    import adapters
+    from adapters.registry import options_model
+
+    try:
+        model = options_model(name)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"--backend: {str(exc).split(': ', 1)[1]}") from None
+    print(f"fluid backend {name}: {adapters.available()[name]}")
+    print(f"  backend: {name}")
+    schema = model.model_json_schema()
+    for field, prop in schema.get("properties", {}).items():
+        kinds = [prop] + list(prop.get("anyOf", []))
+        kind = " | ".join(sorted({k.get("type", k.get("$ref", "?").rsplit("/", 1)[-1]) for k in kinds
+                                  if "type" in k or "$ref" in k}))
+        info = model.model_fields.get(field)
+        if "default" in prop:
+            default = f"default {prop['default']!r}"
+        elif info is not None and not info.is_required():
+            default = f"default {info.get_default(call_default_factory=True)!r}"
+        else:
+            default = "required"
+        parts = [kind or "any", default]
+        for key, word in (("exclusiveMinimum", ">"), ("minimum", ">="), ("exclusiveMaximum", "<"), ("maximum", "<=")):
+            for k in kinds:
+                if key in k:
+                    parts.append(f"{word} {k[key]}")
+        enum = next((k["enum"] for k in kinds if "enum" in k), None)
+        if enum:
+            parts.append(f"one of {enum}")
+        print(f"  {field}: {', '.join(parts)}")
+        if prop.get("description"):
+            print(f"      {prop['description']}")
     return EXIT_OK
 
 
@@ -241,6 +281,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out")
     s.set_defaults(fn=_cmd_schema)
     ls = sub.add_parser("list", help="list fluid backends, manoeuvres and observers")
+    ls.add_argument("--backend", metavar="NAME", help="the options of one fluid backend (its fluid: section)")
     ls.set_defaults(fn=_cmd_list)
     f = sub.add_parser("fmu", help="vehicle FMU tools")
     fs = f.add_subparsers(dest="fmu_command", required=True)
@@ -409,6 +450,9 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt as exc:
         print(f"interrupted{': ' + str(exc) if str(exc) else ''}", file=sys.stderr)
         return 130  # the shell's code for SIGINT
+    except BrokenPipeError:  # the reader went away (`... | head`): stop quietly, as Unix tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
 
 
 if __name__ == "__main__":

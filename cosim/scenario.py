@@ -598,11 +598,35 @@ def _backend_problems(fluid: dict[str, Any], lines: dict[tuple, int]) -> list[tu
 
 
 def json_schema() -> dict[str, Any]:
-    """JSON Schema of scenario files (for editor completion and checking)."""
+    """JSON Schema of scenario files (for editor completion and checking). The ``fluid``
+    section is one variant per registered backend (plugins included): ``backend`` and that
+    backend's own options, nothing else."""
     schema = Scenario.model_json_schema()
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "slosh-cosim scenario"
+    schema["$defs"]["FluidSpec"] = _fluid_schema(schema["$defs"])
     return schema
+
+
+def _fluid_schema(defs: dict[str, Any]) -> dict[str, Any]:
+    from adapters.registry import available, options_model
+
+    default = FluidSpec.model_fields["backend"].default
+    variants = []
+    for name, description in available().items():
+        prefix = f"fluid_{name}_"
+        opt = options_model(name).model_json_schema(ref_template="#/$defs/" + prefix + "{model}")
+        for k, v in opt.pop("$defs", {}).items():
+            defs[prefix + k] = v
+        variant: dict[str, Any] = {
+            "title": f"fluid backend {name}", "description": description, "type": "object",
+            "properties": {"backend": {"const": name, "description": "registered backend name (`slosh-cosim list`)"},
+                           **opt.get("properties", {})},
+            "additionalProperties": False}
+        if name != default:
+            variant["required"] = ["backend"]
+        variants.append(variant)
+    return {"title": "FluidSpec", "description": FluidSpec.__doc__, "oneOf": variants}
 
 
 def dump_scenario(sc: Scenario) -> str:

@@ -38,6 +38,35 @@ def test_json_schema_rejects_unknown_keys() -> None:
         jsonschema.validate({"name": "x", "stop_time_s": 1.0, "colour": "red"}, json_schema())
 
 
+@pytest.mark.parametrize("fluid,ok", [
+    ({"frequency_scale": 1.05}, True),  # the default backend's own option
+    ({"backend": "openfoam", "cell_size_m": 0.04, "write_interval_s": 0.5}, True),
+    ({"backend": "external-zmq", "launch": False, "endpoint": "tcp://127.0.0.1:5555"}, True),
+    ({"backend": "sp", "stiffness": 3}, False),  # not an option of sp
+    ({"backend": "openfoam", "cell_size_m": "big"}, False),
+    ({"backend": "openfoam", "cell_size_m": 0.9}, False),  # above its maximum
+    ({"backend": "star-ccm"}, False),
+])
+def test_json_schema_carries_every_backends_options(fluid: dict, ok: bool) -> None:
+    doc = {"name": "x", "stop_time_s": 1.0, "fluid": fluid}
+    if ok:
+        jsonschema.validate(doc, json_schema())
+        parse_scenario(yaml.safe_dump(doc))  # the loader agrees
+    else:
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate(doc, json_schema())
+
+
+def test_list_shows_a_backends_options(capsys: pytest.CaptureFixture[str]) -> None:
+    from cosim.cli import EXIT_BAD_INPUT, EXIT_OK, main
+
+    assert main(["list", "--backend", "openfoam"]) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "cell_size_m: number, default 0.02, > 0.0, <= 0.5" in out and "square cell size" in out
+    assert main(["list", "--backend", "star-ccm"]) == EXIT_BAD_INPUT
+    assert "allowed: ['dmtp'" in capsys.readouterr().err
+
+
 BASE = "name: bad\nstop_time_s: 5.0\n"
 
 # (scenario text, expected line, expected field path, fragment of the message)
