@@ -6,9 +6,10 @@ prints the path of the .fmu as its last line. From Python: `build_fmu()` always 
 `ensure_fmu()` returns a cached build (``$SLOSH_COSIM_CACHE/fmu`` or ``~/.cache/slosh-cosim/fmu``,
 one folder per hash of the sources) and builds only when the sources changed.
 
-The FMU holds `modelDescription.xml`, `binaries/linux64/<model>.so` and `sources/` (all C
-files, the generated `model_vars.h` and `buildDescription.xml`), so another platform can
-rebuild the binary from the FMU alone (e.g. `fmpy.util.compile_platform_binary`).
+The FMU holds `modelDescription.xml` (its `<SourceFiles>` list what to compile),
+`binaries/linux64/<model>.so`, `sources/` (all C files and the generated `model_vars.h`), so
+another platform can rebuild the binary from the FMU alone (e.g.
+`fmpy.build.build_platform_binary`), and `documentation/index.html`.
 """
 from __future__ import annotations
 
@@ -22,12 +23,13 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from fmu.codegen import build_description_xml, model_description_xml, model_vars_header, source_files
+from fmu.codegen import documentation_html, model_description_xml, model_vars_header, source_files
 from fmu.variables import MODELS
 
 CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden", "-Wall", "-Wextra"]
 LIBS = ["-lm"]
 _PKG = Path(__file__).resolve().parent
+_README = _PKG / "README.md"
 
 
 class BuildError(RuntimeError):
@@ -54,7 +56,7 @@ def sources_hash(model: str = "TractorSemitrailer") -> str:
     h = hashlib.sha256()
     h.update(model.encode())
     h.update(" ".join(CFLAGS + LIBS).encode())
-    for path in [*source_files(model), _PKG / "variables.py", _PKG / "codegen.py", Path(__file__).resolve()]:
+    for path in [*source_files(model), _PKG / "variables.py", _PKG / "codegen.py", _README, Path(__file__).resolve()]:
         h.update(path.name.encode())
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
@@ -78,8 +80,9 @@ def build_fmu(model: str = "TractorSemitrailer", out_dir: Path | None = None) ->
         for path in source_files(model):
             shutil.copy2(path, src / path.name)
         (src / "model_vars.h").write_text(model_vars_header(model))
-        (src / "buildDescription.xml").write_text(build_description_xml(model))
         (root / "modelDescription.xml").write_text(model_description_xml(model))
+        (root / "documentation").mkdir()
+        (root / "documentation" / "index.html").write_text(documentation_html(model, _README.read_text()))
         c_files = [str(src / s) for s in MODELS[model]["sources"]]  # type: ignore[union-attr]
         suffix = ".dylib" if sys.platform == "darwin" else ".so"
         cmd = [_compiler(), *CFLAGS, f"-I{src}", "-o", str(binaries / f"{model}{suffix}"), *c_files, *LIBS]

@@ -1,13 +1,19 @@
-"""Generate `modelDescription.xml` and the C header `model_vars.h` from `fmu.variables`.
+"""Generate `modelDescription.xml`, the C header `model_vars.h` and `documentation/index.html`
+from `fmu.variables`.
 
-Both files come from the same table in the same order, so value references agree by
-construction. The GUID is a hash of the variable table and the C sources, so a rebuilt FMU
-with different variables or code gets a different GUID.
+All come from the same table in the same order, so value references agree by construction.
+The GUID is a hash of the variable table and the C sources, so a rebuilt FMU with different
+variables or code gets a different GUID. Every unit is declared with its SI base-unit
+exponents (:data:`UNITS`), angles and speeds with the display units engineers read (deg,
+deg/s, km/h).
 """
 from __future__ import annotations
 
+import datetime as _dt
 import hashlib
+import html
 import math
+import os
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -17,6 +23,33 @@ SRC_DIR = Path(__file__).resolve().parent / "src"
 COMMON_SOURCES = ["fmi2Functions.h", "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "model.h"]
 
 _CAUSALITY_CODE = {"parameter": 0, "input": 1, "output": 2}
+
+AUTHOR = "slosh-cosim developers"
+VERSION = "0.1.0"
+LICENSE = "MIT"
+
+_DEG = 180.0 / math.pi
+UNITS: dict[str, tuple[dict[str, int], list[tuple[str, float]]]] = {
+    "1": ({}, []),
+    "1/rad": ({"rad": -1}, [("1/deg", 1.0 / _DEG)]),
+    "1/s": ({"s": -1}, []),
+    "1/s2": ({"s": -2}, []),
+    "N": ({"kg": 1, "m": 1, "s": -2}, []),
+    "N.m": ({"kg": 1, "m": 2, "s": -2}, []),
+    "N.m.s/rad": ({"kg": 1, "m": 2, "s": -1, "rad": -1}, [("N.m.s/deg", 1.0 / _DEG)]),
+    "N.m/rad": ({"kg": 1, "m": 2, "s": -2, "rad": -1}, [("N.m/deg", 1.0 / _DEG)]),
+    "N/m": ({"kg": 1, "s": -2}, []),
+    "kg": ({"kg": 1}, []),
+    "kg.m2": ({"kg": 1, "m": 2}, []),
+    "m": ({"m": 1}, []),
+    "m/s": ({"m": 1, "s": -1}, [("km/h", 3.6)]),
+    "m/s2": ({"m": 1, "s": -2}, []),
+    "rad": ({"rad": 1}, [("deg", _DEG)]),
+    "rad/s": ({"rad": 1, "s": -1}, [("deg/s", _DEG)]),
+    "rad/s2": ({"rad": 1, "s": -2}, [("deg/s2", _DEG)]),
+    "s": ({"s": 1}, []),
+}
+"""Unit -> (SI base-unit exponents, display units as (name, factor): display = factor x value)."""
 
 
 def source_files(model: str) -> list[Path]:
@@ -98,6 +131,9 @@ def _variable_xml(v: Var, vr: int) -> str:
     if v.type == "Real":
         if v.unit:
             type_attrs += f" unit={quoteattr(v.unit)}"
+            display = UNITS.get(v.unit, ({}, []))[1]
+            if display:  # what a tool shows by default: deg, deg/s, km/h
+                type_attrs += f" displayUnit={quoteattr(display[0][0])}"
         if not math.isinf(v.min):
             type_attrs += f' min="{float(v.min)!r}"'
         if not math.isinf(v.max):
@@ -109,6 +145,24 @@ def _variable_xml(v: Var, vr: int) -> str:
         f"      <{v.type}{type_attrs}/>\n"
         f"    </ScalarVariable>\n"
     )
+
+
+def _unit_xml(unit: str) -> str:
+    if unit not in UNITS:
+        raise ValueError(f"unit {unit!r}: add its SI base units to fmu.codegen.UNITS")
+    base, display = UNITS[unit]
+    attrs = "".join(f' {k}="{v}"' for k, v in base.items())
+    out = f"    <Unit name={quoteattr(unit)}>\n      <BaseUnit{attrs}/>\n"
+    out += "".join(f"      <DisplayUnit name={quoteattr(n)} factor=\"{factor!r}\"/>\n" for n, factor in display)
+    return out + "    </Unit>\n"
+
+
+def generation_time() -> str:
+    """UTC build time (xs:dateTime); ``$SOURCE_DATE_EPOCH`` fixes it for reproducible builds."""
+    epoch = os.environ.get("SOURCE_DATE_EPOCH")
+    t = (_dt.datetime.fromtimestamp(int(epoch), _dt.timezone.utc) if epoch
+         else _dt.datetime.now(_dt.timezone.utc))
+    return t.strftime("%Y-%m-%dT%H:%M:%SZ")
 
 
 def model_description_xml(model: str) -> str:
@@ -125,7 +179,12 @@ def model_description_xml(model: str) -> str:
         f'  modelName="{model}"\n',
         f'  guid="{model_guid(model)}"\n',
         f"  description={quoteattr(str(spec['description']))}\n",
-        '  generationTool="slosh-cosim fmu/codegen.py"\n',
+        f'  author="{AUTHOR}"\n',
+        f'  version="{VERSION}"\n',
+        f'  copyright="Copyright (c) {AUTHOR}"\n',
+        f'  license="{LICENSE}"\n',
+        f'  generationTool="slosh-cosim {VERSION} fmu/codegen.py"\n',
+        f'  generationDateAndTime="{generation_time()}"\n',
         '  variableNamingConvention="flat"\n',
         '  numberOfEventIndicators="0">\n',
         f'  <CoSimulation modelIdentifier="{model}" canHandleVariableCommunicationStepSize="true"\n',
@@ -135,7 +194,7 @@ def model_description_xml(model: str) -> str:
         "    </SourceFiles>\n",
         "  </CoSimulation>\n",
         "  <UnitDefinitions>\n",
-        *[f"    <Unit name={quoteattr(u)}/>\n" for u in units],
+        *[_unit_xml(u) for u in units],
         "  </UnitDefinitions>\n",
         "  <LogCategories>\n",
         '    <Category name="logStatusWarning" description="warnings"/>\n',
@@ -156,16 +215,29 @@ def model_description_xml(model: str) -> str:
     return "".join(xml)
 
 
-def build_description_xml(model: str) -> str:
-    """FMI 3.0-style sources/buildDescription.xml (read by fmpy when compiling from sources)."""
-    files = "".join(f'      <SourceFile name="{s}"/>\n' for s in MODELS[model]["sources"])  # type: ignore[union-attr]
-    return (
-        '<?xml version="1.0" encoding="UTF-8"?>\n'
-        '<fmiBuildDescription fmiVersion="3.0">\n'
-        f'  <BuildConfiguration modelIdentifier="{model}">\n'
-        '    <SourceFileSet language="C99">\n'
-        f"{files}"
-        "    </SourceFileSet>\n"
-        "  </BuildConfiguration>\n"
-        "</fmiBuildDescription>\n"
-    )
+def documentation_html(model: str, readme: str) -> str:
+    """``documentation/index.html``: the model, every variable (causality, unit, start, range,
+    meaning) and ``fmu/README.md`` (states, equations, parameters, limits), self-contained."""
+    spec = MODELS[model]
+    rows = []
+    for v in variables(model):
+        rng = "" if v.type != "Real" or (math.isinf(v.min) and math.isinf(v.max)) else f"[{v.min:g}, {v.max:g}]"
+        start = "" if v.start is None else html.escape(str(v.start))
+        rows.append(f"<tr><td><code>{html.escape(v.name)}</code></td><td>{v.causality}</td><td>{v.type}</td>"
+                    f"<td>{html.escape(v.unit)}</td><td>{start}</td><td>{rng}</td><td>{html.escape(v.description)}</td></tr>")
+    return f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>{model}</title>
+<style>body{{font-family:sans-serif;max-width:70em;margin:2em auto}}table{{border-collapse:collapse}}
+td,th{{border:1px solid #ccc;padding:2px 6px;text-align:left;vertical-align:top}}pre{{white-space:pre-wrap}}</style>
+</head><body>
+<h1>{model}</h1>
+<p>{html.escape(str(spec["description"]))}. FMI 2.0 Co-Simulation; version {VERSION}; {AUTHOR}; license {LICENSE}.
+GUID <code>{model_guid(model)}</code>.</p>
+<h2>Variables</h2>
+<table><tr><th>name</th><th>causality</th><th>type</th><th>unit</th><th>start</th><th>range</th><th>description</th></tr>
+{chr(10).join(rows)}
+</table>
+<h2>Model (fmu/README.md)</h2>
+<pre>{html.escape(readme)}</pre>
+</body></html>
+"""

@@ -27,8 +27,30 @@ def test_fmu_holds_binary_and_complete_sources(truck_fmu: Path) -> None:
     assert "modelDescription.xml" in names
     assert "binaries/linux64/TractorSemitrailer.so" in names
     for f in ["fmi2_glue.c", "tractor_semitrailer.c", "model.h", "model_vars.h", "fmi2Functions.h",
-              "fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "buildDescription.xml"]:
+              "fmi2FunctionTypes.h", "fmi2TypesPlatform.h"]:
         assert f"sources/{f}" in names
+    assert "sources/buildDescription.xml" not in names  # FMI 3.0's: an FMI 2.0 FMU lists <SourceFiles>
+    doc = zipfile.ZipFile(truck_fmu).read("documentation/index.html").decode()
+    assert "<td><code>trailer_roll_rad</code></td>" in doc and "Yaw-roll" in doc
+
+
+def test_model_description_declares_units_with_base_units_and_authorship(truck_fmu: Path) -> None:
+    import math
+
+    md = read_model_description(str(truck_fmu))
+    assert md.author and md.version and md.license == "MIT" and md.copyright
+    assert md.generationTool.startswith("slosh-cosim") and md.generationDateAndTime.endswith("Z")
+    units = {u.name: u for u in md.unitDefinitions}
+    used = {v.unit for v in md.modelVariables if v.type == "Real" and v.unit}
+    assert used <= set(units)
+    n = units["N.m"].baseUnit
+    assert (n.kg, n.m, n.s) == (1, 2, -2)
+    assert units["rad/s"].baseUnit.rad == 1 and units["rad/s"].baseUnit.s == -1
+    deg = {d.name: d.factor for d in units["rad"].displayUnits}
+    assert math.isclose(deg["deg"], 180.0 / math.pi)
+    assert {d.name: d.factor for d in units["m/s"].displayUnits} == {"km/h": 3.6}
+    roll = next(v for v in md.modelVariables if v.name == "trailer_roll_rad")
+    assert roll.unit == "rad" and roll.displayUnit == "deg"
 
 
 def test_model_description_matches_the_variable_table(truck_fmu: Path) -> None:
