@@ -129,7 +129,7 @@ def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions,
 LOCK = ".lock"
 """A run directory's lock file (the pid of the run writing it)."""
 RUN_FILES = ("scenario.yaml", "scenario.resolved.yaml", "run.json", "metrics.json", "events.json", "timeseries.csv",
-             "timeseries.h5", "error.txt")
+             "timeseries.h5", "timeseries.parquet", "report.html", "error.txt")
 """What a run writes in its directory (besides ``plots/`` and the checkpoint files)."""
 
 
@@ -275,6 +275,8 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         chain = getattr(coord, "chain", None)
         frames = (np.stack(chain.frames), np.array(chain.frame_times)) if chain is not None and chain.frames else None
         surfaces = coord.surfaces.arrays() if coord.surfaces is not None else None
+        if "parquet" in sc.outputs.formats:
+            rec.write_parquet(run_dir / "timeseries.parquet", only, attrs)
         if "hdf5" in sc.outputs.formats:
             rec.write_hdf5(run_dir / "timeseries.h5", only, attrs, frames, surfaces)
         elif surfaces is not None:
@@ -345,4 +347,11 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
             plot_run(run_dir)
         except Exception as exc:  # plots are a convenience: never lose a run over them
             print(f"plots: failed: {exc}", file=sys.stderr)
+    if signals:
+        try:
+            from cosim.html_report import write_run_report
+
+            write_run_report(run_dir)
+        except Exception as exc:  # as the plots
+            print(f"report.html: failed: {exc}", file=sys.stderr)
     return RunResult(status, run_dir, metrics, expectations, message, signals, wall)

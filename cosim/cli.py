@@ -181,6 +181,35 @@ def _list_backend(name: str) -> int:
     return EXIT_OK
 
 
+def _cmd_export(a: argparse.Namespace) -> int:
+    import numpy as np
+
+    from cosim.record import Recorder, read_signal_infos, read_timeseries, write_parquet
+
+    run = Path(a.run_dir)
+    if not any((run / f).exists() for f in ("timeseries.h5", "timeseries.csv", "timeseries.parquet")):
+        raise ParameterError("export RUN_DIR", str(run), "a run directory with a timeseries file")
+    out = Path(a.out) if a.out else run / f"timeseries.{a.format}"
+    signals, infos = read_timeseries(run), read_signal_infos(run)
+    attrs = {}
+    if (run / "run.json").exists():
+        info = json.loads((run / "run.json").read_text())
+        attrs = {"scenario": info.get("scenario"), "status": info.get("status")}
+    if a.format == "parquet":
+        import importlib.util
+
+        if importlib.util.find_spec("pyarrow") is None:
+            raise ParameterError("--format", "parquet", "csv (parquet needs pyarrow: pip install 'slosh-cosim[parquet]')")
+        write_parquet(out, signals, infos, attrs)
+    else:
+        rec = Recorder([infos[n] for n in signals])
+        data = np.column_stack(list(signals.values()))
+        rec.rows = list(data)
+        rec.write_csv(out)
+    print(out)
+    return EXIT_OK
+
+
 def _cmd_fmu_build(a: argparse.Namespace) -> int:
     from fmu.build import build_fmu
 
@@ -190,10 +219,12 @@ def _cmd_fmu_build(a: argparse.Namespace) -> int:
 
 
 def _cmd_plot(a: argparse.Namespace) -> int:
+    from cosim.html_report import write_run_report
     from cosim.report import plot_run
 
     for p in plot_run(Path(a.run_dir)):
         print(p)
+    print(write_run_report(Path(a.run_dir)))
     return EXIT_OK
 
 
@@ -283,6 +314,11 @@ def build_parser() -> argparse.ArgumentParser:
     ls = sub.add_parser("list", help="list fluid backends, manoeuvres and observers")
     ls.add_argument("--backend", metavar="NAME", help="the options of one fluid backend (its fluid: section)")
     ls.set_defaults(fn=_cmd_list)
+    ex = sub.add_parser("export", help="write a run's time series as Parquet or CSV (units kept)")
+    ex.add_argument("run_dir", metavar="RUN_DIR")
+    ex.add_argument("--format", choices=["parquet", "csv"], default="parquet")
+    ex.add_argument("--out", help="file to write (default RUN_DIR/timeseries.<format>)")
+    ex.set_defaults(fn=_cmd_export)
     f = sub.add_parser("fmu", help="vehicle FMU tools")
     fs = f.add_subparsers(dest="fmu_command", required=True)
     fb = fs.add_parser("build", help="build the FMU; prints its path")
@@ -294,7 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
     an.add_argument("--fps", type=float, help="frames per second (default: real time)")
     an.add_argument("--out", help="output file (default RUN_DIR/sensor.mp4)")
     an.set_defaults(fn=_cmd_animate)
-    pl = sub.add_parser("plot", help="write the plots of a run directory")
+    pl = sub.add_parser("plot", help="write the plots and report.html of a run directory")
     pl.add_argument("run_dir")
     pl.set_defaults(fn=_cmd_plot)
     from cosim.service.commands import add_connection_args, add_serve_args

@@ -7,6 +7,8 @@ Layout of a run directory::
     run.json                 status (complete / incomplete / failed), times, versions, message, resume hint
     timeseries.csv           one column per signal, header "name [unit]"
     timeseries.h5            one dataset per signal, attributes unit and description
+    timeseries.parquet       (outputs.formats parquet) one column per signal, unit and description
+                             in each field's metadata
     metrics.json             figures of merit (cosim.metrics)
     events.json              fired events, gates passed / failed
     plots/*.png              (cosim.report)
@@ -90,6 +92,11 @@ class Recorder:
         buf.writelines(",".join(map(repr, row)) + "\r\n" for row in data[:, cols].tolist())
         write_atomic(path, buf.getvalue())
 
+    def write_parquet(self, path: Path, only: list[str] | None = None, attrs: dict[str, Any] | None = None) -> None:
+        keep = self.signals if only is None else [self.signals[self.index[n]] for n in only]
+        data = self.array()
+        write_parquet(path, {s.name: data[:, self.index[s.name]] for s in keep}, {s.name: s for s in keep}, attrs)
+
     def write_hdf5(self, path: Path, only: list[str] | None = None, attrs: dict[str, Any] | None = None,
                    frames: tuple[np.ndarray, np.ndarray] | None = None,
                    extra: dict[str, np.ndarray] | None = None) -> None:
@@ -119,6 +126,48 @@ class Recorder:
         os.replace(tmp, path)
 
 
+def write_parquet(path: Path, columns: dict[str, np.ndarray], infos: dict[str, SignalInfo],
+                  attrs: dict[str, Any] | None = None) -> None:
+    """One float64 column per signal; each field's metadata holds ``unit`` and ``description``,
+    the file's metadata ``attrs`` (JSON). Needs pyarrow (``pip install 'slosh-cosim[parquet]'``)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    fields = [pa.field(n, pa.float64(), metadata={"unit": infos[n].unit, "description": infos[n].description})
+              for n in columns]
+    meta = {"slosh-cosim": json.dumps(attrs or {}, default=_jsonable)}
+    table = pa.Table.from_arrays([pa.array(np.asarray(v, dtype=float)) for v in columns.values()],
+                                 schema=pa.schema(fields, metadata=meta))
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+
+
+def read_signal_infos(run_dir: Path) -> dict[str, SignalInfo]:
+    """Unit and description of each signal of a run directory (HDF5 attributes, else the CSV
+    header's ``name [unit]``)."""
+    h5 = run_dir / "timeseries.h5"
+    if h5.exists():
+        import h5py
+
+        with h5py.File(h5, "r") as f:
+            return {k: SignalInfo(k, h5_attr(d.attrs.get("unit", "")), h5_attr(d.attrs.get("description", "")))
+                    for k, d in f["signals"].items()}
+    if not (run_dir / "timeseries.csv").exists() and (run_dir / "timeseries.parquet").exists():
+        import pyarrow.parquet as pq
+
+        schema = pq.read_schema(run_dir / "timeseries.parquet")
+        return {f.name: SignalInfo(f.name, (f.metadata or {}).get(b"unit", b"").decode(),
+                                   (f.metadata or {}).get(b"description", b"").decode()) for f in schema}
+    with open(run_dir / "timeseries.csv") as fh:
+        header = next(csv.reader(fh))
+    out = {}
+    for h in header:
+        name, _, unit = h.partition(" [")
+        out[name] = SignalInfo(name, unit.rstrip("]"))
+    return out
+
+
 def open_hdf5(path: Path, error: type[Exception], missing: str) -> Any:
     """``h5py.File(path, "r")``, or ``error`` naming the file: ``missing`` when there is no
     such file, what HDF5 says when it is not one."""
@@ -142,13 +191,18 @@ def h5_attr(v: Any) -> Any:
 
 
 def read_timeseries(run_dir: Path) -> dict[str, np.ndarray]:
-    """Signals of a run directory (from the HDF5 file if present, else the CSV)."""
+    """Signals of a run directory (from the HDF5 file if present, else Parquet, else the CSV)."""
     h5 = run_dir / "timeseries.h5"
     if h5.exists():
         import h5py
 
         with h5py.File(h5, "r") as f:
             return {k: f["signals"][k][()] for k in f["signals"]}
+    if (run_dir / "timeseries.parquet").exists() and not (run_dir / "timeseries.csv").exists():
+        import pyarrow.parquet as pq
+
+        table = pq.read_table(run_dir / "timeseries.parquet")
+        return {n: table.column(n).to_numpy() for n in table.column_names}
     with open(run_dir / "timeseries.csv") as fh:
         r = csv.reader(fh)
         header = [h.split(" [")[0] for h in next(r)]

@@ -189,7 +189,9 @@ class CouplingSpec(_Strict):
 class OutputsSpec(_Strict):
     signals: Literal["all"] | list[str] = Field("all", description="'all' or a list of signal names")
     rate_Hz: float = Field(100.0, gt=0.0, le=10000.0, description="recording rate; the macro rate must be a whole multiple")
-    formats: list[Literal["csv", "hdf5"]] = Field(default_factory=lambda: ["csv", "hdf5"], min_length=1)
+    formats: list[Literal["csv", "hdf5", "parquet"]] = Field(
+        default_factory=lambda: ["csv", "hdf5"], min_length=1,
+        description="timeseries files: csv, hdf5 (needed for frames and surfaces), parquet (needs pyarrow)")
     checkpoint_every_s: float = Field(1.0, ge=0.0, le=3600.0,
                                       description="simulated time between checkpoints written to the run "
                                                   "directory, from which an interrupted, failed or killed run "
@@ -510,6 +512,12 @@ def parse_scenario(text: str, file: str = "<string>", base_dir: Path | None = No
         problems += _backend_problems(fluid, lines)
     if sc is not None and not problems:
         problems += _name_problems(sc, lines)
+    if sc is not None and "parquet" in sc.outputs.formats:
+        import importlib.util
+
+        if importlib.util.find_spec("pyarrow") is None:
+            problems.append((lines.get(("outputs", "formats")), "outputs.formats",
+                             "parquet needs pyarrow: pip install 'slosh-cosim[parquet]'"))
     if sc is not None and base_dir is not None and not problems:
         problems += _params_file_problems(sc, lines, base_dir)
     if problems or sc is None:

@@ -62,6 +62,9 @@ def test_smoke_sweep_on_two_workers_then_rerun_runs_nothing(tmp_path: Path) -> N
     assert all(r["status"] == "complete" and float(r["peak_LTR_trailer"]) > 0 for r in rows)
     assert res.plot is not None and res.plot.stat().st_size > 10_000
     assert sorted(p.name for p in out.iterdir() if p.is_dir()) == sorted(r["hash"] for r in rows)
+    page = (out / "report.html").read_text()  # the sweep's own page: table, plot, a link to each case's page
+    assert "6 cases" in page and "src='data:image/png;base64," in page
+    assert all(f"href='{r['hash']}/report.html'" in page and (out / r["hash"] / "report.html").exists() for r in rows)
     again = run_sweep(SMOKE_SWEEP, out, n_workers=2, progress=False)
     assert (again.n_ran, again.n_skipped) == (0, 6)
     assert [r["peak_LTR_trailer"] for r in again.rows] == [float(r["peak_LTR_trailer"]) for r in rows]

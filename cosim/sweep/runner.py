@@ -205,5 +205,11 @@ def run_sweep(path: str | Path, out_dir: str | Path | None = None, scheduler: st
             res.plot = plot_sweep(ordered, sw, out / "summary.png")
         except Exception as exc:  # a plot is a convenience: never lose the table over it
             print(f"sweep plot: failed: {exc}", file=sys.stderr)
+    try:
+        from cosim.html_report import write_sweep_report
+
+        write_sweep_report(out, sw.name, ordered, sw.axis_names(), sw.metrics)
+    except Exception as exc:  # as the plot
+        print(f"sweep report.html: failed: {exc}", file=sys.stderr)
     res.wall_s = time.perf_counter() - t0
     return res
