@@ -107,7 +107,7 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
      "not a metric of this scenario's run"),  # no sensing section
     (BASE + "events:\n  - when: {signal: trailer_rol_rad, op: '>', value: 0.1}\n", 4, "events.0.when.signal",
      "did you mean trailer_roll_rad"),
-    (BASE + "outputs:\n  formats: [csv, parquet]\n", 4, "outputs.formats.1", "'csv' or 'hdf5'"),
+    (BASE + "outputs:\n  formats: [csv, feather]\n", 4, "outputs.formats.1", "'csv', 'hdf5' or 'parquet'"),
     (BASE + "events:\n  - when: {signal: LTR_trailer, op: '=>', value: 0.8}\n", 4, "events.0.when.op", "'>', '>='"),
     (BASE + "events:\n  - when: {signal: LTR_trailer, op: '>', value: 0.8}\n    do: explode\n", 5, "events.0.do",
      "'start_manoeuvre', 'stop' or 'mark'"),
