@@ -37,14 +37,20 @@ def _load_builtin(name: str | None = None) -> None:
     built in: all of them, so that an error lists every allowed name)."""
     import importlib
 
+    from cosim import plugins
+
     if name is not None and name in _FACTORIES:
         return
+    if name is not None and name not in BUILTIN and plugins.load("fluid", name):
+        return  # an installed plugin's backend (cosim.plugins)
     for module in [BUILTIN[name]] if name in BUILTIN else sorted(set(BUILTIN.values())):
         importlib.import_module(module)  # importing needs no OpenFOAM and no solver running
+    if name is None or name not in BUILTIN:
+        plugins.load_all("fluid")  # so that an error lists every name
 
 
 def available() -> dict[str, str]:
-    """Registered backend names and one-line descriptions."""
+    """Registered backend names and one-line descriptions (plugins included, :mod:`cosim.plugins`)."""
     _load_builtin()
     return {k: d for k, (_, d, _) in sorted(_FACTORIES.items())}
 

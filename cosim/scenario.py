@@ -302,12 +302,15 @@ class Scenario(_Strict):
                 self.steps_in(1.0 / rate, where, f"{where} {rate} must divide the macro rate {1.0 / h:g} Hz "
                                                  "a whole number of times")
         if self.observer is not None:
+            from cosim import plugins
             from cosim.observers import BUILTIN
 
             names = set(BUILTIN) | _registered_observers()
             for i, r in enumerate(self.observer.run):
-                if r.name not in names:
-                    raise ValueError(f"observer.run[{i}].name: got {r.name!r}; allowed: {sorted(names)}")
+                # a one-off module:Class is imported when the run builds it, not when a file is checked
+                if r.name not in names and r.name not in plugins.names("observer") and not plugins.OBJECT_SPEC.match(r.name):
+                    raise ValueError(f"observer.run[{i}].name: got {r.name!r}; allowed: "
+                                     f"{sorted(names | set(plugins.names('observer')))}, or module:Class")
         return self
 
     @property

@@ -97,6 +97,9 @@ def test_submitted_scenarios_start_no_process(service: tuple[Service, Path]) -> 
     launching = with_fluid("fluid:\n  backend: external-zmq\n")  # the default launch: true
     with pytest.raises(ServiceError, match="start processes"):
         _client(svc).submit_yaml(launching)
+    importing = SMOKE + "observer:\n  run: [{name: 'os:system'}]\n"
+    with pytest.raises(ServiceError, match="may not import code"):
+        _client(svc).submit_yaml(importing)
     as_root = with_fluid("fluid:\n  backend: openfoam\n  run_as_user: root\n")
     with pytest.raises(ServiceError, match="run_as_user: a submitted scenario may not choose the user"):
         _client(svc).submit_yaml(as_root)

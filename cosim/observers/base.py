@@ -130,9 +130,28 @@ def register(name: str) -> Callable[[type], type]:
 
 
 def available() -> dict[str, str]:
-    """Registered observer names -> one-line descriptions."""
+    """Registered observer names -> one-line descriptions (plugins included, :mod:`cosim.plugins`)."""
+    from cosim import plugins
+
     _load_builtin()
+    plugins.load_all("observer")
     return {k: d for k, (_, d) in sorted(_REGISTRY.items())}
+
+
+def _lookup(name: str) -> ObserverFactory:
+    """The class of observer ``name``: built in, registered, an installed plugin's, or a
+    one-off ``module:Class``."""
+    from cosim import plugins
+
+    _load_builtin()
+    if name not in _REGISTRY and not plugins.load("observer", name) and plugins.OBJECT_SPEC.match(name):
+        cls = plugins.import_object(name, "observer.name")
+        if not (isinstance(cls, type) and callable(getattr(cls, "update", None))):
+            raise ParameterError("observer.name", name, "module:Class of an observer class (with update())")
+        register(name)(cls)
+    if name not in _REGISTRY:
+        raise ParameterError("observer.name", name, f"one of {sorted(available())}, or module:Class")
+    return _REGISTRY[name][0]
 
 
 def create(name: str, *, tank: EllipticalTank, fill: float, model_params: dict | None = None,
@@ -147,10 +166,7 @@ def create(name: str, *, tank: EllipticalTank, fill: float, model_params: dict |
             geometry-based defaults (:mod:`cosim.pendulum.defaults`), kinds not given use them.
         options: the observer's own options (see each class); unknown keys are an error.
     """
-    _load_builtin()
-    if name not in _REGISTRY:
-        raise ParameterError("observer.name", name, f"one of {sorted(_REGISTRY)}")
-    cls, _ = _REGISTRY[name]
+    cls = _lookup(name)
     return cls(tank=tank, fill=fill, model_params=model_params or {}, options=options or {},
                sensor=sensor or SensorContext.default(tank, fill))
 

@@ -513,6 +513,11 @@ def check_submission(text: str, scenario_dir: Path, root: Path, cfg: ServiceConf
             if exe is None or exe not in {_executable(c) for c in cfg.solver_commands}:
                 raise ProtocolError("forbidden", "fluid.command: its executable is not in the service's allow-list "
                                                  "(serve --allow-solver-commands EXE ...)")
+    observer = data.get("observer") or {}
+    for i, item in enumerate(observer.get("run") or [] if isinstance(observer, dict) else []):
+        if isinstance(item, dict) and ":" in str(item.get("name", "")):
+            raise ProtocolError("forbidden", f"observer.run[{i}].name: a submitted scenario may not import code "
+                                             "(module:Class); install the observer as a plugin package instead")
     if isinstance(fluid, dict) and fluid.get("run_as_user") is not None and not cfg.allow_solver_commands:
         raise ProtocolError("forbidden", "fluid.run_as_user: a submitted scenario may not choose the user its solver "
                                          "runs as (the service's SLOSH_OPENFOAM_USER decides; serve "

@@ -1,0 +1,1 @@
+"""An example slosh-cosim plugin: a fluid backend and an observer from another package."""
