@@ -224,6 +224,8 @@ def _run_in(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, so
         coord.run(on_checkpoint=checkpoint.CheckpointWriter(run_dir, coord.recorder, dump_scenario(sc), rows_on_disk))
         if coord.state.stopped_by:
             message = f"stopped by event {coord.state.stopped_by!r}"
+        if coord.state.checkpoint_error:
+            message = (message + "; " if message else "") + f"warning: checkpoints stopped at {coord.state.checkpoint_error}"
     except KeyboardInterrupt:
         status, message = "incomplete", f"interrupted by the user at t = {coord.state.k * coord.h:.3f} s"
     except Exception as exc:  # a component failed: keep what was recorded, say where

@@ -71,6 +71,8 @@ class RunState:
     stopped_by: str | None = None
     events: list[FiredEvent] = field(default_factory=list)
     implicit_iterations: int = 0
+    checkpoint_error: str | None = None
+    """Why checkpoints stopped (the run went on without them), None while they work."""
 
 
 class Coordinator:
@@ -444,7 +446,12 @@ class Coordinator:
         while self.state.k < n and self.state.stopped_by is None:
             self.step()
             if every and self.state.k % every == 0 and self.state.k < n:
-                on_checkpoint(self.snapshot())
+                try:
+                    on_checkpoint(self.snapshot())  # type: ignore[misc]
+                except (OSError, TypeError, ValueError) as exc:  # a full disk, a stage state that cannot be stored
+                    # the run itself is fine: go on without checkpoints, and say so at the end
+                    self.state.checkpoint_error = f"t = {self.state.k * self.h:.3f} s: {type(exc).__name__}: {exc}"
+                    every = 0
         return self.state
 
     def close(self) -> None:

@@ -258,3 +258,13 @@ def test_a_checkpoint_of_another_scenario_is_refused(tmp_path: Path, capsys: pyt
     assert "scenario.yaml was changed" in capsys.readouterr().err
     after = {p.name: p.read_bytes() for p in (tmp_path / "cut").iterdir() if p.is_file()}
     assert after == before  # refused before anything changed
+
+
+def test_a_failing_checkpoint_does_not_fail_the_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    def full_disk(self, snap):  # type: ignore[no-untyped-def]
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(checkpoint.CheckpointWriter, "__call__", full_disk)
+    res = run_loaded(parse_scenario(STEP), STEP, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    assert res.status == "complete"
+    assert "warning: checkpoints stopped at t = 0.500 s: OSError" in res.message and "No space left" in res.message
