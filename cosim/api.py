@@ -339,6 +339,7 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         "command": " ".join(shlex.quote(a) for a in sys.argv),
         "expectations": [{"metric": n, "passed": ok, "message": m} for n, ok, m in expectations],
         "scenario_dir": str(scenario_dir),
+        "resumed_from_s": coord.resumed_from_s,
         "resume": resume,
     }
     write_json(run_dir / "run.json", info)

@@ -105,6 +105,8 @@ class Coordinator:
         self.surfaces: SurfaceTrack | None = None
         """Free-surface polylines recorded at ``outputs.surface_rate_Hz`` (None when off)."""
         self.surface_every = 0
+        self.resumed_from_s: float | None = None
+        """Simulated time [s] of the checkpoint this run continued from (None: from t = 0)."""
 
     # --- setup -----------------------------------------------------------------------------
     def vehicle_parameters(self) -> dict[str, float | int | bool]:
@@ -418,6 +420,7 @@ class Coordinator:
         self._gates_done = set(meta["gates_done"])
         self.steer, self.path_error, self.y_ref = float(meta["steer"]), float(meta["path_error"]), float(meta["y_ref"])
         self.state.k = int(meta["k"])
+        self.resumed_from_s = self.state.k * self.h
         self.state.implicit_iterations = int(meta["implicit_iterations"])
         self.state.events = [FiredEvent(**e) for e in meta["events"]]
         self.recorder.rows = [r for r in arrays["rows"][: int(meta["n_rows"])]]

@@ -4,6 +4,7 @@ plot, rerun skips everything), a failing case that does not stop the others."""
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 
 import pytest
@@ -79,3 +80,30 @@ def test_failed_case_is_reported_and_others_finish(tmp_path: Path, capsys) -> No
     assert [r["status"] for r in rows] == ["complete", "failed"]
     assert "no_such_signal" in rows[1]["error"]
     assert "case 1" in capsys.readouterr().err
+
+
+def test_an_interrupted_case_continues_from_its_checkpoint(tmp_path: Path) -> None:
+    """A case whose run was cut short (a killed worker) resumes from its checkpoint when the
+    sweep runs again, and ends with the results of an uninterrupted case."""
+    from cosim.api import RunOptions, run_loaded
+    from cosim.scenario import parse_scenario
+    from cosim.sweep.runner import expand_sweep
+
+    p = _sweep(tmp_path, "set: {stop_time_s: 3.0, expect: {}, fluid: {backend: dmtp}}\ncases:\n  - {tank.fill: 0.5}\n")
+    _, (case,), scenario_dir = expand_sweep(p)
+    out = tmp_path / "out"
+
+    def cut(t: float, stop: float, wall: float) -> None:
+        if t >= 2.33:
+            raise KeyboardInterrupt
+
+    first = run_loaded(parse_scenario(case.text), case.text, scenario_dir,
+                       RunOptions(out_dir=out / case.hash, plot=False, progress=cut))
+    assert first.status == "incomplete" and (out / case.hash / "checkpoint.npz").exists()
+    res = run_sweep(p, out, n_workers=1, progress=False, plot=False)
+    assert res.rows[0]["status"] == "complete"
+    ref = run_loaded(parse_scenario(case.text), case.text, scenario_dir, RunOptions(out_dir=tmp_path / "ref", plot=False))
+    assert res.rows[0]["peak_LTR_trailer"] == ref.metrics["peak_LTR_trailer"]
+    run = json.loads((out / case.hash / "run.json").read_text())
+    assert run["status"] == "complete" and not (out / case.hash / "checkpoint.npz").exists()
+    assert run["resumed_from_s"] == pytest.approx(2.0)  # the last checkpoint (every 1 s) before the cut

@@ -65,10 +65,22 @@ def run_case(case: Case, scenario_dir: str, run_dir: str, plot: bool = False) ->
         d = Path(run_dir)
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / "case.json", {"index": case.index, "hash": case.hash, "overrides": case.overrides})
+        from cosim import checkpoint
+        from cosim.errors import ParameterError
+
         sc = parse_scenario(case.text, f"case {case.index}")
-        # a case that ran before without finishing runs again into its own directory
-        res = run_loaded(sc, case.text, Path(scenario_dir), RunOptions(out_dir=d, plot=plot, overwrite=True),
-                         source=f"sweep case {case.index}")
+        # a case that ran before without finishing continues from its checkpoint (a killed
+        # worker, an interrupted sweep), or runs again into its own directory
+        resume = (d / checkpoint.CHECKPOINT).exists()
+        try:
+            res = run_loaded(sc, case.text, Path(scenario_dir), RunOptions(out_dir=d, plot=plot, resume=resume,
+                                                                           overwrite=not resume),
+                             source=f"sweep case {case.index}")
+        except ParameterError:
+            if not resume:
+                raise
+            res = run_loaded(sc, case.text, Path(scenario_dir), RunOptions(out_dir=d, plot=plot, overwrite=True),
+                             source=f"sweep case {case.index}")  # a damaged checkpoint: from t = 0
         return _row(case, res.status, res.message, res.metrics, time.perf_counter() - t0, ran=True)
     except Exception as exc:  # noqa: BLE001 - one bad case must not stop the sweep
         return _row(case, "failed", f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=3)}".strip(), {},
