@@ -523,6 +523,8 @@ def parse_scenario(text: str, file: str = "<string>", base_dir: Path | None = No
                              "parquet needs pyarrow: pip install 'slosh-cosim[parquet]'"))
     if sc is not None and base_dir is not None and not problems:
         problems += _params_file_problems(sc, lines, base_dir)
+    if sc is not None and not problems:
+        problems += _stage_problems(sc, lines, base_dir)
     if problems or sc is None:
         raise ScenarioError(file, problems)
     return sc
@@ -552,6 +554,56 @@ def _name_problems(sc: Scenario, lines: dict[tuple, int]) -> list[tuple[int | No
         if signals is not None and s not in signals and not s.startswith("fluid_"):
             out.append((lines.get(("events", i, "when", "signal")), f"events.{i}.when.signal",
                         unknown("signal", s, signals) + " (a run's signals are the timeseries.csv columns)"))
+    return out
+
+
+_PENDULUM_BACKENDS = ("sp", "linear-sp", "tp", "dmtp", "tpsp")
+
+
+def _stage_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None) -> list[tuple[int | None, str, str]]:
+    """What the run's stages would refuse when built, found now: pendulum parameter overrides
+    (``fluid.params`` and the file's, ``observer.model_params``, per-observer ``model_params``:
+    unknown names, ranges, geometry) and each observer's ``options``."""
+    from cosim.errors import ParameterError
+
+    out: list[tuple[int | None, str, str]] = []
+    tank, fill = sc.tank.tank(), sc.tank.fill
+
+    def params(kind: str, given: dict[str, Any], key: tuple, where: str) -> None:
+        if not given:
+            return
+        from cosim.pendulum.defaults import check_overrides
+
+        try:
+            check_overrides(kind, given, tank, fill, where + ".")
+        except ParameterError as exc:
+            name = exc.field.rsplit(".", 1)[-1]
+            field = ".".join(str(k) for k in key + (name,))
+            out.append((lines.get(key + (name,), lines.get(key)), field, f"got {exc.value!r}; allowed: {exc.allowed}"))
+
+    extra = sc.fluid.model_extra or {}
+    if sc.fluid.backend in _PENDULUM_BACKENDS:
+        given = dict(extra.get("params") or {})
+        if isinstance(extra.get("params_file"), str) and base_dir is not None:
+            from cosim.pendulum.params_file import read_params_file
+
+            given = {**read_params_file((base_dir / extra["params_file"]).resolve(), "fluid.params_file"), **given}
+        params(sc.fluid.backend, given, ("fluid", "params"), "fluid.params")
+    if sc.observer is not None:
+        for kind, values in sc.observer.model_params.items():
+            params(kind, values, ("observer", "model_params", kind), "observer.model_params")
+        for i, r in enumerate(sc.observer.run):
+            for kind, values in r.model_params.items():
+                params(kind, values, ("observer", "run", i, "model_params", kind), f"observer.run.{i}.model_params")
+            if r.options:
+                from cosim.observers.base import check_options
+
+                try:
+                    check_options(r.name, r.options, f"observer.run.{i}.options")
+                except ParameterError as exc:
+                    path = tuple(int(p) if p.isdigit() else p for p in exc.field.split("."))
+                    line = next((lines[path[:n]] for n in range(len(path), 0, -1) if path[:n] in lines), None)
+                    out.append((line, exc.field, f"got {exc.value!r}; allowed: {exc.allowed}"))
     return out
 
 

@@ -107,6 +107,16 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
      "not a metric of this scenario's run"),  # no sensing section
     (BASE + "events:\n  - when: {signal: trailer_rol_rad, op: '>', value: 0.1}\n", 4, "events.0.when.signal",
      "did you mean trailer_roll_rad"),
+    # what the stages would refuse when built, found before t = 0
+    (BASE + "fluid:\n  backend: dmtp\n  params: {c1_1ps: -5}\n", 5, "fluid.params.c1_1ps", "0 <= c1_1ps <= 50"),
+    (BASE + "fluid:\n  backend: dmtp\n  params: {bogus: 1}\n", 5, "fluid.params.bogus", "fields of dmtp"),
+    (BASE + "fluid:\n  backend: dmtp\n  params: {ap_m: 5.0}\n", 5, "fluid.params.ap_m", "<= tank a_m"),
+    (BASE + "observer:\n  model_params: {dmtp: {bogus: 1}}\n  run: [{name: ukf-dmtp-full}]\n", 4,
+     "observer.model_params.dmtp.bogus", "fields of dmtp"),
+    (BASE + "observer:\n  run:\n    - name: ukf-dmtp-full\n      options: {nsub: 0}\n", 6, "observer.run.0.options",
+     "nsub"),
+    (BASE + "observer:\n  run:\n    - name: modal-kf\n      options: {imu: {bogus: 1}}\n", 6,
+     "observer.run.0.options.imu.bogus", "options of"),
     (BASE + "outputs:\n  formats: [csv, feather]\n", 4, "outputs.formats.1", "'csv', 'hdf5' or 'parquet'"),
     (BASE + "events:\n  - when: {signal: LTR_trailer, op: '=>', value: 0.8}\n", 4, "events.0.when.op", "'>', '>='"),
     (BASE + "events:\n  - when: {signal: LTR_trailer, op: '>', value: 0.8}\n    do: explode\n", 5, "events.0.do",

@@ -171,6 +171,26 @@ def create(name: str, *, tank: EllipticalTank, fill: float, model_params: dict |
                sensor=sensor or SensorContext.default(tank, fill))
 
 
+def check_options(name: str, options: Mapping[str, Any], where: str) -> None:
+    """The ParameterError observer ``name`` would raise for ``options`` (and its ``imu``
+    options) when built, raised now; observers without an ``OPTIONS`` dataclass (plugins may
+    not have one) and one-off ``module:Class`` names are checked when they are built."""
+    from cosim import plugins
+
+    if plugins.OBJECT_SPEC.match(name):
+        return
+    cls = _lookup(name)
+    options_cls = getattr(cls, "OPTIONS", None)
+    if options_cls is None:
+        return
+    opt = parse_options(where, options_cls, options)
+    imu = getattr(opt, "imu", None)
+    if isinstance(imu, Mapping):
+        from cosim.observers.imu import ImuOptions
+
+        parse_options(f"{where}.imu", ImuOptions, {**getattr(cls, "IMU_DEFAULTS", {}), **imu})
+
+
 def create_all(section: Mapping[str, Any], *, tank: EllipticalTank, fill: float,
                sensor: SensorContext | None = None) -> dict[str, Observer]:
     """All observers of a scenario's ``observer:`` section, by label, to run side by side.

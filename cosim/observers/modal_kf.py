@@ -140,6 +140,8 @@ class ModalKF(Stateful):
 
     name = "modal-kf"
     uses_sensor = True
+    OPTIONS = ModalKFOptions
+    IMU_DEFAULTS = IMU_DEFAULTS
     STATE = ("track", "x", "P", "innovation", "_sm_started", "observed", "_eq", "_eq_prev", "_th_qs")
     BUFFERS = ("x", "P")  # the compiled steps' buffers (raw reading); plain arrays otherwise
 

@@ -58,6 +58,7 @@ class OpenLoopOptions:
 class _OpenLoop(Stateful):
     kind = ""
     name = ""
+    OPTIONS = OpenLoopOptions
     STATE = ("track", "_stepper")
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,

@@ -163,6 +163,7 @@ class FullUKF(Stateful):
     """UKF on the full DMTP state (both angles and rates), float board through the fusion map."""
 
     name = "ukf-dmtp-full"
+    OPTIONS = FullUKFOptions
     STATE = ("track", "gate", "ukf", "innovation", "_sm_started", "_sm_step")
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,

@@ -130,6 +130,7 @@ class PaperUKF(Stateful):
 
     name = "ukf-dmtp-paper"
     N = 2  # joint dimension of [theta, w] and [theta, n]
+    OPTIONS = PaperUKFOptions
     STATE = ("track", "gate", "ukf", "theta", "P", "x", "innovation")
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,

@@ -201,6 +201,14 @@ def default_params(kind: str, tank: EllipticalTank, fill: float) -> PendulumPara
     return params_from_dict(kind, _default_values(kind, tank, float(fill)))
 
 
+
+def check_overrides(kind: str, given: dict[str, float | None], tank: EllipticalTank, fill: float, where: str) -> None:
+    """The ParameterError a run would raise for these overrides of ``kind``'s defaults (unknown
+    name, value out of range, geometry outside the tank, swinging mass above the liquid's),
+    raised now: before t = 0."""
+    base = default_params(kind, tank, fill).as_dict()
+    params_from_dict(kind, {**base, **given}, where).kernel_vector(tank, fill)
+
 def linear_frequencies_Hz(kind: str, params: PendulumParams, g: float) -> list[float]:
     """Small-amplitude natural frequencies [Hz] of a pendulum model, tank held still."""
     if isinstance(params, SPParams):
