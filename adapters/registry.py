@@ -10,6 +10,7 @@ from pydantic import BaseModel
 from cosim.stages import FluidAdapter
 
 _FACTORIES: dict[str, tuple[Callable[..., FluidAdapter], str, type[BaseModel]]] = {}
+_CAPABILITIES: dict[str, frozenset[str]] = {}
 
 _SURROGATES = ("dmtp", "tpsp", "sp", "linear-sp", "tp", "quasi-static", "rigid")
 BUILTIN: dict[str, str] = {**{k: "adapters.surrogate" for k in _SURROGATES}, "external-files": "adapters.external",
@@ -18,15 +19,20 @@ BUILTIN: dict[str, str] = {**{k: "adapters.surrogate" for k in _SURROGATES}, "ex
 validated without importing the others (the external ones load the solver protocols)."""
 
 
-def register(name: str, description: str, options_model: type[BaseModel]
+def register(name: str, description: str, options_model: type[BaseModel],
+             capabilities: frozenset[str] | None = None
              ) -> Callable[[Callable[..., FluidAdapter]], Callable[..., FluidAdapter]]:
     """Decorator: register ``factory(options: dict, base_dir: Path) -> FluidAdapter`` under
-    ``name``; ``options_model`` validates the scenario's backend options."""
+    ``name``; ``options_model`` validates the scenario's backend options; ``capabilities``,
+    when the backend's are fixed, let a scenario be checked against them before t = 0 (None:
+    known only once the backend runs, e.g. what an external solver announces)."""
 
     def deco(factory: Callable[..., FluidAdapter]) -> Callable[..., FluidAdapter]:
         if name in _FACTORIES:
             raise ValueError(f"fluid backend {name!r} registered twice")
         _FACTORIES[name] = (factory, description, options_model)
+        if capabilities is not None:
+            _CAPABILITIES[name] = frozenset(capabilities)
         return factory
 
     return deco
@@ -61,6 +67,13 @@ def options_model(name: str) -> type[BaseModel]:
     if name not in _FACTORIES:
         raise ValueError(f"fluid.backend: got {name!r}; allowed: {sorted(_FACTORIES)}")
     return _FACTORIES[name][2]
+
+
+def capabilities(name: str) -> frozenset[str] | None:
+    """The fixed capabilities of backend ``name`` (``surface``, ``checkpoint``, ...), None when
+    they are known only once it runs."""
+    options_model(name)  # loads it, or says it does not exist
+    return _CAPABILITIES.get(name)
 
 
 def create(name: str, **kwargs: Any) -> FluidAdapter:

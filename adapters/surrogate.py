@@ -163,4 +163,4 @@ def _factory(kind: str):  # type: ignore[no-untyped-def]
 
 
 for _kind, _desc in _DESCRIPTIONS.items():
-    register(_kind, _desc, SurrogateOptions)(_factory(_kind))
+    register(_kind, _desc, SurrogateOptions, SurrogateFluid.capabilities)(_factory(_kind))

@@ -566,8 +566,20 @@ def _stage_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None
     unknown names, ranges, geometry) and each observer's ``options``."""
     from cosim.errors import ParameterError
 
+    from adapters.registry import capabilities
+
     out: list[tuple[int | None, str, str]] = []
     tank, fill = sc.tank.tank(), sc.tank.fill
+    caps = capabilities(sc.fluid.backend)
+    if caps is not None:
+        needs = [(sc.sensing is not None, ("sensing",), "sensing", "surface", "a free surface for the float board"),
+                 (bool(sc.outputs.surface_rate_Hz), ("outputs", "surface_rate_Hz"), "outputs.surface_rate_Hz",
+                  "surface", "a free surface to record"),
+                 (sc.coupling.mode == "implicit", ("coupling", "mode"), "coupling.mode", "checkpoint",
+                  "checkpoint / restore for the implicit iteration")]
+        for wanted, key, field, cap, what in needs:
+            if wanted and cap not in caps:
+                out.append((lines.get(key), field, f"fluid backend {sc.fluid.backend!r} gives no {what}"))
 
     def params(kind: str, given: dict[str, Any], key: tuple, where: str) -> None:
         if not given:

@@ -108,6 +108,8 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
     (BASE + "events:\n  - when: {signal: trailer_rol_rad, op: '>', value: 0.1}\n", 4, "events.0.when.signal",
      "did you mean trailer_roll_rad"),
     # what the stages would refuse when built, found before t = 0
+    (BASE + "fluid: {backend: openfoam}\ncoupling: {mode: implicit}\n", 4, "coupling.mode",
+     "gives no checkpoint / restore"),
     (BASE + "fluid:\n  backend: dmtp\n  params: {c1_1ps: -5}\n", 5, "fluid.params.c1_1ps", "0 <= c1_1ps <= 50"),
     (BASE + "fluid:\n  backend: dmtp\n  params: {bogus: 1}\n", 5, "fluid.params.bogus", "fields of dmtp"),
     (BASE + "fluid:\n  backend: dmtp\n  params: {ap_m: 5.0}\n", 5, "fluid.params.ap_m", "<= tank a_m"),

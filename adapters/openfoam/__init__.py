@@ -18,6 +18,7 @@ from adapters.registry import register
 __all__ = ["OpenFOAMFluid", "OpenFOAMOptions", "openfoam_available", "openfoam_env"]
 
 
-@register("openfoam", "OpenFOAM interFoam, 2-D section, one live solver process in lockstep", OpenFOAMOptions)
+@register("openfoam", "OpenFOAM interFoam, 2-D section, one live solver process in lockstep", OpenFOAMOptions,
+          OpenFOAMFluid.capabilities)
 def _make(options: dict[str, Any] | None = None, base_dir: Path | None = None) -> OpenFOAMFluid:
     return OpenFOAMFluid(options, base_dir)

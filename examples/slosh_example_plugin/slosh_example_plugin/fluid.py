@@ -55,6 +55,7 @@ class LaggedQuasiStatic:
         pass
 
 
-@register("lagged-quasi-static", "liquid surface lagging the quasi-static angle (example plugin)", LagOptions)
+@register("lagged-quasi-static", "liquid surface lagging the quasi-static angle (example plugin)", LagOptions,
+          LaggedQuasiStatic.capabilities)
 def make(options: dict[str, Any] | None = None, base_dir: Path | None = None) -> LaggedQuasiStatic:
     return LaggedQuasiStatic(options, base_dir)
