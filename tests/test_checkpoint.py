@@ -229,7 +229,9 @@ def _kill_after_checkpoint(proc: subprocess.Popen[bytes], run_dir: Path, k_min: 
 def test_the_headline_cdlc_killed_twice_at_random_times_resumes_bit_for_bit(tmp_path: Path) -> None:
     """scenarios/cdlc_70kmh.yaml (images, six observers) is SIGKILLed at a random moment,
     resumed, SIGKILLed again and resumed to the end: the same results as an uninterrupted run."""
-    rng = random.Random(int(os.environ.get("SLOSH_TEST_SEED", time.time_ns() % 1000)))
+    seed = int(os.environ.get("SLOSH_TEST_SEED", time.time_ns() % 1000))
+    print(f"kill times from seed {seed} (SLOSH_TEST_SEED={seed} repeats them)")  # shown when the test fails
+    rng = random.Random(seed)
     scenario = str(REPO / "scenarios" / "cdlc_70kmh.yaml")
     full = _start([scenario, "--out", str(tmp_path / "full")])
     killed = tmp_path / "killed"
