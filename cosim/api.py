@@ -119,9 +119,10 @@ def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions,
     run_dir = Path(options.out_dir) if options.out_dir else default_run_dir(sc)
     lock = claim_run_dir(run_dir, options)
     try:
+        resolved = dump_scenario(sc)
         # a damaged checkpoint is bad input: refused before anything in the directory changes
-        snap = checkpoint.load(run_dir, dump_scenario(sc)) if options.resume else None
-        return _run_in(sc, text, scenario_dir, options, source, run_dir, snap)
+        snap = checkpoint.load(run_dir, resolved) if options.resume else None
+        return _run_in(sc, text, resolved, scenario_dir, options, source, run_dir, snap)
     finally:
         lock.unlink(missing_ok=True)
 
@@ -193,12 +194,12 @@ def _lock_holder(lock: Path) -> int | None:
     return pid
 
 
-def _run_in(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, source: str, run_dir: Path,
-            snap: checkpoint.Snapshot | None) -> RunResult:
+def _run_in(sc: Scenario, text: str, resolved: str, scenario_dir: Path, options: RunOptions, source: str,
+            run_dir: Path, snap: checkpoint.Snapshot | None) -> RunResult:
     started = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
     if not options.resume:
         write_atomic(run_dir / "scenario.yaml", text)
-        write_atomic(run_dir / "scenario.resolved.yaml", dump_scenario(sc))
+        write_atomic(run_dir / "scenario.resolved.yaml", resolved)
         checkpoint.remove(run_dir)
     # until the end replaces it: what a killed run leaves (and where --resume finds its inputs)
     write_json(run_dir / "run.json", {
@@ -221,7 +222,7 @@ def _run_in(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, so
         if snap is not None:
             coord.restore_snapshot(*snap)
             rows_on_disk = len(coord.recorder.rows)
-        coord.run(on_checkpoint=checkpoint.CheckpointWriter(run_dir, coord.recorder, dump_scenario(sc), rows_on_disk))
+        coord.run(on_checkpoint=checkpoint.CheckpointWriter(run_dir, coord.recorder, resolved, rows_on_disk))
         if coord.state.stopped_by:
             message = f"stopped by event {coord.state.stopped_by!r}"
         if coord.state.checkpoint_error:

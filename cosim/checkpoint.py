@@ -96,12 +96,15 @@ def load(run_dir: Path, scenario: str | None = None) -> Snapshot:
 
 
 def saved_step(run_dir: Path) -> int | None:
-    """Macro step k of the run directory's checkpoint, None when there is none (or it is unreadable)."""
-    if not (run_dir / CHECKPOINT).exists():
-        return None
+    """Macro step k of the run directory's checkpoint, None when there is none or it is
+    unusable (unreadable, or its rows file shorter than it says). Reads only the metadata."""
     try:
-        return int(load(run_dir)[1]["k"])
-    except (ParameterError, KeyError, ValueError, TypeError):
+        with np.load(run_dir / CHECKPOINT, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta_json"]))
+        if (run_dir / ROWS).stat().st_size < int(meta["n_rows"]) * int(meta["n_cols"]) * 8:
+            return None
+        return int(meta["k"])
+    except (OSError, KeyError, ValueError, TypeError):
         return None
 
 

@@ -30,6 +30,7 @@ from cosim.sensing.surface import SurfaceLine
 from cosim.state import from_disk, to_disk
 from cosim.tank import EllipticalTank
 from tests.conftest import REPO
+from tests.test_observation import STEP as STEP_WITH_FRAMES
 
 TANK = EllipticalTank(a_m=1.24, b_m=0.90, length_m=11.0)
 FILL = 0.5
@@ -103,15 +104,11 @@ def test_the_sensing_stage_continues_bit_for_bit_with_camera_noise() -> None:
     assert run(second, rng2, range(40, 80)) == expected[40:]
 
 
-STEP = """name: frames
-stop_time_s: 2.0
-manoeuvre: {type: step_steer, speed_kmh: 60, steering_wheel_deg: 40, start_s: 0.5}
-sensing: {rate_Hz: 20, use_images: true, store_frames: true}
-observer:
-  rate_Hz: 50
-  run: [{name: open-loop-sp}, {name: ukf-dmtp-full, label: full}, {name: modal-kf}]
-outputs: {checkpoint_every_s: 0.5}
-"""
+# test_observation's step steer with images and stored frames, one observer more, checkpoints every 0.5 s
+STEP = STEP_WITH_FRAMES.replace("{name: ukf-dmtp-full, label: full}]",
+                                "{name: ukf-dmtp-full, label: full}, {name: modal-kf}]") + \
+    "outputs: {checkpoint_every_s: 0.5}\n"
+assert "modal-kf" in STEP
 
 
 def _interrupt_at(t_stop: float):  # type: ignore[no-untyped-def]
@@ -201,11 +198,8 @@ def test_rows_appended_after_the_last_snapshot_are_dropped_on_resume(tmp_path: P
 # --- the headline run, killed with SIGKILL ---------------------------------------------------
 
 def _saved_k(run_dir: Path) -> int:
-    try:
-        with np.load(run_dir / checkpoint.CHECKPOINT) as z:
-            return int(json.loads(str(z["meta_json"]))["k"])
-    except (OSError, ValueError, KeyError):
-        return -1
+    k = checkpoint.saved_step(run_dir)
+    return -1 if k is None else k
 
 
 def _start(args: list[str]) -> subprocess.Popen[bytes]:

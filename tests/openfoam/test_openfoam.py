@@ -464,6 +464,7 @@ def test_sigkilled_smoke_run_leaves_no_solver_and_resumes(tmp_path: Path) -> Non
 
     import yaml
 
+    from cosim import checkpoint
     from cosim.record import read_timeseries
 
     doc = yaml.safe_load((REPO / "scenarios" / "openfoam_smoke.yaml").read_text())
@@ -482,13 +483,7 @@ def test_sigkilled_smoke_run_leaves_no_solver_and_resumes(tmp_path: Path) -> Non
     killed = tmp_path / "killed"
     proc = start(str(path), "--out", str(killed))
     deadline = time.monotonic() + 600
-    while True:
-        try:
-            with np.load(killed / "checkpoint.npz") as z:
-                if json.loads(str(z["meta_json"]))["k"] >= 100:
-                    break
-        except (OSError, ValueError, KeyError):
-            pass
+    while (checkpoint.saved_step(killed) or 0) < 100:
         assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read().decode()[-3000:]  # type: ignore[union-attr]
         time.sleep(0.05)
     solvers = _children(proc.pid, "interFoam")
