@@ -125,6 +125,8 @@ def _cmd_list(a: argparse.Namespace) -> int:
 
     if a.backend:
         return _list_backend(a.backend)
+    if a.roles:
+        return _list_roles()
 
     print("fluid backends:")
     for name, desc in adapters.available().items():
@@ -141,6 +143,17 @@ def _cmd_list(a: argparse.Namespace) -> int:
             print(f"  {name:14s} {desc}")
     except ImportError:
         print("  (none yet)")
+    return EXIT_OK
+
+
+def _list_roles() -> int:
+    """What the coordinator needs from a vehicle FMU: the roles ``vehicle.variables`` maps."""
+    from cosim.vehicle_map import ROLES
+
+    print("vehicle roles (vehicle.variables: role -> the FMU's name, or {name, unit, sign, value}):")
+    print(f"  {'role':30s} {'kind':9s} {'unit':6s} {'needed':10s} what")
+    for r in ROLES:
+        print(f"  {r.name:30s} {r.kind:9s} {r.unit:6s} {r.need:10s} {r.description}")
     return EXIT_OK
 
 
@@ -313,6 +326,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.set_defaults(fn=_cmd_schema)
     ls = sub.add_parser("list", help="list fluid backends, manoeuvres and observers")
     ls.add_argument("--backend", metavar="NAME", help="the options of one fluid backend (its fluid: section)")
+    ls.add_argument("--roles", action="store_true", help="what a vehicle FMU must provide (vehicle.variables)")
     ls.set_defaults(fn=_cmd_list)
     ex = sub.add_parser("export", help="write a run's time series as Parquet or CSV (units kept)")
     ex.add_argument("run_dir", metavar="RUN_DIR")

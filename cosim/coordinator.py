@@ -41,6 +41,7 @@ from cosim.signals import COORDINATOR_SIGNALS
 from cosim.stages import FluidAdapter, FluidInit, FluidReply
 from cosim.state import from_disk, to_disk
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
+from cosim.vehicle_map import RoleMap, resolve
 
 VEHICLE_INPUTS = ("steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N", "liquid_Fy_N", "liquid_Fz_N",
                   "liquid_Mx_Nm")
@@ -109,8 +110,9 @@ class Coordinator:
         """Simulated time [s] of the checkpoint this run continued from (None: from t = 0)."""
 
     # --- setup -----------------------------------------------------------------------------
-    def vehicle_parameters(self) -> dict[str, float | int | bool]:
-        """FMU parameters: the scenario's overrides plus speed and the liquid payload."""
+    def vehicle_parameters(self) -> dict[str, float]:
+        """The coordinator's FMU parameters by role (SI): speed and the liquid payload (the
+        scenario's ``vehicle.parameters`` are set after them, in the FMU's own names)."""
         man = self.sc.manoeuvre
         v0 = (man.speed_profile[0][1] if man.speed_profile else man.speed_kmh) / 3.6
         params: dict[str, float | int | bool] = {"initial_speed_mps": v0}
@@ -120,7 +122,6 @@ class Coordinator:
             params["payload_mass_kg"] = self.m_liq
             params["payload_cg_z_rel_tank_m"] = self.tank.cg_upright_z_m(self.fill)
             params["payload_roll_inertia_kgm2"] = self.tank.frozen_roll_inertia_kgm2(self.fill)
-        params.update(self.sc.vehicle.parameters)
         return params
 
     def setup(self) -> None:
@@ -131,15 +132,17 @@ class Coordinator:
             self.fmu_path = builtin_fmu_path()
         else:
             self.fmu_path = (self.dir / sc.vehicle.fmu).resolve()
-        self.vehicle = VehicleFMU(self.fmu_path)
-        self.vehicle.setup(self.vehicle_parameters())
+        self.vehicle = VehicleFMU(self.fmu_path, roles=self._roles())
+        self.vehicle.setup(dict(sc.vehicle.parameters), role_parameters=self.vehicle_parameters())
         # diagnostics that measure this machine's CPU time are left out: results must repeat
-        self.out_names = [v.name for v in self.vehicle.variables.values()
-                          if v.causality == "output" and v.type == "Real" and not v.name.startswith("rk4_")]
-        self.vehicle.select(list(VEHICLE_INPUTS), self.out_names)
+        recorded = self.vehicle.recorded_outputs()
+        self.out_names = [name for name, _, _ in recorded]
+        self._out_units = {name: (fmu_name, unit) for name, fmu_name, unit in recorded}
+        self._has_lift = self.vehicle.roles.has("wheel_lift")
+        self.vehicle.select(list(VEHICLE_INPUTS), [fmu_name for _, fmu_name, _ in recorded])
         self._oi = {n: i for i, n in enumerate(self.out_names)}
         self._kin = [self._oi[n] for n in KINEMATICS]
-        self._pay = [self._oi[n] for n in PAYLOAD_OUT]
+        self._pay = [self._oi[n] for n in PAYLOAD_OUT] if self.mode == "added-mass" else []
         self._ax = self._oi["tank_ax_mps2"]
         self.steering_ratio = float(self.vehicle.get("steering_ratio"))
         self._d_rollcentre = float(self.vehicle.get("tank_centre_height_m") -
@@ -187,11 +190,28 @@ class Coordinator:
         self._phase = "running"
         self._record(0.0)
 
+    def _roles(self) -> RoleMap:
+        """The vehicle roles bound to the scenario's FMU (checked before t = 0 already)."""
+        from cosim.scenario import vehicle_interface
+
+        sc = self.sc
+        try:
+            fmu, label = vehicle_interface(sc, self.dir)
+        except ValueError as exc:
+            raise CoordinatorError(f"vehicle.fmu: {exc}") from None
+        roles, problems = resolve(sc.vehicle.variable_spec(), fmu)
+        if problems:
+            raise CoordinatorError("vehicle.variables: " + "; ".join(f"{r}: {m}" for r, m in problems.items()))
+        if self.mode == "added-mass" and roles.missing("added-mass"):
+            raise CoordinatorError(f"coupling.mode added-mass: {label} gives no {', '.join(roles.missing('added-mass'))}"
+                                   "; use coupling.mode: implicit")
+        return roles
+
     def _signal_infos(self) -> list[SignalInfo]:
         assert self.vehicle is not None and self.fluid is not None
         v = self.vehicle.variables
         infos = [SignalInfo("time_s", "s", "simulated time")]
-        infos += [SignalInfo(n, v[n].unit, v[n].description) for n in self.out_names]
+        infos += [SignalInfo(n, unit, v[fmu_name].description) for n, (fmu_name, unit) in self._out_units.items()]
         infos += [SignalInfo(n, u, d) for n, u, d in COORDINATOR_SIGNALS]
         infos += [SignalInfo(f"fluid_{n}", "rad/s" if "rate" in n else "rad", "fluid backend state")
                   for n in self.fluid.state_names]
@@ -359,7 +379,7 @@ class Coordinator:
 
     def _row(self, t: float) -> np.ndarray:
         assert self.vehicle is not None
-        lift = float(self.vehicle.get("wheel_lift"))
+        lift = float(self.vehicle.get("wheel_lift")) if self._has_lift else math.nan
         F = self.F
         d_rc = self._d_rollcentre
         extra = [lift, self.steer, self.man.speed_mps(t - (self.man.started_at_s or 0.0)),  # type: ignore[operator]

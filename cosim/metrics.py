@@ -18,7 +18,10 @@ SATURATION_WARN = 0.05
 says so: the observers ran on their models alone then."""
 
 
-def _peak(x: np.ndarray) -> float:
+def _peak(x: np.ndarray | None) -> float | None:
+    """Peak |x|; None when the run has no such signal (a vehicle FMU that does not give it)."""
+    if x is None:
+        return None
     return float(np.max(np.abs(x))) if x.size else float("nan")
 
 
@@ -28,17 +31,19 @@ def compute_metrics(sig: dict[str, np.ndarray], liquid_mass_kg: float, g_mps2: f
     t = sig["time_s"]
     m: dict[str, float | None] = {}
     m["simulated_time_s"] = float(t[-1]) if t.size else 0.0
-    m["peak_ay_tractor_mps2"] = _peak(sig["tractor_ay_mps2"])
-    m["peak_ay_trailer_mps2"] = _peak(sig["trailer_ay_mps2"])
+    m["peak_ay_tractor_mps2"] = _peak(sig.get("tractor_ay_mps2"))
+    m["peak_ay_trailer_mps2"] = _peak(sig.get("trailer_ay_mps2"))
     m["peak_ay_tank_mps2"] = _peak(sig["tank_ay_mps2"])
-    ra = m["peak_ay_trailer_mps2"] / m["peak_ay_tractor_mps2"] if m["peak_ay_tractor_mps2"] else float("nan")
-    m["rearward_amplification"] = float(ra)
-    m["peak_LTR_tractor"] = _peak(sig["LTR_tractor"])
-    m["peak_LTR_trailer"] = _peak(sig["LTR_trailer"])
+    tractor, trailer = m["peak_ay_tractor_mps2"], m["peak_ay_trailer_mps2"]
+    m["rearward_amplification"] = (None if tractor is None or trailer is None
+                                   else float(trailer / tractor) if tractor else float("nan"))
+    m["peak_LTR_tractor"] = _peak(sig.get("LTR_tractor"))
+    m["peak_LTR_trailer"] = _peak(sig.get("LTR_trailer"))
     axles = [k for k in sig if k.startswith("LTR_axle")]
-    m["peak_LTR_axle"] = max((_peak(sig[k]) for k in axles), default=float("nan"))
-    m["peak_roll_tractor_deg"] = math.degrees(_peak(sig["tractor_roll_rad"]))
-    m["peak_roll_trailer_deg"] = math.degrees(_peak(sig["trailer_roll_rad"]))
+    m["peak_LTR_axle"] = max((float(_peak(sig[k])) for k in axles), default=None)  # type: ignore[arg-type]
+    roll_tractor, roll_trailer = _peak(sig.get("tractor_roll_rad")), _peak(sig["trailer_roll_rad"])
+    m["peak_roll_tractor_deg"] = None if roll_tractor is None else math.degrees(roll_tractor)
+    m["peak_roll_trailer_deg"] = math.degrees(float(roll_trailer))  # type: ignore[arg-type]
     lift = np.nonzero(sig["wheel_lift"] > 0.5)[0] if "wheel_lift" in sig else np.zeros(0, int)
     m["wheel_lift_time_s"] = float(t[lift[0]]) if lift.size else None
     if "path_error_m" in sig and manoeuvre_start_s is not None:
@@ -51,7 +56,7 @@ def compute_metrics(sig: dict[str, np.ndarray], liquid_mass_kg: float, g_mps2: f
     m["peak_liquid_Mx_Nm"] = _peak(sig["liquid_Mx_Nm"])
     m["peak_liquid_Mx_rollcentre_Nm"] = _peak(sig["liquid_Mx_rollcentre_Nm"])
     if "fluid_surface_angle_rad" in sig:
-        m["peak_surface_angle_deg"] = math.degrees(_peak(sig["fluid_surface_angle_rad"]))
+        m["peak_surface_angle_deg"] = math.degrees(float(_peak(sig["fluid_surface_angle_rad"])))  # type: ignore[arg-type]
     m["min_speed_mps"] = float(np.min(sig["tractor_speed_mps"])) if t.size else float("nan")
     return m
 

@@ -21,6 +21,12 @@ def _save(fig: plt.Figure, path: Path) -> Path:
     return path
 
 
+_VEHICLE_PLOTTED = ("trailer_axle_group_x_m", "trailer_axle_group_y_m", "tractor_ay_mps2", "trailer_ay_mps2",
+                    "tractor_roll_rad", "LTR_tractor", "LTR_trailer")
+"""Vehicle signals the plots show that a user's FMU may not give (``cosim.vehicle_map`` roles
+needed for ``metrics``)."""
+
+
 def plot_run(run_dir: Path) -> list[Path]:
     """Write ``plots/*.png`` for the run: path, accelerations, roll, LTR, liquid loads."""
     run_dir = Path(run_dir)
@@ -30,6 +36,8 @@ def plot_run(run_dir: Path) -> list[Path]:
     out = run_dir / "plots"
     out.mkdir(exist_ok=True)
     t = s["time_s"]
+    for name in _VEHICLE_PLOTTED:  # a vehicle FMU that does not give a signal: its line stays empty
+        s.setdefault(name, np.full(t.size, np.nan))
     status = ""
     if (run_dir / "run.json").exists():
         info = json.loads((run_dir / "run.json").read_text())

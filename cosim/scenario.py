@@ -54,11 +54,38 @@ class TankSpec(TankShapeSpec):
     fill: float = Field(0.5, gt=0.0, lt=1.0, description="fill ratio by cross-section area (0..1)")
 
 
+class VariableSpec(_Strict):
+    """How one role of ``vehicle.variables`` is provided (:mod:`cosim.vehicle_map`)."""
+
+    name: str | None = Field(None, min_length=1, description="the FMU's variable (default: the role's name)")
+    unit: str | None = Field(None, description="the variable's unit when the FMU declares none or a wrong one")
+    sign: Literal[1, -1] = Field(1, description="-1 when the FMU's axis points the other way (e.g. y right)")
+    value: float | None = Field(None, description="constants only: the value in SI instead of an FMU variable")
+
+
 class VehicleSpec(_Strict):
     fmu: str = Field("builtin", description="'builtin' (the project's TractorSemitrailer.fmu, built on first use) "
                                            "or a path to a .fmu relative to the scenario file")
     parameters: dict[str, float | int | bool] = Field(default_factory=dict,
-                                                      description="FMU parameter overrides by variable name")
+                                                      description="FMU parameter overrides by the FMU's variable "
+                                                                  "name, in the FMU's units")
+    variables: dict[str, str | VariableSpec] = Field(
+        default_factory=dict, description="role -> the FMU's variable name, or {name, unit, sign, value}: what the "
+                                          "coordinator needs from another vehicle FMU (`slosh-cosim list --roles`)")
+
+    @field_validator("variables")
+    @classmethod
+    def _roles(cls, v: dict[str, str | VariableSpec]) -> dict[str, str | VariableSpec]:
+        from cosim.vehicle_map import ROLE
+
+        bad = sorted(set(v) - set(ROLE))
+        if bad:
+            raise ValueError(f"unknown role(s) {bad}; allowed: {sorted(ROLE)}")
+        return v
+
+    def variable_spec(self) -> dict[str, Any]:
+        """``variables`` as plain data (role -> name or {name, unit, sign, value})."""
+        return {k: (v if isinstance(v, str) else v.model_dump(exclude_none=True)) for k, v in self.variables.items()}
 
 
 class FluidSpec(BaseModel):
@@ -525,6 +552,10 @@ def parse_scenario(text: str, file: str = "<string>", base_dir: Path | None = No
         problems += _params_file_problems(sc, lines, base_dir)
     if sc is not None and not problems:
         problems += _stage_problems(sc, lines, base_dir)
+    # a user's FMU is read only with base_dir (the service checks its paths before that)
+    if sc is not None and not problems and ((sc.vehicle.fmu != "builtin" and base_dir is not None)
+                                            or (sc.vehicle.fmu == "builtin" and sc.vehicle.variables)):
+        problems += _vehicle_problems(sc, lines, base_dir)
     if problems or sc is None:
         raise ScenarioError(file, problems)
     return sc
@@ -616,6 +647,61 @@ def _stage_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None
                     path = tuple(int(p) if p.isdigit() else p for p in exc.field.split("."))
                     line = next((lines[path[:n]] for n in range(len(path), 0, -1) if path[:n] in lines), None)
                     out.append((line, exc.field, f"got {exc.value!r}; allowed: {exc.allowed}"))
+    return out
+
+
+def vehicle_interface(sc: Scenario, base_dir: Path | None) -> tuple[Any, str]:
+    """(:class:`cosim.vehicle_map.FmuInterface`, the FMU as the scenario names it) of the
+    scenario's vehicle; raises ValueError with the reason when the FMU cannot be read."""
+    from cosim.vehicle_map import FmuInterface
+
+    if sc.vehicle.fmu == "builtin":
+        return FmuInterface.builtin(), "the builtin FMU"
+    path = (base_dir or Path.cwd()) / sc.vehicle.fmu
+    if not path.is_file():
+        raise ValueError(f"{path}: no such file")
+    from fmpy import read_model_description
+
+    try:
+        md = read_model_description(str(path))
+    except Exception as exc:  # fmpy raises plain exceptions on unreadable archives and bad XML
+        raise ValueError(f"{path}: not a readable FMU ({exc})") from None
+    if md.coSimulation is None:
+        raise ValueError(f"{path}: has no co-simulation interface")
+    return FmuInterface.of_model_description(md), path.name
+
+
+def _vehicle_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None) -> list[tuple[int | None, str, str]]:
+    """The vehicle FMU checked against what the run needs of it (:mod:`cosim.vehicle_map`):
+    every role bound with a convertible unit, the payload roles when coupling is added-mass,
+    the parameter overrides known to the FMU."""
+    from cosim.vehicle_map import resolve
+
+    try:
+        fmu, label = vehicle_interface(sc, base_dir)
+    except ValueError as exc:
+        return [(lines.get(("vehicle", "fmu")), "vehicle.fmu", str(exc))]
+    roles, why = resolve(sc.vehicle.variable_spec(), fmu)
+    fmu_line = lines.get(("vehicle", "fmu"), lines.get(("vehicle",)))
+    out = [(lines.get(("vehicle", "variables", r), fmu_line), f"vehicle.variables.{r}", f"{label}: {msg}")
+           for r, msg in why.items()]
+    if any(msg.startswith("no variable") for msg in why.values()):
+        out.append((fmu_line, "vehicle.fmu", f"{label} has inputs: {fmu.listing(('input',))}; outputs: "
+                                             f"{fmu.listing(('output',))}; parameters: {fmu.listing(('parameter',))}"))
+    if sc.coupling.mode == "added-mass" and roles.missing("added-mass"):
+        out.append((lines.get(("coupling", "mode")), "coupling.mode",
+                    f"added-mass needs the rigid-payload parameters and outputs, which {label} does not give "
+                    f"({', '.join(roles.missing('added-mass'))}): map them in vehicle.variables, or use "
+                    "coupling.mode: implicit (iterates each step with FMU rollback)"))
+    if sc.coupling.mode == "implicit" and not fmu.can_get_set_state:
+        out.append((lines.get(("coupling", "mode")), "coupling.mode",
+                    f"implicit rolls the FMU back each step, and {label} cannot get/set its state "
+                    "(canGetAndSetFMUstate): use added-mass or explicit"))
+    for name in sc.vehicle.parameters:
+        v = fmu.variables.get(name)
+        if v is None or v.causality not in ("parameter", "input"):
+            out.append((lines.get(("vehicle", "parameters", name)), f"vehicle.parameters.{name}",
+                        f"{label} has no parameter {name!r}; its parameters: {fmu.listing(('parameter',))}"))
     return out
 
 

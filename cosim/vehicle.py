@@ -1,9 +1,10 @@
 """The vehicle component: one FMI 2.0 co-simulation FMU driven through fmpy.
 
 The only module that knows value references and fmpy; everything else talks in variable
-names. Call order (enforced): ``VehicleFMU(path)`` -> ``setup(parameters, start_time)`` ->
-``set_inputs`` / ``step`` / ``outputs`` * -> ``close()``; ``get_state`` / ``set_state`` for
-rollback at any time after setup.
+names, or in roles (:mod:`cosim.vehicle_map`: the coordinator's names and SI units, bound to
+any FMU's variables with their unit factors and signs). Call order (enforced):
+``VehicleFMU(path, roles)`` -> ``setup(parameters, start_time)`` -> ``set_inputs`` / ``step`` /
+``outputs`` * -> ``close()``; ``get_state`` / ``set_state`` for rollback at any time after setup.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import SloshCosimError
+from cosim.vehicle_map import Binding, RoleMap
 
 
 _FMI2_WARNING = 1
@@ -53,9 +55,12 @@ class VehicleFMU:
     Args:
         path: the .fmu file.
         instance_name: FMI instance name (two instances must have different names in logs).
+        roles: how the coordinator's roles are bound to this FMU's variables (None: no roles;
+            every name is the FMU's own).
     """
 
-    def __init__(self, path: Path, instance_name: str = "vehicle") -> None:
+    def __init__(self, path: Path, instance_name: str = "vehicle", roles: RoleMap | None = None) -> None:
+        self.roles = roles or RoleMap({})
         self.path = Path(path)
         if not self.path.is_file():
             raise VehicleError(f"vehicle.fmu: {self.path} does not exist")
@@ -95,12 +100,20 @@ class VehicleFMU:
             raise VehicleError(f"vehicle: {what} failed: {exc}") from exc
 
     # --- lifecycle -------------------------------------------------------------------------
-    def setup(self, parameters: dict[str, float | int | bool], start_time_s: float = 0.0) -> None:
-        """Instantiate, set parameters and initialise the FMU."""
+    def setup(self, parameters: dict[str, float | int | bool], start_time_s: float = 0.0,
+              role_parameters: dict[str, float] | None = None) -> None:
+        """Instantiate, set parameters and initialise the FMU: ``role_parameters`` (roles, SI;
+        the ones this FMU does not bind are skipped), then ``parameters`` (the FMU's names and
+        units, so a user's override wins)."""
         self._require("created")
         self._call("instantiate", self._fmu.instantiate)
         self._phase = "instantiated"
         self._call("setupExperiment", self._fmu.setupExperiment, None, start_time_s)
+        for role, value in (role_parameters or {}).items():
+            b = self.roles.bound.get(role)
+            if b is not None and b.fmu_name is not None:
+                self._set(self._var(b.fmu_name, f"vehicle role {role}"), float(value) / b.factor,
+                          f"{b.fmu_name} (role {role})")
         for name, value in parameters.items():
             v = self._var(name, f"vehicle.parameters.{name}")
             if v.causality not in ("parameter", "input"):
@@ -120,12 +133,50 @@ class VehicleFMU:
         else:
             raise VehicleError(f"{where}: unsupported type {v.type}")
 
+    def _binding(self, name: str) -> Binding:
+        """The role ``name``'s binding, or the FMU's own variable ``name`` unconverted."""
+        return self.roles.bound.get(name) or Binding(name, name)
+
+    def recorded_outputs(self) -> list[tuple[str, str, str]]:
+        """(recorded name, FMU name, unit) of every Real output: a role's name and SI unit when
+        a role binds it, else the FMU's own (prefixed ``fmu_`` if that is some role's name)."""
+        from cosim.vehicle_map import ROLE
+
+        by_fmu = self._output_roles()
+        out = []
+        for v in self.variables.values():
+            if v.causality != "output" or v.type != "Real" or v.name.startswith("rk4_"):
+                continue
+            role = by_fmu.get(v.name)
+            if role is not None:
+                out.append((role, v.name, v.unit if self.roles.bound[role].factor == 1.0 else ROLE[role].unit))
+            else:
+                out.append((f"fmu_{v.name}" if v.name in ROLE else v.name, v.name, v.unit))
+        return out
+
+    def _output_roles(self) -> dict[str, str]:
+        """FMU output name -> the (first) output role bound to it."""
+        from cosim.vehicle_map import ROLE
+
+        by_fmu: dict[str, str] = {}
+        for b in self.roles.bound.values():
+            if b.fmu_name is not None and ROLE[b.role].kind == "output":
+                by_fmu.setdefault(b.fmu_name, b.role)
+        return by_fmu
+
     def select(self, inputs: list[str], outputs: list[str]) -> None:
-        """Fix the Real inputs written by :meth:`set_inputs` and outputs read by :meth:`outputs`."""
-        self._input_vrs = [self._var(n, "vehicle input").vr for n in inputs]
+        """Fix the Real inputs written by :meth:`set_inputs` (roles or FMU names, in the
+        coordinator's units) and outputs read by :meth:`outputs` (FMU names; the values of
+        role-bound ones converted to SI)."""
+        ins = [self._binding(n) for n in inputs]
+        self._input_vrs = [self._var(b.fmu_name or b.role, "vehicle input").vr for b in ins]
+        self._in_factor = np.array([b.factor for b in ins])
         for n in outputs:
             if self._var(n, "vehicle output").type != "Real":
                 raise VehicleError(f"vehicle output {n!r}: only Real outputs are read per step")
+        roles = self._output_roles()
+        self._out_factor = np.array([self.roles.bound[roles[n]].factor if n in roles else 1.0 for n in outputs])
+        self._unit_factors = bool(np.any(self._in_factor != 1.0) or np.any(self._out_factor != 1.0))
         self._output_names = list(outputs)
         self._output_vrs = [self.variables[n].vr for n in outputs]
         # the per-step calls go straight to the FMU's C functions with buffers made here
@@ -145,6 +196,8 @@ class VehicleFMU:
     def set_inputs(self, values: np.ndarray | list[float]) -> None:
         self._require("running")
         self._in[...] = values
+        if self._unit_factors:
+            self._in /= self._in_factor
         self._status(self._raw["fmi2SetReal"](self._fmu.component, self._vr_in, len(self._in), self._in_p),
                      "setReal(inputs)")
 
@@ -158,10 +211,20 @@ class VehicleFMU:
         """The selected Real outputs, in :meth:`select` order."""
         self._status(self._raw["fmi2GetReal"](self._fmu.component, self._vr_out, len(self._out), self._out_p),
                      "getReal(outputs)")
-        return self._out.copy()
+        return self._out * self._out_factor if self._unit_factors else self._out.copy()
 
     def get(self, name: str) -> float | int | bool:
-        """One variable's current value (read per step by the recorder: a buffer per name)."""
+        """One role's value (SI; a constant when the map gives one) or, for a name no role
+        has, the FMU variable's (read per step by the recorder: a buffer per name)."""
+        b = self.roles.bound.get(name)
+        if b is not None:
+            if b.value is not None:
+                return b.value
+            raw = self._get_raw(b.fmu_name or name)
+            return raw * b.factor if b.factor != 1.0 and not isinstance(raw, bool) else raw
+        return self._get_raw(name)
+
+    def _get_raw(self, name: str) -> float | int | bool:
         slot = self._get_slots.get(name)
         if slot is None:
             v = self._var(name, "vehicle.get")

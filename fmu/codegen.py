@@ -14,6 +14,7 @@ import hashlib
 import html
 import math
 import os
+from dataclasses import replace
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -50,6 +51,15 @@ UNITS: dict[str, tuple[dict[str, int], list[tuple[str, float]]]] = {
     "s": ({"s": 1}, []),
 }
 """Unit -> (SI base-unit exponents, display units as (name, factor): display = factor x value)."""
+UNITS.update({  # the units of TractorSemitrailerTS's interface (fmu.variables.TRUCKSIM_RENAMES)
+    "deg": ({"rad": 1}, []), "deg/s": ({"rad": 1, "s": -1}, []), "deg/s2": ({"rad": 1, "s": -2}, []),
+    "km/h": ({"m": 1, "s": -1}, []), "kN": ({"kg": 1, "m": 1, "s": -2}, []), "kN.m": ({"kg": 1, "m": 2, "s": -2}, []),
+    "mm": ({"m": 1}, []), "g": ({"m": 1, "s": -2}, []), "t": ({"kg": 1}, []),
+})
+UNIT_FACTORS: dict[str, float] = {"deg": math.pi / 180.0, "deg/s": math.pi / 180.0, "deg/s2": math.pi / 180.0,
+                                  "km/h": 1.0 / 3.6, "kN": 1e3, "kN.m": 1e3, "mm": 1e-3, "g": 9.80665,
+                                  "t": 1e3}
+"""Units that are not SI: the BaseUnit ``factor`` (SI value = factor x value)."""
 
 
 def source_files(model: str) -> list[Path]:
@@ -95,11 +105,12 @@ def model_vars_header(model: str) -> str:
         sel = [v for v in vs if v.type == vtype]
         out.append(f"#define N_{prefix} {len(sel)}\n")
         for v in sel:
-            out.append(f"#define VR_{v.name} {refs[v.name]}\n")
+            out.append(f"#define VR_{v.internal or v.name} {refs[v.name]}\n")
         if vtype == "Real":
             out.append(_c_array("double", f"{prefix}_START", [_fmt_real(v.start or 0.0) for v in sel]))
             out.append(_c_array("double", f"{prefix}_MIN", [_fmt_real(v.min) for v in sel]))
             out.append(_c_array("double", f"{prefix}_MAX", [_fmt_real(v.max) for v in sel]))
+            out.append(_c_array("double", f"{prefix}_SCALE", [_fmt_real(v.scale) for v in sel]))
         else:
             out.append(_c_array("int", f"{prefix}_START", [str(int(v.start or 0)) for v in sel]))
         out.append(_c_array("unsigned char", f"{prefix}_CAUSALITY", [str(_CAUSALITY_CODE[v.causality]) for v in sel]))
@@ -134,10 +145,13 @@ def _variable_xml(v: Var, vr: int) -> str:
             display = UNITS.get(v.unit, ({}, []))[1]
             if display:  # what a tool shows by default: deg, deg/s, km/h
                 type_attrs += f" displayUnit={quoteattr(display[0][0])}"
-        if not math.isinf(v.min):
-            type_attrs += f' min="{float(v.min)!r}"'
-        if not math.isinf(v.max):
-            type_attrs += f' max="{float(v.max)!r}"'
+        lo, hi = sorted((v.min * v.scale, v.max * v.scale))  # interface units (a negative scale swaps them)
+        if not math.isinf(lo):
+            type_attrs += f' min="{float(lo)!r}"'
+        if not math.isinf(hi):
+            type_attrs += f' max="{float(hi)!r}"'
+        if v.start is not None and v.scale != 1.0:
+            v = replace(v, start=float(v.start) * v.scale)
     type_attrs += _attr_start(v)
     return (
         f"    <ScalarVariable name={quoteattr(v.name)} valueReference=\"{vr}\" {var_attrs}\n"
@@ -152,6 +166,9 @@ def _unit_xml(unit: str) -> str:
         raise ValueError(f"unit {unit!r}: add its SI base units to fmu.codegen.UNITS")
     base, display = UNITS[unit]
     attrs = "".join(f' {k}="{v}"' for k, v in base.items())
+    if unit in UNIT_FACTORS:  # SI value = factor x value
+        attrs += f' factor="{UNIT_FACTORS[unit]!r}"'
+
     out = f"    <Unit name={quoteattr(unit)}>\n      <BaseUnit{attrs}/>\n"
     out += "".join(f"      <DisplayUnit name={quoteattr(n)} factor=\"{factor!r}\"/>\n" for n, factor in display)
     return out + "    </Unit>\n"
@@ -221,8 +238,10 @@ def documentation_html(model: str, readme: str) -> str:
     spec = MODELS[model]
     rows = []
     for v in variables(model):
-        rng = "" if v.type != "Real" or (math.isinf(v.min) and math.isinf(v.max)) else f"[{v.min:g}, {v.max:g}]"
-        start = "" if v.start is None else html.escape(str(v.start))
+        lo, hi = sorted((v.min * v.scale, v.max * v.scale)) if v.type == "Real" else (v.min, v.max)
+        rng = "" if v.type != "Real" or (math.isinf(lo) and math.isinf(hi)) else f"[{lo:g}, {hi:g}]"
+        shown = v.start * v.scale if v.type == "Real" and v.start is not None else v.start
+        start = "" if shown is None else html.escape(str(shown))
         rows.append(f"<tr><td><code>{html.escape(v.name)}</code></td><td>{v.causality}</td><td>{v.type}</td>"
                     f"<td>{html.escape(v.unit)}</td><td>{start}</td><td>{rng}</td><td>{html.escape(v.description)}</td></tr>")
     return f"""<!DOCTYPE html>

@@ -31,6 +31,12 @@ class Var:
     start: float | int | bool | None = None
     min: float = -INF
     max: float = INF
+    internal: str = ""
+    """The C model's name of this variable (its ``VR_`` macro); empty: ``name``."""
+    scale: float = 1.0
+    """Value at the FMI interface per value in the C model (SI): ``interface = scale x model``.
+    1 for the project's FMU; other factors and signs for :data:`TRUCKSIM_STYLE`. ``start``,
+    ``min`` and ``max`` are always in the model's units (the XML shows them scaled)."""
 
 
 def _p(name: str, start: float, unit: str, description: str, lo: float = -INF, hi: float = INF) -> Var:
@@ -202,11 +208,77 @@ NOOP: list[Var] = [
     Var("rk4_steps", "Integer", "output", "always 0"),
 ]
 
+_DEG = 180.0 / 3.141592653589793
+_G0 = 9.80665
+TRUCKSIM_RENAMES: dict[str, tuple[str, str, float]] = {
+    "steering_wheel_angle_rad": ("StrAV_SW", "deg", _DEG),
+    "target_speed_mps": ("VxTarget", "km/h", 3.6),
+    "liquid_Fx_N": ("IMP_FX_TANK", "kN", 1e-3),
+    "liquid_Fy_N": ("IMP_FY_TANK", "kN", 1e-3),
+    "liquid_Fz_N": ("IMP_FZ_TANK", "kN", 1e-3),
+    "liquid_Mx_Nm": ("IMP_MX_TANK", "kN.m", 1e-3),
+    "steering_ratio": ("StrRatio", "1", 1.0),
+    "initial_speed_mps": ("Vx0", "km/h", 3.6),
+    "tank_centre_height_m": ("H_Tank", "mm", 1e3),
+    "trailer_roll_centre_height_m": ("H_RC_2", "mm", 1e3),
+    "axle2_x_m": ("X_Axle2", "mm", 1e3),
+    "axle3_x_m": ("X_Axle3", "mm", 1e3),
+    "payload_yaw_inertia_kgm2": ("Izz_Load", "kg.m2", 1.0),
+    "front_axle_x_m": ("Xo", "m", 1.0),
+    "front_axle_y_m": ("Yo", "m", 1.0),
+    "tractor_yaw_rad": ("Yaw", "deg", _DEG),
+    "tractor_speed_mps": ("Vx", "km/h", 3.6),
+    "tank_ax_mps2": ("Ax_Tank", "g", 1.0 / _G0),
+    "tank_ay_mps2": ("Ay_Tank_R", "g", -1.0 / _G0),
+    "tank_az_mps2": ("Az_Tank", "g", 1.0 / _G0),
+    "trailer_roll_rad": ("Roll_2", "deg", _DEG),
+    "trailer_roll_rate_radps": ("AVx_2", "deg/s", _DEG),
+    "trailer_roll_acc_radps2": ("AAx_2", "deg/s2", _DEG),
+    "tractor_ay_mps2": ("Ay_1", "g", 1.0 / _G0),
+    "trailer_ay_mps2": ("Ay_2", "g", 1.0 / _G0),
+    "tractor_roll_rad": ("Roll_1", "deg", _DEG),
+    "LTR_tractor": ("LTR_1", "1", 1.0),
+    "LTR_trailer": ("LTR_2", "1", 1.0),
+    "trailer_axle_group_x_m": ("X_Axles_2", "m", 1.0),
+    "trailer_axle_group_y_m": ("Y_Axles_2", "m", 1.0),
+    "wheel_lift": ("WheelLift", "", 1.0),
+    "payload_mass_kg": ("M_Load", "t", 1e-3),
+    "payload_cg_z_rel_tank_m": ("Z_Load", "mm", 1e3),
+    "payload_roll_inertia_kgm2": ("Ixx_Load", "kg.m2", 1.0),
+    "payload_Fx_N": ("FX_Load", "kN", 1e-3),
+    "payload_Fy_N": ("FY_Load", "kN", 1e-3),
+    "payload_Fz_N": ("FZ_Load", "kN", 1e-3),
+    "payload_Mx_Nm": ("MX_Load", "kN.m", 1e-3),
+}
+"""Our name -> (name, unit, scale) of the same variable in :data:`TRUCKSIM_STYLE`: other names
+(TruckSim-like), degrees, km/h, kN, mm, accelerations in g, and the tank's lateral acceleration
+positive to the RIGHT (SAE-style): what a user's own FMU may look like. Everything else keeps its
+name and unit."""
+
+
+def _trucksim_style() -> list[Var]:
+    out = []
+    for v in TRACTOR_SEMITRAILER:
+        name, unit, scale = TRUCKSIM_RENAMES.get(v.name, (v.name, v.unit, 1.0))
+        out.append(Var(name, v.type, v.causality, v.description, unit if v.type == "Real" else v.unit, v.start,
+                       v.min, v.max, internal=v.name, scale=scale))
+    return out
+
+
+TRUCKSIM_STYLE: list[Var] = _trucksim_style()
+"""The project's model behind another interface (:data:`TRUCKSIM_RENAMES`), for testing the
+scenario's ``vehicle.variables`` map: the same dynamics, other names, units and a sign."""
+
 MODELS: dict[str, dict[str, object]] = {
     "TractorSemitrailer": {
         "variables": TRACTOR_SEMITRAILER,
         "sources": ["fmi2_glue.c", "tractor_semitrailer.c"],
         "description": "Yaw-roll tractor-semitrailer (tank combination), FMI 2.0 Co-Simulation, fixed-step RK4",
+    },
+    "TractorSemitrailerTS": {
+        "variables": TRUCKSIM_STYLE,
+        "sources": ["fmi2_glue.c", "tractor_semitrailer.c"],
+        "description": "The TractorSemitrailer model behind TruckSim-like names and units (tests the variable map)",
     },
     "Noop": {
         "variables": NOOP,

@@ -251,7 +251,7 @@ fmi2Status fmi2GetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     if (!(c->state & ST_ERROR) && refresh_outputs(c, "fmi2GetReal") != fmi2OK) return fail(c, fmi2Error);
     for (size_t k = 0; k < nvr; k++) {
         if (!check_vr(c, vr[k], N_REAL, REAL_CAUSALITY, REAL_NAME, 0, "fmi2GetReal")) return fmi2Error;
-        value[k] = c->vars.r[vr[k]];
+        value[k] = c->vars.r[vr[k]] * REAL_SCALE[vr[k]]; /* interface units (1 for the project's FMU) */
     }
     return fmi2OK;
 }
@@ -299,7 +299,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
     /* validate all first, so that a rejected call changes nothing */
     for (size_t k = 0; k < nvr; k++) {
         if (!check_vr(c, vr[k], N_REAL, REAL_CAUSALITY, REAL_NAME, 1, "fmi2SetReal")) return fmi2Error;
-        double x = value[k];
+        double x = value[k] / REAL_SCALE[vr[k]]; /* the model's (SI) units */
         if (!isfinite(x)) {
             model_log(&c->e, MODEL_LOG_ERROR, "fmi2SetReal: %s = %g rejected (not finite)", REAL_NAME[vr[k]], x);
             return fmi2Error;
@@ -310,7 +310,7 @@ fmi2Status fmi2SetReal(fmi2Component comp, const fmi2ValueReference vr[], size_t
             return fmi2Error;
         }
     }
-    for (size_t k = 0; k < nvr; k++) c->vars.r[vr[k]] = value[k];
+    for (size_t k = 0; k < nvr; k++) c->vars.r[vr[k]] = value[k] / REAL_SCALE[vr[k]];
     if (nvr > 0) c->outputs_dirty = 1;
     return fmi2OK;
 }
