@@ -118,10 +118,8 @@ def _cmd_schema(a: argparse.Namespace) -> int:
 
 
 def _cmd_list(a: argparse.Namespace) -> int:
-    import typing
-
     import adapters
-    from cosim.scenario import ManoeuvreSpec
+    from cosim.scenario import BUILTIN_MANOEUVRES, plugin_manoeuvres
 
     if a.backend:
         return _list_backend(a.backend)
@@ -132,9 +130,9 @@ def _cmd_list(a: argparse.Namespace) -> int:
     for name, desc in adapters.available().items():
         print(f"  {name:14s} {desc}")
     print("manoeuvres:")
-    union = typing.get_args(typing.get_args(ManoeuvreSpec)[0])
-    for m in union:
-        print(f"  {m.model_fields['type'].default:14s} {(m.__doc__ or '').strip().splitlines()[0]}")
+    kinds = [(m.model_fields["type"].default, m) for m in BUILTIN_MANOEUVRES] + sorted(plugin_manoeuvres().items())
+    for name, m in kinds:
+        print(f"  {name:14s} {(m.__doc__ or '').strip().splitlines()[0]}")
     print("observers:")
     try:
         from cosim.observers import available as observers

@@ -215,12 +215,25 @@ def circle_path(radius_m: float, lead_in_m: float, turn_angle_rad: float, left: 
     return Path(np.concatenate([xs, ax[1:]]), np.concatenate([ys, ay[1:]]))
 
 
-def build_manoeuvre(spec: object) -> Manoeuvre:
-    """A :class:`Manoeuvre` from a scenario manoeuvre section (cosim.scenario)."""
-    kind = spec.type  # type: ignore[attr-defined]
-    v = spec.speed_kmh / 3.6  # type: ignore[attr-defined]
+def speed_law(spec: object) -> Callable[[float], float]:
+    """Target speed [m/s] over time [s] of a manoeuvre section (``speed_kmh`` or
+    ``speed_profile``)."""
     profile = spec.speed_profile  # type: ignore[attr-defined]
-    speed = piecewise_linear([(t, s / 3.6) for t, s in profile]) if profile else constant(v)
+    return piecewise_linear([(t, s / 3.6) for t, s in profile]) if profile else constant(spec.speed_kmh / 3.6)  # type: ignore[attr-defined]
+
+
+def build_manoeuvre(spec: object) -> Manoeuvre:
+    """A :class:`Manoeuvre` from a scenario manoeuvre section (cosim.scenario; a plugin's
+    section builds itself)."""
+    from cosim.scenario import PluginManoeuvreSpec
+
+    if isinstance(spec, PluginManoeuvreSpec):
+        man = spec.build()
+        if not isinstance(man, Manoeuvre):
+            raise TypeError(f"manoeuvre {spec.type!r}: build() returned {type(man).__name__}, not a cosim.driver.Manoeuvre")
+        return man
+    kind = spec.type  # type: ignore[attr-defined]
+    speed = speed_law(spec)
     sign = -1.0 if getattr(spec, "direction", "left") == "right" else 1.0
     if kind in ("cdlc", "dlc", "slc"):
         s = spec

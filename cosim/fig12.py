@@ -24,8 +24,14 @@ SCENARIOS = (("left cornering", "steady_turn.yaml"), ("single lane change", "slc
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m cosim.fig12", description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="runs/fig12", help="folder for the three run directories")
-    ap.add_argument("--scenarios", default=str(Path(__file__).resolve().parents[1] / "scenarios"))
+    ap.add_argument("--scenarios", default=str(Path(__file__).resolve().parents[1] / "scenarios"),
+                    help="folder with steady_turn.yaml, slc.yaml and dlc.yaml (default: the repository's scenarios/)")
     a = ap.parse_args(argv)
+    missing = [f for _, f in SCENARIOS if not (Path(a.scenarios) / f).is_file()]
+    if missing:  # e.g. a non-editable install: the shipped scenarios live in the repository, not the package
+        print(f"--scenarios: {a.scenarios} has no {', '.join(missing)}; pass the scenarios/ folder of a "
+              "slosh-cosim clone", file=sys.stderr)
+        return 2
     print(f"{'manoeuvre':20s} {'method':8s} {'Fy [N]':>10s} {'Fz [N]':>10s} {'Mx [N m]':>10s}")
     for label, file in SCENARIOS:
         res = run_scenario(Path(a.scenarios) / file, RunOptions(out_dir=Path(a.out) / Path(file).stem, plot=False))

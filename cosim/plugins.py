@@ -8,9 +8,12 @@ A package adds them by declaring entry points (``pyproject.toml``)::
     [project.entry-points."slosh_cosim.observers"]
     my-observer = "my_package.observer"     # the module that registers observer "my-observer"
 
+    [project.entry-points."slosh_cosim.manoeuvres"]
+    my-manoeuvre = "my_package.manoeuvre"   # registers manoeuvre type "my-manoeuvre"
+
 The entry point's name is the registered name; its value names the module that registers it
 with the same decorators the built-in ones use (:func:`adapters.registry.register`,
-:func:`cosim.observers.base.register`). Nothing is imported until a scenario names the plugin
+:func:`cosim.observers.base.register`; manoeuvres: :func:`cosim.scenario.register_manoeuvre`). Nothing is imported until a scenario names the plugin
 or a listing asks for all of them (``slosh-cosim list``, the JSON Schema). A one-off observer
 class needs no package: ``name: my_module:MyObserver`` in a scenario (see
 :func:`import_object`). ``examples/slosh_example_plugin`` is a complete plugin package.
@@ -25,7 +28,7 @@ from typing import Any
 
 from cosim.errors import SloshCosimError
 
-GROUPS = {"fluid": "slosh_cosim.fluids", "observer": "slosh_cosim.observers"}
+GROUPS = {"fluid": "slosh_cosim.fluids", "observer": "slosh_cosim.observers", "manoeuvre": "slosh_cosim.manoeuvres"}
 OBJECT_SPEC = re.compile(r"^[A-Za-z_][\w.]*:[A-Za-z_]\w*$")
 """``module:attribute``: a one-off object named in a scenario."""
 
@@ -37,7 +40,7 @@ class PluginError(SloshCosimError):
 @lru_cache(maxsize=None)
 def names(kind: str) -> dict[str, str]:
     """Entry-point name -> value (``module`` or ``module:attr``) of ``kind`` (``fluid``,
-    ``observer``), from the installed packages' metadata (nothing imported)."""
+    ``observer``, ``manoeuvre``), from the installed packages' metadata (nothing imported)."""
     from importlib.metadata import entry_points
 
     return {ep.name: ep.value for ep in entry_points(group=GROUPS[kind])}

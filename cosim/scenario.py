@@ -10,13 +10,19 @@ from __future__ import annotations
 import dataclasses
 import re
 from pathlib import Path
+from collections.abc import Callable
 from typing import Annotated, Any, Literal, Union
 
 import yaml
 from pydantic import (
     BaseModel,
+    BeforeValidator,
     ConfigDict,
+    Discriminator,
     Field,
+    InstanceOf,
+    SerializeAsAny,
+    Tag,
     ValidationError,
     field_validator,
     model_validator,
@@ -178,10 +184,67 @@ class SineSteerSpec(_Speed):
     start_s: float = Field(1.0, ge=0.0)
 
 
+BUILTIN_MANOEUVRES = (CDLCSpec, DLCSpec, SLCSpec, StepSteerSpec, SteadyTurnSpec, SineSteerSpec)
+
+
+class PluginManoeuvreSpec(_Speed):
+    """Base of a manoeuvre from another package: subclass it with the manoeuvre's own fields
+    (its ``manoeuvre:`` section, besides ``type`` and the speed) and :meth:`build`, register it
+    with :func:`register_manoeuvre`, and declare the module in the package's entry points
+    (``[project.entry-points."slosh_cosim.manoeuvres"] my-manoeuvre = "my_package.module"``)."""
+
+    type: str
+
+    def build(self) -> Any:
+        """The :class:`cosim.driver.Manoeuvre` (a reference path for the driver, or an
+        open-loop steering-wheel angle [rad] over time since the start, and the speed law
+        :func:`cosim.driver.speed_law` of this section)."""
+        raise NotImplementedError(f"manoeuvre {self.type!r}: build() is not implemented")
+
+
+_PLUGIN_MANOEUVRES: dict[str, type[PluginManoeuvreSpec]] = {}
+
+
+def register_manoeuvre(name: str) -> Callable[[type[PluginManoeuvreSpec]], type[PluginManoeuvreSpec]]:
+    """Class decorator: make ``manoeuvre: {type: name, ...}`` validate into this class."""
+    def deco(cls: type[PluginManoeuvreSpec]) -> type[PluginManoeuvreSpec]:
+        if name in {m.model_fields["type"].default for m in BUILTIN_MANOEUVRES} or not issubclass(cls, PluginManoeuvreSpec):
+            raise ValueError(f"register_manoeuvre({name!r}): a builtin name, or {cls} is no PluginManoeuvreSpec")
+        _PLUGIN_MANOEUVRES[name] = cls
+        return cls
+    return deco
+
+
+def plugin_manoeuvres() -> dict[str, type[PluginManoeuvreSpec]]:
+    """Every manoeuvre registered by an installed plugin (their packages imported)."""
+    from cosim.plugins import load_all
+
+    load_all("manoeuvre")
+    return dict(_PLUGIN_MANOEUVRES)
+
+
+def _plugin_manoeuvre(v: Any) -> Any:
+    """A ``manoeuvre:`` section whose type no builtin has: validated by its plugin's class."""
+    if not isinstance(v, dict):
+        return v
+    kind = v.get("type", "cdlc")
+    if not isinstance(kind, str) or kind in {m.model_fields["type"].default for m in BUILTIN_MANOEUVRES}:
+        return v  # the builtins' validation says what is wrong with it
+    from cosim.plugins import load
+
+    if kind not in _PLUGIN_MANOEUVRES:
+        load("manoeuvre", kind)
+    cls = _PLUGIN_MANOEUVRES.get(kind)
+    return v if cls is None else cls.model_validate(v)  # no plugin either: the builtins' error names the types
+
+
 ManoeuvreSpec = Annotated[
-    Union[CDLCSpec, DLCSpec, SLCSpec, StepSteerSpec, SteadyTurnSpec, SineSteerSpec],
-    Field(discriminator="type"),
+    Union[Annotated[Union[BUILTIN_MANOEUVRES], Field(discriminator="type"), Tag("builtin")],  # type: ignore[valid-type]
+          Annotated[SerializeAsAny[InstanceOf[PluginManoeuvreSpec]], Tag("plugin")]],
+    Discriminator(lambda v: "plugin" if isinstance(v, PluginManoeuvreSpec) else "builtin"),
+    BeforeValidator(_plugin_manoeuvre),
 ]
+"""A builtin manoeuvre section (by its ``type``), or a plugin's (already validated by its class)."""
 
 
 class DriverSpec(_Strict):
@@ -389,15 +452,14 @@ def _allowed_keys(loc: tuple, root: Any = None) -> list[str] | None:
     files of schema ``root`` (default: :class:`Scenario`)."""
     model: Any = Scenario if root is None else root
     for part in loc[:-1]:
-        if isinstance(part, int):
+        if isinstance(part, int) or part in ("builtin", "plugin"):  # a list index, the manoeuvre union's tags
             continue
         fields = _fields_of(model)
         if fields is None:
             return None
         if part not in fields:
             # a discriminated-union tag: pick the member with that type
-            members = {m.model_fields["type"].default: m for m in
-                       (CDLCSpec, DLCSpec, SLCSpec, StepSteerSpec, SteadyTurnSpec, SineSteerSpec)}
+            members = {m.model_fields["type"].default: m for m in BUILTIN_MANOEUVRES}
             if part in members:
                 model = members[part]
                 continue
@@ -415,7 +477,7 @@ def _allowed_keys(loc: tuple, root: Any = None) -> list[str] | None:
 
 
 _TYPE_TAGS = {"float", "int", "bool", "str", "list", "dict", "tuple", "none", "literal['all']", "list[str]",
-              "function-after", "function-before", "function-wrap"}
+              "function-after", "function-before", "function-wrap", "builtin", "plugin"}
 
 
 _FIELD = re.compile(r"^([A-Za-z_]\w*(?:\[\d+\])?(?:\.[A-Za-z_][\w-]*(?:\[\d+\])?)*)(?=[: ])")
@@ -766,7 +828,27 @@ def json_schema() -> dict[str, Any]:
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["title"] = "slosh-cosim scenario"
     schema["$defs"]["FluidSpec"] = _fluid_schema(schema["$defs"])
+    schema["properties"]["manoeuvre"] = _manoeuvre_schema(schema["$defs"], schema["properties"]["manoeuvre"])
     return schema
+
+
+def _manoeuvre_schema(defs: dict[str, Any], generated: dict[str, Any]) -> dict[str, Any]:
+    """``manoeuvre``: one variant per builtin type and per installed plugin's, by ``type``."""
+    defs.pop("PluginManoeuvreSpec", None)
+    variants = [{"$ref": f"#/$defs/{m.__name__}"} for m in BUILTIN_MANOEUVRES]
+    for name, cls in sorted(plugin_manoeuvres().items()):
+        key = f"manoeuvre_{name}"
+        sub = cls.model_json_schema(ref_template="#/$defs/" + key + "_{model}")
+        for k, v in sub.pop("$defs", {}).items():
+            defs[f"{key}_{k}"] = v
+        sub["properties"]["type"] = {"const": name, "description": "manoeuvre plugin (`slosh-cosim list`)"}
+        sub["required"] = sorted(set(sub.get("required", [])) | {"type"})
+        defs[key] = sub
+        variants.append({"$ref": f"#/$defs/{key}"})
+    out = {"title": "Manoeuvre", "description": "a builtin manoeuvre or a plugin's, by type", "oneOf": variants}
+    if "default" in generated:
+        out["default"] = generated["default"]
+    return out
 
 
 def _fluid_schema(defs: dict[str, Any]) -> dict[str, Any]:

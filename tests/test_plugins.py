@@ -56,11 +56,14 @@ def test_an_installed_plugin_adds_a_backend_and_an_observer_without_touching_the
     listing = _cli(site, "list")
     assert listing.returncode == 0, listing.stderr
     assert listing.stdout.count("lagged-quasi-static") == 2  # one fluid backend, one observer
+    assert "fishhook       Open-loop fishhook" in listing.stdout  # and a manoeuvre
     options = _cli(site, "list", "--backend", "lagged-quasi-static")
     assert "tau_s: number, default 0.5, > 0.0, <= 60.0" in options.stdout
     schema = json.loads(_cli(site, "schema").stdout)
     assert any(v["properties"]["backend"].get("const") == "lagged-quasi-static"
                for v in schema["$defs"]["FluidSpec"]["oneOf"])
+    assert {"$ref": "#/$defs/manoeuvre_fishhook"} in schema["properties"]["manoeuvre"]["oneOf"]
+    assert schema["$defs"]["manoeuvre_fishhook"]["properties"]["dwell_s"]["default"] == 0.25
     (tmp_path / "plugin.yaml").write_text(SCENARIO)
     bad = SCENARIO.replace("tau_s: 0.8}\nsensing", "tau_s: -1}\nsensing")
     (tmp_path / "bad.yaml").write_text(bad)
@@ -73,6 +76,39 @@ def test_an_installed_plugin_adds_a_backend_and_an_observer_without_touching_the
     assert metrics["observer_lagged-quasi-static_Mx_error_Nm"] >= 0.0
     header = (tmp_path / "run" / "timeseries.csv").read_text().splitlines()[0]
     assert "fluid_theta_rad [rad]" in header and "obs_lagged-quasi-static_Mx_Nm [N m]" in header
+
+
+def test_a_manoeuvre_plugin_drives_the_vehicle(site: Path, tmp_path: Path) -> None:
+    """The example's fishhook: open-loop steering to the left, then through to the right; the
+    recorded steering follows it and the trailer rolls both ways."""
+    text = ("name: fishhook\nstop_time_s: 4.0\nfluid: {backend: rigid}\n"
+            "manoeuvre: {type: fishhook, speed_kmh: 50, steering_wheel_deg: 60, rate_degps: 240, dwell_s: 0.5,"
+            " start_s: 0.5}\n")
+    (tmp_path / "fishhook.yaml").write_text(text)
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(text.replace("dwell_s: 0.5", "dwell_s: -1"))
+    check = _cli(site, "validate", str(bad))
+    assert check.returncode == 2 and "manoeuvre.dwell_s" in check.stderr and "greater than or equal to 0" in check.stderr
+    run = _cli(site, "run", str(tmp_path / "fishhook.yaml"), "--out", str(tmp_path / "run"), "--no-plot", "--quiet")
+    assert run.returncode == 0, run.stderr[-2000:]
+    import numpy as np
+
+    from cosim.record import read_timeseries
+
+    s = read_timeseries(tmp_path / "run")
+    t, sw = s["time_s"], np.degrees(s["steering_wheel_angle_rad"])
+    assert sw[np.searchsorted(t, 0.4)] == pytest.approx(0.0)
+    assert sw[np.searchsorted(t, 1.0)] == pytest.approx(60.0)     # 0.5 + 60/240 s: at the first side
+    assert sw[np.searchsorted(t, 1.25)] == pytest.approx(60.0)    # dwell
+    # through zero at 1.5 s (the row at t holds the command of the step that ended at t: one
+    # 10 ms step of the 240 deg/s ramp)
+    assert sw[np.searchsorted(t, 1.5)] == pytest.approx(0.0, abs=240.0 * 0.01 + 1e-9)
+    assert sw[np.searchsorted(t, 3.0)] == pytest.approx(-60.0)
+    roll = s["trailer_roll_rad"]
+    # a left turn first rolls the trailer right side down (positive), then the right turn the other way
+    assert roll.max() > 0.005 and roll.min() < -0.01 and np.argmax(roll) < np.argmin(roll)
+    resolved = (tmp_path / "run" / "scenario.resolved.yaml").read_text()
+    assert "dwell_s: 0.5" in resolved and "type: fishhook" in resolved
 
 
 def test_without_the_plugin_the_names_are_unknown(tmp_path: Path) -> None:
