@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import tempfile
@@ -36,6 +37,9 @@ from bench_coordinator import bare_fmpy  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 MAIN = REPO / "scenarios" / "cdlc_70kmh.yaml"
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+"""The commands' environment: with their bytecode cached, as after ``pip install`` (a shell
+with PYTHONDONTWRITEBYTECODE set would recompile every module on every start: ~0.2-0.4 s)."""
 
 
 def _variant(tmp: Path, name: str, edit) -> Path:  # type: ignore[no-untyped-def]
@@ -51,7 +55,7 @@ def _process(args: list[str], repeats: int) -> float:
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
-        subprocess.run(args, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        subprocess.run(args, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
         best = min(best, time.perf_counter() - t0)
     return best
 
@@ -63,7 +67,7 @@ def _run(scenario: Path, out: Path, repeats: int) -> tuple[float, float, float]:
         d = out / f"{scenario.stem}-{i}"
         t0 = time.perf_counter()
         subprocess.run(["slosh-cosim", "run", str(scenario), "--out", str(d), "--no-plot", "--quiet"], check=False,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
         wall = time.perf_counter() - t0
         m = json.loads((d / "metrics.json").read_text())
         if wall < best[0]:
@@ -132,8 +136,11 @@ def main() -> None:
         tmp = Path(td)
         no_images = _variant(tmp, "no_images", lambda d: d["sensing"].update({"use_images": False}))
         loop = _variant(tmp, "loop", lambda d: [d.pop(k) for k in ("sensing", "observer", "expect")])
-        subprocess.run(["slosh-cosim", "run", str(loop), "--out", str(tmp / "warm"), "--no-plot", "--quiet"],
-                       check=True, stdout=subprocess.DEVNULL)  # builds the FMU and kernels once
+        for scenario in (MAIN, loop):  # builds the FMU and kernels once, caches every module's bytecode
+            subprocess.run(["slosh-cosim", "run", str(scenario), "--out", str(tmp / f"warm-{scenario.stem}"),
+                            "--no-plot", "--quiet"], check=False, stdout=subprocess.DEVNULL, env=ENV)
+        if "PYTHONDONTWRITEBYTECODE" in os.environ:
+            print("(PYTHONDONTWRITEBYTECODE is set here: the timed commands run without it, bytecode cached)")
         rows = [("main command (as shipped, images on)", *_run(MAIN, tmp, a.repeats)),
                 ("main command, images off", *_run(no_images, tmp, a.repeats)),
                 ("loop only (no sensing, no observers)", *_run(loop, tmp, a.repeats))]

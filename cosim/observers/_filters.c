@@ -187,3 +187,79 @@ void kf_correct(long n, const double *h, double pred, double R, double y, double
     symmetrise(n, P, x); /* the caller reads the state; a non-finite one shows there */
     *innovation = r;
 }
+
+/* --- modal-kf: one whole update in one call (cosim.observers.modal_kf, raw reading) ----------
+ * The NumPy/Python twin is ModalKF.update with the compiled steps off; the same operations in
+ * the same order (tested to 1e-12). Constants c[] (MODAL_C_* below), per mode: the bob height
+ * bob_z[n] [m] and the load matrix J (3 x 2n, row-major) of cosim.modal_model.ModalLiquid.
+ * Inputs u = [Y'', Z'', phi, phi', phi''] (tank centre, SI); y: the clean board reading [rad]
+ * or NaN; stop: the board's signed stop angle when this sample is a reading at it, else 0;
+ * stepped: 0 on the first update (the liquid starts at rest relative to the tank).
+ * x (2n), P (2n x 2n) updated in place; eq (n): in, the previous update's equilibrium angles,
+ * out, this one's. out[0..4] = theta_qs, innovation, Fy, Fz, Mx. */
+enum { MODAL_C_G, MODAL_C_MASS, MODAL_C_I0, MODAL_C_A, MODAL_C_B, MODAL_C_D, MODAL_C_ALPHA1, MODAL_C_TILTED,
+       MODAL_C_KREST, MODAL_C_R, MODAL_C_N };
+
+static void modal_cg(const double *c, double theta, double *ry, double *rz) {
+    const double tc = atan2(sin(theta) / c[MODAL_C_B], cos(theta) / c[MODAL_C_A]);
+    *ry = c[MODAL_C_A] * c[MODAL_C_D] * sin(tc);
+    *rz = -c[MODAL_C_B] * c[MODAL_C_D] * cos(tc);
+}
+
+static double modal_cg_moment(const double *c, double theta, double fy, double fz) {
+    double y, z;
+    modal_cg(c, theta, &y, &z);
+    return c[MODAL_C_MASS] * (z * fy - y * fz);
+}
+
+void modal_kf_step(long nm, const double *c, const double *bob_z, const double *J, const double *Phi,
+                   const double *G0, const double *G1, const double *Q, const double *h, const double *u,
+                   double y, double stop, int stepped, double *x, double *P, double *eq, double *T,
+                   double *out) {
+    const long n = 2 * nm;
+    if (n > UKF_MAX_N) return;
+    const double g = c[MODAL_C_G], ay = u[0], az = u[1], phi = u[2], dphi = u[3], ddphi = u[4];
+    const double cp = cos(phi), sp = sin(phi);
+    const double fy = ay * cp + (az + g) * sp, fz = -ay * sp + (az + g) * cp; /* specific force */
+    double eq_new[UKF_MAX_N], innovation = 0.0;
+    for (long j = 0; j < nm; j++) eq_new[j] = atan2(-(fy - ddphi * bob_z[j]), fz);
+    const double th_qs = atan2(-fy, fz);
+    if (!stepped) {
+        for (long j = 0; j < nm; j++) { x[j] = eq_new[j]; x[nm + j] = 0.0; }
+    } else {
+        kf_predict(n, nm, Phi, G0, G1, eq, eq_new, Q, x, P, T);
+        double pred = 0.0;
+        for (long j = 0; j < n; j++) pred += h[j] * x[j];
+        pred += c[MODAL_C_KREST] * th_qs;
+        if (!isnan(y)) {
+            kf_correct(n, h, pred, c[MODAL_C_R], y, x, P, &innovation);
+        } else if (stop != 0.0 && fabs(pred) < fabs(stop)) { /* the board says: at least at the stop */
+            kf_correct(n, h, pred, c[MODAL_C_R], stop, x, P, &innovation);
+        }
+    }
+    memcpy(eq, eq_new, (size_t)nm * sizeof(double));
+    /* loads: the exact quasi-static liquid at the c.g. of the tilted level surface ... */
+    double ry, rz;
+    modal_cg(c, th_qs, &ry, &rz);
+    const double m = c[MODAL_C_MASS];
+    const double a_y = ay * cp + (az + g) * sp - ddphi * rz - dphi * dphi * ry;
+    const double a_z = -ay * sp + (az + g) * cp + ddphi * ry - dphi * dphi * rz;
+    const double qfy = -m * a_y, qfz = -m * a_z;
+    double L[3] = {qfy, qfz, ry * qfz - rz * qfy - c[MODAL_C_I0] * ddphi};
+    /* ... plus each mode's first-order load J (theta - theta_eq, theta') */
+    double d[UKF_MAX_N];
+    for (long j = 0; j < n; j++) d[j] = j < nm ? x[j] - eq_new[j] : x[j];
+    for (long i = 0; i < 3; i++) {
+        double s = 0.0;
+        for (long j = 0; j < n; j++) s += J[i * n + j] * d[j];
+        L[i] += s;
+    }
+    if (c[MODAL_C_TILTED] != 0.0) /* mode 1's moment along the exact c.g. locus */
+        L[2] += c[MODAL_C_ALPHA1] * (modal_cg_moment(c, x[0], fy, fz) - modal_cg_moment(c, eq_new[0], fy, fz))
+                - J[2 * n] * d[0];
+    out[0] = th_qs;
+    out[1] = innovation;
+    out[2] = L[0];
+    out[3] = L[1];
+    out[4] = L[2];
+}

@@ -35,4 +35,6 @@ def clib() -> ctypes.CDLL | None:
     lib.kf_predict.argtypes = [L, L, dp, dp, dp, dp, dp, dp, dp, dp, dp]
     lib.kf_correct.argtypes = [L, dp, D, D, D, dp, dp, dp]
     lib.kf_predict.restype = lib.kf_correct.restype = None
+    lib.modal_kf_step.argtypes = [L, dp, dp, dp, dp, dp, dp, dp, dp, dp, D, D, ctypes.c_int, dp, dp, dp, dp, dp]
+    lib.modal_kf_step.restype = None
     return lib

@@ -64,7 +64,7 @@ from cosim.sensing.board_modes import board_slopes
 from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.stages import SensorContext
 from cosim.state import Stateful
-from cosim.tank import EllipticalTank
+from cosim.tank import EllipticalTank, centroid_distance
 
 READINGS = ("raw", "smoothed")
 
@@ -167,11 +167,19 @@ class ModalKF(Stateful):
         # the smoothed-reading filter (two more states, rarer) stays in NumPy
         self._lib = None if self.smoothed else clib()
         if self._lib is not None:
+            liq = self.liquid
             self._xb, self._Pb = np.zeros(self.nx), np.zeros((self.nx, self.nx))
             self._w0, self._w1, self._T, self._innov = np.zeros(n), np.zeros(n), np.zeros((self.nx, self.nx)), np.zeros(1)
             self._h = np.ascontiguousarray(self.h)
+            # one call per update (``modal_kf_step``): constants in _filters.c's MODAL_C_* order
+            self._c = np.array([liq.g, liq.qs.liquid_mass_kg, liq.qs.I0, tank.a_m, tank.b_m,
+                                centroid_distance(fill), liq.alpha1, float(liq.opt.mode1_moment == "tilted-cg"),
+                                self.k_rest, self.opt.R])
+            self._bob_z, self._J = np.ascontiguousarray(liq.bob_z_m), np.ascontiguousarray(liq.J)
+            self._u, self._eqb, self._out = np.zeros(5), np.zeros(n), np.zeros(5)
             self._ptr = {k: getattr(self, k).ctypes.data_as(dp) for k in ("_xb", "_Pb", "_w0", "_w1", "_T", "_innov",
-                                                                        "_h")}
+                                                                        "_h", "_c", "_bob_z", "_J", "_u", "_eqb",
+                                                                        "_out")}
             self._disc_ptr: dict[int, tuple] = {}
         self.reset()
 
@@ -211,20 +219,27 @@ class ModalKF(Stateful):
         raw = float(inp.theta_surf_raw_rad)
         return math.copysign(stop, raw) if abs(raw) >= stop - math.radians(0.5) else None
 
+    def _compiled_step_matrices(self, dt: float) -> tuple:
+        """Pointers to (Phi, G0, G1, Q) of the step ``dt`` [s] for the compiled path (kept
+        per step in ns with their arrays)."""
+        key = round(dt * 1e9)
+        if key not in self._disc_ptr:
+            mats = (*(np.ascontiguousarray(a) for a in self.liquid.discrete(dt)),
+                    np.ascontiguousarray(self._process_noise(dt)))
+            self._disc_ptr[key] = (mats, tuple(a.ctypes.data_as(dp) for a in mats))
+        return self._disc_ptr[key][1]
+
     def _predict(self, dt: float, smoother_step: str | None) -> None:
         """Model step from the previous update to this one, and the smoother states' step at
         the sensor's rate: ``fed`` (the chain's smoother took this sample), ``propagated``
         (a flagged sample: it only propagated its model) or None (no sensor sample now)."""
         nx, liq = self.nx, self.liquid
         if self._lib is not None:
-            key = round(dt * 1e9)
-            if key not in self._disc_ptr:
-                mats = (*(np.ascontiguousarray(a) for a in liq.discrete(dt)), np.ascontiguousarray(self._process_noise(dt)))
-                self._disc_ptr[key] = (mats, tuple(a.ctypes.data_as(dp) for a in mats))
+            mats = self._compiled_step_matrices(dt)
             p = self._ptr
             self._w0[...], self._w1[...] = self._eq_prev, self._eq
-            self._lib.kf_predict(nx, self.opt.n_modes, *self._disc_ptr[key][1][:3], p["_w0"], p["_w1"],
-                                 self._disc_ptr[key][1][3], p["_xb"], p["_Pb"], p["_T"])
+            self._lib.kf_predict(nx, self.opt.n_modes, *mats[:3], p["_w0"], p["_w1"], mats[3], p["_xb"], p["_Pb"],
+                                 p["_T"])
             return
         Phi, G0, G1 = liq.discrete(dt)
         xm = Phi @ self.x[:nx] + G0 @ self._eq_prev + G1 @ self._eq
@@ -281,9 +296,35 @@ class ModalKF(Stateful):
         self.P = 0.5 * (self.P + self.P.T)
 
     # --- the update -------------------------------------------------------------------------
+    def _update_compiled(self, inp: ObserverInputs, y: float | None, stepped: bool) -> Estimate:
+        """:meth:`update` (raw reading) as one call of ``modal_kf_step`` (``_filters.c``)."""
+        n, p = self.opt.n_modes, self._ptr
+        mats = self._compiled_step_matrices(checked_dt(inp, f"observer.{self.name}")) if stepped else (None,) * 4
+        self._u[...] = self.track.u
+        self._eqb[...] = self._eq
+        stop = self._stop(inp) if y is None else None
+        self._lib.modal_kf_step(n, p["_c"], p["_bob_z"], p["_J"], *mats, p["_h"], p["_u"],  # type: ignore[union-attr]
+                                math.nan if y is None else y, 0.0 if stop is None else stop, int(stepped),
+                                p["_xb"], p["_Pb"], p["_eqb"], p["_T"], p["_out"])
+        self._eq_prev, self._eq = (self._eq if stepped else None), self._eqb.copy()
+        th_qs, self.innovation, fy, fz, mx = (float(v) for v in self._out)
+        self._th_qs = th_qs
+        self.observed = y is not None
+        return self._estimate((fy, fz, mx))
+
+    def _estimate(self, loads: tuple[float, float, float]) -> Estimate:
+        n, x = self.opt.n_modes, self.x[:self.nx]
+        extra: dict[str, float] = {f"theta{j + 1}_rad": float(x[j]) for j in range(n)}
+        extra.update({f"theta{j + 1}_rate_radps": float(x[n + j]) for j in range(n)})
+        extra.update({"theta_rate_radps": float(x[n]), "P": float(self.P[0, 0]), "innovation_rad": self.innovation,
+                      "sensor_used": 1.0 if self.observed else 0.0})
+        return Estimate(float(x[0]), loads, extra)
+
     def update(self, inp: ObserverInputs) -> Estimate:
         y = self._reading(inp)
         stepped = self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s)
+        if self._lib is not None:
+            return self._update_compiled(inp, y, stepped)
         smoother_step = None
         if self.smoothed and inp.theta_surf_rad is not None:  # a sensor sample: the chain's smoother stepped
             if y is not None and not self._sm_started:  # it starts at its first clean sample
@@ -310,14 +351,8 @@ class ModalKF(Stateful):
                     if abs(pred) < abs(stop):  # the board says: at least at the stop
                         self._correct(stop)
         self.observed = y is not None
-        n = self.opt.n_modes
-        x = self.x[:self.nx]
-        fy, fz, mx = liq.loads(x, u, self._eq)
-        extra: dict[str, float] = {f"theta{j + 1}_rad": float(x[j]) for j in range(n)}
-        extra.update({f"theta{j + 1}_rate_radps": float(x[n + j]) for j in range(n)})
-        extra.update({"theta_rate_radps": float(x[n]), "P": float(self.P[0, 0]), "innovation_rad": self.innovation,
-                      "sensor_used": 1.0 if self.observed else 0.0})
-        return Estimate(float(x[0]), (float(fy), float(fz), float(mx)), extra)
+        fy, fz, mx = liq.loads(self.x[:self.nx], u, self._eq)
+        return self._estimate((float(fy), float(fz), float(mx)))
 
 
 @register("open-loop-modal")

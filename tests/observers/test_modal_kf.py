@@ -64,6 +64,32 @@ def test_equals_filterpy_kalman_filter(compiled: bool) -> None:
         np.testing.assert_allclose(ob.P, kf.P, atol=1e-9)
 
 
+@pytest.mark.parametrize("name", ["modal-kf", "open-loop-modal"])
+def test_the_one_call_compiled_update_equals_the_python_update(name: str) -> None:
+    """modal_kf_step (_filters.c: equilibrium, predict, correct or censor at the stop, loads
+    with the tilted-c.g. moment) against ModalKF.update in Python, on a stream with clean,
+    rejected and stop-saturated samples and roll: SP angle and loads to 1e-9 (relative)."""
+    import dataclasses
+
+    fast, ref = (create(name, tank=TANK, fill=FILL, sensor=SENSOR) for _ in range(2))
+    if fast._lib is None:
+        pytest.skip("no C compiler: the compiled update is unavailable")
+    ref._lib = None
+    ref.reset()
+    stop = SENSOR.range_rad
+    for k, inp in enumerate(_inputs(900)):
+        if k % 37 == 5:  # at the board's stop
+            inp = dataclasses.replace(inp, sensor_ok=False, theta_surf_raw_rad=stop, theta_surf_rad=stop)
+        elif k % 53 == 7:  # rejected by the image pipeline
+            inp = dataclasses.replace(inp, sensor_ok=False)
+        inp = dataclasses.replace(inp, imu_roll_rate_radps=inp.imu_roll_rate_radps + 0.05 * math.sin(0.02 * k))
+        a, b = fast.update(inp), ref.update(inp)
+        got, want = np.array([a.theta_sp_rad, *a.loads]), np.array([b.theta_sp_rad, *b.loads])
+        np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max(), err_msg=f"update {k}")
+        assert a.extra["innovation_rad"] == pytest.approx(b.extra["innovation_rad"], rel=1e-9, abs=1e-12)
+        assert fast.observed == ref.observed
+
+
 def test_the_modelled_smoother_costs_nothing() -> None:
     """The chain's Luenberger smoother is an invertible filter of the raw reading: modelled
     exactly, the smoothed reading carries the same information (same estimate)."""
