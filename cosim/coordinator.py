@@ -170,8 +170,10 @@ class Coordinator:
         self.straight = RefPath(np.array([-50.0, 1e5]), np.array([float(self.y[self._oi["front_axle_y_m"]])] * 2))
         d = sc.driver
         wb = float(self.vehicle.get("axle2_x_m") + self.vehicle.get("axle3_x_m")) / 2.0
+        rate = None if d.max_steering_rate_degps is None else math.radians(d.max_steering_rate_degps) / self.steering_ratio
         self.driver = PreviewDriver(DriverParams(d.preview_time_s, d.min_preview_m, wb, d.gain, d.lag_s,
-                                                 d.feedforward_time_s, d.understeer_gain_s2pm))
+                                                 d.feedforward_time_s, d.understeer_gain_s2pm,
+                                                 max_road_wheel_rate_radps=rate))
         self._fired: set[int] = set()
         self.steer = 0.0
         self.path_error = 0.0
@@ -271,7 +273,7 @@ class Coordinator:
         if self.chain.active:
             self.chain.update(t1, self.state.k, self._named_outputs())
         self._events_and_gates(t1)
-        if self.state.k % self.rec_every == 0:
+        if self.state.k % self.rec_every == 0 or self.state.stopped_by is not None:  # a stop event: its final state too
             self._record(t1)
         if self.surfaces is not None and self.state.k % self.surface_every == 0:
             self.surfaces.add(t1, self.fluid.surface())

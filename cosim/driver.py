@@ -137,7 +137,8 @@ class DriverParams:
       the tractor frame, asks for the curvature ``2 e_p / d_p^2`` (pure-pursuit geometry); the
       feedback acts on its difference from the path's mean curvature over the preview (which
       the feedforward already supplies): ``gain * atan(wheelbase (2 e_p / d_p^2 - kappa_mean))``.
-    - A first-order lag of ``lag_s`` (neuromuscular delay) smooths the sum.
+    - A first-order lag of ``lag_s`` (neuromuscular delay) smooths the sum, and the road-wheel
+      angle changes by at most ``max_road_wheel_rate_radps`` (a driver's hands; None: no limit).
     """
 
     preview_time_s: float = 1.0
@@ -148,6 +149,7 @@ class DriverParams:
     feedforward_time_s: float = 0.5
     understeer_gain_s2pm: float = 0.004
     max_road_wheel_rad: float = 0.6
+    max_road_wheel_rate_radps: float | None = None
 
 
 class PreviewDriver:
@@ -177,7 +179,11 @@ class PreviewDriver:
         fb = p.gain * math.atan(p.wheelbase_m * (2.0 * e_p / (ex * ex + ey * ey + 1e-9) - bend))
         target = max(-p.max_road_wheel_rad, min(p.max_road_wheel_rad, ff + fb))
         a = dt / (p.lag_s + dt) if p.lag_s > 0 else 1.0
-        self.delta += a * (target - self.delta)
+        change = a * (target - self.delta)
+        if p.max_road_wheel_rate_radps is not None:
+            limit = p.max_road_wheel_rate_radps * dt
+            change = max(-limit, min(limit, change))
+        self.delta += change
         return self.delta
 
 

@@ -46,6 +46,12 @@ def compute_metrics(sig: dict[str, np.ndarray], liquid_mass_kg: float, g_mps2: f
     m["peak_roll_trailer_deg"] = math.degrees(float(roll_trailer))  # type: ignore[arg-type]
     lift = np.nonzero(sig["wheel_lift"] > 0.5)[0] if "wheel_lift" in sig else np.zeros(0, int)
     m["wheel_lift_time_s"] = float(t[lift[0]]) if lift.size else None
+    ay_trailer = sig.get("trailer_ay_mps2")
+    # the rollover threshold a steady-state test measures: lateral acceleration at the first lift
+    m["ay_at_wheel_lift_g"] = float(abs(ay_trailer[lift[0]]) / g_mps2) if lift.size and ay_trailer is not None else None
+    sw = sig.get("steering_wheel_angle_rad")
+    m["peak_steering_rate_degps"] = (math.degrees(float(np.max(np.abs(np.diff(sw) / np.diff(t)))))
+                                     if sw is not None and t.size > 1 else None)
     if "path_error_m" in sig and manoeuvre_start_s is not None:
         sel = t >= manoeuvre_start_s
         e = sig["path_error_m"][sel]

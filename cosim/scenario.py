@@ -128,7 +128,8 @@ class _Speed(_Strict):
 class _LaneChange(_Speed):
     offset_m: float = Field(3.5, gt=0.0, le=10.0, description="lateral offset of each lane change [m]")
     lead_in_m: float = Field(30.0, ge=0.0, le=2000.0, description="straight before the first change [m]")
-    shape: Shape = Field("cosine", description="lateral transition: cosine, quintic (minimum jerk) or linear")
+    shape: Shape = Field("quintic", description="lateral transition: quintic (minimum jerk: curvature continuous, "
+                                                "no steering jump), cosine (curvature steps at each end) or linear")
     direction: Direction = "left"
 
 
@@ -257,6 +258,9 @@ class DriverSpec(_Strict):
     feedforward_time_s: float = Field(0.5, ge=0.0, le=3.0, description="curvature feedforward look-ahead [s]")
     understeer_gain_s2pm: float = Field(0.004, ge=0.0, le=0.1,
                                         description="extra road-wheel angle per lateral acceleration [rad s^2/m]")
+    max_steering_rate_degps: float | None = Field(
+        None, gt=0.0, le=3000.0, description="steering-wheel rate limit of the driver [deg/s] (None: none; "
+                                             "open-loop steering manoeuvres are not limited)")
 
 
 class ImplicitSpec(_Strict):

@@ -27,7 +27,7 @@ manoeuvre:
   return_length_m: 45
   gap_m: 100
   lead_in_m: 30
-  shape: cosine
+  shape: cosine   # the path the shipped CFD truths and figures were made on (default: quintic)
 coupling:
   macro_step_s: 0.01
   mode: added-mass

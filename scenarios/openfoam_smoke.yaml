@@ -20,6 +20,7 @@ fluid:
   keep_case: false
 manoeuvre:
   type: slc
+  shape: cosine   # the path the shipped CFD truths and figures were made on (default: quintic)
   speed_kmh: 70
   offset_m: 3.5
   change_length_m: 45

@@ -6,6 +6,7 @@ tank: {fill: 0.5}
 fluid: {backend: dmtp}
 manoeuvre:
   type: slc
+  shape: cosine   # the path the shipped CFD truths and figures were made on (default: quintic)
   speed_kmh: 80
   offset_m: 3.5
   change_length_m: 60

@@ -7,6 +7,7 @@ tank: {fill: 0.5}
 fluid: {backend: dmtp}
 manoeuvre:
   type: slc
+  shape: cosine   # the path the shipped CFD truths and figures were made on (default: quintic)
   speed_kmh: 70
   speed_profile: [[0.0, 60.0], [2.0, 70.0], [6.0, 70.0]]
   offset_m: 3.5
