@@ -218,11 +218,13 @@ def _run_in(sc: Scenario, text: str, resolved: str, scenario_dir: Path, options:
     status, message = "complete", ""
     try:
         coord.setup()
-        rows_on_disk = 0
+        rows_on_disk = frames_on_disk = 0
         if snap is not None:
             coord.restore_snapshot(*snap)
-            rows_on_disk = len(coord.recorder.rows)
-        coord.run(on_checkpoint=checkpoint.CheckpointWriter(run_dir, coord.recorder, resolved, rows_on_disk))
+            rows_on_disk, frames_on_disk = len(coord.recorder.rows), len(coord.chain.frames)
+        writer = checkpoint.CheckpointWriter(run_dir, coord.recorder, resolved, rows_on_disk,
+                                             frames=lambda: coord.chain.frames, frames_on_disk=frames_on_disk)
+        coord.run(on_checkpoint=writer)
         if coord.state.stopped_by:
             message = f"stopped by event {coord.state.stopped_by!r}"
         if coord.state.checkpoint_error:

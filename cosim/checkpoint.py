@@ -7,9 +7,11 @@ Two files in the run directory:
                       keeps the previous one
     checkpoint.rows   the recorded rows as raw float64, appended at each checkpoint (the
                       snapshot says how many rows are its own: anything past them is ignored)
+    checkpoint.frames the stored sensor frames (``sensing.store_frames``) as raw uint8, appended
+                      the same way
 
-Rows go to their own append-only file because they grow with the run: rewriting them all at
-each checkpoint would cost O(n^2) over a long run. Both files are removed when the run
+Rows and frames go to their own append-only files because they grow with the run: rewriting
+them all at each checkpoint would cost O(n^2) over a long run (frames: megabytes each time). Both files are removed when the run
 completes. Loading needs no pickle (``allow_pickle=False``).
 """
 
@@ -18,6 +20,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -28,7 +31,8 @@ from cosim.record import Recorder
 
 CHECKPOINT = "checkpoint.npz"
 ROWS = "checkpoint.rows"
-FILES = (CHECKPOINT, ROWS)
+FRAMES = "checkpoint.frames"
+FILES = (CHECKPOINT, ROWS, FRAMES)
 
 Snapshot = tuple[dict[str, np.ndarray], dict[str, Any]]
 """(arrays, JSON-able metadata) of :meth:`cosim.coordinator.Coordinator.snapshot`."""
@@ -37,20 +41,25 @@ Snapshot = tuple[dict[str, np.ndarray], dict[str, Any]]
 class CheckpointWriter:
     """Writes each snapshot it is given into ``run_dir`` (call it as ``writer(snapshot)``).
 
-    ``rows_on_disk``: rows a resumed run's checkpoint already holds (the rows file is cut
-    back to them: a killed run may have appended more). ``scenario``: the run's resolved
-    scenario text; its hash is saved so that a resume with another scenario is refused.
+    ``rows_on_disk``, ``frames_on_disk``: rows and frames a resumed run's checkpoint already
+    holds (the files are cut back to them: a killed run may have appended more). ``frames``:
+    the run's stored sensor frames (a callable giving the live list). ``scenario``: the run's
+    resolved scenario text; its hash is saved so that a resume with another scenario is refused.
     """
 
-    def __init__(self, run_dir: Path, recorder: Recorder, scenario: str, rows_on_disk: int = 0) -> None:
+    def __init__(self, run_dir: Path, recorder: Recorder, scenario: str, rows_on_disk: int = 0,
+                 frames: Callable[[], list[np.ndarray]] | None = None, frames_on_disk: int = 0) -> None:
         self.run_dir = run_dir
         self.scenario_sha256 = scenario_hash(scenario)
         self.recorder = recorder
         self.n_cols = len(recorder.signals)
         self.rows_on_disk = rows_on_disk
-        rows = run_dir / ROWS
-        with open(rows, "ab") as f:
+        self.frames, self.frames_on_disk = frames, frames_on_disk
+        with open(run_dir / ROWS, "ab") as f:
             f.truncate(rows_on_disk * self.n_cols * 8)
+        kept = frames() if frames is not None and frames_on_disk else []
+        with open(run_dir / FRAMES, "ab") as f:
+            f.truncate(frames_on_disk * (kept[0].size if kept else 0))
 
     def __call__(self, snap: Snapshot) -> None:
         arrays, meta = snap
@@ -60,6 +69,12 @@ class CheckpointWriter:
             with open(self.run_dir / ROWS, "ab") as f:
                 f.write(block.tobytes())
             self.rows_on_disk = n
+        n_frames = int(meta.get("n_frames", 0))
+        if self.frames is not None and n_frames > self.frames_on_disk:
+            new = self.frames()[self.frames_on_disk:n_frames]
+            with open(self.run_dir / FRAMES, "ab") as f:
+                f.write(np.ascontiguousarray(np.stack(new), dtype=np.uint8).tobytes())
+            self.frames_on_disk = n_frames
         tmp = self.run_dir / f".{CHECKPOINT}.tmp.npz"
         meta = {**meta, "n_cols": self.n_cols, "scenario_sha256": self.scenario_sha256}
         np.savez(tmp, **arrays, meta_json=np.array(json.dumps(meta)))
@@ -86,12 +101,17 @@ def load(run_dir: Path, scenario: str | None = None) -> Snapshot:
         flat = np.fromfile(run_dir / ROWS, dtype="<f8", count=n * n_cols)
         if flat.size != n * n_cols:
             raise ValueError(f"{ROWS} holds {flat.size // max(n_cols, 1)} rows, the checkpoint needs {n}")
+        n_frames, (h, w) = int(meta.get("n_frames", 0)), meta.get("frame_shape", (0, 0))
+        frames = np.fromfile(run_dir / FRAMES, dtype=np.uint8, count=n_frames * h * w) if n_frames else np.zeros(0, np.uint8)
+        if frames.size != n_frames * h * w:
+            raise ValueError(f"{FRAMES} holds {frames.size // max(h * w, 1)} frames, the checkpoint needs {n_frames}")
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ParameterError("--resume", str(path), f"a readable checkpoint ({type(exc).__name__}: {exc})") from None
     if scenario is not None and meta.get("scenario_sha256") != scenario_hash(scenario):
         raise ParameterError("--resume", str(path), "a checkpoint of this run's scenario (scenario.yaml was changed "
                                                    "after the checkpoint was written: run it anew with --overwrite)")
     arrays["rows"] = flat.reshape(n, n_cols)
+    arrays["frames"] = frames.reshape(n_frames, h, w)
     return arrays, meta
 
 

@@ -416,6 +416,9 @@ class Coordinator:
         if self.chain.active:
             meta["chain"], chain_arrays = to_disk(self.chain.state(), "chain/")
             arrays.update(chain_arrays)
+            meta["n_frames"] = len(self.chain.frames)  # append-only, like the rows
+            if self.chain.frames:
+                meta["frame_shape"] = list(self.chain.frames[0].shape)
         return {k: np.array(v, copy=True) for k, v in arrays.items()}, meta
 
     @property
@@ -451,7 +454,7 @@ class Coordinator:
         if self.chain.active:
             if "chain" not in meta:
                 raise CoordinatorError("checkpoint: it holds no sensing/observer state, this scenario has them")
-            self.chain.set_state(from_disk(meta["chain"], arrays))
+            self.chain.set_state(from_disk(meta["chain"], arrays), arrays.get("frames"))
 
     # --- run -------------------------------------------------------------------------------
     def run(self, on_checkpoint: Callable[[tuple[dict[str, np.ndarray], dict[str, object]]], None] | None = None

@@ -118,7 +118,8 @@ class ObservationChain:
             "rng": self.rng.bit_generator.state,
             "sensing": self.sensing.state() if self.sensing is not None else None,
             "reading": dataclasses.asdict(self.reading) if self.reading is not None else None,
-            "frames": [f.copy() for f in self.frames], "frame_times": list(self.frame_times),
+            # the frames themselves go to the checkpoint's append-only file (cosim.checkpoint)
+            "n_frames": len(self.frames), "frame_times": list(self.frame_times),
             "observers": {label: ob.state() for label, ob in self.observers.items()},  # type: ignore[attr-defined]
             "estimates": {k: list(v) for k, v in self.estimates.items()},
             "failures": {k: list(v) for k, v in self.failures.items()},
@@ -126,8 +127,9 @@ class ObservationChain:
             "last_obs_t": self._last_obs_t,
         }
 
-    def set_state(self, s: State) -> None:
-        """Continue from :meth:`state` of a chain built from the same scenario."""
+    def set_state(self, s: State, frames: np.ndarray | None = None) -> None:
+        """Continue from :meth:`state` of a chain built from the same scenario; ``frames``:
+        the stored frames (n, h, w) the checkpoint kept (at least ``n_frames`` of them)."""
         if sorted(s["observers"]) != sorted(self.observers):
             raise SloshCosimError(f"checkpoint: observers {sorted(s['observers'])}, this run's {sorted(self.observers)}")
         self.rng.bit_generator.state = s["rng"]
@@ -135,7 +137,11 @@ class ObservationChain:
             self.sensing.set_state(s["sensing"])
         r = s["reading"]
         self.reading = SensorReading(**r) if r is not None else None
-        self.frames = [np.asarray(f, np.uint8) for f in s["frames"]]
+        n_frames = int(s["n_frames"])
+        if n_frames and (frames is None or len(frames) < n_frames):
+            raise SloshCosimError(f"checkpoint: {n_frames} stored frames expected, "
+                                  f"{0 if frames is None else len(frames)} kept")
+        self.frames = [np.array(f, np.uint8) for f in frames[:n_frames]] if n_frames else []  # type: ignore[index]
         self.frame_times = [float(t) for t in s["frame_times"]]
         for label, ob in self.observers.items():
             ob.set_state(s["observers"][label])  # type: ignore[attr-defined]

@@ -137,6 +137,9 @@ def test_a_run_with_images_frames_and_observers_resumes_bit_for_bit(tmp_path: Pa
                                                     progress=_interrupt_at(1.27)))
     assert cut.status == "incomplete"
     assert "--resume" in json.loads((tmp_path / "cut" / "run.json").read_text())["resume"]
+    # the frames are appended to their own file, not rewritten into every snapshot
+    frames_bytes = (tmp_path / "cut" / checkpoint.FRAMES).stat().st_size
+    assert frames_bytes > 0 and (tmp_path / "cut" / checkpoint.CHECKPOINT).stat().st_size < frames_bytes / 4
     assert main(["run", "--resume", str(tmp_path / "cut"), "--quiet", "--no-plot"]) == 0
     _same_runs(tmp_path / "full", tmp_path / "cut")
     import h5py
@@ -185,12 +188,13 @@ def test_a_damaged_checkpoint_is_a_clear_input_error(tmp_path: Path, capsys: pyt
     assert "saved none" in capsys.readouterr().err
 
 
-def test_rows_appended_after_the_last_snapshot_are_dropped_on_resume(tmp_path: Path) -> None:
+def test_rows_and_frames_appended_after_the_last_snapshot_are_dropped_on_resume(tmp_path: Path) -> None:
     sc = parse_scenario(STEP)
     run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "full", plot=False))
     run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "cut", plot=False, progress=_interrupt_at(1.27)))
-    with open(tmp_path / "cut" / checkpoint.ROWS, "ab") as f:  # killed half-way through appending rows
-        f.write(b"\x00" * 1234)
+    for name in (checkpoint.ROWS, checkpoint.FRAMES):  # killed half-way through appending rows or frames
+        with open(tmp_path / "cut" / name, "ab") as f:
+            f.write(b"\x00" * 1234)
     assert main(["run", "--resume", str(tmp_path / "cut"), "--quiet", "--no-plot"]) == 0
     _same_runs(tmp_path / "full", tmp_path / "cut")
 
