@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import re
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
 import yaml
@@ -186,6 +186,7 @@ class SineSteerSpec(_Speed):
 
 
 BUILTIN_MANOEUVRES = (CDLCSpec, DLCSpec, SLCSpec, StepSteerSpec, SteadyTurnSpec, SineSteerSpec)
+BUILTIN_MANOEUVRE_TYPES = frozenset(m.model_fields["type"].default for m in BUILTIN_MANOEUVRES)
 
 
 class PluginManoeuvreSpec(_Speed):
@@ -209,7 +210,7 @@ _PLUGIN_MANOEUVRES: dict[str, type[PluginManoeuvreSpec]] = {}
 def register_manoeuvre(name: str) -> Callable[[type[PluginManoeuvreSpec]], type[PluginManoeuvreSpec]]:
     """Class decorator: make ``manoeuvre: {type: name, ...}`` validate into this class."""
     def deco(cls: type[PluginManoeuvreSpec]) -> type[PluginManoeuvreSpec]:
-        if name in {m.model_fields["type"].default for m in BUILTIN_MANOEUVRES} or not issubclass(cls, PluginManoeuvreSpec):
+        if name in BUILTIN_MANOEUVRE_TYPES or not issubclass(cls, PluginManoeuvreSpec):
             raise ValueError(f"register_manoeuvre({name!r}): a builtin name, or {cls} is no PluginManoeuvreSpec")
         _PLUGIN_MANOEUVRES[name] = cls
         return cls
@@ -229,12 +230,15 @@ def _plugin_manoeuvre(v: Any) -> Any:
     if not isinstance(v, dict):
         return v
     kind = v.get("type", "cdlc")
-    if not isinstance(kind, str) or kind in {m.model_fields["type"].default for m in BUILTIN_MANOEUVRES}:
+    if not isinstance(kind, str) or kind in BUILTIN_MANOEUVRE_TYPES:
         return v  # the builtins' validation says what is wrong with it
-    from cosim.plugins import load
+    from cosim.plugins import PluginError, load
 
     if kind not in _PLUGIN_MANOEUVRES:
-        load("manoeuvre", kind)
+        try:
+            load("manoeuvre", kind)
+        except PluginError as exc:  # a broken plugin package: an input error at manoeuvre.type
+            raise ValueError(f"type: {exc}") from None
     cls = _PLUGIN_MANOEUVRES.get(kind)
     return v if cls is None else cls.model_validate(v)  # no plugin either: the builtins' error names the types
 

@@ -242,7 +242,7 @@ def resolve(spec: dict[str, Any], fmu: FmuInterface) -> tuple[RoleMap, dict[str,
         entry: dict[str, Any] = {"name": given} if isinstance(given, str) else dict(given or {})
         if entry.get("value") is not None:
             if role.kind != "constant":
-                problems[role.name] = f"`value:` is for constants the coordinator reads once; {role.name} is an {role.kind}"
+                problems[role.name] = f"`value:` is for constants the coordinator reads once; {role.name} is of kind {role.kind}"
             else:
                 bound[role.name] = Binding(role.name, None, 1.0, float(entry["value"]))
             continue

@@ -143,7 +143,7 @@ def test_bad_maps_are_input_errors_naming_role_variable_and_unit(ts_fmu: Path, t
     assert r.returncode == 2 and "Traceback" not in err
     assert "vehicle.variables.trailer_roll_rad: trucksim_style.fmu: no variable 'Roll_3'" in err
     assert "vehicle.variables.tank_ay_mps2" in err and "'Roll_2': unit 'deg'" in err and "not a m/s2" in err
-    assert "vehicle.variables.target_speed_mps" in err and "is an input" in err
+    assert "vehicle.variables.target_speed_mps" in err and "is of kind input" in err
     assert "vehicle.variables.tractor_speed_mps" in err and "causality input" in err
     assert "furlong/fortnight" in err and "give `unit:` in the map" in err
     assert "vehicle.variables.front_axle_x_m" in err and "(the role is not mapped)" in err
