@@ -218,12 +218,14 @@ def _run_in(sc: Scenario, text: str, resolved: str, scenario_dir: Path, options:
     status, message = "complete", ""
     try:
         coord.setup()
-        rows_on_disk = frames_on_disk = 0
+        rows_on_disk = frames_on_disk = surfaces_on_disk = 0
         if snap is not None:
             coord.restore_snapshot(*snap)
             rows_on_disk, frames_on_disk = len(coord.recorder.rows), len(coord.chain.frames)
+            surfaces_on_disk = len(coord.surfaces.t) if coord.surfaces is not None else 0
         writer = checkpoint.CheckpointWriter(run_dir, coord.recorder, resolved, rows_on_disk,
-                                             frames=lambda: coord.chain.frames, frames_on_disk=frames_on_disk)
+                                             frames=lambda: coord.chain.frames, frames_on_disk=frames_on_disk,
+                                             surfaces=lambda: coord.surfaces, surfaces_on_disk=surfaces_on_disk)
         coord.run(on_checkpoint=writer)
         if coord.state.stopped_by:
             message = f"stopped by event {coord.state.stopped_by!r}"

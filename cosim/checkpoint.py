@@ -9,9 +9,12 @@ Two files in the run directory:
                       snapshot says how many rows are its own: anything past them is ignored)
     checkpoint.frames the stored sensor frames (``sensing.store_frames``) as raw uint8, appended
                       the same way
+    checkpoint.surfaces  the recorded free-surface polylines (``outputs.surface_rate_Hz``) as
+                      float64 records ``t, n, y_1..y_n, z_1..z_n``, appended the same way
 
-Rows and frames go to their own append-only files because they grow with the run: rewriting
-them all at each checkpoint would cost O(n^2) over a long run (frames: megabytes each time). Both files are removed when the run
+Rows, frames and surfaces go to their own append-only files because they grow with the run:
+rewriting them all at each checkpoint would cost O(n^2) over a long run (frames: megabytes
+each time). Both files are removed when the run
 completes. Loading needs no pickle (``allow_pickle=False``).
 """
 
@@ -22,17 +25,21 @@ import json
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from cosim.errors import ParameterError
 from cosim.record import Recorder
 
+if TYPE_CHECKING:
+    from cosim.sensing.surface import SurfaceTrack
+
 CHECKPOINT = "checkpoint.npz"
 ROWS = "checkpoint.rows"
 FRAMES = "checkpoint.frames"
-FILES = (CHECKPOINT, ROWS, FRAMES)
+SURFACES = "checkpoint.surfaces"
+FILES = (CHECKPOINT, ROWS, FRAMES, SURFACES)
 
 Snapshot = tuple[dict[str, np.ndarray], dict[str, Any]]
 """(arrays, JSON-able metadata) of :meth:`cosim.coordinator.Coordinator.snapshot`."""
@@ -48,7 +55,8 @@ class CheckpointWriter:
     """
 
     def __init__(self, run_dir: Path, recorder: Recorder, scenario: str, rows_on_disk: int = 0,
-                 frames: Callable[[], list[np.ndarray]] | None = None, frames_on_disk: int = 0) -> None:
+                 frames: Callable[[], list[np.ndarray]] | None = None, frames_on_disk: int = 0,
+                 surfaces: Callable[[], SurfaceTrack | None] | None = None, surfaces_on_disk: int = 0) -> None:
         self.run_dir = run_dir
         self.scenario_sha256 = scenario_hash(scenario)
         self.recorder = recorder
@@ -60,6 +68,11 @@ class CheckpointWriter:
         kept = frames() if frames is not None and frames_on_disk else []
         with open(run_dir / FRAMES, "ab") as f:
             f.truncate(frames_on_disk * (kept[0].size if kept else 0))
+        self.surfaces, self.surfaces_on_disk = surfaces, surfaces_on_disk
+        track = surfaces() if surfaces is not None else None
+        kept_pts = track.pts[:surfaces_on_disk] if track is not None else []
+        with open(run_dir / SURFACES, "ab") as f:
+            f.truncate(sum(2 + 2 * p.shape[0] for p in kept_pts) * 8)
 
     def __call__(self, snap: Snapshot) -> None:
         arrays, meta = snap
@@ -75,6 +88,14 @@ class CheckpointWriter:
             with open(self.run_dir / FRAMES, "ab") as f:
                 f.write(np.ascontiguousarray(np.stack(new), dtype=np.uint8).tobytes())
             self.frames_on_disk = n_frames
+        n_surf = int(meta.get("n_surfaces", 0))
+        track = self.surfaces() if self.surfaces is not None else None
+        if track is not None and n_surf > self.surfaces_on_disk:
+            records = [np.concatenate([[t, p.shape[0]], p[:, 0], p[:, 1]])
+                       for t, p in zip(track.t[self.surfaces_on_disk:n_surf], track.pts[self.surfaces_on_disk:n_surf])]
+            with open(self.run_dir / SURFACES, "ab") as f:
+                f.write(np.concatenate(records).astype("<f8").tobytes())
+            self.surfaces_on_disk = n_surf
         tmp = self.run_dir / f".{CHECKPOINT}.tmp.npz"
         meta = {**meta, "n_cols": self.n_cols, "scenario_sha256": self.scenario_sha256}
         np.savez(tmp, **arrays, meta_json=np.array(json.dumps(meta)))
@@ -112,7 +133,27 @@ def load(run_dir: Path, scenario: str | None = None) -> Snapshot:
                                                    "after the checkpoint was written: run it anew with --overwrite)")
     arrays["rows"] = flat.reshape(n, n_cols)
     arrays["frames"] = frames.reshape(n_frames, h, w)
+    if "n_surfaces" in meta:
+        arrays.update(_read_surfaces(run_dir / SURFACES, int(meta["n_surfaces"]), path))
     return arrays, meta
+
+
+def _read_surfaces(path: Path, n: int, checkpoint_path: Path) -> dict[str, np.ndarray]:
+    """The first ``n`` polyline records of ``checkpoint.surfaces`` in the layout of
+    :meth:`cosim.sensing.surface.SurfaceTrack.arrays`."""
+    data = np.fromfile(path, dtype="<f8") if n else np.zeros(0)
+    t, lengths, pts, i = [], [], [], 0
+    for _ in range(n):
+        if i + 2 > data.size or i + 2 + 2 * int(data[i + 1]) > data.size:
+            raise ParameterError("--resume", str(checkpoint_path), f"a readable checkpoint ({SURFACES} holds "
+                                                                    f"{len(t)} surfaces, the checkpoint needs {n})")
+        m = int(data[i + 1])
+        t.append(data[i])
+        lengths.append(m)
+        pts.append(np.column_stack([data[i + 2:i + 2 + m], data[i + 2 + m:i + 2 + 2 * m]]))
+        i += 2 + 2 * m
+    return {"surface/t_s": np.array(t, float), "surface/lengths": np.array(lengths, float),
+            "surface/points": np.vstack(pts) if pts else np.zeros((0, 2))}
 
 
 def saved_step(run_dir: Path) -> int | None:

@@ -412,7 +412,7 @@ class Coordinator:
                 "events": [e.__dict__ for e in self.state.events],
                 "n_rows": len(self.recorder.rows)}  # rows are append-only: a count is enough
         if self.surfaces is not None:
-            arrays.update(self.surfaces.arrays())
+            meta["n_surfaces"] = len(self.surfaces.t)  # append-only, like the rows
         if self.chain.active:
             meta["chain"], chain_arrays = to_disk(self.chain.state(), "chain/")
             arrays.update(chain_arrays)

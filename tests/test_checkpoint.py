@@ -107,7 +107,7 @@ def test_the_sensing_stage_continues_bit_for_bit_with_camera_noise() -> None:
 # test_observation's step steer with images and stored frames, one observer more, checkpoints every 0.5 s
 STEP = STEP_WITH_FRAMES.replace("{name: ukf-dmtp-full, label: full}]",
                                 "{name: ukf-dmtp-full, label: full}, {name: modal-kf}]") + \
-    "outputs: {checkpoint_every_s: 0.5}\n"
+    "outputs: {checkpoint_every_s: 0.5, surface_rate_Hz: 50}\n"
 assert "modal-kf" in STEP
 
 
@@ -146,6 +146,9 @@ def test_a_run_with_images_frames_and_observers_resumes_bit_for_bit(tmp_path: Pa
 
     with h5py.File(tmp_path / "full" / "timeseries.h5") as f, h5py.File(tmp_path / "cut" / "timeseries.h5") as g:
         np.testing.assert_array_equal(f["frames/frames"][()], g["frames/frames"][()])
+        for name in ("surface/t_s", "surface/lengths", "surface/points"):  # the recorded free surface too
+            assert f[name].shape[0] > 50
+            np.testing.assert_array_equal(f[name][()], g[name][()])
     assert not any((tmp_path / "cut" / n).exists() for n in checkpoint.FILES)
 
 
@@ -188,11 +191,11 @@ def test_a_damaged_checkpoint_is_a_clear_input_error(tmp_path: Path, capsys: pyt
     assert "saved none" in capsys.readouterr().err
 
 
-def test_rows_and_frames_appended_after_the_last_snapshot_are_dropped_on_resume(tmp_path: Path) -> None:
+def test_rows_frames_and_surfaces_appended_after_the_last_snapshot_are_dropped_on_resume(tmp_path: Path) -> None:
     sc = parse_scenario(STEP)
     run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "full", plot=False))
     run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "cut", plot=False, progress=_interrupt_at(1.27)))
-    for name in (checkpoint.ROWS, checkpoint.FRAMES):  # killed half-way through appending rows or frames
+    for name in (checkpoint.ROWS, checkpoint.FRAMES, checkpoint.SURFACES):  # killed half-way through an append
         with open(tmp_path / "cut" / name, "ab") as f:
             f.write(b"\x00" * 1234)
     assert main(["run", "--resume", str(tmp_path / "cut"), "--quiet", "--no-plot"]) == 0
