@@ -156,6 +156,12 @@ class FullUKFOptions:
             raise ValueError(f"fusion: got {self.fusion!r}; allowed: {list(FUSION_METHODS)}")
         if self.model not in ("dmtp", "linear-sp"):
             raise ValueError(f"model: got {self.model!r}; allowed: ['dmtp', 'linear-sp']")
+        # what the filter's size allows, known from the options alone (so checked before t = 0)
+        n_dof = 2 if self.model == "dmtp" else 1
+        if len(self.q) != n_dof:
+            raise ValueError(f"q: got {len(self.q)} values; allowed: one per DOF of {self.model} ({n_dof})")
+        n = 2 * n_dof + (2 if self.reading == "smoothed" and self.smoother_poles is not None else 0)
+        check_range("kappa", self.kappa, gt=-n, why=f"N + kappa > 0 for the {n}-state filter")
 
 
 @register("ukf-dmtp-full")
