@@ -14,7 +14,7 @@ Two files in the run directory:
 
 Rows, frames and surfaces go to their own append-only files because they grow with the run:
 rewriting them all at each checkpoint would cost O(n^2) over a long run (frames: megabytes
-each time). Both files are removed when the run
+each time). All of them are removed when the run
 completes. Loading needs no pickle (``allow_pickle=False``).
 """
 

@@ -137,6 +137,8 @@ class ObservationChain:
             self.sensing.set_state(s["sensing"])
         r = s["reading"]
         self.reading = SensorReading(**r) if r is not None else None
+        if "frames" in s:  # a checkpoint of an earlier version kept its frames in the state
+            frames, s = np.asarray(s["frames"], np.uint8), {**s, "n_frames": len(s["frames"])}
         n_frames = int(s["n_frames"])
         if n_frames and (frames is None or len(frames) < n_frames):
             raise SloshCosimError(f"checkpoint: {n_frames} stored frames expected, "

@@ -29,6 +29,10 @@ mode (:func:`cosim.observers.base.white_accel_Q`): it stands for what the linear
 ``open-loop-modal`` is the same model without the sensor: the open-loop baseline of the same
 physics.
 
+With the raw reading, an update is one call of ``modal_kf_step`` (``_filters.c``: equilibrium,
+predict, correct or censor, loads), the Python update its reference (tested to 1e-9); about
+30 us against the UKFs' 80-110 (``benchmarks/bench_observers.py``).
+
 Tuned defaults (one-way OpenFOAM 20 mm truth runs of SLC, DLC, left cornering and a step
 steer, ``data/truth``, ideal board reading, grid over damping 0-0.05, frequency scale
 1.0-1.05, q and R; the CDLC is never used for tuning): damping ratio 0.01, frequency scale
