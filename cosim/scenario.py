@@ -631,9 +631,11 @@ def parse_scenario(text: str, file: str = "<string>", base_dir: Path | None = No
     return sc
 
 
-def _name_problems(sc: Scenario, lines: dict[tuple, int]) -> list[tuple[int | None, str, str]]:
+def _name_problems(sc: Scenario, lines: dict[tuple, int], vehicle_outputs: list[str] | None = None,
+                   metrics_too: bool = True) -> list[tuple[int | None, str, str]]:
     """``expect`` metrics and event signals this scenario's run cannot produce (misspelt, or
-    of a stage the scenario does not have), with the closest names."""
+    of a stage the scenario does not have), with the closest names; ``vehicle_outputs`` as
+    :func:`cosim.signals.signal_names` takes them (a user's FMU, read)."""
     import difflib
 
     from cosim.signals import metric_names, signal_names
@@ -645,11 +647,11 @@ def _name_problems(sc: Scenario, lines: dict[tuple, int]) -> list[tuple[int | No
 
     out: list[tuple[int | None, str, str]] = []
     metrics = metric_names(sc)
-    for name in sc.expect:
+    for name in (sc.expect if metrics_too else ()):
         if name not in metrics:
             out.append((lines.get(("expect", name)), f"expect.{name}",
                         unknown("metric", name, metrics) + " (a run lists its metrics in metrics.json)"))
-    signals = signal_names(sc)
+    signals = signal_names(sc, vehicle_outputs)
     for i, ev in enumerate(sc.events):
         s = ev.when.signal
         if signals is not None and s not in signals and not s.startswith("fluid_"):
@@ -745,7 +747,7 @@ def _vehicle_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | No
     """The vehicle FMU checked against what the run needs of it (:mod:`cosim.vehicle_map`):
     every role bound with a convertible unit, the payload roles when coupling is added-mass,
     the parameter overrides known to the FMU."""
-    from cosim.vehicle_map import resolve
+    from cosim.vehicle_map import recorded_outputs, resolve
 
     try:
         fmu, label = vehicle_interface(sc, base_dir)
@@ -772,6 +774,13 @@ def _vehicle_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | No
         if v is None or v.causality not in ("parameter", "input"):
             out.append((lines.get(("vehicle", "parameters", name)), f"vehicle.parameters.{name}",
                         f"{label} has no parameter {name!r}; its parameters: {fmu.listing(('parameter',))}"))
+    if sc.vehicle.fmu != "builtin" and not why:  # event signals: now that the FMU's outputs are known
+        out += _name_problems(sc, lines, recorded_outputs(fmu, roles), metrics_too=False)
+    for i, ev in enumerate(sc.events):
+        if ev.when.signal == "wheel_lift" and not roles.has("wheel_lift"):
+            out.append((lines.get(("events", i, "when", "signal")), f"events.{i}.when.signal",
+                        f"{label} gives no wheel lift: the event would never fire (map the role wheel_lift in "
+                        "vehicle.variables)"))
     return out
 
 

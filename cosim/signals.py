@@ -101,15 +101,19 @@ def metric_names(sc: Scenario) -> set[str]:
     return out
 
 
-def signal_names(sc: Scenario) -> set[str] | None:
-    """Every signal a run of ``sc`` records except the fluid backend's ``fluid_*`` state;
-    None when the vehicle is a user's FMU (its outputs are known only once it is loaded)."""
-    if sc.vehicle.fmu != "builtin":
-        return None
-    from fmu.variables import TRACTOR_SEMITRAILER
+def signal_names(sc: Scenario, vehicle_outputs: list[str] | None = None) -> set[str] | None:
+    """Every signal a run of ``sc`` records except the fluid backend's ``fluid_*`` state.
+    ``vehicle_outputs``: the names the FMU's outputs are recorded under
+    (:func:`cosim.vehicle_map.recorded_outputs`); without them, the builtin FMU's, or None
+    for a user's FMU (known only once it is read)."""
+    if vehicle_outputs is None:
+        if sc.vehicle.fmu != "builtin":
+            return None
+        from fmu.variables import TRACTOR_SEMITRAILER
 
-    out = {"time_s"} | {v.name for v in TRACTOR_SEMITRAILER if v.causality == "output" and v.type == "Real"
-                        and not v.name.startswith("rk4_")}
+        vehicle_outputs = [v.name for v in TRACTOR_SEMITRAILER
+                           if v.causality == "output" and v.type == "Real" and not v.name.startswith("rk4_")]
+    out = {"time_s"} | set(vehicle_outputs)
     out.update(n for n, _, _ in COORDINATOR_SIGNALS)
     if sc.sensing is not None:
         out.update(n for n, _, _ in SENSOR_SIGNALS)

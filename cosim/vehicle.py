@@ -20,7 +20,7 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import SloshCosimError
-from cosim.vehicle_map import Binding, RoleMap
+from cosim.vehicle_map import ROLE, Binding, RoleMap, output_roles, recorded_name
 
 
 _FMI2_WARNING = 1
@@ -140,29 +140,15 @@ class VehicleFMU:
     def recorded_outputs(self) -> list[tuple[str, str, str]]:
         """(recorded name, FMU name, unit) of every Real output: a role's name and SI unit when
         a role binds it, else the FMU's own (prefixed ``fmu_`` if that is some role's name)."""
-        from cosim.vehicle_map import ROLE
-
-        by_fmu = self._output_roles()
+        by_fmu = output_roles(self.roles)
         out = []
         for v in self.variables.values():
             if v.causality != "output" or v.type != "Real" or v.name.startswith("rk4_"):
                 continue
-            role = by_fmu.get(v.name)
-            if role is not None:
-                out.append((role, v.name, v.unit if self.roles.bound[role].factor == 1.0 else ROLE[role].unit))
-            else:
-                out.append((f"fmu_{v.name}" if v.name in ROLE else v.name, v.name, v.unit))
+            name = recorded_name(v.name, by_fmu)
+            converted = v.name in by_fmu and self.roles.bound[by_fmu[v.name]].factor != 1.0
+            out.append((name, v.name, ROLE[name].unit if converted else v.unit))
         return out
-
-    def _output_roles(self) -> dict[str, str]:
-        """FMU output name -> the (first) output role bound to it."""
-        from cosim.vehicle_map import ROLE
-
-        by_fmu: dict[str, str] = {}
-        for b in self.roles.bound.values():
-            if b.fmu_name is not None and ROLE[b.role].kind == "output":
-                by_fmu.setdefault(b.fmu_name, b.role)
-        return by_fmu
 
     def select(self, inputs: list[str], outputs: list[str]) -> None:
         """Fix the Real inputs written by :meth:`set_inputs` (roles or FMU names, in the
@@ -174,7 +160,7 @@ class VehicleFMU:
         for n in outputs:
             if self._var(n, "vehicle output").type != "Real":
                 raise VehicleError(f"vehicle output {n!r}: only Real outputs are read per step")
-        roles = self._output_roles()
+        roles = output_roles(self.roles)
         self._out_factor = np.array([self.roles.bound[roles[n]].factor if n in roles else 1.0 for n in outputs])
         self._unit_factors = bool(np.any(self._in_factor != 1.0) or np.any(self._out_factor != 1.0))
         self._output_names = list(outputs)

@@ -198,6 +198,31 @@ class RoleMap:
         return [r.name for r in ROLES if r.need == need and r.name not in self.bound]
 
 
+def output_roles(roles: RoleMap) -> dict[str, str]:
+    """FMU output name -> the (first) output role bound to it."""
+    out: dict[str, str] = {}
+    for b in roles.bound.values():
+        if b.fmu_name is not None and ROLE[b.role].kind == "output":
+            out.setdefault(b.fmu_name, b.role)
+    return out
+
+
+def recorded_name(fmu_name: str, by_fmu: dict[str, str]) -> str:
+    """The signal name a run records an FMU output under: its role's name when a role binds
+    it, else its own (prefixed ``fmu_`` when that is some role's name)."""
+    role = by_fmu.get(fmu_name)
+    if role is not None:
+        return role
+    return f"fmu_{fmu_name}" if fmu_name in ROLE else fmu_name
+
+
+def recorded_outputs(fmu: FmuInterface, roles: RoleMap) -> list[str]:
+    """The names a run records this FMU's Real outputs under (``rk4_*`` diagnostics left out)."""
+    by_fmu = output_roles(roles)
+    return [recorded_name(v.name, by_fmu) for v in fmu.variables.values()
+            if v.causality == "output" and v.type == "Real" and not v.name.startswith("rk4_")]
+
+
 _CAUSALITIES: dict[Kind, tuple[str, ...]] = {
     "input": ("input",), "output": ("output",), "parameter": ("parameter", "input"),
     "constant": ("parameter", "calculatedParameter", "output", "local"),

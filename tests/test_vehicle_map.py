@@ -176,3 +176,18 @@ def test_the_second_fmu_is_a_valid_fmi2_fmu_with_its_units_defined(ts_fmu: Path)
     assert units["km/h"].m == 1 and units["km/h"].s == -1 and units["g"].factor == 9.80665
     vx0 = next(v for v in md.modelVariables if v.name == "Vx0")
     assert vx0.unit == "km/h" and float(vx0.start) == pytest.approx(72.0)  # start values in the interface's units
+
+
+def test_event_signals_of_a_user_fmu_are_checked_before_t0(ts_fmu: Path, tmp_path: Path) -> None:
+    """With a user's FMU the recorded names are known once it is read: a misspelt signal, or a
+    wheel-lift event on an FMU that gives no wheel lift, is an input error, not a silent run."""
+    essentials = {r.name: TS_MAP[r.name] for r in ROLES if r.need == "always" and r.name in TS_MAP}
+    essentials["axle2_x_m"] = {"value": 3.2}
+    events = [{"when": {"signal": "tank_ay_mps", "op": ">", "value": 2.0}, "do": "mark"},
+              {"when": {"signal": "wheel_lift", "op": ">", "value": 0.5}, "do": "stop"},
+              {"when": {"signal": "Ay_1", "op": ">", "value": 0.1}, "do": "mark"}]  # unmapped: its own name
+    r = _validate(_scenario(tmp_path, ts_fmu, essentials, coupling={"mode": "implicit"}, events=events, expect={}))
+    assert r.returncode == 2 and "Traceback" not in r.stderr
+    assert "events.0.when.signal: 'tank_ay_mps' is not a signal of this scenario's run; did you mean tank_ay_mps2" in r.stderr
+    assert "events.1.when.signal: trucksim_style.fmu gives no wheel lift" in r.stderr
+    assert "events.2" not in r.stderr
