@@ -23,7 +23,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -45,13 +45,40 @@ Snapshot = tuple[dict[str, np.ndarray], dict[str, Any]]
 """(arrays, JSON-able metadata) of :meth:`cosim.coordinator.Coordinator.snapshot`."""
 
 
+class _Stream:
+    """One append-only file: the items of a growing list that are not on disk yet.
+
+    ``items()`` gives the live list, ``encode`` one item's bytes, ``count_key`` the snapshot
+    metadata's count of the items the snapshot owns; ``on_disk`` items are there already (the
+    file is cut back to them: a killed run may have appended more)."""
+
+    def __init__(self, path: Path, items: Callable[[], Sequence[Any]], encode: Callable[[Any], bytes],
+                 count_key: str, on_disk: int) -> None:
+        self.path, self.items, self.encode, self.count_key, self.on_disk = path, items, encode, count_key, on_disk
+        with open(path, "ab") as f:
+            f.truncate(sum(len(encode(item)) for item in items()[:on_disk]))
+
+    def append(self, meta: dict[str, Any]) -> None:
+        n = int(meta.get(self.count_key, 0))
+        if n > self.on_disk:
+            with open(self.path, "ab") as f:
+                f.write(b"".join(self.encode(item) for item in self.items()[self.on_disk:n]))
+            self.on_disk = n
+
+
+def _surface_record(item: tuple[float, np.ndarray]) -> bytes:
+    t, p = item
+    return np.concatenate([[t, p.shape[0]], p[:, 0], p[:, 1]]).astype("<f8").tobytes()
+
+
 class CheckpointWriter:
     """Writes each snapshot it is given into ``run_dir`` (call it as ``writer(snapshot)``).
 
-    ``rows_on_disk``, ``frames_on_disk``: rows and frames a resumed run's checkpoint already
-    holds (the files are cut back to them: a killed run may have appended more). ``frames``:
-    the run's stored sensor frames (a callable giving the live list). ``scenario``: the run's
-    resolved scenario text; its hash is saved so that a resume with another scenario is refused.
+    ``rows_on_disk``, ``frames_on_disk``, ``surfaces_on_disk``: what a resumed run's checkpoint
+    already holds of the recorded rows, the stored sensor frames and the recorded free surfaces
+    (``frames`` and ``surfaces``: callables giving the live list and track). ``scenario``: the
+    run's resolved scenario text; its hash is saved so that a resume with another scenario is
+    refused.
     """
 
     def __init__(self, run_dir: Path, recorder: Recorder, scenario: str, rows_on_disk: int = 0,
@@ -59,43 +86,24 @@ class CheckpointWriter:
                  surfaces: Callable[[], SurfaceTrack | None] | None = None, surfaces_on_disk: int = 0) -> None:
         self.run_dir = run_dir
         self.scenario_sha256 = scenario_hash(scenario)
-        self.recorder = recorder
         self.n_cols = len(recorder.signals)
-        self.rows_on_disk = rows_on_disk
-        self.frames, self.frames_on_disk = frames, frames_on_disk
-        with open(run_dir / ROWS, "ab") as f:
-            f.truncate(rows_on_disk * self.n_cols * 8)
-        kept = frames() if frames is not None and frames_on_disk else []
-        with open(run_dir / FRAMES, "ab") as f:
-            f.truncate(frames_on_disk * (kept[0].size if kept else 0))
-        self.surfaces, self.surfaces_on_disk = surfaces, surfaces_on_disk
-        track = surfaces() if surfaces is not None else None
-        kept_pts = track.pts[:surfaces_on_disk] if track is not None else []
-        with open(run_dir / SURFACES, "ab") as f:
-            f.truncate(sum(2 + 2 * p.shape[0] for p in kept_pts) * 8)
+
+        def track_items() -> list[tuple[float, np.ndarray]]:
+            track = surfaces() if surfaces is not None else None
+            return list(zip(track.t, track.pts)) if track is not None else []
+
+        self.streams = [
+            _Stream(run_dir / ROWS, lambda: recorder.rows, lambda r: np.asarray(r, "<f8").tobytes(), "n_rows",
+                    rows_on_disk),
+            _Stream(run_dir / FRAMES, frames or list, lambda f: np.ascontiguousarray(f, np.uint8).tobytes(),
+                    "n_frames", frames_on_disk),
+            _Stream(run_dir / SURFACES, track_items, _surface_record, "n_surfaces", surfaces_on_disk),
+        ]
 
     def __call__(self, snap: Snapshot) -> None:
         arrays, meta = snap
-        n = int(meta["n_rows"])
-        if n > self.rows_on_disk:
-            block = np.ascontiguousarray(np.vstack(self.recorder.rows[self.rows_on_disk:n]), dtype="<f8")
-            with open(self.run_dir / ROWS, "ab") as f:
-                f.write(block.tobytes())
-            self.rows_on_disk = n
-        n_frames = int(meta.get("n_frames", 0))
-        if self.frames is not None and n_frames > self.frames_on_disk:
-            new = self.frames()[self.frames_on_disk:n_frames]
-            with open(self.run_dir / FRAMES, "ab") as f:
-                f.write(np.ascontiguousarray(np.stack(new), dtype=np.uint8).tobytes())
-            self.frames_on_disk = n_frames
-        n_surf = int(meta.get("n_surfaces", 0))
-        track = self.surfaces() if self.surfaces is not None else None
-        if track is not None and n_surf > self.surfaces_on_disk:
-            records = [np.concatenate([[t, p.shape[0]], p[:, 0], p[:, 1]])
-                       for t, p in zip(track.t[self.surfaces_on_disk:n_surf], track.pts[self.surfaces_on_disk:n_surf])]
-            with open(self.run_dir / SURFACES, "ab") as f:
-                f.write(np.concatenate(records).astype("<f8").tobytes())
-            self.surfaces_on_disk = n_surf
+        for stream in self.streams:
+            stream.append(meta)
         tmp = self.run_dir / f".{CHECKPOINT}.tmp.npz"
         meta = {**meta, "n_cols": self.n_cols, "scenario_sha256": self.scenario_sha256}
         np.savez(tmp, **arrays, meta_json=np.array(json.dumps(meta)))
