@@ -41,7 +41,7 @@ from cosim.signals import COORDINATOR_SIGNALS
 from cosim.stages import FluidAdapter, FluidInit, FluidReply
 from cosim.state import from_disk, to_disk
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
-from cosim.vehicle_map import RoleMap, resolve
+from cosim.vehicle_map import FmuInterface, RoleMap, resolve
 
 VEHICLE_INPUTS = ("steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N", "liquid_Fy_N", "liquid_Fz_N",
                   "liquid_Mx_Nm")
@@ -132,7 +132,8 @@ class Coordinator:
             self.fmu_path = builtin_fmu_path()
         else:
             self.fmu_path = (self.dir / sc.vehicle.fmu).resolve()
-        self.vehicle = VehicleFMU(self.fmu_path, roles=self._roles())
+        self.vehicle = VehicleFMU(self.fmu_path)
+        self.vehicle.roles = self._roles(FmuInterface.of_model_description(self.vehicle.model_description))
         self.vehicle.setup(dict(sc.vehicle.parameters), role_parameters=self.vehicle_parameters())
         # diagnostics that measure this machine's CPU time are left out: results must repeat
         recorded = self.vehicle.recorded_outputs()
@@ -192,15 +193,10 @@ class Coordinator:
         self._phase = "running"
         self._record(0.0)
 
-    def _roles(self) -> RoleMap:
-        """The vehicle roles bound to the scenario's FMU (checked before t = 0 already)."""
-        from cosim.scenario import vehicle_interface
-
-        sc = self.sc
-        try:
-            fmu, label = vehicle_interface(sc, self.dir)
-        except ValueError as exc:
-            raise CoordinatorError(f"vehicle.fmu: {exc}") from None
+    def _roles(self, fmu: FmuInterface) -> RoleMap:
+        """The vehicle roles bound to the scenario's FMU (its model description, already read;
+        checked before t = 0 already)."""
+        sc, label = self.sc, self.fmu_path.name if self.fmu_path is not None else "the FMU"
         roles, problems = resolve(sc.vehicle.variable_spec(), fmu)
         if problems:
             raise CoordinatorError("vehicle.variables: " + "; ".join(f"{r}: {m}" for r, m in problems.items()))

@@ -56,7 +56,8 @@ class VehicleFMU:
         path: the .fmu file.
         instance_name: FMI instance name (two instances must have different names in logs).
         roles: how the coordinator's roles are bound to this FMU's variables (None: no roles;
-            every name is the FMU's own).
+            every name is the FMU's own). May be set after construction, from
+            ``model_description``, before :meth:`setup`.
     """
 
     def __init__(self, path: Path, instance_name: str = "vehicle", roles: RoleMap | None = None) -> None:
