@@ -49,6 +49,35 @@ def builtin_fmu_path() -> Path:
     return ensure_fmu("TractorSemitrailer")
 
 
+_CALLBACKS: dict[str, object] = {}
+
+
+def _callbacks():  # type: ignore[no-untyped-def]
+    """The FMI callbacks of every VehicleFMU of the process, alive as long as the process.
+
+    fmpy's native logger proxy keeps one process-wide pointer to the Python logger of the last
+    callback struct given to it; ``fmpy.simulate_fmu`` gives its own and frees it when it
+    returns, so an FMU that later logged through fmpy's default struct called freed memory
+    (a crash at the FMU's first error message, seen after the FMU tests in one process). So
+    the proxy is pointed at this module's logger before each instantiation (the struct's
+    logger field is reset first: the proxy replaces it by itself)."""
+    import ctypes
+
+    from fmpy import fmi2
+    from fmpy.logging import addLoggerProxy
+
+    if not _CALLBACKS:
+        _CALLBACKS["logger"] = fmi2.fmi2CallbackLoggerTYPE(fmi2.printLogMessage)
+        cb = fmi2.fmi2CallbackFunctions()
+        cb.allocateMemory = fmi2.fmi2CallbackAllocateMemoryTYPE(fmi2.calloc)
+        cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
+        _CALLBACKS["struct"] = cb
+    cb = _CALLBACKS["struct"]
+    cb.logger = _CALLBACKS["logger"]  # type: ignore[attr-defined]
+    addLoggerProxy(ctypes.byref(cb))  # type: ignore[arg-type]
+    return cb
+
+
 class VehicleFMU:
     """A co-simulation FMU instance with name-based access.
 
@@ -107,7 +136,7 @@ class VehicleFMU:
         the ones this FMU does not bind are skipped), then ``parameters`` (the FMU's names and
         units, so a user's override wins)."""
         self._require("created")
-        self._call("instantiate", self._fmu.instantiate)
+        self._call("instantiate", self._fmu.instantiate, False, _callbacks())
         self._phase = "instantiated"
         self._call("setupExperiment", self._fmu.setupExperiment, None, start_time_s)
         for role, value in (role_parameters or {}).items():

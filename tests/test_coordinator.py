@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -56,6 +58,27 @@ def test_liquid_outweighs_the_trailer_body_at_half_fill() -> None:
 def test_raw_explicit_exchange_is_unstable_whatever_the_step(h: float) -> None:
     with pytest.raises((CoordinatorError, VehicleError), match="non-finite|doStep"):
         run(step_text("explicit", h=h, stop=4.0))
+
+
+def test_fmu_error_message_after_fmpy_simulate_in_the_same_process() -> None:
+    """fmpy.simulate_fmu leaves fmpy's process-wide logger proxy pointing at a logger it frees;
+    the vehicle FMU's first error message must still reach stderr, not crash the process
+    (cosim.vehicle._callbacks). Own process: a crash would take the test session with it."""
+    code = f"""
+import fmpy
+from cosim.vehicle import VehicleError, builtin_fmu_path
+from tests.test_coordinator import run, step_text
+fmpy.simulate_fmu(str(builtin_fmu_path()), stop_time=0.05, output_interval=0.01,
+                  logger=lambda *args: None)
+try:
+    run(step_text("explicit", h=0.01, stop=4.0))
+except VehicleError as exc:
+    print("VehicleError:", exc)
+"""
+    r = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "VehicleError: vehicle: doStep" in r.stdout
+    assert "[ERROR] non-finite state" in r.stdout + r.stderr  # the FMU's own message, logged
 
 
 def test_added_mass_is_stable_and_agrees_with_implicit() -> None:
