@@ -2,7 +2,7 @@
 
 Options (scenario ``fluid:`` section besides ``backend``):
     params: parameter overrides of the pendulum (fields of the kind's parameter set; missing
-        fields come from the linear-theory defaults), or
+        fields come from the linear-theory defaults, :func:`cosim.pendulum.defaults.with_overrides`), or
     params_file: a YAML file holding such a mapping (e.g. a fitted parameter file);
     internal_step_s: RK4 step inside one macro step [s] (the macro step must be a whole
         multiple of it);
@@ -61,8 +61,7 @@ class SurrogateFluid:
         self._phase = "created"
 
     def _params(self, init: FluidInit):  # type: ignore[no-untyped-def]
-        from cosim.pendulum.defaults import default_params, scaled_params
-        from cosim.pendulum.params import params_from_dict
+        from cosim.pendulum.defaults import scaled_params, with_overrides
 
         if self.kind in ("quasi-static", "rigid"):
             return None
@@ -74,9 +73,7 @@ class SurrogateFluid:
             values.update(read_params_file((self.base_dir / self.options.params_file).resolve(), "fluid.params_file"))
         if self.options.params:
             values.update(self.options.params)
-        base = default_params(self.kind, init.tank, init.fill).as_dict()
-        base.update(values)
-        params = params_from_dict(self.kind, base, where="fluid.params.")
+        params = with_overrides(self.kind, init.tank, init.fill, values, where="fluid.params.")
         if self.options.frequency_scale != 1.0 or self.options.damping_scale != 1.0:
             params = scaled_params(params, self.options.frequency_scale, self.options.damping_scale)
         return params

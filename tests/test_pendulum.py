@@ -167,18 +167,101 @@ def test_default_models_match_linear_reference_frequency(kind: str) -> None:
         assert f == pytest.approx(case["f1_lateral_Hz"], rel=0.01), (kind, fill)
 
 
-def test_default_sp_static_moment_differs_from_quasi_static_by_the_omitted_modes() -> None:
-    """Quasi-static limit: sum over modes of m_n L_n is the metacentric moment rho I, so a
-    model holding mode 1 only misses exactly the higher modes' share of the static Mx."""
-    ay = 0.05
-    u = u_of(ay=ay)
+def test_higher_modes_carry_the_rest_of_the_metacentric_moment() -> None:
+    """Quasi-static limit of linear theory: sum over all modes of m_n L_n is the metacentric
+    moment rho I_F (I_F = c^3 / 12 of the free-surface chord c), so a model keeping N modes
+    and placing its fixed mass at the liquid's rest c.g. would miss exactly the higher modes'
+    share of the static Mx (why the defaults place it for exact statics instead)."""
     mr = modes(TANK, FILL, n_modes=10)
-    qs = QuasiStaticModel(TANK, FILL).loads(np.zeros(0), u)[2]
-    for kind, kept in (("sp", 1), ("dmtp", 2)):
-        m = make_model(kind, TANK, FILL)
+    c = TANK.free_surface_width_m(FILL)
+    rho_if = TANK.rho_kgpm3 * c**3 / 12.0
+    assert sum(md.mass_kg_per_m * md.pendulum_length_m for md in mr.modes) == pytest.approx(rho_if, rel=0.02)
+
+
+@pytest.mark.parametrize("kind", PENDULUMS)
+@pytest.mark.parametrize("fill", [0.25, 0.5, 0.9])
+def test_default_static_moment_is_the_quasi_static_liquids(kind: str, fill: float) -> None:
+    """Steady lateral specific force and steady roll: every default holds the exact
+    quasi-static moment (whole liquid at the c.g. of the tilted surface) to first order."""
+    for u in (u_of(ay=0.05), u_of(phi=0.005)):
+        m = make_model(kind, TANK, fill)
         mx = m.loads(m.static_state(u), u)[2]
-        omitted = sum(md.mass_kg_per_m * md.pendulum_length_m for md in mr.modes[kept:]) * TANK.length_m
-        assert mx - qs == pytest.approx(-omitted * ay, rel=0.02, abs=1e-3 * abs(qs))
+        qs = QuasiStaticModel(TANK, fill).loads(np.zeros(0), u)[2]
+        assert mx == pytest.approx(qs, rel=2e-3), (kind, fill, u)
+
+
+def _closed_form_step(tank: EllipticalTank, fill: float, a: float, t: np.ndarray, n_modes: int = 10
+                      ) -> tuple[np.ndarray, np.ndarray]:
+    """Linear theory's response to a lateral acceleration step ``a`` [m/s^2] of the tank
+    (whole barrel): Fy = -a [m - sum m_n cos(w_n t)], Mx = a [rho (A z_G + I_F) - sum m_n H_n
+    cos(w_n t)], from the modal solver's first ``n_modes`` modes."""
+    mr = modes(tank, fill, n_modes)
+    length, rho = tank.length_m, tank.rho_kgpm3
+    area, c = tank.liquid_area_m2(fill), tank.free_surface_width_m(fill)
+    static = rho * (area * tank.cg_upright_z_m(fill) + c**3 / 12.0) * length
+    fy = -a * (tank.liquid_mass_kg(fill) - sum(md.mass_kg_per_m * length * np.cos(md.omega_radps * t)
+                                               for md in mr.modes))
+    mx = a * (static - sum(md.mass_kg_per_m * length * md.hinge_z_m * np.cos(md.omega_radps * t)
+                           for md in mr.modes))
+    return fy, mx
+
+
+def _undamped_step(kind: str, tank: EllipticalTank, fill: float, a: float, t: np.ndarray) -> np.ndarray:
+    p = default_params(kind, tank, fill)
+    nodamp = {"c1_1ps": 0.0} | ({"c2_1ps": 0.0} if hasattr(p, "c2_1ps") else {})
+    m = PendulumModel(kind, dataclasses.replace(p, **nodamp), tank, fill)
+    u, x, out = u_of(ay=a), m.rest_state(), []
+    for _ in t:
+        out.append(m.loads(x, u))
+        x = m.step(x, u, float(t[1] - t[0]), nsub=2)
+    return np.array(out)
+
+
+def test_closed_form_step_response_holds_its_limits() -> None:
+    """The reference checked before it is used: its steady value is the quasi-static
+    liquid's moment (an independent route: the tilted surface's c.g.), and at t = 0 only the
+    non-sloshing mass m - sum m_n pushes (the modes start at rest)."""
+    a = 0.05
+    t = np.array([0.0, 1e6])
+    for fill in (0.25, 0.5, 0.9):
+        fy, mx = _closed_form_step(TANK, fill, a, t, n_modes=10)
+        static = mx[0] / a + sum(md.mass_kg_per_m * TANK.length_m * md.hinge_z_m for md in modes(TANK, fill, 10).modes)
+        qs = QuasiStaticModel(TANK, fill).loads(np.zeros(0), u_of(ay=a))[2]
+        assert static * a == pytest.approx(qs, rel=1e-3)
+        assert fy[0] == pytest.approx(-a * (TANK.liquid_mass_kg(fill) - sum(
+            md.mass_kg_per_m * TANK.length_m for md in modes(TANK, fill, 10).modes)), rel=1e-12)
+
+
+@pytest.mark.parametrize("tank", [TANK, SMALL_TANK], ids=["default", "small"])
+@pytest.mark.parametrize("kind", ["sp", "tp", "dmtp", "tpsp"])
+@pytest.mark.parametrize("fill", [0.25, 0.5, 0.6, 0.75, 0.82, 0.9])
+def test_default_step_response_matches_linear_theory(tank: EllipticalTank, kind: str, fill: float) -> None:
+    """Peak Mx about the tank centre of each undamped default under a lateral acceleration
+    step, over 1.5 periods of mode 1, against the 10-mode closed form: within 2 % at 25-82 %
+    (the 2-DOF kinds within 0.9 %, the 1-DOF ones within 1.2 %). At 90 % the peak is the
+    instantaneous moment at t = 0 (mode 1's arm is nearly zero there), which holds the modes
+    a model leaves out: the peak then misses exactly their sum_{n>N} m_n H_n, and the DMTP,
+    whose two modes both act at the trammel (arm H_1), also mode 2's m_2 (H_2 - H_1)."""
+    a = 0.05
+    mr = modes(tank, fill, 10)
+    t = np.arange(0.0, 1.5 * 2.0 * math.pi / mr.modes[0].omega_radps, 2e-3)
+    _, mx_ref = _closed_form_step(tank, fill, a, t)
+    mx = _undamped_step(kind, tank, fill, a, t)[:, 2]
+    peak_ref = np.max(np.abs(mx_ref))
+    error = (np.max(np.abs(mx)) - peak_ref) / peak_ref
+    n_dof = 1 if kind in ("sp", "tp") else 2
+    if fill <= 0.82:
+        assert abs(error) <= 0.02, (kind, fill, error)
+    else:
+        length = tank.length_m
+        left_out = sum(md.mass_kg_per_m * length * md.hinge_z_m for md in mr.modes[n_dof:])
+        if kind == "dmtp":
+            md2 = mr.modes[1]
+            p = default_params("dmtp", tank, fill)
+            _, mu, _ = dmtp_linear_modes(p.m1_kg, p.m2_kg, p.ap_m, p.bp_m, p.r_m, G)
+            left_out += md2.mass_kg_per_m * length * md2.hinge_z_m - mu[1] * mr.modes[0].hinge_z_m
+        assert np.argmax(np.abs(mx_ref)) == 0
+        assert mx[0] == pytest.approx(mx_ref[0] + a * left_out, rel=2e-3), (kind, fill)
 
 
 def _mirror(u: np.ndarray) -> np.ndarray:
@@ -297,7 +380,7 @@ def test_vectorised_stepping_equals_scalar_stepping() -> None:
         ("sp", {"m1_kg": 1000.0, "L_m": 2.5, "H_m": 0.3}, "sp.L_m"),
         ("tp", {"m1_kg": 1000.0, "ap_m": 1.5, "bp_m": 0.5}, "tp.ap_m"),
         ("tp", {"m1_kg": 1000.0, "ap_m": 1.0, "bp_m": 0.5, "zc_m": 0.6}, "tp.zc_m"),
-        ("dmtp", {"m1_kg": 1000.0, "m2_kg": 500.0, "ap_m": 0.7, "bp_m": 0.5, "r_m": 0.6}, "dmtp.r_m"),
+        ("dmtp", {"m1_kg": 1000.0, "m2_kg": 500.0, "ap_m": 0.7, "bp_m": 0.5, "r_m": 1.4}, "dmtp.r_m"),
         ("dmtp", {"m1_kg": 1e6, "m2_kg": 500.0, "ap_m": 0.7, "bp_m": 0.5, "r_m": 0.2}, "dmtp.(swinging masses)"),
         ("tpsp", {"m1_kg": 1000.0, "m2_kg": 50.0, "ap_m": 0.7, "bp_m": 0.5, "L2_m": 0.3, "H2_m": 0.1,
                   "c2_1ps": -0.1}, "tpsp.c2_1ps"),

@@ -10,7 +10,8 @@ way that keeps most of the box physically valid (tank semi-axes a, b; liquid mas
 - a trammel by ``ap`` in [0.02 a, a], ``bp`` in [0.02 b, b] and its centre ``zc = sc (b - bp)``,
   ``sc`` in [-1, 1]; whether the whole trammel ellipse fits in the tank is checked by the
   parameter classes (an invalid point gets a penalty loss, see :mod:`cosim.fitting.loss`);
-- the DMTP rod as a share ``fr`` in [0.02, 1] of the room below the trammel's lowest point;
+- the DMTP rod as a share ``fr`` in [0.02, 1] of the room below the trammel's lowest point
+  down to the lowest rest height the DMTP allows for m2 (b below the tank bottom);
 - dampings ``c`` [1/s] in [0, 1.5] (damping ratio up to ~0.25 at 0.5 Hz);
 - every small-amplitude natural frequency of the model at most ``FREQ_CEILING`` times the
   liquid's third linear lateral mode (:func:`cosim.pendulum.defaults.modes`). Without it the
@@ -18,8 +19,10 @@ way that keeps most of the box physically valid (tank semi-axes a, b; liquid mas
   long rod: a second mode at 9-19 Hz that no lateral sloshing mode has, which a UKF stepping
   at 100 Hz cannot follow (its covariance blew up in the CDLC against OpenFOAM).
 
-The fixed mass's height is derived (static c.g. consistency) and its roll inertia is 0, as
-in the defaults (:mod:`cosim.pendulum.defaults`).
+The fixed mass's height is derived (static c.g. consistency: the CFD loads a fit follows
+carry the statics themselves) and its roll inertia is 0. The defaults
+(:mod:`cosim.pendulum.defaults`) place it for exact linear statics instead; a default maps
+into the box without its ``z0_m``.
 """
 
 from __future__ import annotations
@@ -32,6 +35,7 @@ from cosim.errors import ParameterError
 from cosim.pendulum.defaults import linear_frequencies_Hz, modes
 from cosim.pendulum.params import (
     DMTPParams,
+    dmtp_rod_room,
     PendulumParams,
     SPParams,
     TPParams,
@@ -76,7 +80,7 @@ class SearchSpace:
                          c1_1ps=v["c1_1ps"])
         elif self.kind == "dmtp":
             zc = v["sc"] * (b - v["bp_m"])
-            room = zc - v["bp_m"] + b
+            room = dmtp_rod_room(zc, v["bp_m"], b)
             p = DMTPParams(m1_kg=v["q"] * v["s"] * m, m2_kg=v["q"] * (1 - v["s"]) * m, ap_m=v["ap_m"],
                            bp_m=v["bp_m"], zc_m=zc, r_m=v["fr"] * room, c1_1ps=v["c1_1ps"], c2_1ps=v["c2_1ps"])
         else:
@@ -107,7 +111,7 @@ class SearchSpace:
             v = {"q": p.m1_kg / m, "ap_m": p.ap_m, "bp_m": p.bp_m, "sc": p.zc_m / (b - p.bp_m), "c1_1ps": p.c1_1ps}
         elif isinstance(p, DMTPParams):
             q = (p.m1_kg + p.m2_kg) / m
-            room = p.zc_m - p.bp_m + b
+            room = dmtp_rod_room(p.zc_m, p.bp_m, b)
             v = {"q": q, "s": p.m1_kg / (q * m), "ap_m": p.ap_m, "bp_m": p.bp_m, "sc": p.zc_m / (b - p.bp_m),
                  "fr": p.r_m / room, "c1_1ps": p.c1_1ps, "c2_1ps": p.c2_1ps}
         else:

@@ -31,9 +31,8 @@ from cosim.pendulum import (
     PendulumModel,
     SPParams,
     make_model,
-    params_from_dict,
 )
-from cosim.pendulum.defaults import default_params
+from cosim.pendulum.defaults import default_params, with_overrides
 from cosim.pendulum.params import PendulumParams
 from cosim.stages import SensorContext
 from cosim.state import Stateful
@@ -250,11 +249,10 @@ def parse_options(where: str, cls: type, options: Mapping[str, Any]) -> Any:
 def model_params_for(kind: str, tank: EllipticalTank, fill: float, model_params: Mapping[str, Any],
                      where: str = "observer.model_params.") -> PendulumParams:
     """Parameters of ``kind`` for an observer: defaults overridden by ``model_params[kind]``."""
-    base = default_params(kind, tank, fill)
     given = dict(model_params.get(kind, {}) or {})
     if not given:
-        return base
-    return params_from_dict(kind, {**base.as_dict(), **given}, where)
+        return default_params(kind, tank, fill)
+    return with_overrides(kind, tank, fill, given, where)
 
 
 # --- the SP force formula -----------------------------------------------------------------

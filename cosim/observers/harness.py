@@ -404,8 +404,10 @@ def evaluate(exc: Excitation, truth_model: PendulumModel, tank: EllipticalTank, 
 def _sp_formula_floor(truth_model: PendulumModel, truth: TruthRun, exc: Excitation, tank: EllipticalTank,
                       fill: float, model_params: dict, fusion: str) -> dict[str, float]:
     """Errors of the SP force formula fed with the *truth's* fused angle and rate and the true
-    inputs: what remains when theta_sp is known exactly (no observer can do better in the
-    loads, because the SP formula is not the truth's load model)."""
+    inputs: what remains when theta_sp is known exactly. A reference, not a bound: the SP
+    formula is not the truth's load model, so an estimate off that angle can give lower load
+    errors (both UKFs do on the mismatched-DMTP CDLC, with the fixed mass of the default DMTP
+    placed for exact statics: 1080-1192 N m against 1934)."""
     from cosim.observers.metrics import load_errors
 
     sp = SPLoads(tank, fill, model_params_for("linear-sp", tank, fill, model_params))  # type: ignore[arg-type]

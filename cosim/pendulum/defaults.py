@@ -10,17 +10,30 @@ frequency omega_n, modal mass m_n and the height H_n where the mode's lateral fo
   is at H_1 (same moment arm). Rounder if that trammel would not fit in the tank.
 - DMTP: the trammel + hanging mass whose two linear modes have the frequencies and modal
   masses of the liquid's first two lateral modes (least squares over m1, m2, ap, r), with
-  the trammel centred so that the first mode's moment arm is H_1.
+  the trammel centred so that the first mode's moment arm is H_1 (the hanging mass may then
+  lie below the wall: it does below ~65 % fill). Both of its modes act through the trammel,
+  so its second mode's arm is H_1, not H_2: what it cannot match (~2.6 % of the peak step
+  moment at 90 %, where H_1 and H_2 differ most relative to the peak).
 - TPSP: the TP default for mode 1 in parallel with a single pendulum for mode 2.
 
-The fixed mass takes the rest of the liquid, placed for static c.g. consistency. Damping is
-``c = 2 zeta omega`` with ``zeta = DEFAULT_DAMPING_RATIO`` (a typical value for water in a
-tank of this size; fit it to CFD or tests for real work).
+The fixed mass takes the rest of the liquid, at the height that makes the model's static roll
+moment exact: under a steady lateral specific force the model's Mx equals the quasi-static
+liquid's (whole liquid at the c.g. of the tilted surface), so steady cornering and the
+rollover threshold do not depend on the kind. (Placing it for the liquid's rest c.g. instead
+would miss the omitted higher modes' share of the metacentric moment, sum_{n>N} m_n L_n:
+4.5 % of the TPSP's peak step moment at 90 %.) What no N-mode model holds is the higher modes'
+instantaneous moment: its step response starts ``a sum_{n>N} m_n H_n`` off the closed form,
+which is the peak at 90 % (3 % for the 2-DOF kinds). Damping is ``c = 2 zeta omega`` with
+``zeta = DEFAULT_DAMPING_RATIO`` (a typical value for water in a tank of this size; fit it to
+CFD or tests for real work). A default that a geometric bound forces off its target warns.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
+from dataclasses import replace
+from collections.abc import Mapping
 from functools import lru_cache
 from pathlib import Path
 
@@ -91,24 +104,25 @@ def _damping(omega: float) -> float:
 
 def default_sp(tank: EllipticalTank, fill: float) -> SPParams:
     m = modes(tank, fill).modes[0]
-    return SPParams(m1_kg=m.mass_kg_per_m * tank.length_m, L_m=m.pendulum_length_m, H_m=m.hinge_z_m,
-                    c1_1ps=_damping(m.omega_radps))
+    return _with_exact_statics(SPParams(m1_kg=m.mass_kg_per_m * tank.length_m, L_m=m.pendulum_length_m,
+                                        H_m=m.hinge_z_m, c1_1ps=_damping(m.omega_radps)), tank, fill)
 
 
 def default_tp(tank: EllipticalTank, fill: float) -> TPParams:
     m = modes(tank, fill).modes[0]
     ap, bp, zc = _trammel_for(tank, m.pendulum_length_m, m.hinge_z_m)
-    return TPParams(m1_kg=m.mass_kg_per_m * tank.length_m, ap_m=ap, bp_m=bp, zc_m=zc,
-                    c1_1ps=_damping(m.omega_radps))
+    return _with_exact_statics(TPParams(m1_kg=m.mass_kg_per_m * tank.length_m, ap_m=ap, bp_m=bp, zc_m=zc,
+                                        c1_1ps=_damping(m.omega_radps)), tank, fill)
 
 
 def default_tpsp(tank: EllipticalTank, fill: float) -> TPSPParams:
     mr = modes(tank, fill)
     m1, m2 = mr.modes[0], mr.modes[1]
     ap, bp, zc = _trammel_for(tank, m1.pendulum_length_m, m1.hinge_z_m)
-    return TPSPParams(m1_kg=m1.mass_kg_per_m * tank.length_m, m2_kg=m2.mass_kg_per_m * tank.length_m,
-                      ap_m=ap, bp_m=bp, zc_m=zc, L2_m=m2.pendulum_length_m, H2_m=m2.hinge_z_m,
-                      c1_1ps=_damping(m1.omega_radps), c2_1ps=_damping(m2.omega_radps))
+    return _with_exact_statics(TPSPParams(m1_kg=m1.mass_kg_per_m * tank.length_m, m2_kg=m2.mass_kg_per_m * tank.length_m,
+                                          ap_m=ap, bp_m=bp, zc_m=zc, L2_m=m2.pendulum_length_m, H2_m=m2.hinge_z_m,
+                                          c1_1ps=_damping(m1.omega_radps), c2_1ps=_damping(m2.omega_radps)),
+                               tank, fill)
 
 
 def default_dmtp(tank: EllipticalTank, fill: float) -> DMTPParams:
@@ -139,11 +153,29 @@ def default_dmtp(tank: EllipticalTank, fill: float) -> DMTPParams:
                         zc_m=float(zc), c1_1ps=_damping(md1.omega_radps), c2_1ps=_damping(md2.omega_radps))
     try:
         params.check_geometry(tank)
-    except ParameterError:
+    except ParameterError as exc:
         zc = _fit_zc(tank, params)
-        params = DMTPParams(**{**params.as_dict(), "zc_m": zc})
+        warnings.warn(f"default DMTP at fill {fill:g} in the {tank.a_m:g} x {tank.b_m:g} m tank: {exc}; the "
+                      f"trammel centre moved from {params.zc_m:.3f} to {zc:.3f} m, so mode 1's roll-moment arm "
+                      f"is {zc - params.zc_m:+.3f} m off H_1 = {md1.hinge_z_m:.3f} m", stacklevel=2)
+        params = replace(params, zc_m=zc)
         params.check_geometry(tank)
-    return params
+    return _with_exact_statics(params, tank, fill)
+
+
+def _with_exact_statics(params: PendulumParams, tank: EllipticalTank, fill: float) -> PendulumParams:
+    """``params`` with the fixed mass at the height ``z0_m`` that makes the static roll moment
+    under a small steady lateral specific force equal the quasi-static liquid's (exact, module
+    docstring). The fixed mass's moment is linear in its height, so one correction is exact."""
+    from cosim.pendulum.models import PendulumModel, QuasiStaticModel
+
+    ay = 1e-3  # [m/s^2]: small enough to be linear, large enough to be well above rounding
+    u = np.array([ay, 0.0, 0.0, 0.0, 0.0])
+    model = PendulumModel(params.kind, params, tank, fill)
+    mx = float(model.loads(model.static_state(u), u)[2])
+    mx_qs = float(QuasiStaticModel(tank, fill).loads(np.zeros(0), u)[2])
+    z0 = model.param("z0_m") + (mx_qs - mx) / (model.param("m0_kg") * ay)
+    return replace(params, z0_m=float(z0))
 
 
 def _dmtp_arm(m1: float, m2: float, ap: float, bp: float, r: float, g: float, v: np.ndarray) -> float:
@@ -182,7 +214,8 @@ def _fit_zc(tank: EllipticalTank, params: DMTPParams) -> float:
 _MAKERS = {"sp": default_sp, "linear-sp": default_sp, "tp": default_tp, "dmtp": default_dmtp, "tpsp": default_tpsp}
 
 _HERE = Path(__file__).resolve().parent
-_SOURCES = (Path(__file__).resolve(), _HERE / "params.py", _HERE / "_kernels.c", _HERE.parent / "modal.py",
+_SOURCES = (Path(__file__).resolve(), _HERE / "params.py", _HERE / "models.py", _HERE / "_kernels.c",
+            _HERE.parent / "modal.py",
             _HERE.parent / "tank.py")
 """What the defaults are computed from: a change to any of them recomputes the disk copy."""
 
@@ -202,12 +235,25 @@ def default_params(kind: str, tank: EllipticalTank, fill: float) -> PendulumPara
 
 
 
+def with_overrides(kind: str, tank: EllipticalTank, fill: float, given: Mapping[str, float | None],
+                   where: str = "") -> PendulumParams:
+    """``kind``'s defaults with the fields in ``given`` replaced (a fitted file's, a scenario's).
+
+    The defaults' fixed-mass height ``z0_m`` (exact statics) belongs to their own masses and
+    lengths: when ``given`` changes any of those and not ``z0_m``, the fixed mass is placed by
+    the parameters' own rule (at the liquid's rest c.g., :mod:`cosim.pendulum.params`), as
+    every fit places it. Damping-only overrides keep it."""
+    values = {**default_params(kind, tank, fill).as_dict(), **given}
+    if "z0_m" not in given and any(not name.endswith("_1ps") for name in given):
+        values["z0_m"] = None
+    return params_from_dict(kind, values, where)
+
+
 def check_overrides(kind: str, given: dict[str, float | None], tank: EllipticalTank, fill: float, where: str) -> None:
     """The ParameterError a run would raise for these overrides of ``kind``'s defaults (unknown
     name, value out of range, geometry outside the tank, swinging mass above the liquid's),
     raised now: before t = 0."""
-    base = default_params(kind, tank, fill).as_dict()
-    params_from_dict(kind, {**base, **given}, where).kernel_vector(tank, fill)
+    with_overrides(kind, tank, fill, given, where).kernel_vector(tank, fill)
 
 def linear_frequencies_Hz(kind: str, params: PendulumParams, g: float) -> list[float]:
     """Small-amplitude natural frequencies [Hz] of a pendulum model, tank held still."""

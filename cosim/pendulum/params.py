@@ -170,6 +170,14 @@ class TPParams(_Params):
                 "c1_1ps": self.c1_1ps}
 
 
+def dmtp_rod_room(zc_m: float, bp_m: float, b_m: float) -> float:
+    """Longest DMTP rod [m] for a trammel centred at ``zc_m`` with semi-axis ``bp_m`` in a tank
+    of vertical semi-axis ``b_m``. m2 is an equivalent mass, not a liquid particle: it may hang
+    below the wall (the default DMTP's does below ~65 % fill, where an exact first-mode
+    moment arm needs it), but at most b_m (half the tank's height) below the bottom."""
+    return zc_m - bp_m + 2.0 * b_m
+
+
 @dataclass(frozen=True)
 class DMTPParams(_Params):
     """Double-mass trammel pendulum: trammel mass m1, and m2 on a rod r_m hanging from m1."""
@@ -196,9 +204,9 @@ class DMTPParams(_Params):
 
     def check_geometry(self, tank: EllipticalTank) -> None:
         _check_trammel("dmtp", tank, self.ap_m, self.bp_m, self.zc_m)
-        room = self.zc_m - self.bp_m + tank.b_m
+        room = dmtp_rod_room(self.zc_m, self.bp_m, tank.b_m)
         check_range("dmtp.r_m", self.r_m, gt=0.0, le=room, unit="m",
-                    why="m2 at rest (zc_m - bp_m - r_m) must lie inside the tank")
+                    why=f"m2 at rest (zc_m - bp_m - r_m) at most b_m = {tank.b_m:g} below the tank bottom")
 
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "m2_kg": self.m2_kg, "ap_m": self.ap_m, "bp_m": self.bp_m,

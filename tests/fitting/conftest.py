@@ -2,15 +2,29 @@
 
 from __future__ import annotations
 
+import dataclasses
+import json
 from pathlib import Path
 
 import pytest
 
 from cosim.dataset.generate import generate_dataset
 from cosim.dataset.store import Dataset, load_dataset
+from cosim.pendulum.defaults import default_params, scaled_params
+from cosim.pendulum.params import DMTPParams
+from cosim.tank import EllipticalTank
 
 TRUTH_FREQUENCY_SCALE = 1.08
 TRUTH_DAMPING_SCALE = 4.0
+
+
+def truth_params() -> DMTPParams:
+    """The generating DMTP: the 50 % default with frequencies x1.08 and dampings x4, its fixed
+    mass placed as a fit places it (at the liquid's rest c.g.: inside the search space)."""
+    base = default_params("dmtp", EllipticalTank(), 0.5)
+    p = scaled_params(base, TRUTH_FREQUENCY_SCALE, TRUTH_DAMPING_SCALE)
+    assert isinstance(p, DMTPParams)
+    return dataclasses.replace(p, z0_m=None)
 
 
 def write_spec(path: Path, body: str) -> Path:
@@ -21,8 +35,9 @@ def write_spec(path: Path, body: str) -> Path:
 @pytest.fixture(scope="session")
 def truth_dataset(tmp_path_factory: pytest.TempPathFactory) -> Dataset:
     """Steps of 1, 3, 5 m/s^2 at fill 0.5 from a DMTP that is NOT the linear-theory default
-    (frequencies x1.08, dampings x4), plus two sines, 8 s at 50 Hz."""
+    (:func:`truth_params`), plus two sines, 8 s at 50 Hz."""
     d = tmp_path_factory.mktemp("truth")
+    given = {k: v for k, v in truth_params().as_dict().items() if v is not None}
     spec = write_spec(d / "truth.yaml", f"""
 name: truth_dmtp
 tank: {{a_m: 1.24, b_m: 0.90, length_m: 11.0}}
@@ -31,7 +46,7 @@ rate_Hz: 50
 excitation:
   - {{type: step, amplitudes_mps2: [1, 3, 5], duration_s: 8}}
   - {{type: sine, amplitudes_mps2: [2], periods_s: [4, 2], duration_s: 8, min_periods: 1}}
-fluid: {{backend: dmtp, frequency_scale: {TRUTH_FREQUENCY_SCALE}, damping_scale: {TRUTH_DAMPING_SCALE}}}
+fluid: {{backend: dmtp, params: {json.dumps(given)}}}
 """)
     generate_dataset(spec, d / "truth.h5", n_workers=1, progress=False)
     return load_dataset(d / "truth.h5")

@@ -13,15 +13,15 @@ import yaml
 from cosim.dataset.store import Dataset
 from cosim.errormap import best_models, compute_errors, write_errormap
 from cosim.fitting.report import fill_tag
-from cosim.pendulum.defaults import default_params, modes, scaled_params
+from cosim.pendulum.defaults import default_params, modes
 from cosim.spectrum import free_sloshing_frequency, load_spectrum
-from tests.fitting.conftest import TRUTH_DAMPING_SCALE, TRUTH_FREQUENCY_SCALE
+from tests.fitting.conftest import TRUTH_FREQUENCY_SCALE, truth_params
 
 
 def _fit_dir(tmp: Path, ds: Dataset) -> Path:
     """A fit output directory holding the truth DMTP and the linear-theory SP and TP."""
     fits = tmp / "fits"
-    truth = scaled_params(default_params("dmtp", ds.tank, 0.5), TRUTH_FREQUENCY_SCALE, TRUTH_DAMPING_SCALE)
+    truth = truth_params()
     for kind, p in (("dmtp", truth), ("sp", default_params("sp", ds.tank, 0.5)),
                     ("tp", default_params("tp", ds.tank, 0.5))):
         (fits / kind).mkdir(parents=True)

@@ -12,16 +12,16 @@ from cosim.dataset.store import Dataset
 from cosim.fitting.ga import GASettings, fit_model, loss_of
 from cosim.fitting.loss import PENALTY, CaseBatch, Objective, case_scales
 from cosim.fitting.space import FIT_KINDS, search_space
-from cosim.pendulum.defaults import default_params, scaled_params
+from cosim.pendulum.defaults import default_params
 from cosim.pendulum.params import params_from_dict
 from cosim.tank import EllipticalTank
-from tests.fitting.conftest import TRUTH_DAMPING_SCALE, TRUTH_FREQUENCY_SCALE
+from tests.fitting.conftest import truth_params
 
 TANK = EllipticalTank(1.24, 0.90, 11.0)
 
 
 def _truth(ds: Dataset):  # type: ignore[no-untyped-def]
-    return scaled_params(default_params("dmtp", ds.tank, 0.5), TRUTH_FREQUENCY_SCALE, TRUTH_DAMPING_SCALE)
+    return truth_params()
 
 
 @pytest.mark.parametrize("kind", FIT_KINDS)
@@ -34,7 +34,7 @@ def test_space_round_trip_and_defaults_inside(kind: str, fill: float) -> None:
     assert np.all(x >= lo) and np.all(x <= hi)
     back = sp.params(x)
     for k, v in p.as_dict().items():
-        if v is not None:
+        if v is not None and k != "z0_m":  # the fit derives z0 (space.py docstring)
             assert getattr(back, k) == pytest.approx(v, rel=1e-9, abs=1e-12), k
 
 
