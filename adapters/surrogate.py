@@ -70,7 +70,8 @@ class SurrogateFluid:
             from cosim.pendulum.params_file import read_params_file
 
             # kind and fill were checked when the scenario was loaded (cosim.scenario)
-            values.update(read_params_file((self.base_dir / self.options.params_file).resolve(), "fluid.params_file"))
+            values.update(read_params_file((self.base_dir / self.options.params_file).resolve(), "fluid.params_file",
+                                            fill=init.fill))
         if self.options.params:
             values.update(self.options.params)
         params = with_overrides(self.kind, init.tank, init.fill, values, where="fluid.params.")

@@ -57,12 +57,19 @@ def _excitation(c: CaseData) -> str:
 
 
 def load_fitted(fits: Path, kind: str, fill: float):  # type: ignore[no-untyped-def]
-    """The fitted parameter set of ``kind`` at ``fill`` from a fit output directory (None if absent)."""
+    """The fitted parameter set of ``kind`` at ``fill`` from a fit output directory: the fit at
+    that fill, else the family (``<kind>/family.yaml``) when it covers the fill; None if neither."""
+    from cosim.pendulum.params_file import read_params_file
+
     p = fits / kind / f"{fill_tag(fill)}.yaml"
     if not p.is_file():
-        return None
-    doc = load_yaml(p.read_text()) or {}
-    return params_from_dict(kind, dict(doc.get("params", doc)), where=f"{p}: params.")
+        p = fits / kind / "family.yaml"
+        if not p.is_file():
+            return None
+        fills = ((load_yaml(p.read_text()) or {}).get("family") or {}).get("fills") or []
+        if not fills or not min(fills) - 1e-9 <= fill <= max(fills) + 1e-9:
+            return None
+    return params_from_dict(kind, read_params_file(p, str(p), kind, fill), where=f"{p}: params.")
 
 
 def compute_errors(fits: Path, datasets: list[Dataset], kinds: list[str] | None = None) -> list[ErrorRow]:

@@ -700,9 +700,13 @@ def _stage_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None
     if sc.fluid.backend in _PENDULUM_BACKENDS:
         given = dict(extra.get("params") or {})
         if isinstance(extra.get("params_file"), str) and base_dir is not None:
-            from cosim.pendulum.params_file import read_params_file
+            from cosim.pendulum.params_file import ParamsFileError, read_params_file
 
-            given = {**read_params_file((base_dir / extra["params_file"]).resolve(), "fluid.params_file"), **given}
+            try:
+                given = {**read_params_file((base_dir / extra["params_file"]).resolve(), "fluid.params_file",
+                                            sc.fluid.backend, sc.tank.fill), **given}
+            except ParamsFileError:
+                pass  # reported by _params_file_problems
         params(sc.fluid.backend, given, ("fluid", "params"), "fluid.params")
     if sc.observer is not None:
         for kind, values in sc.observer.model_params.items():

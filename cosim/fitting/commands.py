@@ -1,4 +1,4 @@
-"""Command lines of the dataset workflow: ``dataset generate|info``, ``fit``, ``errormap``, ``spectrum``.
+"""Command lines of the dataset workflow: ``dataset generate|info``, ``fit``, ``family``, ``errormap``, ``spectrum``.
 
 Exit codes as in :mod:`cosim.cli`: 0 done, 1 some cases failed / interrupted, 2 bad input.
 """
@@ -47,6 +47,12 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--out", help="output directory (default fits/<dataset name>)")
     f.add_argument("--quiet", action="store_true")
     f.set_defaults(fn=cmd_fit)
+
+    fm = sub.add_parser("family", help="a fitted model family over fill from the per-fill fits of slosh-cosim fit "
+                                       "(<fits>/<kind>/family.yaml, usable at any fill in the fitted range)")
+    fm.add_argument("fits", help="output directory of slosh-cosim fit")
+    fm.add_argument("--model", help="comma-separated models (default: every kind fitted at two fills or more)")
+    fm.set_defaults(fn=cmd_family)
 
     e = sub.add_parser("errormap", help="normalised errors of fitted models over datasets' conditions (Fig. 8)")
     e.add_argument("fits", help="output directory of slosh-cosim fit")
@@ -151,9 +157,68 @@ def cmd_fit(a: argparse.Namespace) -> int:
         out = Path(a.out) if a.out else Path("fits") / ds.name
         settings = GASettings(restarts=a.restarts, seed=a.seed, popsize=a.popsize, maxiter=a.maxiter)
         fit_dataset(ds, kinds, out, fills, a.cases, settings, a.workers, progress=not a.quiet)
+        families = [write_family(out, k) for k in kinds if len(list((out / k).glob("fill_*.yaml"))) >= 2]
     except (DatasetError, ValueError) as exc:
         return _bad(str(exc))
     print(f"fit: parameter files and report in {out} (fit_report.md, fit_losses.png)")
+    if families:
+        print("fit: model families over fill: " + ", ".join(str(f) for f in families))
+    return 0
+
+
+def write_family(fits: Path, kind: str) -> Path:
+    """``<fits>/<kind>/family.yaml`` from the per-fill fits ``<fits>/<kind>/fill_*.yaml``
+    (:mod:`cosim.pendulum.family`); every fit must be of one tank."""
+    from cosim.pendulum.family import build_family
+    from cosim.pendulum.params import params_from_dict
+    from cosim.pendulum.params_file import ParamsFileError, read_params_file
+    from cosim.record import write_atomic
+    from cosim.tank import EllipticalTank
+    from cosim.yamlio import load_yaml
+
+    import yaml
+
+    members, tanks = [], set()
+    for path in sorted((fits / kind).glob("fill_*.yaml")):
+        doc = load_yaml(path.read_text()) or {}
+        if not isinstance(doc.get("fill"), (int, float)) or not isinstance(doc.get("tank"), dict):
+            raise ValueError(f"{path}: not a fit file of slosh-cosim fit (needs fill: and tank:)")
+        t = doc["tank"]
+        tanks.add((float(t["a_m"]), float(t["b_m"]), float(t["length_m"]), float(t.get("density_kgpm3", 1000.0))))
+        try:
+            values = read_params_file(path, str(path), kind, float(doc["fill"]))
+        except ParamsFileError as exc:
+            raise ValueError(str(exc)) from None
+        members.append((float(doc["fill"]), params_from_dict(kind, values, where=f"{path}: params."), path.name))
+    if len(tanks) > 1:
+        raise ValueError(f"{fits / kind}: fits of different tanks {sorted(tanks)}")
+    if len(members) < 2:
+        raise ValueError(f"{fits / kind}: a family needs fits at two fills at least, found {len(members)}")
+    a, b, length, rho = tanks.pop()
+    family = build_family(kind, EllipticalTank(a_m=a, b_m=b, length_m=length, rho_kgpm3=rho), members)
+    out = fits / kind / "family.yaml"
+    head = (f"# {kind} family over fill {family['fills'][0]:g}-{family['fills'][-1]:g} from the fits in this folder, "
+            "by slosh-cosim family\n# use it at any fill in that range: fluid: {backend: "
+            f"{kind}, params_file: <this file>}} or observer.model_params_files\n")
+    write_atomic(out, (head + yaml.safe_dump({"kind": kind, "family": family}, sort_keys=False)).encode())
+    return out
+
+
+def cmd_family(a: argparse.Namespace) -> int:
+    from cosim.fitting.space import FIT_KINDS
+
+    fits = Path(a.fits)
+    kinds = [k.strip() for k in a.model.split(",")] if a.model else [
+        k for k in FIT_KINDS if len(list((fits / k).glob("fill_*.yaml"))) >= 2]
+    if not kinds:
+        return _bad(f"family: {fits}: no kind fitted at two fills or more (<kind>/fill_*.yaml)")
+    try:
+        for kind in kinds:
+            if kind not in FIT_KINDS:
+                return _bad(f"family: --model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")
+            print(f"{kind}: {write_family(fits, kind)}")
+    except ValueError as exc:  # ParameterError is one
+        return _bad(f"family: {exc}")
     return 0
 
 

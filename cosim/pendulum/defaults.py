@@ -125,26 +125,40 @@ def default_tpsp(tank: EllipticalTank, fill: float) -> TPSPParams:
                                tank, fill)
 
 
-def default_dmtp(tank: EllipticalTank, fill: float) -> DMTPParams:
+def dmtp_with_modes(omega_radps: np.ndarray, modal_mass_kg: np.ndarray, shape: float, g: float,
+                    start: tuple[float, float, float, float] | None = None, where: str = "dmtp"
+                    ) -> tuple[float, float, float, float]:
+    """(m1 [kg], m2 [kg], ap [m], r [m]) of the DMTP with trammel shape ``bp = shape ap`` whose
+    two linear modes have the frequencies ``omega_radps`` and modal masses ``modal_mass_kg``
+    (least squares in the logarithms; ``start``: a solution nearby, else a trammel for mode 1
+    carrying almost all the swinging mass and a short rod for mode 2)."""
     from scipy.optimize import least_squares
 
-    mr = modes(tank, fill)
-    md1, md2 = mr.modes[0], mr.modes[1]
-    g = tank.g_mps2
-    w_t = np.array([md1.omega_radps, md2.omega_radps])
-    m_t = np.array([md1.mass_kg_per_m, md2.mass_kg_per_m]) * tank.length_m
-    shape = tank.b_m / tank.a_m  # bp = ap * shape: trammel similar to the c.g. locus
+    w_t, m_t = np.asarray(omega_radps, float), np.asarray(modal_mass_kg, float)
 
     def residual(z: np.ndarray) -> np.ndarray:
         m1, m2, ap, r = np.exp(z)
         w, mm, _ = dmtp_linear_modes(m1, m2, ap, ap * shape, r, g)
         return np.concatenate([np.log(w / w_t), (mm - m_t) / m_t.sum()])
 
-    # start: trammel for mode 1 carrying almost all swinging mass, short rod for mode 2
-    l1 = md1.pendulum_length_m
-    z0 = np.log([m_t[0], m_t[1], l1 * shape, md2.pendulum_length_m])
-    sol = least_squares(residual, z0, xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000)
-    m1, m2, ap, r = np.exp(sol.x)
+    if start is None:
+        start = (m_t[0], m_t[1], g / w_t[0] ** 2 * shape, g / w_t[1] ** 2)
+    sol = least_squares(residual, np.log(start), xtol=1e-14, ftol=1e-14, gtol=1e-14, max_nfev=2000)
+    if not np.max(np.abs(sol.fun)) < 1e-8:
+        raise ParameterError(f"{where} (linear modes)", [float(v) for v in w_t],
+                             "frequencies and modal masses a DMTP of this trammel shape can have")
+    m1, m2, ap, r = (float(v) for v in np.exp(sol.x))
+    return m1, m2, ap, r
+
+
+def default_dmtp(tank: EllipticalTank, fill: float) -> DMTPParams:
+    mr = modes(tank, fill)
+    md1, md2 = mr.modes[0], mr.modes[1]
+    g = tank.g_mps2
+    w_t = np.array([md1.omega_radps, md2.omega_radps])
+    m_t = np.array([md1.mass_kg_per_m, md2.mass_kg_per_m]) * tank.length_m
+    shape = tank.b_m / tank.a_m  # bp = ap * shape: trammel similar to the c.g. locus
+    m1, m2, ap, r = dmtp_with_modes(w_t, m_t, shape, g, where="dmtp (default)")
     bp = ap * shape
     _, _, vec = dmtp_linear_modes(m1, m2, ap, bp, r, g)
     # moment arm of mode 1 about the trammel centre; shift the centre so it lands on H_1

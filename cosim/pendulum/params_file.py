@@ -1,9 +1,11 @@
 """Reading a pendulum parameter file (``slosh-cosim fit`` output, or hand-written): the one
 reader behind ``fluid.params_file``, ``observer.model_params_files`` and ``observe --config``.
 
-A parameter file is a YAML mapping, either the parameters themselves or
-``{kind: dmtp, fill: 0.5, params: {...}}``. When the file says its ``kind`` or ``fill`` and the
-caller says what it needs, they must agree (``linear-sp`` takes an ``sp`` fit).
+A parameter file is a YAML mapping, either the parameters themselves,
+``{kind: dmtp, fill: 0.5, params: {...}}``, or a model family over fill
+``{kind: dmtp, family: {...}}`` (:mod:`cosim.pendulum.family`: evaluated at the caller's fill,
+inside its fitted range). When the file says its ``kind`` or ``fill`` and the caller says what
+it needs, they must agree (``linear-sp`` takes an ``sp`` fit).
 """
 
 from __future__ import annotations
@@ -42,6 +44,8 @@ def read_params_file(path: Path, where: str, kind: str | None = None, fill: floa
         raise ParamsFileError(where, f"{path} is not a mapping of parameters")
     if kind is not None and "kind" in doc and doc["kind"] not in {kind, "sp" if kind == "linear-sp" else kind}:
         raise ParamsFileError(where, f"{path} holds {doc['kind']} parameters, not {kind}")
+    if "family" in doc:
+        return _family_values(path, where, doc, fill)
     if fill is not None and "fill" in doc:
         if not isinstance(doc["fill"], (int, float)):
             raise ParamsFileError(where, f"{path}: its fill {doc['fill']!r} is not a number")
@@ -51,3 +55,22 @@ def read_params_file(path: Path, where: str, kind: str | None = None, fill: floa
     if not isinstance(values, dict):
         raise ParamsFileError(where, f"{path}: its params are not a mapping")
     return {k: v for k, v in values.items() if k not in ("kind", "fill")}
+
+
+def _family_values(path: Path, where: str, doc: dict[str, Any], fill: float | None) -> dict[str, Any]:
+    from cosim.errors import ParameterError
+    from cosim.pendulum.family import COORDINATES, family_params
+
+    kind = doc.get("kind")
+    if kind not in COORDINATES:
+        raise ParamsFileError(where, f"{path}: a model family needs its kind, one of {sorted(COORDINATES)}; "
+                                     f"got {kind!r}")
+    if fill is None:
+        raise ParamsFileError(where, f"{path} is a model family over fill: it needs the scenario's fill")
+    if not isinstance(doc["family"], dict):
+        raise ParamsFileError(where, f"{path}: its family is not a mapping")
+    try:
+        params = family_params(kind, doc["family"], fill, str(path))
+    except ParameterError as exc:
+        raise ParamsFileError(where, str(exc)) from None
+    return {k: v for k, v in params.as_dict().items() if v is not None}

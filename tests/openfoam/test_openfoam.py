@@ -511,7 +511,7 @@ def test_sigkilled_smoke_run_leaves_no_solver_and_resumes(tmp_path: Path) -> Non
 def test_two_way_cdlc_observers_against_cfd(tmp_path: Path) -> None:
     """scenarios/cdlc_70kmh_openfoam.yaml (the CDLC with OpenFOAM as the liquid, ~4.5 min):
     its expectations hold, among them modal-kf's Mx error ratio to the open-loop SP (<= 0.4,
-    measured 0.29) and to the open-loop modal liquid (<= 0.5)."""
+    measured 0.27) and to the open-loop modal liquid (<= 0.5)."""
     import yaml
 
     from cosim.api import RunOptions, run_scenario

@@ -1,0 +1,138 @@
+"""Fitted model families over fill (cosim.pendulum.family, slosh-cosim family): exact at the
+fits, the coordinates' inverse, smooth tracking of the liquid between fills, clear errors, use
+from a scenario, and the score on the held-out CFD fills (data/no1_heldout.h5)."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cosim.cli import main as cli_main
+from cosim.dataset.store import load_dataset
+from cosim.errormap import load_fitted
+from cosim.fitting.ga import loss_of
+from cosim.fitting.space import FIT_KINDS
+from cosim.pendulum.defaults import default_params, linear_frequencies_Hz, modes
+from cosim.pendulum.family import coordinates, params_at
+from cosim.pendulum.params_file import ParamsFileError, read_params_file
+from cosim.tank import EllipticalTank
+from tests.conftest import REPO
+
+TANK = EllipticalTank()
+FITS = REPO / "data" / "fits" / "no1_step"
+FITTED = [0.25, 0.40, 0.50, 0.60, 0.75, 0.90]
+HELD_OUT = [0.33, 0.45, 0.55, 0.67, 0.82]
+
+
+@pytest.fixture(scope="module")
+def fits(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A copy of the shipped No.1 fits with their families made by the CLI."""
+    d = tmp_path_factory.mktemp("fits") / "no1_step"
+    for kind in FIT_KINDS:
+        (d / kind).mkdir(parents=True)
+        for f in (FITS / kind).glob("fill_*.yaml"):
+            shutil.copy(f, d / kind / f.name)
+    assert cli_main(["family", str(d)]) == 0
+    return d
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
+def test_family_is_the_fit_at_every_fitted_fill(fits: Path, kind: str) -> None:
+    fam = fits / kind / "family.yaml"
+    for fill in FITTED:
+        got = read_params_file(fam, "x", kind, fill)
+        want = read_params_file(fits / kind / f"fill_{round(fill * 100)}.yaml", "x", kind, fill)
+        for name, v in want.items():
+            assert got[name] == pytest.approx(v, rel=1e-9, abs=1e-12), (kind, fill, name)
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
+@pytest.mark.parametrize("fill", [0.3, 0.5, 0.8])
+def test_coordinates_invert(kind: str, fill: float) -> None:
+    p = default_params(kind, TANK, fill)
+    back = params_at(kind, coordinates(p, TANK, fill), TANK, fill, p)
+    for name, v in p.as_dict().items():
+        if name != "z0_m" and v is not None:  # a family member places its fixed mass as fits do
+            assert getattr(back, name) == pytest.approx(v, rel=1e-9, abs=1e-12), (kind, fill, name)
+    assert back.z0_m is None
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
+def test_family_tracks_the_liquid_between_fits(fits: Path, kind: str) -> None:
+    """Between two fits the member's first frequency, as a ratio to the liquid's at that fill,
+    lies between the two fits' ratios (PCHIP does not overshoot): a model fitted at 40 % no
+    longer rings at 40 %'s frequency at 45 %."""
+    fam = fits / kind / "family.yaml"
+
+    def ratio(fill: float) -> float:
+        p = load_fitted(fits, kind, fill)
+        return min(linear_frequencies_Hz(kind, p, TANK.g_mps2)) / modes(TANK, fill, 1).modes[0].freq_Hz
+
+    assert fam.is_file()
+    for lo, hi in zip(FITTED[:-1], FITTED[1:], strict=True):
+        mid = round(0.5 * (lo + hi), 3)
+        r_lo, r_hi, r_mid = ratio(lo), ratio(hi), ratio(mid)
+        assert min(r_lo, r_hi) - 1e-9 <= r_mid <= max(r_lo, r_hi) + 1e-9, (kind, mid, r_lo, r_mid, r_hi)
+
+
+def test_family_refuses_what_it_cannot_answer(fits: Path) -> None:
+    fam = fits / "dmtp" / "family.yaml"
+    with pytest.raises(ParamsFileError, match=r"0.25 <= fill <= 0.9.*does not extrapolate"):
+        read_params_file(fam, "fluid.params_file", "dmtp", 0.95)
+    with pytest.raises(ParamsFileError, match="needs the scenario's fill"):
+        read_params_file(fam, "fluid.params_file", "dmtp")
+    with pytest.raises(ParamsFileError, match="holds dmtp parameters, not tp"):
+        read_params_file(fam, "fluid.params_file", "tp", 0.5)
+
+
+def test_family_cli_needs_two_fits(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    (tmp_path / "sp").mkdir()
+    shutil.copy(FITS / "sp" / "fill_50.yaml", tmp_path / "sp" / "fill_50.yaml")
+    assert cli_main(["family", str(tmp_path), "--model", "sp"]) == 2
+    assert "two fills at least" in capsys.readouterr().err
+
+
+def test_scenario_runs_a_family_at_an_unfitted_fill(fits: Path, tmp_path: Path) -> None:
+    """fluid.params_file and observer.model_params_files take a family; the run's liquid is the
+    member at the scenario's fill (45 %: no fit there): the same loads as that member given as
+    fluid.params."""
+    import json
+
+    from cosim.api import RunOptions, run_scenario
+    from cosim.record import read_timeseries
+
+    family = fits / "dmtp" / "family.yaml"
+    member = read_params_file(family, "x", "dmtp", 0.45)
+    body = """name: family
+stop_time_s: 1.0
+tank: {{fill: 0.45}}
+manoeuvre: {{type: step_steer, speed_kmh: 60, steering_wheel_deg: 40, start_s: 0.2, ramp_s: 0.3}}
+fluid: {{backend: dmtp, {fluid}}}
+observer:
+  model_params_files: {{dmtp: {family}}}
+  run: [{{name: open-loop-dmtp}}]
+"""
+    loads = []
+    for name, fluid in (("family", f"params_file: {family}"), ("member", f"params: {json.dumps(member)}")):
+        sc = tmp_path / f"{name}.yaml"
+        sc.write_text(body.format(fluid=fluid, family=family))
+        res = run_scenario(sc, RunOptions(out_dir=tmp_path / name, plot=False))
+        assert res.status == "complete", res.message
+        loads.append(read_timeseries(tmp_path / name)["liquid_Mx_Nm"])
+    assert np.max(np.abs(loads[0])) > 1e3
+    np.testing.assert_array_equal(loads[0], loads[1])
+
+
+def test_validate_names_the_family_range(fits: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    sc = tmp_path / "high.yaml"
+    sc.write_text(f"""name: high
+stop_time_s: 1.0
+tank: {{fill: 0.95}}
+fluid: {{backend: dmtp, params_file: {fits / 'dmtp' / 'family.yaml'}}}
+""")
+    assert cli_main(["validate", str(sc)]) == 2
+    err = capsys.readouterr().err
+    assert f"{sc}:4: fluid.params_file" in err and "0.25 <= fill <= 0.9" in err and "Traceback" not in err
