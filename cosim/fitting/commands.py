@@ -52,6 +52,8 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
                                        "(<fits>/<kind>/family.yaml, usable at any fill in the fitted range)")
     fm.add_argument("fits", help="output directory of slosh-cosim fit")
     fm.add_argument("--model", help="comma-separated models (default: every kind fitted at two fills or more)")
+    fm.add_argument("--dataset", help="the dataset the fits were made on: where neighbouring fits sit on different "
+                                      "branches, refit locally from the neighbour (cosim/fitting/continuation.py)")
     fm.set_defaults(fn=cmd_family)
 
     e = sub.add_parser("errormap", help="normalised errors of fitted models over datasets' conditions (Fig. 8)")
@@ -166,9 +168,10 @@ def cmd_fit(a: argparse.Namespace) -> int:
     return 0
 
 
-def write_family(fits: Path, kind: str) -> Path:
+def write_family(fits: Path, kind: str, dataset=None) -> Path:  # type: ignore[no-untyped-def]
     """``<fits>/<kind>/family.yaml`` from the per-fill fits ``<fits>/<kind>/fill_*.yaml``
-    (:mod:`cosim.pendulum.family`); every fit must be of one tank."""
+    (:mod:`cosim.pendulum.family`); every fit must be of one tank. With ``dataset`` (the one
+    they were fitted to) the fits are first put on one branch (:mod:`cosim.fitting.continuation`)."""
     from cosim.pendulum.family import build_family
     from cosim.pendulum.params import params_from_dict
     from cosim.pendulum.params_file import ParamsFileError, read_params_file
@@ -195,7 +198,21 @@ def write_family(fits: Path, kind: str) -> Path:
     if len(members) < 2:
         raise ValueError(f"{fits / kind}: a family needs fits at two fills at least, found {len(members)}")
     a, b, length, rho = tanks.pop()
-    family = build_family(kind, EllipticalTank(a_m=a, b_m=b, length_m=length, rho_kgpm3=rho), members)
+    tank = EllipticalTank(a_m=a, b_m=b, length_m=length, rho_kgpm3=rho)
+    continued = None
+    if dataset is not None:
+        from cosim.fitting.continuation import continue_fits
+
+        if (dataset.tank.a_m, dataset.tank.b_m, dataset.tank.length_m) != (a, b, length):
+            raise ValueError(f"{dataset.path}: another tank than the fits in {fits / kind}")
+        members.sort(key=lambda m: m[0])
+        continued = continue_fits(kind, dataset, [(f, p) for f, p, _ in members])
+        members = [(c.fill, c.params, src + (" (continued)" if c.continued else ""))
+                   for c, (_, _, src) in zip(continued, members, strict=True)]
+    family = build_family(kind, tank, members)
+    if continued is not None:
+        family["continuation"] = {"dataset": str(dataset.path), "fills": [c.fill for c in continued if c.continued],
+                                  "E_global": [c.E_global for c in continued], "E_used": [c.E_used for c in continued]}
     out = fits / kind / "family.yaml"
     head = (f"# {kind} family over fill {family['fills'][0]:g}-{family['fills'][-1]:g} from the fits in this folder, "
             "by slosh-cosim family\n# use it at any fill in that range: fluid: {backend: "
@@ -205,7 +222,9 @@ def write_family(fits: Path, kind: str) -> Path:
 
 
 def cmd_family(a: argparse.Namespace) -> int:
+    from cosim.dataset.store import DatasetError
     from cosim.fitting.space import FIT_KINDS
+    from cosim.yamlio import load_yaml
 
     fits = Path(a.fits)
     kinds = [k.strip() for k in a.model.split(",")] if a.model else [
@@ -213,11 +232,23 @@ def cmd_family(a: argparse.Namespace) -> int:
     if not kinds:
         return _bad(f"family: {fits}: no kind fitted at two fills or more (<kind>/fill_*.yaml)")
     try:
+        ds = None
+        if a.dataset:
+            from cosim.dataset.store import load_dataset
+
+            ds = load_dataset(a.dataset)
         for kind in kinds:
             if kind not in FIT_KINDS:
                 return _bad(f"family: --model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")
-            print(f"{kind}: {write_family(fits, kind)}")
-    except ValueError as exc:  # ParameterError is one
+            path = write_family(fits, kind, ds)
+            family = (load_yaml(path.read_text()) or {})["family"]
+            cont = family.get("continuation")
+            print(f"{kind}: {path}" + (f" (continued at fills {', '.join(f'{f:g}' for f in cont['fills'])})"
+                                       if cont and cont["fills"] else ""))
+            for jump in family["branch_jumps"]:
+                print(f"  warning: {kind} fits on different branches between fills {jump}: the family there "
+                      "interpolates across them; check it on held-out data (slosh-cosim errormap)", file=sys.stderr)
+    except (ValueError, DatasetError) as exc:  # ParameterError is a ValueError
         return _bad(f"family: {exc}")
     return 0
 

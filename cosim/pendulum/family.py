@@ -35,6 +35,7 @@ every member of the family. A family file (YAML, ``slosh-cosim family``)::
       fills: [0.25, 0.4, 0.5, 0.6, 0.75, 0.9]
       coordinates: {q1: [...], ...}     # one value per fill
       params: [{...}, ...]              # the fits themselves (the DMTP inverse starts there)
+      branch_jumps: ["0.6 -> 0.75: r1 0.994 -> 1.07, ..."]   # see branch_jumps()
       sources: [fill_25.yaml, ...]
 
 is read by the one parameter-file reader (:mod:`cosim.pendulum.params_file`) wherever a fitted
@@ -159,6 +160,37 @@ def params_at(kind: str, x: Mapping[str, float], tank: EllipticalTank, fill: flo
                       L2_m=g / om2**2, H2_m=H[1] + x["h2"] * b, c1_1ps=c1, c2_1ps=2 * w[1] * x["zeta2"])
 
 
+JUMP_FREQUENCY = 0.10
+"""Relative change of a frequency ratio ``r_n`` between neighbouring fits above which they
+are taken to be different solutions (branches) of the fit, e.g. a DOF that answered mode 1
+answering mode 2 at the next fill."""
+JUMP_DAMPING = 3.0
+"""The same for a damping ratio ``zeta_n`` that changes by more than this factor while one of
+the two is above 3 % of critical (fits at 1 % of critical next to fits at 10-20 %)."""
+
+
+def branch_jumps(kind: str, fills: Sequence[float], coords: Mapping[str, Sequence[float]]) -> list[str]:
+    """Where neighbouring fits disagree so much that they are different branches of the fit
+    rather than one model drifting with fill: the family between them interpolates across
+    branches and may be far worse than either fit (a heuristic: check on held-out data)."""
+
+    def jumped(name: str, a: float, b: float) -> bool:
+        if name[0] == "r":
+            return abs(b - a) > JUMP_FREQUENCY * min(abs(a), abs(b))
+        if name.startswith("zeta"):
+            lo, hi = sorted((abs(a), abs(b)))
+            return hi > 0.03 and hi > JUMP_DAMPING * lo
+        return False
+
+    out = []
+    for i in range(len(fills) - 1):
+        what = [f"{n} {coords[n][i]:.3g} -> {coords[n][i + 1]:.3g}" for n in COORDINATES[kind]
+                if jumped(n, coords[n][i], coords[n][i + 1])]
+        if what:
+            out.append(f"{fills[i]:g} -> {fills[i + 1]:g}: " + ", ".join(what))
+    return out
+
+
 def build_family(kind: str, tank: EllipticalTank, fits: Sequence[tuple[float, PendulumParams, str]]) -> dict[str, Any]:
     """The ``family:`` section of a family file from per-fill fits ``(fill, params, source)``."""
     if kind not in COORDINATES:
@@ -167,10 +199,13 @@ def build_family(kind: str, tank: EllipticalTank, fits: Sequence[tuple[float, Pe
     if len(fits) < 2:
         raise ValueError(f"{kind}: a family needs fits at two fills at least, got {len(fits)}")
     coords = [coordinates(p, tank, fill) for fill, p, _ in fits]
+    table = {name: [float(c[name]) for c in coords] for name in COORDINATES[kind]}
+    fills = [float(f) for f, _, _ in fits]
     return {
         "tank": {"a_m": tank.a_m, "b_m": tank.b_m, "length_m": tank.length_m, "density_kgpm3": tank.rho_kgpm3},
-        "fills": [float(f) for f, _, _ in fits],
-        "coordinates": {name: [float(c[name]) for c in coords] for name in COORDINATES[kind]},
+        "fills": fills,
+        "coordinates": table,
+        "branch_jumps": branch_jumps(kind, fills, table),
         "params": [{k: float(v) for k, v in p.as_dict().items() if v is not None} for _, p, _ in fits],
         "sources": [s for _, _, s in fits],
     }

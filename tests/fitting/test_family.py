@@ -136,3 +136,51 @@ fluid: {{backend: dmtp, params_file: {fits / 'dmtp' / 'family.yaml'}}}
     assert cli_main(["validate", str(sc)]) == 2
     err = capsys.readouterr().err
     assert f"{sc}:4: fluid.params_file" in err and "0.25 <= fill <= 0.9" in err and "Traceback" not in err
+
+
+def _mean_E(kind: str, params, ds, fill: float) -> float:  # type: ignore[no-untyped-def]
+    _, per = loss_of(kind, params, ds.tank, fill, ds.select(fill))
+    return float(np.mean(np.sqrt(per.sum(axis=1))))
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
+def test_shipped_family_holds_on_held_out_cfd_fills(kind: str) -> None:
+    """data/no1_heldout.h5: No.1's steps at 33/45/55/67/82 %, never fitted on. The shipped family
+    (slosh-cosim family --dataset data/no1_step.h5) scores a mean E within 1.2 x the mean in-sample
+    E of the two neighbouring fits, and beats the nearest fit used as is and the defaults."""
+    no1, held = load_dataset(REPO / "data" / "no1_step.h5"), load_dataset(REPO / "data" / "no1_heldout.h5")
+    assert held.fills == HELD_OUT and held.meta["status"] == "complete"
+    for fill in HELD_OUT:
+        lo, hi = max(f for f in FITTED if f < fill), min(f for f in FITTED if f > fill)
+        E_in = 0.5 * (_mean_E(kind, load_fitted(FITS, kind, lo), no1, lo) + _mean_E(kind, load_fitted(FITS, kind, hi), no1, hi))
+        E_family = _mean_E(kind, load_fitted(FITS, kind, fill), held, fill)
+        assert E_family <= 1.2 * E_in, (kind, fill, E_family, E_in)
+        assert E_family < _mean_E(kind, default_params(kind, TANK, fill), held, fill), (kind, fill)
+        nearest = load_fitted(FITS, kind, min((lo, hi), key=lambda f: abs(f - fill)))
+        try:
+            E_nearest = _mean_E(kind, nearest, held, fill)
+        except ValueError:  # a fit's masses or geometry may not even fit the tank at another fill
+            E_nearest = float("inf")
+        assert E_family < E_nearest, (kind, fill)
+
+
+def test_continuation_puts_the_tpsp_fits_on_one_branch(tmp_path: Path) -> None:
+    """The TPSP fitted to No.1 changes branch between 60 and 75 % (its trammel's damping ratio
+    jumps from 0.9 % to 21 % of critical); continued from 60 %, the 75 % member stays on the
+    low-damping branch at an E within 1.2 x the global fit's, and the fit files are untouched."""
+    import yaml
+
+    d = tmp_path / "fits"
+    shutil.copytree(FITS / "tpsp", d / "tpsp", ignore=shutil.ignore_patterns("*.png", "family.yaml"))
+    before = (d / "tpsp" / "fill_75.yaml").read_text()
+    assert cli_main(["family", str(d), "--model", "tpsp"]) == 0
+    plain = yaml.safe_load((d / "tpsp" / "family.yaml").read_text())["family"]
+    assert any(j.startswith("0.6 -> 0.75") for j in plain["branch_jumps"])
+    assert cli_main(["family", str(d), "--model", "tpsp", "--dataset", str(REPO / "data" / "no1_step.h5")]) == 0
+    fam = yaml.safe_load((d / "tpsp" / "family.yaml").read_text())["family"]
+    cont = fam["continuation"]
+    assert 0.75 in cont["fills"]
+    i = fam["fills"].index(0.75)
+    assert cont["E_used"][i] <= 1.2 * cont["E_global"][i]
+    assert fam["coordinates"]["zeta1"][i] < 0.1 < plain["coordinates"]["zeta1"][i]
+    assert (d / "tpsp" / "fill_75.yaml").read_text() == before
