@@ -4,8 +4,10 @@ Global frame: X forward along the initial heading, Y left, on the road plane [m]
 steers the tractor front-axle centre along the path.
 
 Path manoeuvres (lane changes, steady turn) are polylines ``(X, Y)`` sampled every
-``PATH_STEP_M``; lane-change offsets follow a cosine (default) or minimum-jerk (quintic)
-transition. Open-loop manoeuvres (step steer, sine steer) prescribe the steering-wheel angle
+``PATH_STEP_M``; lane-change offsets follow a minimum-jerk (quintic, default), cosine or
+sine-acceleration transition (``sine``: the lateral acceleration along the path is one sine
+period, ``2 pi d v^2 / X^2`` at its peak for an offset d over a length X at speed v, the
+rearward-amplification lane change of SAE J2179 / ISO 14791). Open-loop manoeuvres (step steer, sine steer) prescribe the steering-wheel angle
 over time and have no path. Every manoeuvre has an ``anchor`` (X where it starts, and time
 when it starts): scenario events may start it when a state condition is met.
 """
@@ -28,9 +30,11 @@ def transition(s: np.ndarray, shape: str) -> np.ndarray:
         return 0.5 * (1.0 - np.cos(np.pi * s))
     if shape == "quintic":
         return s**3 * (10.0 - 15.0 * s + 6.0 * s * s)
+    if shape == "sine":  # one sine period of lateral acceleration: SAE J2179 / ISO 14791 lane change
+        return s - np.sin(2.0 * np.pi * s) / (2.0 * np.pi)
     if shape == "linear":
         return s
-    raise ValueError(f"manoeuvre.shape: got {shape!r}; allowed: cosine, quintic, linear")
+    raise ValueError(f"manoeuvre.shape: got {shape!r}; allowed: cosine, quintic, sine, linear")
 
 
 @dataclass(frozen=True)

@@ -104,7 +104,7 @@ class FluidSpec(BaseModel):
         return dict(self.model_extra or {})
 
 
-Shape = Literal["cosine", "quintic", "linear"]
+Shape = Literal["cosine", "quintic", "sine", "linear"]
 Direction = Literal["left", "right"]
 
 
@@ -129,7 +129,8 @@ class _LaneChange(_Speed):
     offset_m: float = Field(3.5, gt=0.0, le=10.0, description="lateral offset of each lane change [m]")
     lead_in_m: float = Field(30.0, ge=0.0, le=2000.0, description="straight before the first change [m]")
     shape: Shape = Field("quintic", description="lateral transition: quintic (minimum jerk: curvature continuous, "
-                                                "no steering jump), cosine (curvature steps at each end) or linear")
+                                                "no steering jump), cosine (curvature steps at each end), sine (one "
+                                                "sine period of lateral acceleration: SAE J2179) or linear")
     direction: Direction = "left"
 
 

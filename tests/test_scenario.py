@@ -94,7 +94,7 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
     (BASE + "manoeuvre:\n  type: figure8\n", 4, "manoeuvre.type", "tag 'figure8'"),
     (BASE + "manoeuvre:\n  type: cdlc\n  offset_m: 0\n", 5, "manoeuvre.offset_m", "greater than 0"),
     (BASE + "manoeuvre:\n  type: slc\n  gap_m: 100\n", 5, "manoeuvre.gap_m", "unknown key; allowed: change_length_m"),
-    (BASE + "manoeuvre:\n  type: dlc\n  shape: square\n", 5, "manoeuvre.shape", "'cosine', 'quintic' or 'linear'"),
+    (BASE + "manoeuvre:\n  type: dlc\n  shape: square\n", 5, "manoeuvre.shape", "'cosine', 'quintic', 'sine' or 'linear'"),
     (BASE + "manoeuvre:\n  type: steady_turn\n  radius_m: 2\n", 5, "manoeuvre.radius_m", "greater than or equal to 10"),
     (BASE + "manoeuvre:\n  type: cdlc\n  speed_profile: [[0, 60], [0, 70]]\n", 5, "manoeuvre.speed_profile",
      "strictly increasing times"),

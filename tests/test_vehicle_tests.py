@@ -74,3 +74,44 @@ def test_a_liquid_that_shifts_lowers_the_rollover_threshold_and_the_ramp_is_quas
     assert dmtp < 0.85 * rigid  # the load's c.g. moves out of the turn
     assert dmtp == pytest.approx(qs, rel=0.02)  # a slow enough ramp: the pendulum sits at its equilibrium
     assert math.isfinite(rigid)
+
+
+def test_the_sine_path_is_the_j2179_lane_change() -> None:
+    """shape: sine gives one sine period of lateral acceleration along the path: at 88 km/h an
+    offset of 1.464 m over 61.11 m peaks at 2 pi d v^2 / X^2 = 0.15 g, with zero curvature (no
+    steering jump) at both ends."""
+    import numpy as np
+
+    from cosim.driver import LaneChangeSegment, Path
+
+    v, d, X = 88 / 3.6, 1.464, 61.11
+    path = Path.from_offsets([LaneChangeSegment(0.0, X, d)], 200.0, "sine")
+    ay = path.curvature * v**2
+    assert np.max(np.abs(ay)) == pytest.approx(2 * math.pi * d * v**2 / X**2, rel=0.01)
+    assert 2 * math.pi * d * v**2 / X**2 / 9.81 == pytest.approx(0.15, rel=0.01)
+    outside = ((path.X > -10) & (path.X <= 0.0)) | ((path.X >= X) & (path.X < X + 10))
+    assert np.max(np.abs(ay[outside])) < 0.01 * np.max(np.abs(ay))  # starts and ends straight
+    # and never steps (a cosine path's curvature jumps by its end value at each end)
+    cosine = Path.from_offsets([LaneChangeSegment(0.0, X, d)], 200.0, "cosine").curvature * v**2
+    assert np.max(np.abs(np.diff(ay))) < 0.05 * np.max(np.abs(ay)) < np.max(np.abs(np.diff(cosine)))
+    assert path.Y[-1] == pytest.approx(d)
+    assert np.argmax(ay) < np.argmin(ay)  # left first: one full sine period
+
+
+@pytest.mark.parametrize("name", ["iso14791_single_sine", "j2179_rearward_amplification"])
+def test_rearward_amplification_tests_reach_their_excitation_level(name: str, tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Both shipped rearward-amplification tests put the tractor at 0.15 g +- 10 % (their
+    expect: bounds) and report the ratio."""
+    res = _run(load_scenario(REPO / "scenarios" / f"{name}.yaml"), tmp_path, name)
+    assert res.expectations and res.expectations_met, res.expectations
+    assert 0.8 < res.metrics["rearward_amplification"] < 1.6
+
+
+def test_a_sloshing_liquid_raises_the_trailer_load_transfer_in_the_single_sine(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """Same steering (ISO 14791, 0.4 Hz): the liquid's c.g. shifts outwards with the surface
+    (quasi-static) and sloshes near its 0.49 Hz first mode (DMTP), so the trailer's peak load
+    transfer exceeds that of the frozen liquid."""
+    base = load_scenario(REPO / "scenarios" / "iso14791_single_sine.yaml")
+    ltr = {b: _run(base.model_copy(update={"fluid": base.fluid.model_copy(update={"backend": b})}), tmp_path, b)
+           .metrics["peak_LTR_trailer"] for b in ("rigid", "quasi-static", "dmtp")}
+    assert ltr["rigid"] < ltr["quasi-static"] < ltr["dmtp"], ltr

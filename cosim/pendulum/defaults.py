@@ -12,7 +12,7 @@ frequency omega_n, modal mass m_n and the height H_n where the mode's lateral fo
   masses of the liquid's first two lateral modes (least squares over m1, m2, ap, r), with
   the trammel centred so that the first mode's moment arm is H_1 (the hanging mass may then
   lie below the wall: it does below ~65 % fill). Both of its modes act through the trammel,
-  so its second mode's arm is H_1, not H_2: what it cannot match (~2.6 % of the peak step
+  so its second mode's arm is H_1, not H_2: what it cannot match (2.7 % of the peak step
   moment at 90 %, where H_1 and H_2 differ most relative to the peak).
 - TPSP: the TP default for mode 1 in parallel with a single pendulum for mode 2.
 
@@ -20,8 +20,8 @@ The fixed mass takes the rest of the liquid, at the height that makes the model'
 moment exact: under a steady lateral specific force the model's Mx equals the quasi-static
 liquid's (whole liquid at the c.g. of the tilted surface), so steady cornering and the
 rollover threshold do not depend on the kind. (Placing it for the liquid's rest c.g. instead
-would miss the omitted higher modes' share of the metacentric moment, sum_{n>N} m_n L_n:
-4.5 % of the TPSP's peak step moment at 90 %.) What no N-mode model holds is the higher modes'
+would miss the omitted higher modes' share of the metacentric moment, sum_{n>N} m_n L_n: the
+TPSP's peak step moment at 90 % was 4.5 % low that way, 3.0 % now.) What no N-mode model holds is the higher modes'
 instantaneous moment: its step response starts ``a sum_{n>N} m_n H_n`` off the closed form,
 which is the peak at 90 % (3 % for the 2-DOF kinds). Damping is ``c = 2 zeta omega`` with
 ``zeta = DEFAULT_DAMPING_RATIO`` (a typical value for water in a tank of this size; fit it to
@@ -32,8 +32,8 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import replace
 from collections.abc import Mapping
+from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
 
