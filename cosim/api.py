@@ -174,7 +174,45 @@ def claim_run_dir(run_dir: Path, options: RunOptions) -> Path:
         for name in (*RUN_FILES, *checkpoint.FILES):
             (run_dir / name).unlink(missing_ok=True)
         shutil.rmtree(run_dir / "plots", ignore_errors=True)
+        shutil.rmtree(run_dir / INPUTS, ignore_errors=True)
     return lock
+
+
+INPUTS = "inputs"
+"""The run directory's copies of the files a scenario names besides itself (parameter files)."""
+
+
+def _input_files(sc: Scenario, scenario_dir: Path) -> dict[str, Path]:
+    """The parameter files the scenario reads, by scenario field (``fluid.params_file``,
+    ``observer.model_params_files.<kind>``): a fitted file or family can change after the run."""
+    files: dict[str, Path] = {}
+    name = (sc.fluid.model_extra or {}).get("params_file")
+    if isinstance(name, str):
+        files["fluid.params_file"] = scenario_dir / name
+    if sc.observer is not None:
+        for kind, name in (sc.observer.model_params_files or {}).items():
+            files[f"observer.model_params_files.{kind}"] = scenario_dir / name
+    return files
+
+
+def _copy_input_files(sc: Scenario, scenario_dir: Path, run_dir: Path) -> None:
+    """Copy the scenario's parameter files into ``run_dir/inputs/`` as ``<field>.yaml``, so the
+    run directory alone reproduces the run (their SHA-256 go into run.json)."""
+    import shutil
+
+    shutil.rmtree(run_dir / INPUTS, ignore_errors=True)
+    for field, path in _input_files(sc, scenario_dir).items():
+        if path.is_file():
+            (run_dir / INPUTS).mkdir(exist_ok=True)
+            shutil.copyfile(path, run_dir / INPUTS / f"{field}.yaml")
+
+
+def _input_file_record(run_dir: Path) -> dict[str, dict[str, str]]:
+    import hashlib
+
+    folder = run_dir / INPUTS
+    return {f.stem: {"copy": f"{INPUTS}/{f.name}", "sha256": hashlib.sha256(f.read_bytes()).hexdigest()}
+            for f in sorted(folder.glob("*.yaml"))} if folder.is_dir() else {}
 
 
 def _lock_holder(lock: Path) -> int | None:
@@ -201,6 +239,7 @@ def _run_in(sc: Scenario, text: str, resolved: str, scenario_dir: Path, options:
         write_atomic(run_dir / "scenario.yaml", text)
         write_atomic(run_dir / "scenario.resolved.yaml", resolved)
         checkpoint.remove(run_dir)
+        _copy_input_files(sc, scenario_dir, run_dir)
     # until the end replaces it: what a killed run leaves (and where --resume finds its inputs)
     write_json(run_dir / "run.json", {
         "scenario": sc.name, "source": source, "status": "running", "started_utc": started,
@@ -344,6 +383,7 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         "command": " ".join(shlex.quote(a) for a in sys.argv),
         "expectations": [{"metric": n, "passed": ok, "message": m} for n, ok, m in expectations],
         "scenario_dir": str(scenario_dir),
+        "input_files": _input_file_record(run_dir),
         "resumed_from_s": coord.resumed_from_s,
         "resume": resume,
     }

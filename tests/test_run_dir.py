@@ -91,3 +91,28 @@ def test_ctrl_c_while_writing_results_finishes_them_first(tmp_path: Path, monkey
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "complete" and (out / "timeseries.h5").exists()
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+
+
+def test_the_parameter_files_a_run_read_are_kept_with_it(tmp_path: Path) -> None:
+    """A fitted file (or family) can change after the run: the run directory keeps a copy of
+    each parameter file the scenario names, and run.json its SHA-256."""
+    import hashlib
+    import shutil
+
+    from tests.conftest import REPO
+
+    fit = tmp_path / "sp_fit.yaml"
+    shutil.copyfile(REPO / "data" / "fits" / "no1_step" / "sp" / "fill_50.yaml", fit)
+    text = (f"name: kept\nstop_time_s: 0.05\nfluid: {{backend: sp, params_file: {fit.name}}}\n"
+            f"observer: {{model_params_files: {{linear-sp: {fit.name}}}, run: [{{name: open-loop-sp}}]}}\n")
+    out = tmp_path / "run"
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=out, plot=False))
+    assert res.status == "complete", res.message
+    info = json.loads((out / "run.json").read_text())["input_files"]
+    assert set(info) == {"fluid.params_file", "observer.model_params_files.linear-sp"}
+    for rec in info.values():
+        copy = out / rec["copy"]
+        assert copy.read_bytes() == fit.read_bytes()
+        assert rec["sha256"] == hashlib.sha256(fit.read_bytes()).hexdigest()
+    fit.write_text("kind: sp\n")  # the original changes later; the run's copy does not
+    assert (out / info["fluid.params_file"]["copy"]).read_bytes() != fit.read_bytes()
