@@ -20,7 +20,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from adapters.registry import register
-from cosim.stages import FluidInit, FluidReply
+from cosim.stages import FluidInit, FluidReply, whole_steps
+from cosim.tank import EllipticalTank
 
 if TYPE_CHECKING:
     from cosim.pendulum.models import PendulumModel, SloshModel
@@ -39,6 +40,13 @@ class SurrogateOptions(BaseModel):
     internal_step_s: float = Field(0.001, gt=0.0, le=0.1, description="RK4 step inside a macro step [s]")
     frequency_scale: float = Field(1.0, gt=0.5, lt=2.0, description="scale the natural frequencies [-]")
     damping_scale: float = Field(1.0, ge=0.0, le=20.0, description="scale the dampings [-]")
+
+    def scenario_problems(self, tank: EllipticalTank, fill: float, macro_step_s: float) -> list[tuple[str, str]]:
+        """The RK4 step must divide the macro step (:class:`cosim.stages.ScenarioCheckedOptions`)."""
+        if whole_steps(self.internal_step_s, macro_step_s) is None:
+            return [("internal_step_s", f"got {self.internal_step_s:g} s; allowed: a step that divides the macro "
+                                        f"step {macro_step_s:g} s a whole number of times")]
+        return []
 
 
 class SurrogateFluid:
@@ -85,11 +93,9 @@ class SurrogateFluid:
         if self._phase != "created":
             raise RuntimeError(f"{self.name}: start() called twice")
         self.model = make_model(self.kind, init.tank, init.fill, self._params(init))
-        ratio = init.macro_step_s / self.options.internal_step_s
-        self._nsub = int(round(ratio))
-        if self._nsub < 1 or abs(ratio - self._nsub) > 1e-9 * ratio:
-            raise ValueError(f"fluid.internal_step_s: {self.options.internal_step_s} s must divide the macro "
-                             f"step {init.macro_step_s} s a whole number of times")
+        for name, reason in self.options.scenario_problems(init.tank, init.fill, init.macro_step_s):
+            raise ValueError(f"fluid.{name}: {reason}")
+        self._nsub = whole_steps(self.options.internal_step_s, init.macro_step_s) or 1
         self.x = self.model.rest_state()
         # pendulums step through a Stepper: pointers prepared once, one C call per step
         self._stepper = self.model.stepper(self.x[None, :]) if isinstance(self.model, PendulumModel) else None

@@ -670,10 +670,15 @@ def _stage_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None
     unknown names, ranges, geometry) and each observer's ``options``."""
     from cosim.errors import ParameterError
 
-    from adapters.registry import capabilities
+    from adapters.registry import capabilities, options_model
+    from cosim.stages import ScenarioCheckedOptions
 
     out: list[tuple[int | None, str, str]] = []
     tank, fill = sc.tank.tank(), sc.tank.fill
+    options = options_model(sc.fluid.backend).model_validate(sc.fluid.model_extra or {})
+    if isinstance(options, ScenarioCheckedOptions):  # options that must agree with the step or the tank
+        for name, reason in options.scenario_problems(tank, fill, sc.coupling.macro_step_s):
+            out.append((lines.get(("fluid", name), lines.get(("fluid",))), f"fluid.{name}", reason))
     caps = capabilities(sc.fluid.backend)
     if caps is not None:
         needs = [(sc.sensing is not None, ("sensing",), "sensing", "surface", "a free surface for the float board"),

@@ -14,7 +14,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -88,6 +88,24 @@ class FluidAdapter(Protocol):
     def restore(self, token: dict[str, np.ndarray]) -> None: ...
 
     def close(self) -> None: ...
+
+
+@runtime_checkable
+class ScenarioCheckedOptions(Protocol):
+    """A backend's options model that can say, before t = 0, what its backend would refuse in
+    this scenario (an option that must agree with the macro step or the tank); the backend's
+    ``start()`` applies the same rule, so validate and run refuse the same things."""
+
+    def scenario_problems(self, tank: EllipticalTank, fill: float, macro_step_s: float) -> list[tuple[str, str]]:
+        """(option name, reason with the allowed range) of each problem; [] when none."""
+        ...
+
+
+def whole_steps(step_s: float, macro_step_s: float) -> int | None:
+    """``macro_step_s / step_s`` when it is a whole number >= 1 (to 1e-9 relative), else None."""
+    ratio = macro_step_s / step_s
+    n = round(ratio)
+    return n if n >= 1 and abs(ratio - n) <= 1e-9 * ratio else None
 
 
 @dataclass(frozen=True)

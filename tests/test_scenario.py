@@ -95,6 +95,13 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
     (BASE + "manoeuvre:\n  type: cdlc\n  offset_m: 0\n", 5, "manoeuvre.offset_m", "greater than 0"),
     (BASE + "manoeuvre:\n  type: slc\n  gap_m: 100\n", 5, "manoeuvre.gap_m", "unknown key; allowed: change_length_m"),
     (BASE + "manoeuvre:\n  type: dlc\n  shape: square\n", 5, "manoeuvre.shape", "'cosine', 'quintic', 'sine' or 'linear'"),
+    # options that must agree with the macro step or the tank: refused before t = 0, not at start()
+    (BASE + "fluid:\n  backend: dmtp\n  internal_step_s: 0.003\n", 5, "fluid.internal_step_s",
+     "divides the macro step 0.01 s"),
+    (BASE + "fluid:\n  backend: openfoam\n  cell_size_m: 0.5\n", 5, "fluid.cell_size_m",
+     "<= 0.18 m (at least 5 cells per semi-axis"),
+    (BASE + "fluid:\n  backend: openfoam\n  write_interval_s: 0.015\n", 5, "fluid.write_interval_s",
+     "a whole multiple of the macro step 0.01 s"),
     (BASE + "manoeuvre:\n  type: steady_turn\n  radius_m: 2\n", 5, "manoeuvre.radius_m", "greater than or equal to 10"),
     (BASE + "manoeuvre:\n  type: cdlc\n  speed_profile: [[0, 60], [0, 70]]\n", 5, "manoeuvre.speed_profile",
      "strictly increasing times"),

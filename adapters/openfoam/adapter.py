@@ -41,9 +41,14 @@ from adapters.openfoam import case as C
 from adapters.solver_process import die_with_parent
 from cosim.errors import SloshCosimError
 from cosim.sensing.surface import SurfaceLine, SurfacePolyline
-from cosim.stages import FluidInit, FluidReply
+from cosim.stages import FluidInit, FluidReply, whole_steps
+from cosim.tank import EllipticalTank
 
 BACKEND = "openfoam"
+
+
+MIN_CELLS_PER_SEMI_AXIS = 5
+"""Coarsest mesh the backend accepts: this many cells across each semi-axis of the tank."""
 
 
 class OpenFOAMOptions(BaseModel):
@@ -68,6 +73,20 @@ class OpenFOAMOptions(BaseModel):
                                "in between, surface() returns the last one")
     run_as_user: str | None = Field(None, description="user to run the solver as when root (systemCall refuses root); "
                                     "default $SLOSH_OPENFOAM_USER or 'slosh'")
+
+    def scenario_problems(self, tank: EllipticalTank, fill: float, macro_step_s: float) -> list[tuple[str, str]]:
+        """Restart data on the macro-step grid and a mesh fine enough for the tank
+        (:class:`cosim.stages.ScenarioCheckedOptions`)."""
+        out = []
+        if whole_steps(macro_step_s, self.write_interval_s) is None:
+            out.append(("write_interval_s", f"got {self.write_interval_s:g} s; allowed: a whole multiple of the "
+                                            f"macro step {macro_step_s:g} s"))
+        coarsest = min(tank.a_m, tank.b_m) / MIN_CELLS_PER_SEMI_AXIS
+        if self.cell_size_m > coarsest:
+            out.append(("cell_size_m", f"got {self.cell_size_m:g} m; allowed: <= {coarsest:.4g} m (at least "
+                                       f"{MIN_CELLS_PER_SEMI_AXIS} cells per semi-axis of the "
+                                       f"{tank.a_m:g} x {tank.b_m:g} m tank)"))
+        return out
 
 
 def openfoam_env() -> dict[str, str]:
@@ -189,18 +208,13 @@ class OpenFOAMFluid:
                 self.case = Path(tempfile.mkdtemp(prefix="slosh-openfoam-"))
         tank = init.tank
         H = init.macro_step_s
-        ratio = o.write_interval_s / H
-        if abs(ratio - round(ratio)) > 1e-9 * ratio or round(ratio) < 1:
-            raise ValueError(f"fluid.write_interval_s: {o.write_interval_s} s must be a whole multiple of the "
-                             f"macro step {H} s")
+        for name, reason in o.scenario_problems(tank, init.fill, H):
+            raise ValueError(f"fluid.{name}: {reason}")
         self.spec = spec = C.CaseSpec(
             a_m=tank.a_m, b_m=tank.b_m, fill=init.fill, rho_liquid=tank.rho_kgpm3, nu_liquid=o.nu_liquid_m2ps,
             rho_gas=o.rho_gas_kgpm3, nu_gas=o.nu_gas_m2ps, g=tank.g_mps2, cell_size_m=o.cell_size_m,
             macro_step_s=H, write_interval_s=o.write_interval_s, max_time_s=o.max_time_s, n_procs=o.n_procs,
             max_co=o.max_co, max_alpha_co=o.max_alpha_co, slab_m=o.cell_size_m)
-        if min(tank.a_m, tank.b_m) / o.cell_size_m < 5:
-            raise ValueError(f"fluid.cell_size_m: {o.cell_size_m} m is too coarse for the tank "
-                             f"(at least 5 cells per semi-axis)")
         x, y = C.block_cell_centres(spec)
         self._keep = keep = np.nonzero(C.inside_mask(spec, x, y))[0]
         h = spec.cell_size_m
