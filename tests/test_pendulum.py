@@ -12,7 +12,7 @@ import pytest
 
 from cosim.errors import ParameterError
 from cosim.pendulum import DMTPParams, SPParams, TPParams, TPSPParams, make_model, params_from_dict
-from cosim.pendulum.defaults import default_params, dmtp_linear_modes, modes
+from cosim.pendulum.defaults import default_params, dmtp_linear_modes, linear_frequencies_Hz, modes
 from cosim.pendulum.models import PendulumModel, QuasiStaticModel, RigidLiquidModel
 from cosim.tank import SMALL_TANK, EllipticalTank
 from tests.conftest import REFERENCE_JSON
@@ -132,6 +132,33 @@ def test_sp_small_angle_frequency_is_sqrt_g_over_l() -> None:
             y.append(st.x[0, 0])
         period = zero_crossing_period(np.array(t), np.array(y))
         assert period == pytest.approx(2 * math.pi * math.sqrt(0.8 / G), rel=1e-4)
+
+
+@pytest.mark.parametrize("kind", ["sp", "tp", "linear-sp"])
+def test_quadratic_damping_decays_as_harmonic_balance_says(kind: str) -> None:
+    """th'' = -w^2 th - d |th'| th': equal energy lost per cycle gives the envelope
+    dA/dt = -(4 / 3 pi) d w A^2, so 1/A grows linearly in time (a damping ratio (4 / 3 pi) d A
+    that falls as the amplitude does) - unlike linear damping's exponential."""
+    d, A0 = 2.0, 0.05
+    p = (SPParams(m1_kg=5000.0, L_m=1.0, H_m=0.5, c1_1ps=0.0, d1_1prad=d) if kind != "tp" else
+         TPParams(m1_kg=5000.0, ap_m=0.6, bp_m=0.4, zc_m=0.0, c1_1ps=0.0, d1_1prad=d))
+    m = PendulumModel(kind, p, TANK, FILL)
+    w = 2 * math.pi * linear_frequencies_Hz(kind if kind != "linear-sp" else "sp", p, G)[0]
+    x0 = m.rest_state()
+    x0[0] = A0 if kind != "tp" else math.atan2(p.ap_m * math.sin(A0), p.bp_m * math.cos(A0))
+    st = m.stepper(x0)
+    dt, t, y = 0.002, [], []
+    for k in range(6000):
+        st.step(np.zeros(5), None, dt)
+        t.append((k + 1) * dt)
+        y.append(float(st.x[0, 0]))
+    t_arr, y_arr = np.array(t), np.array(y)
+    peaks = [i for i in range(1, len(y) - 1) if y[i - 1] < y[i] >= y[i + 1] and y[i] > 0]
+    amp0 = x0[0]
+    for i in peaks[2:]:
+        predicted = 1.0 / (1.0 / amp0 + 4.0 / (3.0 * math.pi) * d * w * t_arr[i])
+        assert y_arr[i] == pytest.approx(predicted, rel=0.02), (kind, t_arr[i])
+    assert y_arr[peaks[-1]] < 0.5 * amp0  # it did decay
 
 
 def _mode1_initial_state(m: PendulumModel, amp: float) -> np.ndarray:

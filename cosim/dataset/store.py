@@ -145,3 +145,24 @@ def load_dataset(path: str | Path) -> Dataset:
     cases.sort(key=lambda c: order.get(c.name, len(order)))
     return Dataset(p, str(meta.get("name", p.stem)), TankShapeSpec.model_validate(meta["tank"]).tank(), dict(meta.get("fluid", {})), cases,
                    meta)
+
+
+def merge_datasets(datasets: list[Dataset]) -> Dataset:
+    """One dataset of the cases of several (one tank; case names must not repeat), e.g. to fit
+    on steps and sines together: named ``A+B``, its ``meta["merged_from"]`` lists the files."""
+    if len(datasets) == 1:
+        return datasets[0]
+    first = datasets[0]
+    key = (first.tank.a_m, first.tank.b_m, first.tank.length_m, first.tank.rho_kgpm3)
+    names: set[str] = set()
+    for ds in datasets:
+        if (ds.tank.a_m, ds.tank.b_m, ds.tank.length_m, ds.tank.rho_kgpm3) != key:
+            raise DatasetError(f"{ds.path}: another tank than {first.path}; datasets fitted together share one tank")
+        clash = names & {c.name for c in ds.cases}
+        if clash:
+            raise DatasetError(f"{ds.path}: case names {sorted(clash)[:4]} already in another dataset")
+        names |= {c.name for c in ds.cases}
+    merged_from = [{"path": str(d.path), "name": d.name, "created": d.meta.get("created"), "fluid": d.fluid}
+                   for d in datasets]
+    return Dataset(first.path, "+".join(d.name for d in datasets), first.tank, first.fluid,
+                   [c for d in datasets for c in d.cases], {**first.meta, "merged_from": merged_from})

@@ -34,11 +34,13 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     x.add_argument("--case", action="append", help="only this case (repeatable)")
     x.set_defaults(fn=cmd_dataset_export)
 
-    f = sub.add_parser("fit", help="fit pendulum models to a dataset with a genetic algorithm (loss (15))")
-    f.add_argument("dataset")
+    f = sub.add_parser("fit", help="fit pendulum models to datasets with a genetic algorithm (loss (15))")
+    f.add_argument("datasets", nargs="+", help="dataset files of one tank, fitted together (e.g. steps and sines)")
     f.add_argument("--model", default="dmtp", help="sp, tp, dmtp, tpsp, comma-separated, or all")
     f.add_argument("--fills", help="comma-separated fills (default: all of the dataset's)")
     f.add_argument("--cases", default="step", choices=("step", "sine", "all"), help="which cases to fit on")
+    f.add_argument("--damping", default="linear", choices=("linear", "quadratic"),
+                   help="damping law per DOF: linear c, or c + d |q'| (grows with amplitude)")
     f.add_argument("--restarts", type=int, default=8)
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--popsize", type=int, default=10, help="population per parameter (SciPy's popsize)")
@@ -145,19 +147,20 @@ def cmd_dataset_info(a: argparse.Namespace) -> int:
 
 
 def cmd_fit(a: argparse.Namespace) -> int:
-    from cosim.dataset.store import DatasetError, load_dataset
+    from cosim.dataset.store import DatasetError, load_dataset, merge_datasets
     from cosim.fitting.ga import GASettings
     from cosim.fitting.report import fit_dataset
     from cosim.fitting.space import FIT_KINDS
 
     try:
-        ds = load_dataset(a.dataset)
+        ds = merge_datasets([load_dataset(p) for p in a.datasets])
         kinds = list(FIT_KINDS) if a.model == "all" else [k.strip() for k in a.model.split(",") if k.strip()]
         fills = [float(v) for v in a.fills.split(",")] if a.fills else None
         if a.restarts < 1 or a.popsize < 2 or a.maxiter < 1:
             return _bad("fit: --restarts >= 1, --popsize >= 2 and --maxiter >= 1")
         out = Path(a.out) if a.out else Path("fits") / ds.name
-        settings = GASettings(restarts=a.restarts, seed=a.seed, popsize=a.popsize, maxiter=a.maxiter)
+        settings = GASettings(restarts=a.restarts, seed=a.seed, popsize=a.popsize, maxiter=a.maxiter,
+                              damping=a.damping)
         fit_dataset(ds, kinds, out, fills, a.cases, settings, a.workers, progress=not a.quiet)
         families = [write_family(out, k) for k in kinds if len(list((out / k).glob("fill_*.yaml"))) >= 2]
     except (DatasetError, ValueError) as exc:

@@ -44,6 +44,9 @@ class GASettings:
     recombination: float = 0.7
     polish: bool = True
     nsub: int = 2
+    damping: str = "linear"
+    """``linear`` (c per DOF) or ``quadratic`` (c + d |q'| per DOF: a damping that grows with
+    amplitude, :mod:`cosim.pendulum.params`)."""
 
 
 @dataclass
@@ -88,7 +91,7 @@ class FitResult:
 def _one_restart(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData], settings: GASettings,
                  i: int) -> RestartResult:
     t0 = time.perf_counter()
-    space = search_space(kind, tank, fill)
+    space = search_space(kind, tank, fill, settings.damping == "quadratic")
     batch = CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, settings.nsub)
     obj = Objective(space, batch)
     x0 = space.coords(default_params(kind, tank, fill))
@@ -169,7 +172,7 @@ def fit_model(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData
     t0 = time.perf_counter()
     if any(abs(c.fill - fill) > 1e-9 for c in cases):
         raise ValueError(f"fit_model: every case must be at fill {fill}")
-    space = search_space(kind, tank, fill)
+    space = search_space(kind, tank, fill, settings.damping == "quadratic")
     runs: list[RestartResult] = []
     idx = list(range(settings.restarts))
     if workers > 1 and len(idx) > 1:

@@ -11,6 +11,11 @@ Output directory (default ``fits/<dataset name>/``)::
     fit_report.md              all fitted models: tables (rebuilt from every <kind>/report.json)
     fit_losses.png             loss per fill and model, best restart as a line and the spread of
                                the restarts shaded (the seed's Fig. 6)
+    <kind>/family.yaml         the model family over fill (``slosh-cosim fit`` with two fills or
+                               more; :mod:`cosim.pendulum.family`)
+
+Several datasets are fitted together as one (:func:`cosim.dataset.store.merge_datasets`); the
+fit files record each source.
 """
 
 from __future__ import annotations
@@ -55,7 +60,8 @@ def params_document(r: FitResult, ds: Dataset, settings: GASettings) -> dict[str
                      "density_kgpm3": ds.tank.rho_kgpm3},
             "loss": r.loss, "default_loss": r.default_loss, "restart_losses": r.restart_losses,
             "dataset": {"name": ds.name, "path": str(ds.path), "created": ds.meta.get("created"),
-                        "fluid": ds.fluid, "cases": list(r.case_losses)},
+                        "fluid": ds.fluid, "cases": list(r.case_losses),
+                        **({"merged_from": ds.meta["merged_from"]} if "merged_from" in ds.meta else {})},
             "settings": settings.__dict__ | {"mutation": list(settings.mutation)},
             "params": {k: v for k, v in r.params.as_dict().items() if v is not None}}
 

@@ -98,29 +98,37 @@ def _accel_exprs(d: Derived) -> tuple[list[sp.Expr], list[str]]:
 
 def _solve_syms(d: Derived) -> list[sp.Expr]:
     """Symbols the Cramer solve reads besides M and f (rates and dampings)."""
-    return [sp.Symbol(c) * sp.Symbol("d" + q) for c, q in zip(d.spec.dampings, d.spec.dofs)]
+    syms = [sp.Symbol(c) * sp.Symbol("d" + q) for c, q in zip(d.spec.dampings, d.spec.dofs)]
+    return syms + [sp.Symbol(c) * sp.Symbol("d" + q) for c, q in zip(d.spec.quadratic_dampings, d.spec.dofs)]
+
+
+def _damping_term(d: Derived, i: int, lang: str) -> str:
+    """``(c_i + d_i |q_i'|) q_i'`` (linear and quadratic damping of swing angle i)."""
+    q, c = "d" + d.spec.dofs[i], d.spec.dampings[i]
+    if not d.spec.quadratic_dampings:
+        return f"{c} * {q}"
+    absf = "fabs" if lang == "c" else "numpy.abs"
+    return f"({c} + {d.spec.quadratic_dampings[i]} * {absf}({q})) * {q}"
 
 
 def _solve_lines(d: Derived, lang: str) -> list[str]:
-    """q'' = M^-1 f - c q' (Cramer for n <= 2)."""
-    spec = d.spec
-    n = len(spec.dofs)
-    q = spec.dofs
-    c = spec.dampings
+    """q'' = M^-1 f - (c + d |q'|) q' (Cramer for n <= 2)."""
+    n = len(d.spec.dofs)
+    t = [_damping_term(d, i, lang) for i in range(n)]
     if lang == "c":
         if n == 1:
-            return [f"    qdd[0] = f0 / M00 - {c[0]} * d{q[0]};"]
+            return [f"    qdd[0] = f0 / M00 - {t[0]};"]
         return [
             "    const double det = M00 * M11 - M01 * M01;",
-            f"    qdd[0] = (f0 * M11 - M01 * f1) / det - {c[0]} * d{q[0]};",
-            f"    qdd[1] = (M00 * f1 - M01 * f0) / det - {c[1]} * d{q[1]};",
+            f"    qdd[0] = (f0 * M11 - M01 * f1) / det - {t[0]};",
+            f"    qdd[1] = (M00 * f1 - M01 * f0) / det - {t[1]};",
         ]
     if n == 1:
-        return [f"    return numpy.stack([f0 / M00 - {c[0]} * d{q[0]}], axis=-1)"]
+        return [f"    return numpy.stack([f0 / M00 - {t[0]}], axis=-1)"]
     return [
         "    det = M00 * M11 - M01 * M01",
-        f"    dd0 = (f0 * M11 - M01 * f1) / det - {c[0]} * d{q[0]}",
-        f"    dd1 = (M00 * f1 - M01 * f0) / det - {c[1]} * d{q[1]}",
+        f"    dd0 = (f0 * M11 - M01 * f1) / det - {t[0]}",
+        f"    dd1 = (M00 * f1 - M01 * f0) / det - {t[1]}",
         "    return numpy.stack([dd0, dd1], axis=-1)",
     ]
 
@@ -255,7 +263,7 @@ def _linear_sp(sp_derived: Derived) -> Derived:
     """
     lin, _ = linearise_sp()
     s = sp_derived.spec
-    spec = ModelSpec("lsp", s.params, s.dofs, s.dampings, s.masses)
+    spec = ModelSpec("lsp", s.params, s.dofs, s.dampings, s.masses, s.quadratic_dampings)
     m1, L, g = (sp.Symbol(n, real=True) for n in ("m1_kg", "L_m", "g_mps2"))
     th, dth, phi = (sp.Symbol(n, real=True) for n in ("theta1", "dtheta1", "phi"))
     energy = m1 * L**2 * dth**2 / 2 + m1 * g * L * (th + phi) ** 2 / 2

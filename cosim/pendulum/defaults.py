@@ -198,12 +198,14 @@ def _dmtp_arm(m1: float, m2: float, ap: float, bp: float, r: float, g: float, v:
     Evaluated with the generated DMTP kernel at a tiny amplitude of mode v (theta1, psi),
     tank still, trammel centred at 0: ``-Mx / Fy`` (no hand-linearised load formulas).
     """
-    from cosim.pendulum.kernels import Kernels
+    from cosim.pendulum.kernels import Kernels, kernel_params
 
     eps = 1e-6
     th1, psi = eps * v[0] / max(abs(v[0]), abs(v[1])), eps * v[1] / max(abs(v[0]), abs(v[1]))
-    k = Kernels("dmtp", 12, 2)
-    p = np.array([0.0, 0.0, 0.0, m1, m2, ap, bp, 0.0, r, 0.0, 0.0, g])
+    names = kernel_params("dmtp")
+    k = Kernels("dmtp", len(names), 2)
+    values = {"m1_kg": m1, "m2_kg": m2, "ap_m": ap, "bp_m": bp, "r_m": r, "g_mps2": g}
+    p = np.array([values.get(n, 0.0) for n in names])  # no fixed mass, trammel at 0, no damping
     x = np.array([th1, psi - th1, 0.0, 0.0])
     _, loads = k.accel_loads(p, x, np.zeros(5))
     fy, mx = loads[0], loads[2]
@@ -256,9 +258,9 @@ def with_overrides(kind: str, tank: EllipticalTank, fill: float, given: Mapping[
     The defaults' fixed-mass height ``z0_m`` (exact statics) belongs to their own masses and
     lengths: when ``given`` changes any of those and not ``z0_m``, the fixed mass is placed by
     the parameters' own rule (at the liquid's rest c.g., :mod:`cosim.pendulum.params`), as
-    every fit places it. Damping-only overrides keep it."""
+    every fit places it. Damping-only overrides (linear or quadratic) keep it."""
     values = {**default_params(kind, tank, fill).as_dict(), **given}
-    if "z0_m" not in given and any(not name.endswith("_1ps") for name in given):
+    if "z0_m" not in given and any(not name.endswith(("_1ps", "_1prad")) for name in given):
         values["z0_m"] = None
     return params_from_dict(kind, values, where)
 
@@ -305,6 +307,6 @@ def scaled_params(params: PendulumParams, frequency_scale: float = 1.0, damping_
         v = getattr(params, f.name)
         if f.name in _LENGTHS:
             changes[f.name] = v * s
-        elif f.name.endswith("_1ps"):
+        elif f.name.endswith("_1ps") or f.name.endswith("_1prad"):
             changes[f.name] = v * damping_scale
     return dataclasses.replace(params, **changes)

@@ -46,8 +46,11 @@ class ModelSpec:
         name: kernel name (``sp``, ``tp``, ``dmtp``, ``tpsp``).
         params: parameter symbol names in kernel order (``g_mps2`` always last).
         dofs: names of the swing angles.
-        dampings: name of the damping parameter of each swing angle.
+        dampings: name of the linear damping parameter of each swing angle [1/s].
         masses: (mass parameter name, (y expr, z expr)) for each swinging mass.
+        quadratic_dampings: name of the quadratic damping parameter of each swing angle [1/rad]:
+            ``q'' -= (c + d |q'|) q'`` (a damping ratio growing with amplitude, see
+            :mod:`cosim.pendulum.params`).
     """
 
     name: str
@@ -55,6 +58,7 @@ class ModelSpec:
     dofs: tuple[str, ...]
     dampings: tuple[str, ...]
     masses: tuple[tuple[str, tuple[sp.Expr, sp.Expr]], ...]
+    quadratic_dampings: tuple[str, ...] = ()
 
 
 def _sym(name: str) -> sp.Symbol:
@@ -76,19 +80,21 @@ def model_specs() -> dict[str, ModelSpec]:
     dm2_pos = (tp_pos[0] + r * sp.sin(th1 + th2), tp_pos[1] - r * sp.cos(th1 + th2))
     # TPSP: parallel trammel (theta1) and single pendulum (theta2) hinged at (0, H2)
     sp2_pos = (L2 * sp.sin(th2), H2 - L2 * sp.cos(th2))
+    one, two = ("d1_1prad",), ("d1_1prad", "d2_1prad")  # quadratic dampings
     return {
-        "sp": ModelSpec("sp", fixed + ("m1_kg", "L_m", "H_m", "c1_1ps", "g_mps2"),
-                        ("theta1",), ("c1_1ps",), (("m1_kg", sp_pos),)),
-        "tp": ModelSpec("tp", fixed + ("m1_kg", "ap_m", "bp_m", "zc_m", "c1_1ps", "g_mps2"),
-                        ("theta1",), ("c1_1ps",), (("m1_kg", tp_pos),)),
+        "sp": ModelSpec("sp", fixed + ("m1_kg", "L_m", "H_m", "c1_1ps", *one, "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", sp_pos),), one),
+        "tp": ModelSpec("tp", fixed + ("m1_kg", "ap_m", "bp_m", "zc_m", "c1_1ps", *one, "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", tp_pos),), one),
         "dmtp": ModelSpec("dmtp",
-                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "r_m", "c1_1ps", "c2_1ps", "g_mps2"),
+                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "r_m", "c1_1ps", "c2_1ps", *two, "g_mps2"),
                           ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
-                          (("m1_kg", tp_pos), ("m2_kg", dm2_pos))),
+                          (("m1_kg", tp_pos), ("m2_kg", dm2_pos)), two),
         "tpsp": ModelSpec("tpsp",
-                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "L2_m", "H2_m", "c1_1ps", "c2_1ps", "g_mps2"),
+                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "L2_m", "H2_m", "c1_1ps", "c2_1ps", *two,
+                                   "g_mps2"),
                           ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
-                          (("m1_kg", tp_pos), ("m2_kg", sp2_pos))),
+                          (("m1_kg", tp_pos), ("m2_kg", sp2_pos)), two),
     }
 
 

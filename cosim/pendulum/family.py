@@ -14,7 +14,8 @@ vertical semi-axis:
 - ``h_n = (arm(model's mode n) - H_n) / b``    moment-arm offset (H_1 crosses zero near 88 %:
   an offset, not a ratio);
 - ``zeta_n = c_n / (2 omega_n)``               damping per DOF relative to the liquid's mode;
-- ``shape = bp / ap``                          the trammel's aspect ratio.
+- ``shape = bp / ap``                          the trammel's aspect ratio;
+- ``dq_n = d_n``                               quadratic damping [1/rad] (dimensionless already).
 
 Per kind (the model's mode n answers the liquid's mode n)::
 
@@ -69,6 +70,9 @@ COORDINATES: dict[str, tuple[str, ...]] = {
     "dmtp": ("q1", "q2", "r1", "r2", "h1", "shape", "zeta1", "zeta2"),
 }
 """Normalised coordinates of each kind (module docstring)."""
+QUADRATIC: dict[str, tuple[str, ...]] = {"sp": ("dq1",), "tp": ("dq1",), "tpsp": ("dq1", "dq2"), "dmtp": ("dq1", "dq2")}
+"""Quadratic dampings ``d_n`` [1/rad] (already dimensionless), interpolated as they are; a
+family section without them (fits with linear damping only) means 0."""
 
 
 @dataclass(frozen=True)
@@ -102,7 +106,7 @@ def coordinates(params: PendulumParams, tank: EllipticalTank, fill: float) -> di
     if isinstance(params, SPParams):
         om = math.sqrt(g / params.L_m)
         return {"q1": params.m1_kg / M[0], "r1": om / w[0], "h1": (params.H_m - H[0]) / b,
-                "zeta1": params.c1_1ps / (2 * w[0])}
+                "zeta1": params.c1_1ps / (2 * w[0]), "dq1": params.d1_1prad}
     if isinstance(params, DMTPParams):
         from cosim.pendulum.defaults import _dmtp_arm, dmtp_linear_modes
 
@@ -111,15 +115,16 @@ def coordinates(params: PendulumParams, tank: EllipticalTank, fill: float) -> di
         arm = p.zc_m + _dmtp_arm(p.m1_kg, p.m2_kg, p.ap_m, p.bp_m, p.r_m, g, vec[:, 0])
         return {"q1": mu[0] / M[0], "q2": mu[1] / M[1], "r1": om[0] / w[0], "r2": om[1] / w[1],
                 "h1": (arm - H[0]) / b, "shape": p.bp_m / p.ap_m,
-                "zeta1": p.c1_1ps / (2 * w[0]), "zeta2": p.c2_1ps / (2 * w[1])}
+                "zeta1": p.c1_1ps / (2 * w[0]), "zeta2": p.c2_1ps / (2 * w[1]),
+                "dq1": p.d1_1prad, "dq2": p.d2_1prad}
     assert isinstance(params, (TPParams, TPSPParams))
     om, arm = _trammel_omega_arm(params.ap_m, params.bp_m, params.zc_m, g)
     out = {"q1": params.m1_kg / M[0], "r1": om / w[0], "h1": (arm - H[0]) / b,
-           "shape": params.bp_m / params.ap_m, "zeta1": params.c1_1ps / (2 * w[0])}
+           "shape": params.bp_m / params.ap_m, "zeta1": params.c1_1ps / (2 * w[0]), "dq1": params.d1_1prad}
     if isinstance(params, TPSPParams):
         om2 = math.sqrt(g / params.L2_m)
         out.update({"q2": params.m2_kg / M[1], "r2": om2 / w[1], "h2": (params.H2_m - H[1]) / b,
-                    "zeta2": params.c2_1ps / (2 * w[1])})
+                    "zeta2": params.c2_1ps / (2 * w[1]), "dq2": params.d2_1prad})
     return out
 
 
@@ -129,10 +134,10 @@ def params_at(kind: str, x: Mapping[str, float], tank: EllipticalTank, fill: flo
     of :func:`coordinates`); ``start``: a DMTP near the answer (the nearest fit)."""
     liq = _liquid(tank, fill)
     w, M, H, b, g = liq.omega, liq.mass, liq.arm, liq.b, liq.g
-    c1 = 2 * w[0] * x["zeta1"]
+    c1, dq1 = 2 * w[0] * x["zeta1"], x.get("dq1", 0.0)
     if kind == "sp":
         om = x["r1"] * w[0]
-        return SPParams(m1_kg=x["q1"] * M[0], L_m=g / om**2, H_m=H[0] + x["h1"] * b, c1_1ps=c1)
+        return SPParams(m1_kg=x["q1"] * M[0], L_m=g / om**2, H_m=H[0] + x["h1"] * b, c1_1ps=c1, d1_1prad=dq1)
     if kind == "dmtp":
         from cosim.pendulum.defaults import _dmtp_arm, dmtp_linear_modes, dmtp_with_modes
 
@@ -146,18 +151,19 @@ def params_at(kind: str, x: Mapping[str, float], tank: EllipticalTank, fill: flo
         _, _, vec = dmtp_linear_modes(m1, m2, ap, bp, r, g)
         zc = H[0] + x["h1"] * b - _dmtp_arm(m1, m2, ap, bp, r, g, vec[:, 0])
         return DMTPParams(m1_kg=m1, m2_kg=m2, ap_m=ap, bp_m=bp, r_m=r, zc_m=zc, c1_1ps=c1,
-                          c2_1ps=2 * w[1] * x["zeta2"])
+                          c2_1ps=2 * w[1] * x["zeta2"], d1_1prad=dq1, d2_1prad=x.get("dq2", 0.0))
     om = x["r1"] * w[0]
     ap = g * x["shape"] / om**2  # omega^2 = g bp / ap^2 = g shape / ap
     bp = x["shape"] * ap
     zc = H[0] + x["h1"] * b + bp - ap * ap / bp
     if kind == "tp":
-        return TPParams(m1_kg=x["q1"] * M[0], ap_m=ap, bp_m=bp, zc_m=zc, c1_1ps=c1)
+        return TPParams(m1_kg=x["q1"] * M[0], ap_m=ap, bp_m=bp, zc_m=zc, c1_1ps=c1, d1_1prad=dq1)
     if kind != "tpsp":
         raise ValueError(f"kind: got {kind!r}; allowed: {sorted(COORDINATES)}")
     om2 = x["r2"] * w[1]
     return TPSPParams(m1_kg=x["q1"] * M[0], m2_kg=x["q2"] * M[1], ap_m=ap, bp_m=bp, zc_m=zc,
-                      L2_m=g / om2**2, H2_m=H[1] + x["h2"] * b, c1_1ps=c1, c2_1ps=2 * w[1] * x["zeta2"])
+                      L2_m=g / om2**2, H2_m=H[1] + x["h2"] * b, c1_1ps=c1, c2_1ps=2 * w[1] * x["zeta2"],
+                      d1_1prad=dq1, d2_1prad=x.get("dq2", 0.0))
 
 
 JUMP_FREQUENCY = 0.10
@@ -199,7 +205,7 @@ def build_family(kind: str, tank: EllipticalTank, fits: Sequence[tuple[float, Pe
     if len(fits) < 2:
         raise ValueError(f"{kind}: a family needs fits at two fills at least, got {len(fits)}")
     coords = [coordinates(p, tank, fill) for fill, p, _ in fits]
-    table = {name: [float(c[name]) for c in coords] for name in COORDINATES[kind]}
+    table = {name: [float(c[name]) for c in coords] for name in COORDINATES[kind] + QUADRATIC[kind]}
     fills = [float(f) for f, _, _ in fits]
     return {
         "tank": {"a_m": tank.a_m, "b_m": tank.b_m, "length_m": tank.length_m, "density_kgpm3": tank.rho_kgpm3},
@@ -221,6 +227,8 @@ def family_params(kind: str, family: Mapping[str, Any], fill: float, where: str)
                               rho_kgpm3=float(t.get("density_kgpm3", 1000.0)))
         fills = np.array([float(f) for f in family["fills"]])
         coords = {n: np.array([float(v) for v in family["coordinates"][n]]) for n in COORDINATES[kind]}
+        coords.update({n: np.array([float(v) for v in family["coordinates"][n]])
+                       for n in QUADRATIC[kind] if n in family["coordinates"]})
         fitted = list(family.get("params") or [])
     except (KeyError, TypeError, ValueError) as exc:
         raise ParameterError(f"{where} family", type(exc).__name__,

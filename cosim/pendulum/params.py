@@ -13,7 +13,11 @@ Models (seed section 3, Fig. 4; DESIGN section 4 fixes the sign of eq. 3):
 - DMTP: TP mass m1 plus m2 hanging from m1 on a rod r_m at angle th1 + th2 to tank axes.
 - TPSP: TP mass m1 (th1) in parallel with an SP mass m2 of length L2_m hinged at (0, H2_m) (th2).
 
-Damping c [1/s] is added to each angular acceleration (``th'' -= c th'``).
+Damping: each angular acceleration gets ``th'' -= (c + d |th'|) th'`` with a linear part c [1/s]
+and a quadratic part d [1/rad] (default 0). The quadratic part is a damping ratio that grows
+with amplitude: by harmonic balance (equal energy lost per cycle of ``th = A sin(w t)``) it
+acts as a linear damping ``c_eq = (8 / 3 pi) d w A``, a damping ratio ``(4 / 3 pi) d A`` (the
+CFD's free-sloshing damping ratio rises about linearly with amplitude: ``data/README.md``).
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from cosim.pendulum.kernels import kernel_params
 from cosim.tank import EllipticalTank
 
 _MAX_DAMPING_1PS = 50.0
+_MAX_QUADRATIC_DAMPING_1PRAD = 50.0
 
 
 def _inside(tank: EllipticalTank, y: float, z: float) -> bool:
@@ -108,6 +113,8 @@ class _Params:
                 check_range(f"{self.kind}.{f.name}", v, gt=0.0, unit="kg")
             elif f.name.endswith("_1ps"):
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_DAMPING_1PS, unit="1/s")
+            elif f.name.endswith("_1prad"):
+                check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_QUADRATIC_DAMPING_1PRAD, unit="1/rad")
             elif f.name == "I0_kgm2":
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, unit="kg m^2")
             else:
@@ -125,6 +132,7 @@ class SPParams(_Params):
     c1_1ps: float = 0.05
     z0_m: float | None = None
     I0_kgm2: float = 0.0
+    d1_1prad: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -140,7 +148,8 @@ class SPParams(_Params):
                     why=f"the bob at rest (H_m - L_m) must lie inside the tank, |z| < b_m = {tank.b_m:g}")
 
     def kernel_values(self) -> dict[str, float]:
-        return {"m1_kg": self.m1_kg, "L_m": self.L_m, "H_m": self.H_m, "c1_1ps": self.c1_1ps}
+        return {"m1_kg": self.m1_kg, "L_m": self.L_m, "H_m": self.H_m, "c1_1ps": self.c1_1ps,
+                "d1_1prad": self.d1_1prad}
 
 
 @dataclass(frozen=True)
@@ -155,6 +164,7 @@ class TPParams(_Params):
     c1_1ps: float = 0.05
     z0_m: float | None = None
     I0_kgm2: float = 0.0
+    d1_1prad: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -167,7 +177,7 @@ class TPParams(_Params):
 
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "ap_m": self.ap_m, "bp_m": self.bp_m, "zc_m": self.zc_m,
-                "c1_1ps": self.c1_1ps}
+                "c1_1ps": self.c1_1ps, "d1_1prad": self.d1_1prad}
 
 
 def dmtp_rod_room(zc_m: float, bp_m: float, b_m: float) -> float:
@@ -193,6 +203,8 @@ class DMTPParams(_Params):
     c2_1ps: float = 0.05
     z0_m: float | None = None
     I0_kgm2: float = 0.0
+    d1_1prad: float = 0.0
+    d2_1prad: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -210,7 +222,8 @@ class DMTPParams(_Params):
 
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "m2_kg": self.m2_kg, "ap_m": self.ap_m, "bp_m": self.bp_m,
-                "zc_m": self.zc_m, "r_m": self.r_m, "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps}
+                "zc_m": self.zc_m, "r_m": self.r_m, "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps,
+                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad}
 
 
 @dataclass(frozen=True)
@@ -229,6 +242,8 @@ class TPSPParams(_Params):
     c2_1ps: float = 0.05
     z0_m: float | None = None
     I0_kgm2: float = 0.0
+    d1_1prad: float = 0.0
+    d2_1prad: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -245,7 +260,8 @@ class TPSPParams(_Params):
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "m2_kg": self.m2_kg, "ap_m": self.ap_m, "bp_m": self.bp_m,
                 "zc_m": self.zc_m, "L2_m": self.L2_m, "H2_m": self.H2_m,
-                "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps}
+                "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps,
+                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad}
 
 
 PARAMS_BY_KIND: dict[str, type[_Params]] = {
@@ -269,7 +285,8 @@ def params_from_dict(kind: str, values: dict[str, float | None], where: str = ""
     try:
         return cls(**values)  # type: ignore[arg-type]
     except TypeError as exc:
-        missing = sorted(n for n in names if n not in values and n not in ("c1_1ps", "c2_1ps", "z0_m", "I0_kgm2", "zc_m"))
+        optional = ("c1_1ps", "c2_1ps", "d1_1prad", "d2_1prad", "z0_m", "I0_kgm2", "zc_m")
+        missing = sorted(n for n in names if n not in values and n not in optional)
         raise ParameterError(f"{where}{key}", values, f"required fields {missing}") from exc
 
 

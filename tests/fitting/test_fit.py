@@ -200,3 +200,35 @@ def test_refitting_a_fill_replaces_its_report_row(truth_dataset: Dataset, tmp_pa
     rows = json.loads((tmp_path / "sp" / "report.json").read_text())["fills"]
     assert [r["fill"] for r in rows] == [0.5]
     assert json.loads((tmp_path / "sp" / "report.json").read_text())["settings"]["seed"] == 3
+
+
+def test_cli_fits_several_datasets_together_with_quadratic_damping(tmp_path: Path) -> None:
+    """`slosh-cosim fit A.h5 B.h5 --damping quadratic`: one fit over both datasets' cases at the
+    fill (steps and sines), the quadratic dampings searched and written, both sources recorded."""
+    from cosim.cli import main
+    from tests.conftest import REPO
+
+    out = tmp_path / "fits"
+    data = REPO / "data"
+    assert main(["fit", str(data / "no1_step.h5"), str(data / "no2_sine.h5"), "--model", "sp", "--fills", "0.5",
+                 "--cases", "all", "--damping", "quadratic", "--restarts", "1", "--maxiter", "2", "--popsize", "3",
+                 "--workers", "1", "--out", str(out), "--quiet"]) == 0
+    doc = yaml.safe_load((out / "sp" / "fill_50.yaml").read_text())
+    assert doc["settings"]["damping"] == "quadratic" and "d1_1prad" in doc["params"]
+    assert [m["name"] for m in doc["dataset"]["merged_from"]] == ["no1_step", "no2_sine"]
+    cases = doc["dataset"]["cases"]
+    assert any(c.startswith("f50_step") for c in cases) and any(c.startswith("f50_sine") for c in cases)
+
+
+def test_datasets_of_different_tanks_are_not_merged(tmp_path: Path) -> None:
+    import dataclasses
+
+    from cosim.dataset.store import DatasetError, load_dataset, merge_datasets
+    from tests.conftest import REPO
+
+    a = load_dataset(REPO / "data" / "no1_step.h5")
+    with pytest.raises(DatasetError, match="case names"):
+        merge_datasets([a, a])
+    other = dataclasses.replace(a, tank=EllipticalTank(1.0, 0.9, 11.0), cases=[])
+    with pytest.raises(DatasetError, match="another tank"):
+        merge_datasets([a, other])
