@@ -201,10 +201,10 @@ def _copy_input_files(sc: Scenario, scenario_dir: Path, run_dir: Path) -> None:
     import shutil
 
     shutil.rmtree(run_dir / INPUTS, ignore_errors=True)
-    for field, path in _input_files(sc, scenario_dir).items():
+    for where, path in _input_files(sc, scenario_dir).items():
         if path.is_file():
             (run_dir / INPUTS).mkdir(exist_ok=True)
-            shutil.copyfile(path, run_dir / INPUTS / f"{field}.yaml")
+            shutil.copyfile(path, run_dir / INPUTS / f"{where}.yaml")
 
 
 def _input_file_record(run_dir: Path) -> dict[str, dict[str, str]]:
