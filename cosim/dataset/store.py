@@ -23,6 +23,8 @@ Datasets are compressed (gzip 4, shuffle). Files are written to a temporary name
 
 from __future__ import annotations
 
+import copy
+
 import json
 import os
 from dataclasses import dataclass, field
@@ -162,7 +164,9 @@ def merge_datasets(datasets: list[Dataset]) -> Dataset:
         if clash:
             raise DatasetError(f"{ds.path}: case names {sorted(clash)[:4]} already in another dataset")
         names |= {c.name for c in ds.cases}
-    merged_from = [{"path": str(d.path), "name": d.name, "created": d.meta.get("created"), "fluid": d.fluid}
-                   for d in datasets]
+    # copies, not shared objects: a YAML dump of shared objects writes aliases, which the
+    # project's YAML reader refuses (cosim.yamlio)
+    merged_from = [copy.deepcopy({"path": str(d.path), "name": d.name, "created": d.meta.get("created"),
+                                  "fluid": d.fluid}) for d in datasets]
     return Dataset(first.path, "+".join(d.name for d in datasets), first.tank, first.fluid,
                    [c for d in datasets for c in d.cases], {**first.meta, "merged_from": merged_from})

@@ -213,8 +213,12 @@ def test_cli_fits_several_datasets_together_with_quadratic_damping(tmp_path: Pat
     assert main(["fit", str(data / "no1_step.h5"), str(data / "no2_sine.h5"), "--model", "sp", "--fills", "0.5",
                  "--cases", "all", "--damping", "quadratic", "--restarts", "1", "--maxiter", "2", "--popsize", "3",
                  "--workers", "1", "--out", str(out), "--quiet"]) == 0
-    doc = yaml.safe_load((out / "sp" / "fill_50.yaml").read_text())
+    from cosim.pendulum.params_file import read_params_file
+    from cosim.yamlio import load_yaml
+
+    doc = load_yaml((out / "sp" / "fill_50.yaml").read_text())  # the project's reader (no YAML aliases)
     assert doc["settings"]["damping"] == "quadratic" and "d1_1prad" in doc["params"]
+    assert read_params_file(out / "sp" / "fill_50.yaml", "x", "sp", 0.5)["d1_1prad"] == doc["params"]["d1_1prad"]
     assert [m["name"] for m in doc["dataset"]["merged_from"]] == ["no1_step", "no2_sine"]
     cases = doc["dataset"]["cases"]
     assert any(c.startswith("f50_step") for c in cases) and any(c.startswith("f50_sine") for c in cases)
