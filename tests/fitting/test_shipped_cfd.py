@@ -87,3 +87,27 @@ def test_refining_the_mesh_converges_towards_linear_theory(no1: Dataset, fill: f
     assert abs(f20 / f_lin - 1) < abs(f40 / f_lin - 1) and f20 == pytest.approx(f_lin, rel=5e-3)
     assert z20 < z40
     assert fine.fluid["cell_size_m"] == 0.02
+
+
+def test_joint_quadratic_damping_fit_holds_steps_and_resonance(no1: Dataset, no2: Dataset) -> None:
+    """data/fits/no1_no2_f50_quadratic: the DMTP fitted at 50 % on No.1's steps and No.2's sines
+    together with quadratic damping. Re-evaluated here: at resonance (T = 2 s) its mean E is
+    within the issue's 1.0, and over all 30 cases it beats the step-only and sine-only fits
+    (each of which fails the other excitation: T = 2 s E 4.1, steps E 0.45)."""
+    import numpy as np
+
+    from cosim.pendulum.params import params_from_dict
+    from cosim.pendulum.params_file import read_params_file
+
+    def mean_E(params, cases) -> float:  # type: ignore[no-untyped-def]
+        _, per = loss_of("dmtp", params, no1.tank, 0.5, cases)
+        return float(np.mean(np.sqrt(per.sum(axis=1))))
+
+    joint = params_from_dict("dmtp", read_params_file(DATA / "fits" / "no1_no2_f50_quadratic" / "dmtp" / "fill_50.yaml",
+                                                      "x", "dmtp", 0.5))
+    assert joint.d1_1prad > 0 and joint.d2_1prad > 0
+    steps_only, sines_only = load_fitted(FITS, "dmtp", 0.5), load_fitted(DATA / "fits" / "no2_sine_f50", "dmtp", 0.5)
+    resonance = [c for c in no2.select(0.5) if c.period_s == 2.0]
+    assert mean_E(joint, resonance) <= 1.0 < mean_E(sines_only, resonance) < mean_E(steps_only, resonance)
+    every = no1.select(0.5) + no2.select(0.5)
+    assert mean_E(joint, every) < min(mean_E(steps_only, every), mean_E(sines_only, every))
