@@ -184,7 +184,7 @@ def write_family(fits: Path, kind: str, dataset=None) -> Path:  # type: ignore[n
 
     import yaml
 
-    members, tanks = [], set()
+    members, tanks, case_names = [], set(), {}
     for path in sorted((fits / kind).glob("fill_*.yaml")):
         doc = load_yaml(path.read_text()) or {}
         if not isinstance(doc.get("fill"), (int, float)) or not isinstance(doc.get("tank"), dict):
@@ -196,6 +196,9 @@ def write_family(fits: Path, kind: str, dataset=None) -> Path:  # type: ignore[n
         except ParamsFileError as exc:
             raise ValueError(str(exc)) from None
         members.append((float(doc["fill"]), params_from_dict(kind, values, where=f"{path}: params."), path.name))
+        names = (doc.get("dataset") or {}).get("cases")
+        if isinstance(names, list) and names:
+            case_names[float(doc["fill"])] = [str(n) for n in names]
     if len(tanks) > 1:
         raise ValueError(f"{fits / kind}: fits of different tanks {sorted(tanks)}")
     if len(members) < 2:
@@ -209,7 +212,7 @@ def write_family(fits: Path, kind: str, dataset=None) -> Path:  # type: ignore[n
         if (dataset.tank.a_m, dataset.tank.b_m, dataset.tank.length_m) != (a, b, length):
             raise ValueError(f"{dataset.path}: another tank than the fits in {fits / kind}")
         members.sort(key=lambda m: m[0])
-        continued = continue_fits(kind, dataset, [(f, p) for f, p, _ in members])
+        continued = continue_fits(kind, dataset, [(f, p) for f, p, _ in members], case_names)
         members = [(c.fill, c.params, src + (" (continued)" if c.continued else ""))
                    for c, (_, _, src) in zip(continued, members, strict=True)]
     family = build_family(kind, tank, members)

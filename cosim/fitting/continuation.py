@@ -50,10 +50,18 @@ class Continued:
     E_used: float
 
 
-def continue_fits(kind: str, dataset: Dataset, fits: list[tuple[float, PendulumParams]]) -> list[Continued]:
+def continue_fits(kind: str, dataset: Dataset, fits: list[tuple[float, PendulumParams]],
+                  case_names: dict[float, list[str]] | None = None) -> list[Continued]:
     """The fits ``(fill, params)`` (ascending fills) on one branch where the data allow
-    (module docstring); every fill must have cases in ``dataset``."""
+    (module docstring); every fill must have cases in ``dataset``. ``case_names``: per fill,
+    the cases each fit was made on (its file's ``dataset.cases``); default the fill's steps,
+    else all its cases."""
     tank = dataset.tank
+
+    def _cases(dataset: Dataset, fill: float) -> list:  # type: ignore[type-arg]
+        names = (case_names or {}).get(fill)
+        return [dataset.case(n) for n in names] if names else _default_cases(dataset, fill)
+
     fills = [f for f, _ in fits]
     by_fill = dict(fits)
     E_global = {f: math.sqrt(loss_of(kind, p, tank, f, _cases(dataset, f))[0]) for f, p in fits}
@@ -70,7 +78,7 @@ def continue_fits(kind: str, dataset: Dataset, fits: list[tuple[float, PendulumP
             if not branch_jumps(kind, [prev, f], {n: [c_prev[n], c_here[n]] for n in names}):
                 used[f] = Continued(f, by_fill[f], False, E_global[f], E_global[f])
             else:
-                local = _local_fit(kind, dataset, f, params_at(kind, c_prev, tank, f, ref))
+                local = _local_fit(kind, dataset, f, params_at(kind, c_prev, tank, f, ref), _cases(dataset, f))
                 E_local = math.sqrt(loss_of(kind, local, tank, f, _cases(dataset, f))[0]) if local else math.inf
                 if E_local <= ACCEPT * E_global[f]:
                     used[f] = Continued(f, local, True, E_global[f], E_local)  # type: ignore[arg-type]
@@ -80,7 +88,7 @@ def continue_fits(kind: str, dataset: Dataset, fits: list[tuple[float, PendulumP
     return [used[f] for f in fills]
 
 
-def _cases(dataset: Dataset, fill: float) -> list:  # type: ignore[type-arg]
+def _default_cases(dataset: Dataset, fill: float) -> list:  # type: ignore[type-arg]
     cases = [c for c in dataset.cases if abs(c.fill - fill) < 1e-9 and c.kind == "step"] or \
         [c for c in dataset.cases if abs(c.fill - fill) < 1e-9]
     if not cases:
@@ -88,12 +96,14 @@ def _cases(dataset: Dataset, fill: float) -> list:  # type: ignore[type-arg]
     return cases
 
 
-def _local_fit(kind: str, dataset: Dataset, fill: float, start: PendulumParams) -> PendulumParams | None:
+def _local_fit(kind: str, dataset: Dataset, fill: float, start: PendulumParams, cases: list
+               ) -> PendulumParams | None:  # type: ignore[type-arg]
     from cosim.errors import ParameterError
 
     tank = dataset.tank
-    space = search_space(kind, tank, fill)
-    obj = Objective(space, CaseBatch.build(_cases(dataset, fill), tank.liquid_mass_kg(fill) * tank.g_mps2, 2))
+    quadratic = any(getattr(start, n, 0.0) for n in ("d1_1prad", "d2_1prad"))  # search d if the fits have it
+    space = search_space(kind, tank, fill, quadratic)
+    obj = Objective(space, CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, 2))
     x = space.coords(start)
     try:
         for _ in range(ROUNDS):
