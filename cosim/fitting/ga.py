@@ -14,6 +14,7 @@ cheaper than SciPy's own L-BFGS-B polish with scalar evaluations.
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
@@ -89,7 +90,9 @@ class FitResult:
 
 
 def _one_restart(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData], settings: GASettings,
-                 i: int) -> RestartResult:
+                 i: int, report: bool = False) -> RestartResult:
+    """One DE restart (seed ``settings.seed + i``); ``report``: a line on stderr every tenth of
+    the generations (restarts run in worker processes: a restart can take minutes)."""
     t0 = time.perf_counter()
     space = search_space(kind, tank, fill, settings.damping == "quadratic")
     batch = CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, settings.nsub)
@@ -97,8 +100,13 @@ def _one_restart(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseD
     x0 = space.coords(default_params(kind, tank, fill))
     history: list[float] = []
 
+    every = max(1, settings.maxiter // 10)
+
     def cb(intermediate_result):  # type: ignore[no-untyped-def]
         history.append(float(intermediate_result.fun))
+        if report and len(history) % every == 0:
+            print(f"fit {kind} fill {fill:g}: restart {i + 1}/{settings.restarts} generation "
+                  f"{len(history)}/{settings.maxiter}, J = {history[-1]:.4g}", file=sys.stderr, flush=True)
 
     seed = settings.seed + i
     res = differential_evolution(obj, space.bounds, strategy="best1bin", maxiter=settings.maxiter,
@@ -163,11 +171,13 @@ def refine(obj: Objective, x0: np.ndarray, max_nfev: int = 60) -> np.ndarray:
 
 
 def fit_model(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData], settings: GASettings = GASettings(),
-              workers: int = 1, progress: Callable[[int, int], None] | None = None) -> FitResult:
+              workers: int = 1, progress: Callable[[int, int], None] | None = None,
+              generations: bool = False) -> FitResult:
     """Fit ``kind`` to ``cases`` (all at ``fill``): ``settings.restarts`` DE runs, best kept.
 
     Args:
         progress: called ``(restarts done, restarts)`` as restarts finish.
+        generations: each restart also reports every tenth of its generations on stderr.
     """
     t0 = time.perf_counter()
     if any(abs(c.fill - fill) > 1e-9 for c in cases):
@@ -177,14 +187,14 @@ def fit_model(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData
     idx = list(range(settings.restarts))
     if workers > 1 and len(idx) > 1:
         with ProcessPoolExecutor(max_workers=min(workers, len(idx))) as ex:
-            futs = [ex.submit(_one_restart, kind, tank, fill, cases, settings, i) for i in idx]
+            futs = [ex.submit(_one_restart, kind, tank, fill, cases, settings, i, generations) for i in idx]
             for n, f in enumerate(futs):
                 runs.append(f.result())
                 if progress:
                     progress(n + 1, len(idx))
     else:
         for n, i in enumerate(idx):
-            runs.append(_one_restart(kind, tank, fill, cases, settings, i))
+            runs.append(_one_restart(kind, tank, fill, cases, settings, i, generations))
             if progress:
                 progress(n + 1, len(idx))
     best = min(runs, key=lambda r: (r.loss, r.seed))

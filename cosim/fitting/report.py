@@ -94,7 +94,7 @@ def fit_dataset(ds: Dataset, kinds: list[str], out: Path, fills: list[float] | N
                     sys.stderr.flush()
 
             bar(0, settings.restarts)
-            r = fit_model(kind, ds.tank, fill, cases, settings, workers, bar)
+            r = fit_model(kind, ds.tank, fill, cases, settings, workers, bar, generations=progress)
             if progress:
                 sys.stderr.write(f"  J = {r.loss:.4g} (defaults {r.default_loss:.4g})\n")
             results[kind].append(r)

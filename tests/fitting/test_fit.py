@@ -236,3 +236,12 @@ def test_datasets_of_different_tanks_are_not_merged(tmp_path: Path) -> None:
     other = dataclasses.replace(a, tank=EllipticalTank(1.0, 0.9, 11.0), cases=[])
     with pytest.raises(DatasetError, match="another tank"):
         merge_datasets([a, other])
+
+
+def test_a_long_restart_reports_its_generations(truth_dataset: Dataset, capsys: pytest.CaptureFixture[str]) -> None:
+    """A restart can take minutes: with ``generations`` it reports every tenth of them."""
+    cases = truth_dataset.select(0.5, "step")
+    fit_model("sp", truth_dataset.tank, 0.5, cases, GASettings(restarts=1, popsize=3, maxiter=10, polish=False),
+              workers=1, generations=True)
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "generation" in ln]
+    assert lines and lines[-1].startswith("fit sp fill 0.5: restart 1/1 generation")
