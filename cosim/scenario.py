@@ -31,6 +31,7 @@ from pydantic import (
 from cosim.errors import ScenarioError
 from cosim.yamlio import MAX_YAML_BYTES, compose_yaml
 from cosim.sensing.config import SensingConfig
+from cosim.stages import whole_steps
 from cosim.tank import EllipticalTank
 
 
@@ -420,9 +421,8 @@ class Scenario(_Strict):
         """Whole number of macro steps in ``period_s`` (the one rate check of every stage);
         ValueError naming ``where`` when it is not whole or below ``minimum``."""
         h = self.coupling.macro_step_s
-        n = period_s / h
-        k = int(round(n))
-        if k < minimum or abs(n - k) > 1e-9 * max(1.0, n):
+        k = whole_steps(h, period_s, minimum)
+        if k is None:
             raise ValueError(message or f"{where} {period_s} must be a whole number of macro steps "
                                         f"(coupling.macro_step_s = {h})")
         return k

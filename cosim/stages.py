@@ -101,11 +101,13 @@ class ScenarioCheckedOptions(Protocol):
         ...
 
 
-def whole_steps(step_s: float, macro_step_s: float) -> int | None:
-    """``macro_step_s / step_s`` when it is a whole number >= 1 (to 1e-9 relative), else None."""
-    ratio = macro_step_s / step_s
-    n = round(ratio)
-    return n if n >= 1 and abs(ratio - n) <= 1e-9 * ratio else None
+def whole_steps(step_s: float, span_s: float, minimum: int = 1) -> int | None:
+    """The number of steps ``step_s`` in ``span_s`` when it is whole (to 1e-9 relative) and at
+    least ``minimum``, else None: the one step-grid rule (``Scenario.steps_in`` for the
+    scenario's rates, the backends for their own steps)."""
+    ratio = span_s / step_s
+    n = int(round(ratio))
+    return n if n >= minimum and abs(ratio - n) <= 1e-9 * max(1.0, ratio) else None
 
 
 @dataclass(frozen=True)

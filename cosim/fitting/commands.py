@@ -162,7 +162,7 @@ def cmd_fit(a: argparse.Namespace) -> int:
         settings = GASettings(restarts=a.restarts, seed=a.seed, popsize=a.popsize, maxiter=a.maxiter,
                               damping=a.damping)
         fit_dataset(ds, kinds, out, fills, a.cases, settings, a.workers, progress=not a.quiet)
-        families = [write_family(out, k) for k in kinds if len(list((out / k).glob("fill_*.yaml"))) >= 2]
+        families = [write_family(out, k)[0] for k in kinds if len(list((out / k).glob("fill_*.yaml"))) >= 2]
     except (DatasetError, ValueError) as exc:
         return _bad(str(exc))
     print(f"fit: parameter files and report in {out} (fit_report.md, fit_losses.png)")
@@ -171,8 +171,9 @@ def cmd_fit(a: argparse.Namespace) -> int:
     return 0
 
 
-def write_family(fits: Path, kind: str, dataset=None) -> Path:  # type: ignore[no-untyped-def]
-    """``<fits>/<kind>/family.yaml`` from the per-fill fits ``<fits>/<kind>/fill_*.yaml``
+def write_family(fits: Path, kind: str, dataset=None) -> tuple[Path, dict]:  # type: ignore[no-untyped-def,type-arg]
+    """(path, ``family:`` section) of ``<fits>/<kind>/family.yaml``, written from the per-fill
+    fits ``<fits>/<kind>/fill_*.yaml``
     (:mod:`cosim.pendulum.family`); every fit must be of one tank. With ``dataset`` (the one
     they were fitted to) the fits are first put on one branch (:mod:`cosim.fitting.continuation`)."""
     from cosim.pendulum.family import build_family
@@ -224,13 +225,12 @@ def write_family(fits: Path, kind: str, dataset=None) -> Path:  # type: ignore[n
             "by slosh-cosim family\n# use it at any fill in that range: fluid: {backend: "
             f"{kind}, params_file: <this file>}} or observer.model_params_files\n")
     write_atomic(out, (head + yaml.safe_dump({"kind": kind, "family": family}, sort_keys=False)).encode())
-    return out
+    return out, family
 
 
 def cmd_family(a: argparse.Namespace) -> int:
     from cosim.dataset.store import DatasetError
     from cosim.fitting.space import FIT_KINDS
-    from cosim.yamlio import load_yaml
 
     fits = Path(a.fits)
     kinds = [k.strip() for k in a.model.split(",")] if a.model else [
@@ -246,8 +246,7 @@ def cmd_family(a: argparse.Namespace) -> int:
         for kind in kinds:
             if kind not in FIT_KINDS:
                 return _bad(f"family: --model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")
-            path = write_family(fits, kind, ds)
-            family = (load_yaml(path.read_text()) or {})["family"]
+            path, family = write_family(fits, kind, ds)
             cont = family.get("continuation")
             print(f"{kind}: {path}" + (f" (continued at fills {', '.join(f'{f:g}' for f in cont['fills'])})"
                                        if cont and cont["fills"] else ""))
