@@ -37,9 +37,19 @@ the mode's angle: ``alpha_1 [M(theta_1) - M(theta_eq,1)]`` with
 curvature at the 10-20 deg the first mode reaches in lane changes (on the one-way CFD truth
 runs it takes 2-11 % off the modal observer's Mx error, on every tuning case).
 
+``frequency_law = "tilted"`` lets the frequencies follow the specific force: linearised about
+the tilted quasi-static state the liquid has ``omega_n^2 = |f| lambda_n(alpha)``
+(:mod:`cosim.modal_tilted`), so every mode's frequency is scaled by ``sqrt(|f| / g)`` and mode
+1's also by ``sqrt(lambda_1(alpha) / lambda_1(0))`` at the quasi-static tilt
+``alpha = atan2(f_y, f_z)`` (the higher modes' tilt factors are left at 1: the modes of the
+tilted domain are no longer symmetric or antisymmetric and would need tracking; their
+loads are small). The load matrix keeps the untilted frequencies (they only enter its
+damping terms). ``fixed`` keeps ``omega_n`` constant.
+
 Time stepping: exact for inputs linear in time over the step (first-order hold of
-``theta_eq``), one 2N x 2N transition matrix per distinct step, keyed by the step in
-nanoseconds. State order ``[theta_1..theta_N, theta_1'..theta_N']`` [rad, rad/s].
+``theta_eq``) and frequencies constant over it, one 2N x 2N transition matrix per distinct
+step and frequency factor, keyed by the step in nanoseconds and the factors in steps of
+:data:`FACTOR_STEP`. State order ``[theta_1..theta_N, theta_1'..theta_N']`` [rad, rad/s].
 """
 
 from __future__ import annotations
@@ -57,6 +67,10 @@ from cosim.tank import EllipticalTank
 
 
 MODE1_MOMENTS = ("tilted-cg", "linear")
+FREQUENCY_LAWS = ("fixed", "tilted")
+FACTOR_STEP = 2e-4
+"""Quantum of the frequency factors of ``frequency_law: tilted`` [-] (a phase error below 0.01
+of a cycle over 50 cycles), so that a run reuses a bounded set of transition matrices."""
 
 
 @dataclass(frozen=True)
@@ -69,12 +83,15 @@ class ModalOptions:
         frequency_scale: multiplies every omega_n [-] (CFD sloshing at finite amplitude runs a
             few per cent above linear theory).
         mode1_moment: ``tilted-cg`` or ``linear`` (module docstring).
+        frequency_law: ``fixed`` or ``tilted`` (frequencies follow the specific force, module
+            docstring).
     """
 
     n_modes: int = 2
     damping_ratio: float = 0.03
     frequency_scale: float = 1.0
     mode1_moment: str = "tilted-cg"
+    frequency_law: str = "fixed"
 
     def __post_init__(self) -> None:
         check_range("n_modes", self.n_modes, ge=1, le=MAX_MODES)
@@ -82,6 +99,8 @@ class ModalOptions:
         check_range("frequency_scale", self.frequency_scale, gt=0.5, lt=2.0)
         if self.mode1_moment not in MODE1_MOMENTS:
             raise ValueError(f"mode1_moment: got {self.mode1_moment!r}; allowed: {list(MODE1_MOMENTS)}")
+        if self.frequency_law not in FREQUENCY_LAWS:
+            raise ValueError(f"frequency_law: got {self.frequency_law!r}; allowed: {list(FREQUENCY_LAWS)}")
 
 
 def _ns(dt_s: float) -> int:
@@ -113,7 +132,12 @@ class ModalLiquid:
         """Mode 1's share of the whole liquid's c.g. moment per angle [-] (``tilted-cg``)."""
         self.J = self._load_matrix()
         """(3, 2N) loads per unit (theta - theta_eq, theta') of each mode (first order)."""
-        self._disc: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._disc: dict[tuple[int, tuple[int, int]], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._tilt = None
+        if self.opt.frequency_law == "tilted":
+            from cosim.modal_tilted import TiltFactor
+
+            self._tilt = TiltFactor(tank.a_m, tank.b_m, tank.depth_from_fill(fill))
 
     # --- inputs -----------------------------------------------------------------------------
     def specific_force(self, u: np.ndarray) -> tuple[float, float]:
@@ -136,36 +160,51 @@ class ModalLiquid:
         return np.concatenate([self.equilibrium(u), np.zeros(self.n)])
 
     # --- dynamics ---------------------------------------------------------------------------
-    def discrete(self, dt_s: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    def frequency_key(self, u: np.ndarray) -> tuple[int, int]:
+        """The frequency factors under inputs ``u`` in steps of :data:`FACTOR_STEP`: (all
+        modes' effective-gravity factor, mode 1's tilt factor); (0, 0) for ``fixed``."""
+        if self._tilt is None:
+            return (0, 0)
+        fy, fz = self.specific_force(u)
+        gravity = math.sqrt(math.hypot(fy, fz) / self.g)
+        tilt = math.sqrt(self._tilt(math.atan2(fy, fz)))
+        return (round((gravity - 1.0) / FACTOR_STEP), round((tilt - 1.0) / FACTOR_STEP))
+
+    def discrete(self, dt_s: float, key: tuple[int, int] = (0, 0)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(Phi, G0, G1): ``x_{k+1} = Phi x_k + G0 w_k + G1 w_{k+1}`` exact for ``w = theta_eq``
-        linear over the step ``dt_s`` [s] (cached per step in ns, and computed from that
-        rounded step: the matrices must not depend on which rounding of it came first, or a
-        resumed run would differ from an uninterrupted one)."""
-        key = _ns(dt_s)
-        if key not in self._disc:
-            dt_s = key * 1e-9
+        linear over the step ``dt_s`` [s], with the frequencies of :meth:`frequency_key`
+        ``key`` (cached per step in ns and key, and computed from that rounded step: the
+        matrices must not depend on which rounding of it came first, or a resumed run would
+        differ from an uninterrupted one)."""
+        ck = (_ns(dt_s), key)
+        if ck not in self._disc:
+            dt_s = ck[0] * 1e-9
             n2, n = 2 * self.n, self.n
+            omega = self.omega * (1.0 + FACTOR_STEP * key[0])
+            omega[0] *= 1.0 + FACTOR_STEP * key[1]
             A = np.zeros((n2, n2))
             A[:n, n:] = np.eye(n)
-            A[n:, :n] = -np.diag(self.omega**2)
-            A[n:, n:] = -np.diag(self.c)
-            B = np.vstack([np.zeros((n, n)), np.diag(self.omega**2)])  # input: theta_eq
+            A[n:, :n] = -np.diag(omega**2)
+            A[n:, n:] = -np.diag(self.c * omega / self.omega)  # the same damping ratio
+            B = np.vstack([np.zeros((n, n)), np.diag(omega**2)])  # input: theta_eq
             M = np.zeros((n2 + 2 * n, n2 + 2 * n))
             M[:n2, :n2] = A * dt_s
             M[:n2, n2:n2 + n] = B * dt_s
             M[n2:n2 + n, n2 + n:] = np.eye(n)
             E = expm(M)
             Phi, Ga, Gb = E[:n2, :n2], E[:n2, n2:n2 + n], E[:n2, n2 + n:]
-            self._disc[key] = (Phi, Ga - Gb, Gb)
-        return self._disc[key]
+            self._disc[ck] = (Phi, Ga - Gb, Gb)
+        return self._disc[ck]
 
     def step(self, x: np.ndarray, u0: np.ndarray, u1: np.ndarray, dt_s: float) -> np.ndarray:
-        """State after ``dt_s`` [s] from ``x`` with inputs linear from ``u0`` to ``u1``."""
-        return self.step_eq(x, self.equilibrium(u0), self.equilibrium(u1), dt_s)
+        """State after ``dt_s`` [s] from ``x`` with inputs linear from ``u0`` to ``u1`` (the
+        frequencies of ``u1``)."""
+        return self.step_eq(x, self.equilibrium(u0), self.equilibrium(u1), dt_s, self.frequency_key(u1))
 
-    def step_eq(self, x: np.ndarray, eq0: np.ndarray, eq1: np.ndarray, dt_s: float) -> np.ndarray:
-        """:meth:`step` with the equilibrium angles of ``u0`` and ``u1`` given."""
-        Phi, G0, G1 = self.discrete(dt_s)
+    def step_eq(self, x: np.ndarray, eq0: np.ndarray, eq1: np.ndarray, dt_s: float,
+                key: tuple[int, int] = (0, 0)) -> np.ndarray:
+        """:meth:`step` with the equilibrium angles of ``u0`` and ``u1`` and the frequency key given."""
+        Phi, G0, G1 = self.discrete(dt_s, key)
         return Phi @ x + G0 @ eq0 + G1 @ eq1
 
     # --- outputs ----------------------------------------------------------------------------

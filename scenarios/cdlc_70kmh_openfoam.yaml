@@ -55,7 +55,7 @@ outputs:
 expect:
   max_path_error_m: {max: 0.5}
   peak_LTR_trailer: {max: 0.9}
-  # against this CFD (measured: 0.27, 0.36, 0.75, 0.81); the seed reports 0.259
+  # against this CFD (measured: 0.27, 0.32, 0.75, 0.81); the seed reports 0.259
   observer_modal-kf_Mx_ratio_to_open-loop-sp: {max: 0.4}
   observer_modal-kf_Mx_ratio_to_open-loop-modal: {max: 0.5}
   observer_ukf-dmtp-full_Mx_ratio_to_open-loop-sp: {max: 1.0}

@@ -55,7 +55,7 @@ def test_modal_kf_beats_every_open_loop_model(cdlc: dict) -> None:
     obs = cdlc["observers"]
     best_open_loop = min(obs[lab["label"] if "label" in lab else lab["name"]]["Mx_error_Nm"] for lab in OPEN_LOOP)
     assert obs["modal-kf"]["Mx_error_Nm"] <= 0.5 * best_open_loop
-    # the seed's comparison (observer vs the open-loop SP); measured 0.296 (the seed: 0.259)
+    # the seed's comparison (observer vs the open-loop SP); measured 0.283 (the seed: 0.259)
     assert obs["modal-kf"]["Mx_ratio_to_open-loop-sp"] <= 0.32
     assert obs["modal-kf"]["Mx_rollcentre_ratio_to_open-loop-sp"] <= 0.4
     assert obs["modal-kf"]["Fy_error_N"] < 0.5 * obs["open-loop-sp"]["Fy_error_N"]

@@ -33,15 +33,23 @@ With the raw reading, an update is one call of ``modal_kf_step`` (``_filters.c``
 predict, correct or censor, loads), the Python update its reference (tested to 1e-9); about
 30 us against the UKFs' 80-110 (``benchmarks/bench_observers.py``).
 
+Frequencies (``frequency_law: tilted``, :mod:`cosim.modal_tilted`): linearised about the
+tilted quasi-static liquid, ``omega_n^2 = |f| lambda_n(alpha)``: every mode's frequency follows
+the effective gravity and mode 1's also the tilted surface (no tuning: from the modal
+solver). It predicts the CFD's free-sloshing frequency rise after lateral steps (+11 % at 50 %
+for 5 m/s^2; law +13 %) and took 4-19 % off modal-kf's Mx error on every tuning case against
+the former constant ``frequency_scale: 1.03``.
+
 Tuned defaults (one-way OpenFOAM 20 mm truth runs of SLC, DLC, left cornering and a step
 steer, ``data/truth``, ideal board reading, grid over damping 0-0.05, frequency scale
 1.0-1.05, q and R; the CDLC is never used for tuning): damping ratio 0.01, frequency scale
-1.03, ``q = (0.02, 10)`` (mode 2 nearly free: the CFD carries far more second mode than
-linear forcing gives it, and the board sees it with ``k_2 = -0.136``; modelling that is what
-matters: with ``k_2 = 0`` the DLC error triples), ``R = 4e-3`` rad^2 (flat within 1 % for
-1e-3..1e-2), mode 1's moment along the exact c.g. locus (``tilted-cg``). Mx error / open-loop
-SP's on the tuning cases: 0.33 (DLC), 0.57 (SLC, where the open-loop SP is unusually good),
-0.08 (left cornering), 0.08 (step steer).
+1.01 over the tilted law (re-tuned alone when the law came in: 1.00 / 1.01 / 1.02 give mean
+ratios 0.221 / 0.219 / 0.222), ``q = (0.02, 10)`` (mode 2 nearly free: the CFD carries far
+more second mode than linear forcing gives it, and the board sees it with ``k_2 = -0.136``;
+modelling that is what matters: with ``k_2 = 0`` the DLC error triples), ``R = 4e-3`` rad^2
+(flat within 1 % for 1e-3..1e-2), mode 1's moment along the exact c.g. locus (``tilted-cg``).
+Mx error / open-loop SP's on the tuning cases: 0.31 (DLC), 0.45 (SLC, where the open-loop SP
+is unusually good), 0.06 (left cornering), 0.06 (step steer).
 """
 
 from __future__ import annotations
@@ -92,6 +100,9 @@ class ModalKFOptions:
         frequency_scale: multiplies every linear-theory frequency [-].
         mode1_moment: ``tilted-cg`` (mode 1's moment follows the exact c.g. locus) or ``linear``
             (:class:`cosim.modal_model.ModalOptions`).
+        frequency_law: ``tilted`` (the frequencies follow the specific force: effective
+            gravity and mode 1's tilted-surface factor) or ``fixed``
+            (:class:`cosim.modal_model.ModalOptions`).
         q: white angular-acceleration noise intensity per mode [rad^2/s^3] (one value for
             all modes, or one per mode).
         R: variance of the board reading's error [rad^2] (raw reading: sensor noise plus
@@ -109,8 +120,9 @@ class ModalKFOptions:
 
     n_modes: int = 2
     damping_ratio: float = 0.01
-    frequency_scale: float = 1.03
+    frequency_scale: float = 1.01
     mode1_moment: str = "tilted-cg"
+    frequency_law: str = "tilted"
     q: float | tuple[float, ...] = (0.02, 10.0)
     R: float = 4e-3
     P0_angle: float = 1e-4
@@ -120,7 +132,7 @@ class ModalKFOptions:
     imu: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        ModalOptions(self.n_modes, self.damping_ratio, self.frequency_scale, self.mode1_moment)
+        ModalOptions(self.n_modes, self.damping_ratio, self.frequency_scale, self.mode1_moment, self.frequency_law)
         q = (float(self.q),) * self.n_modes if isinstance(self.q, (int, float)) else tuple(float(v) for v in self.q)
         if len(q) == 2 and self.n_modes != 2 and self.q == ModalKFOptions.q:  # the default: mode 1, then the rest
             q = (q[0],) + (q[1],) * (self.n_modes - 1)
@@ -154,7 +166,8 @@ class ModalKF(Stateful):
         self.opt: ModalKFOptions = parse_options(f"observer.{self.name}", ModalKFOptions, options)
         imu = parse_options(f"observer.{self.name}.imu", ImuOptions, {**IMU_DEFAULTS, **self.opt.imu})
         self.liquid = ModalLiquid(tank, fill, ModalOptions(self.opt.n_modes, self.opt.damping_ratio,
-                                                           self.opt.frequency_scale, self.opt.mode1_moment))
+                                                           self.opt.frequency_scale, self.opt.mode1_moment,
+                                                           self.opt.frequency_law))
         self.sensor = sensor
         n = self.opt.n_modes
         self.k = board_slopes(tank, fill, sensor.board_length_m, n)
@@ -223,29 +236,31 @@ class ModalKF(Stateful):
         raw = float(inp.theta_surf_raw_rad)
         return math.copysign(stop, raw) if abs(raw) >= stop - math.radians(0.5) else None
 
-    def _compiled_step_matrices(self, dt: float) -> tuple:
-        """Pointers to (Phi, G0, G1, Q) of the step ``dt`` [s] for the compiled path (kept
-        per step in ns with their arrays)."""
-        key = round(dt * 1e9)
+    def _compiled_step_matrices(self, dt: float, fkey: tuple[int, int]) -> tuple:
+        """Pointers to (Phi, G0, G1, Q) of the step ``dt`` [s] with the frequencies ``fkey``
+        (:meth:`cosim.modal_model.ModalLiquid.frequency_key`) for the compiled path (kept per
+        step in ns and key with their arrays)."""
+        key = (round(dt * 1e9), fkey)
         if key not in self._disc_ptr:
-            mats = (*(np.ascontiguousarray(a) for a in self.liquid.discrete(dt)),
+            mats = (*(np.ascontiguousarray(a) for a in self.liquid.discrete(dt, fkey)),
                     np.ascontiguousarray(self._process_noise(dt)))
             self._disc_ptr[key] = (mats, tuple(a.ctypes.data_as(dp) for a in mats))
         return self._disc_ptr[key][1]
 
-    def _predict(self, dt: float, smoother_step: str | None) -> None:
-        """Model step from the previous update to this one, and the smoother states' step at
-        the sensor's rate: ``fed`` (the chain's smoother took this sample), ``propagated``
-        (a flagged sample: it only propagated its model) or None (no sensor sample now)."""
+    def _predict(self, dt: float, smoother_step: str | None, fkey: tuple[int, int]) -> None:
+        """Model step from the previous update to this one (frequencies ``fkey``), and the
+        smoother states' step at the sensor's rate: ``fed`` (the chain's smoother took this
+        sample), ``propagated`` (a flagged sample: it only propagated its model) or None (no
+        sensor sample now)."""
         nx, liq = self.nx, self.liquid
         if self._lib is not None:
-            mats = self._compiled_step_matrices(dt)
+            mats = self._compiled_step_matrices(dt, fkey)
             p = self._ptr
             self._w0[...], self._w1[...] = self._eq_prev, self._eq
             self._lib.kf_predict(nx, self.opt.n_modes, *mats[:3], p["_w0"], p["_w1"], mats[3], p["_xb"], p["_Pb"],
                                  p["_T"])
             return
-        Phi, G0, G1 = liq.discrete(dt)
+        Phi, G0, G1 = liq.discrete(dt, fkey)
         xm = Phi @ self.x[:nx] + G0 @ self._eq_prev + G1 @ self._eq
         Q = self._process_noise(dt)
         if not self.smoothed:
@@ -303,7 +318,8 @@ class ModalKF(Stateful):
     def _update_compiled(self, inp: ObserverInputs, y: float | None, stepped: bool) -> Estimate:
         """:meth:`update` (raw reading) as one call of ``modal_kf_step`` (``_filters.c``)."""
         n, p = self.opt.n_modes, self._ptr
-        mats = self._compiled_step_matrices(checked_dt(inp, f"observer.{self.name}")) if stepped else (None,) * 4
+        mats = (self._compiled_step_matrices(checked_dt(inp, f"observer.{self.name}"),
+                                             self.liquid.frequency_key(self.track.u)) if stepped else (None,) * 4)
         self._u[...] = self.track.u
         self._eqb[...] = self._eq
         stop = self._stop(inp) if y is None else None
@@ -344,7 +360,7 @@ class ModalKF(Stateful):
             self.x[:self.opt.n_modes] = self._eq  # at rest relative to the tank
             self.x[self.opt.n_modes:self.nx] = 0.0
         else:
-            self._predict(checked_dt(inp, f"observer.{self.name}"), smoother_step)
+            self._predict(checked_dt(inp, f"observer.{self.name}"), smoother_step, liq.frequency_key(u))
             self.innovation = 0.0
             if y is not None:
                 self._correct(y)

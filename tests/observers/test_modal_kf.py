@@ -54,7 +54,7 @@ def test_equals_filterpy_kalman_filter(compiled: bool) -> None:
         if not started:  # the filter starts at the static state of its first inputs
             kf.x, kf.P, started = ob.x.copy(), ob.P.copy(), True
             continue
-        Phi, G0, G1 = liq.discrete(inp.dt_s)
+        Phi, G0, G1 = liq.discrete(inp.dt_s, liq.frequency_key(ob.track.u))
         kf.F, kf.B, kf.Q = Phi, np.hstack([G0, G1]), ob._process_noise(inp.dt_s)
         kf.predict(u=np.concatenate([liq.equilibrium(ob.track.u_prev), liq.equilibrium(ob.track.u)]))
         kf.H = ob.h[None, :]
