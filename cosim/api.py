@@ -28,7 +28,7 @@ import numpy as np
 
 from cosim import checkpoint
 from cosim.coordinator import Coordinator
-from cosim.errors import ParameterError
+from cosim.errors import ParameterError, ScenarioError
 from cosim.metrics import (
     SATURATION_WARN,
     check_expectations,
@@ -38,7 +38,7 @@ from cosim.metrics import (
     sensing_metrics,
 )
 from cosim.record import versions, write_atomic, write_json
-from cosim.scenario import Scenario, dump_scenario, load_scenario
+from cosim.scenario import Scenario, dump_scenario, load_scenario, parse_scenario, read_text_file
 
 
 @dataclass
@@ -106,11 +106,15 @@ def resume_run(run_dir: str | Path, options: RunOptions | None = None) -> RunRes
     info = json.loads((d / "run.json").read_text()) if (d / "run.json").exists() else {}
     if not (d / checkpoint.CHECKPOINT).exists():
         checkpoint.load(d)  # says what is missing (exit 2)
-    sc = load_scenario(d / "scenario.yaml")
     src = info.get("source", str(d / "scenario.yaml"))
     scenario_dir = Path(info.get("scenario_dir", d))
+    # the copy's relative paths (parameter files, a user's FMU) are the original scenario's
+    path = d / "scenario.yaml"
+    text = read_text_file(path, ScenarioError)
+    _check_inputs_unchanged(parse_scenario(text, str(path)), scenario_dir, d, src)
+    sc = parse_scenario(text, str(path), scenario_dir)
     opts = dataclasses.replace(options or RunOptions(), out_dir=d, resume=True)
-    return run_loaded(sc, (d / "scenario.yaml").read_text(), scenario_dir, opts, source=src)
+    return run_loaded(sc, text, scenario_dir, opts, source=src)
 
 
 def run_loaded(sc: Scenario, text: str, scenario_dir: Path, options: RunOptions, source: str = "<scenario>"
@@ -205,6 +209,22 @@ def _copy_input_files(sc: Scenario, scenario_dir: Path, run_dir: Path) -> None:
         if path.is_file():
             (run_dir / INPUTS).mkdir(exist_ok=True)
             shutil.copyfile(path, run_dir / INPUTS / f"{where}.yaml")
+
+
+def _check_inputs_unchanged(sc: Scenario, scenario_dir: Path, run_dir: Path, source: str) -> None:
+    """Before a resume: each parameter file the scenario names must still be the one the run
+    started with (its copy in ``run_dir/inputs/``), or the resumed part would run another
+    model than the first; a ParameterError (exit 2, nothing written) says which and how to go on."""
+    for where, path in _input_files(sc, scenario_dir).items():
+        copy = run_dir / INPUTS / f"{where}.yaml"
+        if not copy.is_file():  # a run from before the copies were kept
+            continue
+        if not path.is_file() or path.read_bytes() != copy.read_bytes():
+            state = "is missing" if not path.is_file() else "changed"
+            raise ParameterError(where, str(path), (
+                f"the file this run started with; it {state} since. To resume with the run's own copy: "
+                f"cp {shlex.quote(str(copy))} {shlex.quote(str(path))}; to start over with the new one: "
+                f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))} --overwrite"))
 
 
 def _input_file_record(run_dir: Path) -> dict[str, dict[str, str]]:

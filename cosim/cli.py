@@ -55,12 +55,14 @@ class _Progress:
 
 def _cmd_run(a: argparse.Namespace) -> int:
     from cosim.api import RunOptions, resume_run, run_scenario
-    from cosim.scenario import load_scenario
+    from cosim.errors import ScenarioError
+    from cosim.scenario import load_scenario, parse_scenario, read_text_file
 
     if a.resume:
         if a.scenario or a.out:
             raise argparse.ArgumentTypeError("--resume RUN_DIR takes no scenario file and no --out")
-        sc = load_scenario(Path(a.resume) / "scenario.yaml")
+        copy = Path(a.resume) / "scenario.yaml"  # its files are checked by resume_run, from the original's folder
+        sc = parse_scenario(read_text_file(copy, ScenarioError), str(copy))
     elif not a.scenario:
         raise argparse.ArgumentTypeError("run: give a scenario file (or --resume RUN_DIR)")
     else:

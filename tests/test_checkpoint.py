@@ -271,3 +271,37 @@ def test_a_failing_checkpoint_does_not_fail_the_run(tmp_path: Path, monkeypatch:
     res = run_loaded(parse_scenario(STEP), STEP, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
     assert res.status == "complete"
     assert "warning: checkpoints stopped at t = 0.500 s: OSError" in res.message and "No space left" in res.message
+
+
+def test_a_resume_refuses_parameter_files_changed_since_the_run_started(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The resumed part must run the model the first part ran: a parameter file edited (or
+    removed) in between is refused before anything is written (exit 2, naming the field and the
+    way on); put back as the run's copy, the run resumes and equals the uninterrupted one."""
+    import shutil
+
+    from tests.conftest import REPO
+
+    fit = tmp_path / "sp_fit.yaml"
+    shutil.copyfile(REPO / "data" / "fits" / "no1_step" / "sp" / "fill_50.yaml", fit)
+    text = (f"name: refit\nstop_time_s: 2.0\nfluid: {{backend: sp, params_file: {fit.name}}}\n"
+            "manoeuvre: {type: step_steer}\noutputs: {checkpoint_every_s: 0.5}\n")
+    sc = parse_scenario(text)
+    assert run_loaded(sc, text, tmp_path, RunOptions(out_dir=tmp_path / "full", plot=False)).status == "complete"
+    cut = tmp_path / "cut"
+    assert run_loaded(sc, text, tmp_path, RunOptions(out_dir=cut, plot=False,
+                                                     progress=_interrupt_at(1.27))).status == "incomplete"
+    original = fit.read_bytes()
+    fit.write_text(original.decode().replace("kind: sp", "kind: sp\n# refitted"))
+    capsys.readouterr()
+    before = sorted(p.name for p in cut.iterdir())
+    assert main(["run", "--resume", str(cut), "--quiet", "--no-plot"]) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert "fluid.params_file" in err and "changed since" in err and "inputs/fluid.params_file.yaml" in err
+    assert "Traceback" not in err and sorted(p.name for p in cut.iterdir()) == before
+    fit.unlink()
+    assert main(["run", "--resume", str(cut), "--quiet", "--no-plot"]) == EXIT_BAD_INPUT
+    assert "is missing since" in capsys.readouterr().err
+    shutil.copyfile(cut / "inputs" / "fluid.params_file.yaml", fit)  # what the message says to do
+    assert main(["run", "--resume", str(cut), "--quiet", "--no-plot"]) == 0
+    _same_runs(tmp_path / "full", cut)
