@@ -66,7 +66,14 @@ class Recorder:
         self.index = {s.name: i for i, s in enumerate(self.signals)}
 
     def append(self, row: np.ndarray) -> None:
-        self.rows.append(np.asarray(row, dtype=float).copy())
+        """Keep one row: one value per signal, in :attr:`signals` order (a row of another length
+        would label every later column wrongly, so it is refused)."""
+        a = np.array(row, dtype=float)
+        if a.shape != (len(self.signals),):
+            raise ValueError(f"recorder: a row of shape {a.shape} for {len(self.signals)} signals "
+                             f"({self.signals[0].name} .. {self.signals[-1].name}); the stage that "
+                             "built it and its signal list disagree")
+        self.rows.append(a)
 
     def array(self) -> np.ndarray:
         if not self.rows:

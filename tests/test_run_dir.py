@@ -116,3 +116,18 @@ def test_the_parameter_files_a_run_read_are_kept_with_it(tmp_path: Path) -> None
         assert rec["sha256"] == hashlib.sha256(fit.read_bytes()).hexdigest()
     fit.write_text("kind: sp\n")  # the original changes later; the run's copy does not
     assert (out / info["fluid.params_file"]["copy"]).read_bytes() != fit.read_bytes()
+
+
+def test_the_recorder_refuses_a_row_of_the_wrong_length() -> None:
+    """A row must hold one value per signal: one more or one less would shift every later
+    column under the wrong name."""
+    import numpy as np
+
+    from cosim.record import Recorder, SignalInfo
+
+    rec = Recorder([SignalInfo("a", "m", "first"), SignalInfo("b", "s", "second")])
+    rec.append(np.array([1.0, 2.0]))
+    for bad in (np.array([1.0]), np.array([1.0, 2.0, 3.0]), np.zeros((1, 2))):
+        with pytest.raises(ValueError, match="2 signals"):
+            rec.append(bad)
+    np.testing.assert_array_equal(rec.array(), [[1.0, 2.0]])
