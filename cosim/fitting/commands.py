@@ -41,6 +41,8 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--cases", default="step", choices=("step", "sine", "all"), help="which cases to fit on")
     f.add_argument("--damping", default="linear", choices=("linear", "quadratic"),
                    help="damping law per DOF: linear c, or c + d |q'| (grows with amplitude)")
+    f.add_argument("--weights", default="case", choices=("case", "dataset"),
+                   help="loss weights: every case alike, or every dataset alike (several datasets fitted together)")
     f.add_argument("--restarts", type=int, default=8)
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--popsize", type=int, default=10, help="population per parameter (SciPy's popsize)")
@@ -160,7 +162,7 @@ def cmd_fit(a: argparse.Namespace) -> int:
             return _bad("fit: --restarts >= 1, --popsize >= 2 and --maxiter >= 1")
         out = Path(a.out) if a.out else Path("fits") / ds.name
         settings = GASettings(restarts=a.restarts, seed=a.seed, popsize=a.popsize, maxiter=a.maxiter,
-                              damping=a.damping)
+                              damping=a.damping, weights=a.weights)
         fit_dataset(ds, kinds, out, fills, a.cases, settings, a.workers, progress=not a.quiet)
         families = [write_family(out, k)[0] for k in kinds if len(list((out / k).glob("fill_*.yaml"))) >= 2]
     except (DatasetError, ValueError) as exc:

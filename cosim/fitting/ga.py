@@ -48,6 +48,9 @@ class GASettings:
     damping: str = "linear"
     """``linear`` (c per DOF) or ``quadratic`` (c + d |q'| per DOF: a damping that grows with
     amplitude, :mod:`cosim.pendulum.params`)."""
+    weights: str = "case"
+    """Case weights of the loss: ``case`` (all alike, the seed's) or ``dataset`` (each dataset
+    fitted together weighs alike, :func:`cosim.fitting.loss.case_weights`)."""
 
 
 @dataclass
@@ -95,7 +98,7 @@ def _one_restart(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseD
     the generations (restarts run in worker processes: a restart can take minutes)."""
     t0 = time.perf_counter()
     space = search_space(kind, tank, fill, settings.damping == "quadratic")
-    batch = CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, settings.nsub)
+    batch = CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, settings.nsub, settings.weights)
     obj = Objective(space, batch)
     x0 = space.coords(default_params(kind, tank, fill))
     history: list[float] = []
@@ -202,7 +205,7 @@ def fit_model(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData
         raise ParameterError(f"fit {kind} at fill {fill:g}", best.loss, "a finite loss (no restart found a "
                              "physical parameter set that simulates without diverging)")
     params = space.params(np.array(best.x))
-    batch = CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, settings.nsub)
+    batch = CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, settings.nsub, settings.weights)
     cl = batch.case_losses(kind, params.kernel_vector(tank, fill)[None, :])[0]
     per_case = {c.name: {ch: float(cl[j, k]) for k, ch in enumerate(("Fy", "Fz", "Mx"))} for j, c in enumerate(cases)}
     default = default_params(kind, tank, fill)

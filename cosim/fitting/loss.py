@@ -3,7 +3,12 @@
 For case c and load channel j in (Fy, Fz, Mx), with the model's loads F and the reference
 (CFD) loads F0 sampled at the dataset's times::
 
-    J_c = sum_j mean_t ((F_j - F0_j) / s_cj)^2,      J = sum_c J_c
+    J_c = sum_j mean_t ((F_j - F0_j) / s_cj)^2,      J = sum_c w_c J_c
+
+with ``w_c = 1`` (the seed's loss: every case alike) or, fitting several datasets together with
+``weights: dataset``, ``w_c = C / (G n_g)`` for a case of dataset g (G datasets, n_g of their
+C cases at this fill): each dataset weighs alike, whatever its number of cases (No.2's 25 sines
+would otherwise outweigh No.1's 5 steps five to one). Reported per-case losses are unweighted.
 
 The seed's (15) divides by the time mean of F0_j and sums squares over the samples; here the
 squares are averaged over the samples instead (the same minimiser for equal-length cases, and
@@ -31,6 +36,19 @@ from cosim.pendulum.models import PendulumModel, kernels_for
 
 PENALTY = 1.0e6
 CHANNELS = ("Fy", "Fz", "Mx")
+WEIGHTS = ("case", "dataset")
+
+
+def case_weights(cases: list[CaseData], rule: str = "case") -> np.ndarray:
+    """w_c of each case (module doc): ``case`` all 1; ``dataset`` by ``attrs["dataset"]``
+    (set by :func:`cosim.dataset.store.merge_datasets`), summing to the number of cases."""
+    if rule not in WEIGHTS:
+        raise ValueError(f"weights: got {rule!r}; allowed: {list(WEIGHTS)}")
+    if rule == "case":
+        return np.ones(len(cases))
+    groups = [str(c.attrs.get("dataset", "")) for c in cases]
+    count = {g: groups.count(g) for g in set(groups)}
+    return np.array([len(cases) / (len(count) * count[g]) for g in groups])
 
 
 def case_scales(case: CaseData, weight_N: float) -> np.ndarray:
@@ -47,7 +65,8 @@ class CaseBatch:
     Attributes:
         cases: the cases; u: inputs (N, C, 5), padded by holding the last sample;
         ref: reference loads (N, C, 3); scale: (C, 3); mask: (N, C) 1 where a case has data;
-        dt: sample interval [s]; nsub: RK4 sub-steps per interval.
+        dt: sample interval [s]; nsub: RK4 sub-steps per interval; weight: w_c (C,) of the
+        loss J (module doc).
     """
 
     cases: list[CaseData]
@@ -57,9 +76,10 @@ class CaseBatch:
     mask: np.ndarray
     dt: float
     nsub: int
+    weight: np.ndarray
 
     @classmethod
-    def build(cls, cases: list[CaseData], weight_N: float, nsub: int = 2) -> CaseBatch:
+    def build(cls, cases: list[CaseData], weight_N: float, nsub: int = 2, weights: str = "case") -> CaseBatch:
         if not cases:
             raise ValueError("no cases to fit")
         rates = {round(c.rate_Hz, 6) for c in cases}
@@ -76,7 +96,7 @@ class CaseBatch:
             ref[:k, i] = c.loads
             mask[:k, i] = 1.0
         scale = np.array([case_scales(c, weight_N) for c in cases])
-        return cls(cases, u, ref, scale, mask, 1.0 / rates.pop(), nsub)
+        return cls(cases, u, ref, scale, mask, 1.0 / rates.pop(), nsub, case_weights(cases, weights))
 
     @property
     def n_cases(self) -> int:
@@ -104,18 +124,19 @@ class CaseBatch:
         return e, self.mask / self.mask.sum(axis=0)
 
     def case_losses(self, kind: str, P: np.ndarray) -> np.ndarray:
-        """J_c per channel (S, C, 3) for kernel vectors ``P`` (S, n_params)."""
+        """J_c per channel (S, C, 3) for kernel vectors ``P`` (S, n_params), unweighted."""
         e, w = self._errors(kind, P)
         return np.einsum("ksej,ke->sej", e * e, w)
 
     def residuals(self, kind: str, P: np.ndarray) -> np.ndarray:
         """Weighted errors (S, M) whose squares sum to J (for least-squares refinement)."""
         e, w = self._errors(kind, P)
+        w = w * self.weight[None, :]
         return (e * np.sqrt(w)[:, None, :, None]).transpose(1, 0, 2, 3).reshape(P.shape[0], -1)
 
     def losses(self, kind: str, P: np.ndarray) -> np.ndarray:
-        """J per parameter vector (S,)."""
-        J = self.case_losses(kind, P).sum(axis=(1, 2))
+        """J per parameter vector (S,): the w_c-weighted sum of :meth:`case_losses`."""
+        J = np.einsum("sej,e->s", self.case_losses(kind, P), self.weight)
         return np.minimum(np.where(np.isfinite(J), J, PENALTY), PENALTY)
 
 

@@ -146,8 +146,11 @@ def write_summary(out: Path) -> Path:
         p = out / k / "report.json"
         if p.is_file():
             reports[k] = json.loads(p.read_text())
+    weighted = any(r.get("settings", {}).get("weights", "case") == "dataset" for r in reports.values())
+    how = ("the sum over cases, each dataset weighing alike (`--weights dataset`), of the mean squared normalised "
+           "error of Fy, Fz, Mx" if weighted else "sum over cases of the mean squared normalised error of Fy, Fz, Mx")
     lines = ["# Fit report", "", (f"Output of `slosh-cosim fit` in `{out}`; J is loss (15) as in cosim/fitting/loss.py "
-                                  "(sum over cases of the mean squared normalised error of Fy, Fz, Mx)."), ""]
+                                  f"({how})."), ""]
     if reports:
         fills = sorted({row["fill"] for r in reports.values() for row in r["fills"]})
         lines += ["## Best loss J per fill (min - max over restarts)", "",

@@ -211,17 +211,46 @@ def test_cli_fits_several_datasets_together_with_quadratic_damping(tmp_path: Pat
     out = tmp_path / "fits"
     data = REPO / "data"
     assert main(["fit", str(data / "no1_step.h5"), str(data / "no2_sine.h5"), "--model", "sp", "--fills", "0.5",
-                 "--cases", "all", "--damping", "quadratic", "--restarts", "1", "--maxiter", "2", "--popsize", "3",
-                 "--workers", "1", "--out", str(out), "--quiet"]) == 0
+                 "--cases", "all", "--damping", "quadratic", "--weights", "dataset", "--restarts", "1", "--maxiter",
+                 "2", "--popsize", "3", "--workers", "1", "--out", str(out), "--quiet"]) == 0
     from cosim.pendulum.params_file import read_params_file
     from cosim.yamlio import load_yaml
 
     doc = load_yaml((out / "sp" / "fill_50.yaml").read_text())  # the project's reader (no YAML aliases)
     assert doc["settings"]["damping"] == "quadratic" and "d1_1prad" in doc["params"]
+    assert doc["settings"]["weights"] == "dataset"
     assert read_params_file(out / "sp" / "fill_50.yaml", "x", "sp", 0.5)["d1_1prad"] == doc["params"]["d1_1prad"]
     assert [m["name"] for m in doc["dataset"]["merged_from"]] == ["no1_step", "no2_sine"]
     cases = doc["dataset"]["cases"]
     assert any(c.startswith("f50_step") for c in cases) and any(c.startswith("f50_sine") for c in cases)
+
+
+def test_dataset_weights_make_each_dataset_weigh_alike() -> None:
+    """``weights: dataset``: No.1's 5 steps and No.2's 25 sines at 50 % each weigh half of J
+    (weights sum to the number of cases); J is the weighted sum of the unweighted per-case
+    losses, and the least-squares residuals square-sum to it."""
+    from cosim.dataset.store import load_dataset, merge_datasets
+    from cosim.fitting.loss import CaseBatch, case_weights
+    from cosim.pendulum.defaults import default_params
+    from tests.conftest import REPO
+
+    ds = merge_datasets([load_dataset(REPO / "data" / "no1_step.h5"), load_dataset(REPO / "data" / "no2_sine.h5")])
+    cases = ds.select(0.5)
+    w = case_weights(cases, "dataset")
+    steps = np.array([c.kind == "step" for c in cases])
+    assert steps.sum() == 5 and (~steps).sum() == 25
+    assert w.sum() == pytest.approx(30) and w[steps].sum() == pytest.approx(w[~steps].sum())
+    np.testing.assert_array_equal(case_weights(cases, "case"), np.ones(30))
+    with pytest.raises(ValueError, match="weights"):
+        case_weights(cases, "kind")
+    tank = ds.tank
+    P = default_params("sp", tank, 0.5).kernel_vector(tank, 0.5)[None, :]
+    batch = CaseBatch.build(cases, tank.liquid_mass_kg(0.5) * tank.g_mps2, 2, "dataset")
+    per = batch.case_losses("sp", P)[0].sum(axis=1)
+    assert batch.losses("sp", P)[0] == pytest.approx(float(per @ w), rel=1e-12)
+    assert float(np.sum(batch.residuals("sp", P) ** 2)) == pytest.approx(float(per @ w), rel=1e-9)
+    plain = CaseBatch.build(cases, tank.liquid_mass_kg(0.5) * tank.g_mps2, 2)
+    assert plain.losses("sp", P)[0] == pytest.approx(float(per.sum()), rel=1e-12)
 
 
 def test_datasets_of_different_tanks_are_not_merged(tmp_path: Path) -> None:

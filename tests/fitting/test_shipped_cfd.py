@@ -111,3 +111,38 @@ def test_joint_quadratic_damping_fit_holds_steps_and_resonance(no1: Dataset, no2
     assert mean_E(joint, resonance) <= 1.0 < mean_E(sines_only, resonance) < mean_E(steps_only, resonance)
     every = no1.select(0.5) + no2.select(0.5)
     assert mean_E(joint, every) < min(mean_E(steps_only, every), mean_E(sines_only, every))
+
+
+def test_weighing_the_datasets_alike_improves_the_steps_and_keeps_resonance(no1: Dataset, no2: Dataset) -> None:
+    """data/fits/no1_no2_f50_weighted (``--weights dataset``): against the fit where every case
+    weighs alike (No.2's 25 sines then outweigh No.1's 5 steps), lower mean E on the steps and on
+    the sines; at resonance (T = 2 s) mean E within the issue's 1.0; in the free phase of the
+    one-way CFD DLC (t >= 11.5 s) its Fy RMS within the issue's 1.2 x the CFD's."""
+    import numpy as np
+
+    from cosim.dataset.store import CaseData
+    from cosim.fitting.loss import CaseBatch
+    from cosim.pendulum.params import params_from_dict
+    from cosim.pendulum.params_file import read_params_file
+    from cosim.truth import read_truth
+
+    def fitted(name: str):  # type: ignore[no-untyped-def]
+        return params_from_dict("dmtp", read_params_file(DATA / "fits" / name / "dmtp" / "fill_50.yaml", "x", "dmtp", 0.5))
+
+    def mean_E(params, cases) -> float:  # type: ignore[no-untyped-def]
+        _, per = loss_of("dmtp", params, no1.tank, 0.5, cases)
+        return float(np.mean(np.sqrt(per.sum(axis=1))))
+
+    weighted, alike = fitted("no1_no2_f50_weighted"), fitted("no1_no2_f50_quadratic")
+    steps, sines = no1.select(0.5), no2.select(0.5)
+    assert mean_E(weighted, steps) < mean_E(alike, steps)
+    assert mean_E(weighted, sines) < mean_E(alike, sines)
+    assert mean_E(weighted, [c for c in sines if c.period_s == 2.0]) <= 1.0
+    truth = read_truth(DATA / "truth" / "f50_dlc.h5")
+    dlc = CaseData("dlc", 0.5, "scenario", 0.0, 0.0, truth.t_s - truth.t_s[0], truth.u, truth.loads,
+                   np.zeros(truth.t_s.size))
+    tank = no1.tank
+    fy = CaseBatch.build([dlc], tank.liquid_mass_kg(0.5) * tank.g_mps2).simulate(
+        "dmtp", weighted.kernel_vector(tank, 0.5)[None, :])[:, 0, 0, 0]
+    free = dlc.t_s >= 11.5
+    assert np.sqrt(np.mean(fy[free] ** 2)) <= 1.2 * np.sqrt(np.mean(truth.loads[free, 0] ** 2))
