@@ -1,4 +1,5 @@
-"""In-process surrogate fluid backends: the pendulum, quasi-static and rigid-liquid models.
+"""In-process surrogate fluid backends: the pendulum, quasi-static and rigid-liquid models, and
+the modal liquid (``modal``: :class:`ModalFluidOptions`).
 
 Options (scenario ``fluid:`` section besides ``backend``):
     params: parameter overrides of the pendulum (fields of the kind's parameter set; missing
@@ -14,7 +15,7 @@ Options (scenario ``fluid:`` section besides ``backend``):
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -148,6 +149,45 @@ class SurrogateFluid:
         return self.model if isinstance(self.model, PendulumModel) else None
 
 
+class ModalFluidOptions(BaseModel):
+    """Options of the ``modal`` backend (:class:`cosim.modal_model.ModalOptions`): linear theory,
+    nothing fitted."""
+
+    model_config = ConfigDict(extra="forbid")
+    n_modes: int = Field(2, ge=1, le=10, description="modes with dynamics; higher ones are quasi-static")
+    damping_ratio: float = Field(0.02, ge=0.0, le=1.0, description="modal damping ratio of every mode [-]")
+    frequency_law: Literal["fixed", "tilted"] = Field(
+        "tilted", description="tilted: the frequencies follow the specific force (effective gravity, tilted surface)")
+    frequency_scale: float = Field(1.0, gt=0.5, lt=2.0, description="scale the natural frequencies [-]")
+    mode1_moment: Literal["tilted-cg", "linear"] = Field("tilted-cg", description="mode 1's roll moment law")
+
+
+class ModalFluid(SurrogateFluid):
+    """The ``modal`` backend: :class:`cosim.modal_model.ModalSloshModel` stepped in process
+    (exact transitions: no internal step)."""
+
+    def __init__(self, options: dict[str, Any] | None = None, base_dir: Path | None = None) -> None:
+        self.modal = ModalFluidOptions(**(options or {}))
+        super().__init__("modal", {}, base_dir)
+
+    def start(self, init: FluidInit) -> FluidReply:
+        from cosim.modal_model import ModalOptions, ModalSloshModel
+
+        if self._phase != "created":
+            raise RuntimeError(f"{self.name}: start() called twice")
+        o = self.modal
+        self.model = ModalSloshModel(init.tank, init.fill, ModalOptions(o.n_modes, o.damping_ratio, o.frequency_scale,
+                                                                        o.mode1_moment, o.frequency_law))
+        n = o.n_modes
+        self.x = self.model.rest_state()
+        self.state_names = tuple(f"theta{i + 1}_rad" for i in range(n)) + tuple(
+            f"theta{i + 1}_rate_radps" for i in range(n))
+        self._phase = "running"
+        u = np.zeros(5)
+        self._last_loads = self.model.loads(self.x, u)
+        return FluidReply(self._last_loads, self._last_loads, self.model.surface_angle(self.x, u), self.x.copy())
+
+
 _DESCRIPTIONS = {
     "dmtp": "double-mass trammel pendulum (2 DOF), in process",
     "tpsp": "trammel + single pendulum in parallel (2 DOF), in process",
@@ -168,3 +208,5 @@ def _factory(kind: str):  # type: ignore[no-untyped-def]
 
 for _kind, _desc in _DESCRIPTIONS.items():
     register(_kind, _desc, SurrogateOptions, SurrogateFluid.capabilities)(_factory(_kind))
+register("modal", "first lateral modes over the exact quasi-static liquid (linear theory, any fill, nothing fitted), "
+         "in process", ModalFluidOptions, ModalFluid.capabilities)(ModalFluid)

@@ -243,3 +243,41 @@ class ModalLiquid:
         """Exact quasi-static free-surface angle [rad] under ``u`` (what the higher modes follow)."""
         fy, fz = self.specific_force(u)
         return math.atan2(-fy, fz)
+
+
+class ModalSloshModel:
+    """The modal liquid as a :class:`cosim.pendulum.models.SloshModel` (kind ``modal``): what the
+    ``modal`` fluid backend steps and the sensing chain renders (no fitting: linear theory at
+    any fill, :class:`ModalOptions`). State ``[theta_1..theta_N, theta_1'..theta_N']``, stepped
+    exactly (``nsub`` is not needed); its free surface
+    (:func:`cosim.sensing.surface.surface_from_model`) is the quasi-static plane plus each mode's
+    shape, ``(theta_n - theta_qs) c_n eta_n`` across it, so an ideal float board reads the
+    modal observers' measurement model (:mod:`cosim.sensing.board_modes`)."""
+
+    kind = "modal"
+
+    def __init__(self, tank: EllipticalTank, fill: float, options: ModalOptions | None = None) -> None:
+        self.tank, self.fill = tank, check_range("fill", fill, gt=0.0, lt=1.0, why="area fill ratio")
+        self.liquid = ModalLiquid(tank, fill, options)
+        self.state_size = 2 * self.liquid.n
+
+    @property
+    def liquid_mass_kg(self) -> float:
+        return float(self.liquid.qs.liquid_mass_kg)
+
+    def rest_state(self) -> np.ndarray:
+        return self.liquid.rest_state()
+
+    def static_state(self, u: np.ndarray) -> np.ndarray:
+        return self.liquid.static_state(u)
+
+    def step(self, x: np.ndarray, u0: np.ndarray, dt: float, u1: np.ndarray | None = None,
+             nsub: int = 1) -> np.ndarray:
+        return self.liquid.step(np.asarray(x, float), u0, u0 if u1 is None else u1, dt)
+
+    def loads(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
+        return self.liquid.loads(x, u)
+
+    def surface_angle(self, x: np.ndarray, u: np.ndarray) -> float:
+        """The quasi-static surface angle [rad] (the plane the modes' shapes are drawn across)."""
+        return self.liquid.quasi_static_angle(u)

@@ -132,3 +132,46 @@ def test_tilted_cg_moment_is_the_linear_one_at_small_angles() -> None:
             assert abs(a - b) > 0.02 * abs(b)
         else:
             assert a == pytest.approx(b, rel=rel)
+
+
+def test_the_modal_backend_surface_reads_as_the_observers_measurement_model() -> None:
+    """ModalSloshModel's free surface (the quasi-static plane plus each mode's shape) under an
+    ideal float board reads ``sum k_n theta_n + (1 - sum k_n) theta_qs`` (board_modes), the
+    measurement model of the modal observers, to small-angle accuracy."""
+    from cosim.modal_model import ModalSloshModel
+    from cosim.sensing.board_modes import board_reading, board_slopes
+    from cosim.sensing.floatboard import ideal_board_reading
+    from cosim.sensing.surface import surface_from_model
+
+    model = ModalSloshModel(TANK, 0.5, ModalOptions(n_modes=2))
+    L = 0.6 * TANK.free_surface_width_m(0.5)
+    k = board_slopes(TANK, 0.5, L, 2)
+    u = _u(0.5)
+    th_qs = model.liquid.quasi_static_angle(u)
+    for d1, d2 in ((0.0, 0.0), (0.01, 0.0), (0.0, 0.02), (-0.015, 0.01)):
+        x = np.array([th_qs + d1, th_qs + d2, 0.0, 0.0])
+        seen, _ = ideal_board_reading(surface_from_model(model, x, u), TANK, L)
+        assert seen == pytest.approx(float(board_reading(k, x[:2], th_qs)), abs=2e-4 * (1 + 100 * (abs(d1) + abs(d2))))
+    assert model.surface_angle(model.static_state(u), u) == pytest.approx(th_qs)
+
+
+def test_the_modal_backend_runs_a_scenario_and_checks_its_options(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    """``fluid: {backend: modal}`` in a scenario (images of its surface into the float board,
+    modal-kf on it): complete, loads at rest equal the quasi-static liquid's; a bad option is
+    a scenario error naming the field."""
+    from cosim.api import RunOptions, run_loaded
+    from cosim.errors import ScenarioError
+    from cosim.record import read_timeseries
+    from cosim.scenario import parse_scenario
+
+    text = ("name: modal\nstop_time_s: 1.0\ntank: {fill: 0.5}\nfluid: {backend: modal, damping_ratio: 0.03}\n"
+            "manoeuvre: {type: step_steer}\nsensing: {use_images: true}\n"
+            "observer: {run: [{name: open-loop-sp}, {name: modal-kf}]}\n")
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    assert res.status == "complete", res.message
+    ts = read_timeseries(tmp_path / "run")
+    fz0 = ts["liquid_Fz_N"][0]
+    assert fz0 == pytest.approx(-TANK.liquid_mass_kg(0.5) * TANK.g_mps2, rel=1e-9)
+    assert np.all(np.isfinite(ts["liquid_Mx_Nm"]))
+    with pytest.raises(ScenarioError, match="fluid.n_modes"):
+        parse_scenario(text.replace("damping_ratio: 0.03", "n_modes: 0"))

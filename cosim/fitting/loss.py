@@ -32,7 +32,7 @@ import numpy as np
 from cosim.dataset.store import CaseData
 from cosim.fitting.space import SearchSpace
 from cosim.pendulum.kernels import Stepper
-from cosim.pendulum.models import PendulumModel, kernels_for
+from cosim.pendulum.models import PendulumModel, SloshModel, kernels_for
 
 PENALTY = 1.0e6
 CHANNELS = ("Fy", "Fz", "Mx")
@@ -169,3 +169,22 @@ def model_loads(model: PendulumModel, case: CaseData, nsub: int = 2) -> np.ndarr
     """Loads (N, 3) of one model on one case (the loss's simulation, for reports and plots)."""
     b = CaseBatch.build([case], 1.0, nsub)
     return b.simulate(model.kind, model.p[None, :])[:, 0, 0]
+
+
+def any_model_loads(model: SloshModel, case: CaseData, nsub: int = 2) -> np.ndarray:
+    """Loads (N, 3) of any :class:`cosim.pendulum.models.SloshModel` (e.g. the modal liquid,
+    which has no generated kernel) on one case: from rest, inputs linear between samples, one
+    ``model.step`` per sample interval (Python: for scoring, not for fitting)."""
+    x = model.rest_state()
+    out = np.empty((case.t_s.size, 3))
+    out[0] = model.loads(x, case.u[0])
+    for k in range(case.t_s.size - 1):
+        x = model.step(x, case.u[k], float(case.t_s[k + 1] - case.t_s[k]), case.u[k + 1], nsub)
+        out[k + 1] = model.loads(x, case.u[k + 1])
+    return out
+
+
+def case_loss_of(model: SloshModel, case: CaseData, nsub: int = 2) -> np.ndarray:
+    """J_c per channel (3,) of any sloshing model on one case (the loss of the module doc)."""
+    e = (any_model_loads(model, case, nsub) - case.loads) / case_scales(case, model.liquid_mass_kg * model.tank.g_mps2)
+    return np.mean(e * e, axis=0)

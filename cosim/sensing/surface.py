@@ -264,6 +264,46 @@ def _dmtp_mode2(m1: float, m2: float, ap: float, bp: float, r: float, g: float
     return (float(v[0]), float(v[1])), (float(w[0]), float(w[1]))
 
 
+@lru_cache(maxsize=64)
+def _mode_shapes(tank: EllipticalTank, fill: float, n_modes: int, n: int) -> np.ndarray:
+    """(n_modes, n) ``c_k eta_k`` [m/rad] at n equally spaced points across the free surface:
+    the elevation per unit mode angle (:mod:`cosim.sensing.board_modes`)."""
+    from cosim.pendulum.defaults import modes
+    from cosim.sensing.board_modes import mode_angle_coefficients
+
+    res = modes(tank, fill, n_modes)
+    s = np.linspace(-1.0, 1.0, n)
+    out = np.empty((n_modes, n))
+    for k, (m, c) in enumerate(zip(res.modes, mode_angle_coefficients(res))):
+        y = np.asarray(m.surface_y_m, float)
+        out[k] = c * np.interp(s * 0.5 * (y[-1] - y[0]), y, np.asarray(m.surface_shape, float))
+    out.setflags(write=False)
+    return out
+
+
+def _modal_surface(model: SloshModel, x: np.ndarray, theta: float, line: SurfaceLine, n_points: int
+                   ) -> SurfaceDescription:
+    """The modal liquid's surface: across the chord of the quasi-static plane at ``theta``, each
+    mode's elevation ``(theta_k - theta) c_k eta_k`` (mode shapes of the upright liquid mapped
+    onto the chord by the fraction of its length: small-angle linear theory)."""
+    tank, fill = model.tank, model.fill
+    n = model.state_size // 2
+    eta = (np.asarray(x[:n], float) - theta) @ _mode_shapes(tank, fill, n, n_points)
+    (y1, z1), (y2, z2) = tank.free_surface_chord(fill, theta)
+    # the mode shapes span the upright surface's width: scale them to this chord's
+    width = tank.free_surface_width_m(fill)
+    half = 0.5 * math.hypot(y2 - y1, z2 - z1)
+    eta = eta * (2.0 * half / width)
+    cy, cz = 0.5 * (y1 + y2), 0.5 * (z1 + z2)
+    s = _unit_span(n_points)
+    c, sn = math.cos(theta), math.sin(theta)
+    y = cy + s * half * c - eta * sn
+    z = cz + s * half * sn + eta * c
+    if not np.all(y[1:] > y[:-1]):  # too steep to be a graph z(y): keep the plane
+        return line
+    return SurfacePolyline.checked(y, z)
+
+
 @lru_cache(maxsize=16)
 def _unit_span(n: int) -> np.ndarray:
     """n equally spaced points on [-1, 1] (read-only, shared)."""
@@ -289,6 +329,8 @@ def surface_from_model(model: SloshModel, x: np.ndarray, u: np.ndarray, n_points
     # the board is long saturated by then, and a z(y) surface must exist for the renderer
     theta = min(max(theta, -MAX_SURFACE_ANGLE_RAD), MAX_SURFACE_ANGLE_RAD)
     line = SurfaceLine.level(tank, fill, theta)
+    if getattr(model, "kind", "") == "modal":
+        return _modal_surface(model, x, theta, line, n_points)
     if getattr(model, "kind", "") not in ("dmtp", "tpsp"):
         return line
     shape, moment_m2 = _mode2(tank, fill, n_points)

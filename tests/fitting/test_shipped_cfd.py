@@ -5,6 +5,8 @@ parameter files on the shipped data (nothing here reads a stored loss)."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from cosim.dataset.store import Dataset, load_dataset
@@ -146,3 +148,33 @@ def test_weighing_the_datasets_alike_improves_the_steps_and_keeps_resonance(no1:
         "dmtp", weighted.kernel_vector(tank, 0.5)[None, :])[:, 0, 0, 0]
     free = dlc.t_s >= 11.5
     assert np.sqrt(np.mean(fy[free] ** 2)) <= 1.2 * np.sqrt(np.mean(truth.loads[free, 0] ** 2))
+
+
+def test_the_modal_liquid_holds_at_every_fill_without_fitting(no1: Dataset) -> None:
+    """The ``modal`` backend's liquid (linear theory: first two modes over the exact quasi-static
+    liquid, the tilted frequency law, 2 % damping; nothing fitted) on the CFD steps at the six
+    fitted fills of No.1 and the five held-out ones: closer to the CFD than the geometry-based
+    defaults of every pendulum kind at every fill, and the tilted frequency law closer than
+    constant frequencies at every fill (the CFD-fitted families stay closer still)."""
+    import numpy as np
+
+    from cosim.dataset.store import load_dataset
+    from cosim.fitting.loss import case_loss_of
+    from cosim.modal_model import ModalOptions, ModalSloshModel
+    from cosim.pendulum.models import make_model
+
+    heldout = load_dataset(DATA / "no1_heldout.h5")
+    for ds in (no1, heldout):
+        for fill in ds.fills:
+            cases = ds.select(fill, "step")
+
+            def mean_E(model) -> float:  # type: ignore[no-untyped-def]
+                return float(np.mean([math.sqrt(case_loss_of(model, c).sum()) for c in cases]))
+
+            tilted = mean_E(ModalSloshModel(ds.tank, fill, ModalOptions(2, 0.02, 1.0, "tilted-cg", "tilted")))
+            fixed = mean_E(ModalSloshModel(ds.tank, fill, ModalOptions(2, 0.02, 1.0, "tilted-cg", "fixed")))
+            for kind in ("sp", "tp", "dmtp", "tpsp"):
+                _, per = loss_of(kind, make_model(kind, ds.tank, fill).params, ds.tank, fill, cases)
+                default = float(np.mean(np.sqrt(per.sum(axis=1))))
+                assert tilted < default, (fill, kind, tilted, default)
+            assert tilted < fixed, (fill, tilted, fixed)
