@@ -88,19 +88,26 @@ class SurrogateFluid:
             params = scaled_params(params, self.options.frequency_scale, self.options.damping_scale)
         return params
 
-    def start(self, init: FluidInit) -> FluidReply:
-        from cosim.pendulum.models import PendulumModel, make_model
+    def _make_model(self, init: FluidInit) -> SloshModel:
+        """The model this backend steps (options checked against the scenario's macro step)."""
+        from cosim.pendulum.models import make_model
 
-        if self._phase != "created":
-            raise RuntimeError(f"{self.name}: start() called twice")
-        self.model = make_model(self.kind, init.tank, init.fill, self._params(init))
+        model = make_model(self.kind, init.tank, init.fill, self._params(init))
         for name, reason in self.options.scenario_problems(init.tank, init.fill, init.macro_step_s):
             raise ValueError(f"fluid.{name}: {reason}")
         self._nsub = whole_steps(self.options.internal_step_s, init.macro_step_s) or 1
+        return model
+
+    def start(self, init: FluidInit) -> FluidReply:
+        from cosim.pendulum.models import PendulumModel
+
+        if self._phase != "created":
+            raise RuntimeError(f"{self.name}: start() called twice")
+        self.model = self._make_model(init)
         self.x = self.model.rest_state()
         # pendulums step through a Stepper: pointers prepared once, one C call per step
         self._stepper = self.model.stepper(self.x[None, :]) if isinstance(self.model, PendulumModel) else None
-        n = getattr(self.model, "n_dof", 0)
+        n = self.model.state_size // 2  # angles, then rates
         self.state_names = tuple(f"theta{i + 1}_rad" for i in range(n)) + tuple(
             f"theta{i + 1}_rate_radps" for i in range(n))
         self._phase = "running"
@@ -170,22 +177,12 @@ class ModalFluid(SurrogateFluid):
         self.modal = ModalFluidOptions(**(options or {}))
         super().__init__("modal", {}, base_dir)
 
-    def start(self, init: FluidInit) -> FluidReply:
+    def _make_model(self, init: FluidInit) -> SloshModel:
         from cosim.modal_model import ModalOptions, ModalSloshModel
 
-        if self._phase != "created":
-            raise RuntimeError(f"{self.name}: start() called twice")
         o = self.modal
-        self.model = ModalSloshModel(init.tank, init.fill, ModalOptions(o.n_modes, o.damping_ratio, o.frequency_scale,
-                                                                        o.mode1_moment, o.frequency_law))
-        n = o.n_modes
-        self.x = self.model.rest_state()
-        self.state_names = tuple(f"theta{i + 1}_rad" for i in range(n)) + tuple(
-            f"theta{i + 1}_rate_radps" for i in range(n))
-        self._phase = "running"
-        u = np.zeros(5)
-        self._last_loads = self.model.loads(self.x, u)
-        return FluidReply(self._last_loads, self._last_loads, self.model.surface_angle(self.x, u), self.x.copy())
+        return ModalSloshModel(init.tank, init.fill, ModalOptions(o.n_modes, o.damping_ratio, o.frequency_scale,
+                                                                  o.mode1_moment, o.frequency_law))
 
 
 _DESCRIPTIONS = {

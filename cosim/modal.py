@@ -201,7 +201,20 @@ def _ellipse_mesh(a: float, b: float, depth: float, resolution: int) -> _Mesh:
     interior = lattice[d_min > 0.55 * size(lattice[:, 1])]
 
     pts = np.vstack([boundary, interior])
-    n_b = len(boundary)
+    nodes, tri6 = _p2_mesh(pts, len(boundary), t_wall,
+                           lambda t: np.column_stack([a * np.sin(t), -b * np.cos(t)]))
+    tol = 1e-9 * max(a, b)
+    surf_vertices = np.abs(pts[:, 1] - z_s) < tol
+    surf_edges = _boundary_edges_where(tri6, lambda i, j: surf_vertices[i] & surf_vertices[j])
+    fixed = np.abs(nodes[:, 0]) < tol
+    return _Mesh(nodes, tri6, surf_edges, fixed)
+
+
+def _p2_mesh(pts: np.ndarray, n_boundary: int, t_wall: np.ndarray, wall_at) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+    """(nodes, (ne, 6) connectivity) of a convex domain from its points: the first
+    ``n_boundary`` on the boundary, of which the first ``len(t_wall)`` on the wall at ellipse
+    parameters ``t_wall`` (``wall_at(t) -> (n, 2)`` points), then interior points (moved in
+    place by the smoothing)."""
     tri = _delaunay(pts)
     # A few Laplacian smoothing sweeps of the interior points improve element
     # shape near the boundary, where the lattice was cut.
@@ -209,12 +222,12 @@ def _ellipse_mesh(a: float, b: float, depth: float, resolution: int) -> _Mesh:
         adj = _vertex_adjacency(tri, len(pts))
         deg = np.asarray(adj.sum(axis=1)).ravel()
         avg = (adj @ pts) / deg[:, None]
-        pts[n_b:] = avg[n_b:]
+        pts[n_boundary:] = avg[n_boundary:]
         tri = _delaunay(pts)
 
     # Wall vertices carry their ellipse parameter so that wall-edge mid-nodes
     # can be placed on the exact ellipse (isoparametric curved edges).
-    n_w = len(wall)
+    n_w = len(t_wall)
     wall_index = np.full(len(pts), -1)
     wall_index[:n_w] = np.arange(n_w)
 
@@ -222,15 +235,10 @@ def _ellipse_mesh(a: float, b: float, depth: float, resolution: int) -> _Mesh:
         mid = 0.5 * (pts[i] + pts[j])
         on_wall = (wall_index[i] >= 0) & (wall_index[j] >= 0) & (np.abs(wall_index[i] - wall_index[j]) == 1)
         tm = 0.5 * (t_wall[wall_index[i[on_wall]]] + t_wall[wall_index[j[on_wall]]])
-        mid[on_wall] = np.column_stack([a * np.sin(tm), -b * np.cos(tm)])
+        mid[on_wall] = wall_at(tm)
         return mid
 
-    nodes, tri6 = _add_midnodes(pts, tri, midpoint)
-    tol = 1e-9 * max(a, b)
-    surf_vertices = np.abs(pts[:, 1] - z_s) < tol
-    surf_edges = _boundary_edges_where(tri6, lambda i, j: surf_vertices[i] & surf_vertices[j])
-    fixed = np.abs(nodes[:, 0]) < tol
-    return _Mesh(nodes, tri6, surf_edges, fixed)
+    return _add_midnodes(pts, tri, midpoint)
 
 
 def _rect_mesh(width: float, depth: float, n_y: int, n_z: int) -> _Mesh:

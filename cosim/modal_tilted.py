@@ -32,15 +32,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.modal import (
-    _add_midnodes,
-    _assemble,
-    _boundary_edges_where,
-    _delaunay,
-    _graded_points,
-    _Mesh,
-    _vertex_adjacency,
-)
+from cosim.modal import _assemble, _boundary_edges_where, _graded_points, _Mesh, _p2_mesh
 from cosim.memo import disk_memo
 
 TILT_GRID_RAD = tuple(round(0.1 * k, 1) for k in range(9))
@@ -103,25 +95,7 @@ def _turned_mesh(a: float, b: float, depth: float, alpha: float, resolution: int
     interior = lattice[np.minimum(d_wall, c - lattice[:, 1]) > 0.55 * size(lattice[:, 1])]
 
     pts = np.vstack([boundary, interior])
-    n_b = len(boundary)
-    tri = _delaunay(pts)  # the domain (an ellipse cut by a line) is convex
-    for _ in range(4):
-        adj = _vertex_adjacency(tri, len(pts))
-        deg = np.asarray(adj.sum(axis=1)).ravel()
-        pts[n_b:] = ((adj @ pts) / deg[:, None])[n_b:]
-        tri = _delaunay(pts)
-    n_w = len(wall)
-    wall_index = np.full(len(pts), -1)
-    wall_index[:n_w] = np.arange(n_w)
-
-    def midpoint(i: np.ndarray, j: np.ndarray) -> np.ndarray:
-        mid = 0.5 * (pts[i] + pts[j])
-        on_wall = (wall_index[i] >= 0) & (wall_index[j] >= 0) & (np.abs(wall_index[i] - wall_index[j]) == 1)
-        tm = 0.5 * (t_wall[wall_index[i[on_wall]]] + t_wall[wall_index[j[on_wall]]])
-        mid[on_wall] = wall_at(tm)
-        return mid
-
-    nodes, tri6 = _add_midnodes(pts, tri, midpoint)
+    nodes, tri6 = _p2_mesh(pts, len(boundary), t_wall, wall_at)  # the domain (an ellipse cut by a line) is convex
     on_line = np.abs(pts[:, 1] - c) < 1e-9 * max(a, b)
     surf_edges = _boundary_edges_where(tri6, lambda i, j: on_line[i] & on_line[j])
     return _Mesh(nodes, tri6, surf_edges, np.zeros(len(nodes), bool))
