@@ -277,7 +277,8 @@ def test_a_resume_refuses_parameter_files_changed_since_the_run_started(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """The resumed part must run the model the first part ran: a parameter file edited (or
     removed) in between is refused before anything is written (exit 2, naming the field and the
-    way on); put back as the run's copy, the run resumes and equals the uninterrupted one."""
+    way on); put back as the run's copy, the run resumes and equals the uninterrupted one; and
+    ``slosh-cosim spectrum RUN_DIR`` reads such a run."""
     import shutil
 
     from tests.conftest import REPO
@@ -305,3 +306,5 @@ def test_a_resume_refuses_parameter_files_changed_since_the_run_started(
     shutil.copyfile(cut / "inputs" / "fluid.params_file.yaml", fit)  # what the message says to do
     assert main(["run", "--resume", str(cut), "--quiet", "--no-plot"]) == 0
     _same_runs(tmp_path / "full", cut)
+    # other commands that read a run directory read its scenario copy without its files
+    assert main(["spectrum", str(cut), "--out", str(tmp_path / "spectrum")]) == 0

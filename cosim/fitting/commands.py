@@ -298,10 +298,13 @@ def cmd_spectrum(a: argparse.Namespace) -> int:
     written: list[tuple[str, Path, float]] = []
     try:
         if src.is_dir():
+            from cosim.errors import ScenarioError
             from cosim.record import read_timeseries
-            from cosim.scenario import load_scenario
+            from cosim.scenario import parse_scenario, read_text_file
 
-            sc = load_scenario(src / "scenario.yaml")
+            # only the tank is needed: the copy's relative files are not checked from the run directory
+            copy = src / "scenario.yaml"
+            sc = parse_scenario(read_text_file(copy, ScenarioError), str(copy))
             sig = read_timeseries(src)
             need = ("time_s", "liquid_Fy_N", "liquid_Fz_N", "liquid_Mx_Nm")
             missing = [n for n in need if n not in sig]
