@@ -184,3 +184,27 @@ def test_continuation_puts_the_tpsp_fits_on_one_branch(tmp_path: Path) -> None:
     assert cont["E_used"][i] <= 1.2 * cont["E_global"][i]
     assert fam["coordinates"]["zeta1"][i] < 0.1 < plain["coordinates"]["zeta1"][i]
     assert (d / "tpsp" / "fill_75.yaml").read_text() == before
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
+def test_shipped_family_holds_under_sines_at_held_out_fills(kind: str) -> None:
+    """data/no2_heldout.h5: No.2's sines (A = 1, 3, 5 m/s^2; T = 6, 4, 2 s) at 33/45/55/67/82 %,
+    never fitted on. The shipped (step-fitted) family's mean E is within 1.2 x the mean E of the
+    two neighbouring fits on No.2's same conditions at their fills: it generalises over fill
+    under sines as well as the fits themselves do (how good step fits are under sines, near
+    resonance, is another matter: the README's table)."""
+    no2, held = load_dataset(REPO / "data" / "no2_sine.h5"), load_dataset(REPO / "data" / "no2_heldout.h5")
+    assert held.fills == HELD_OUT and held.meta["status"] == "complete" and len(held.cases) == 45
+    conditions = {(c.amplitude_mps2, c.period_s) for c in held.cases}
+
+    def mean_E(params, cases, fill: float) -> float:  # type: ignore[no-untyped-def]
+        _, per = loss_of(kind, params, held.tank, fill, cases)
+        return float(np.mean(np.sqrt(per.sum(axis=1))))
+
+    for fill in HELD_OUT:
+        lo, hi = max(f for f in FITTED if f < fill), min(f for f in FITTED if f > fill)
+        E_nb = np.mean([mean_E(load_fitted(FITS, kind, f), [c for c in no2.select(f) if
+                                                           (c.amplitude_mps2, c.period_s) in conditions], f)
+                        for f in (lo, hi)])
+        E_family = mean_E(load_fitted(FITS, kind, fill), held.select(fill), fill)
+        assert E_family <= 1.2 * E_nb, (kind, fill, E_family, E_nb)
