@@ -131,22 +131,31 @@ def tilt_factor_table(a_m: float, b_m: float, depth_m: float) -> tuple[float, ..
     return tuple(v / lam[0] for v in lam)
 
 
+@functools.lru_cache(maxsize=64)
+@disk_memo("tilt-factor-fine", (Path(__file__), Path(__file__).with_name("modal.py")), list, tuple)
+def fine_tilt_table(a_m: float, b_m: float, depth_m: float) -> tuple[float, ...]:
+    """The cubic spline in alpha^2 through :func:`tilt_factor_table`, sampled at
+    ``TiltFactor.N_FINE + 1`` equal steps of alpha^2 up to the last tilt (on disk too: a run
+    reads it without importing SciPy)."""
+    from scipy.interpolate import CubicSpline
+
+    grid2 = np.array(TILT_GRID_RAD) ** 2
+    spline = CubicSpline(grid2, np.array(tilt_factor_table(a_m, b_m, depth_m)))
+    return tuple(float(v) for v in spline(np.linspace(0.0, float(grid2[-1]), TiltFactor.N_FINE + 1)))
+
+
 class TiltFactor:
     """``lambda_1(alpha) / lambda_1(0)`` of one tank and fill as a function of the tilt [rad]:
-    the spline of :data:`TILT_GRID_RAD` sampled once on a fine grid in ``alpha^2`` and read by
-    linear interpolation (about a microsecond per call: the observers call it every update;
-    within 1e-8 of the spline)."""
+    the spline of :data:`TILT_GRID_RAD` sampled on a fine grid in ``alpha^2``
+    (:func:`fine_tilt_table`) and read by linear interpolation (about a microsecond per call:
+    the observers call it every update; within 1e-8 of the spline)."""
 
     N_FINE = 2048
 
     def __init__(self, a_m: float, b_m: float, depth_m: float) -> None:
-        from scipy.interpolate import CubicSpline
-
-        grid = np.array(TILT_GRID_RAD)
-        self._max2 = float(grid[-1] ** 2)
-        spline = CubicSpline(grid**2, np.array(tilt_factor_table(a_m, b_m, depth_m)))
+        self._max2 = float(TILT_GRID_RAD[-1] ** 2)
         self._step = self._max2 / self.N_FINE
-        self._values = [float(v) for v in spline(np.linspace(0.0, self._max2, self.N_FINE + 1))]
+        self._values = list(fine_tilt_table(a_m, b_m, depth_m))
 
     def __call__(self, alpha_rad: float) -> float:
         x = min(alpha_rad * alpha_rad, self._max2) / self._step
