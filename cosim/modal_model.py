@@ -70,9 +70,10 @@ MODE1_MOMENTS = ("tilted-cg", "linear")
 FREQUENCY_LAWS = ("fixed", "tilted")
 FACTOR_STEP = 1e-3
 """Quantum of the frequency factors of ``frequency_law: tilted`` [-], so that a run reuses a
-bounded set of transition matrices (a few hundred in the CDLC instead of one per update): a
-phase error below 0.005 of a cycle over 10 cycles; modal-kf's CDLC Mx error differs by 0.01 %
-from a quantum of 2e-4, which costs five times as many matrices (0.3 s of the main run)."""
+bounded set of transition matrices (about 50 per modal observer over the one-way CFD CDLC
+instead of one per update): a phase error below 0.005 of a cycle over 10 cycles; modal-kf's
+CDLC Mx error differs by 0.01 % from a quantum of 2e-4, which made ~10 times as many matrices
+(0.3 s of the main run)."""
 
 
 @dataclass(frozen=True)

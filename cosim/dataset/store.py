@@ -24,11 +24,9 @@ Datasets are compressed (gzip 4, shuffle). Files are written to a temporary name
 from __future__ import annotations
 
 import copy
-import dataclasses
-
 import json
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -170,6 +168,6 @@ def merge_datasets(datasets: list[Dataset]) -> Dataset:
     merged_from = [copy.deepcopy({"path": str(d.path), "name": d.name, "created": d.meta.get("created"),
                                   "fluid": d.fluid}) for d in datasets]
     # each case keeps the name of its dataset (``attrs["dataset"]``: fits can weigh datasets alike)
-    cases = [dataclasses.replace(c, attrs={**c.attrs, "dataset": d.name}) for d in datasets for c in d.cases]
+    cases = [replace(c, attrs={**c.attrs, "dataset": d.name}) for d in datasets for c in d.cases]
     return Dataset(first.path, "+".join(d.name for d in datasets), first.tank, first.fluid, cases,
                    {**first.meta, "merged_from": merged_from})
