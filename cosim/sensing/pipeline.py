@@ -156,10 +156,17 @@ class ImagePipeline:
 
     def edges(self, image: np.ndarray, win: tuple[int, int, int, int] | None = None
               ) -> tuple[np.ndarray, np.ndarray]:
-        """Steps 1-3 (wall mask) inside ``win``: (masked Canny edge map uint8, blurred gray)."""
+        """Steps 1-3 (wall mask) inside ``win``: (masked Canny edge map uint8, blurred gray).
+        ``image``: the whole frame, or only its ``win`` part (:meth:`Renderer.render`'s
+        ``window``)."""
         r0, r1, c0, c1 = win or (0, image.shape[0], 0, image.shape[1])
         gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
-        gray = gray[r0:r1, c0:c1]
+        g = self.geometry
+        if gray.shape == (g.height_px, g.width_px):
+            gray = gray[r0:r1, c0:c1]
+        elif gray.shape != (r1 - r0, c1 - c0):
+            raise ValueError(f"image pipeline: a {gray.shape[0]} x {gray.shape[1]} px image is neither the "
+                             f"{g.height_px} x {g.width_px} px frame nor its {r1 - r0} x {c1 - c0} px window")
         k = int(self.config.blur_px)
         if k > 1:
             gray = cv2.GaussianBlur(gray, (k, k), 0)
@@ -215,6 +222,7 @@ class ImagePipeline:
 
         ``z_band_m``: (lowest, highest) surface height [m] possible under the board (tank
         axes); edges are only extracted there (a cost saving, see :func:`surface_band_m`).
+        ``image``: the whole frame or only its :meth:`window` (the same reading).
         """
         cfg, g = self.config, self.geometry
         Y, Z, col = self.board_points(image, board_length_m, z_band_m)

@@ -55,9 +55,10 @@ def _clib() -> ctypes.CDLL | None:
     if lib is None:
         return None
     L, D, I = ctypes.c_long, ctypes.c_double, ctypes.c_int
-    lib.cover_line.argtypes = [L, L, _fp, _fp, D, D, D, _fp]
-    lib.cover_columns.argtypes = [L, L, _fp, _fp, _fp]
-    lib.compose.argtypes = [L, L, _fp, _fp, _fp, I, D, D, _fp, D, _fp, D, ctypes.c_void_p, L, ctypes.c_void_p]
+    W = [L] * 5  # row stride, then the window r0, r1, c0, c1
+    lib.cover_line.argtypes = [*W, _fp, _fp, D, D, D, _fp]
+    lib.cover_columns.argtypes = [*W, _fp, _fp, _fp]
+    lib.compose.argtypes = [*W, _fp, _fp, _fp, I, D, D, _fp, D, _fp, D, ctypes.c_void_p, L, ctypes.c_void_p]
     for f in (lib.cover_line, lib.cover_columns, lib.compose):
         f.restype = None
     return lib
@@ -198,12 +199,23 @@ class Renderer(Stateful):
         map_y = ((z - f.z0_m) / f.dz_m - 0.5).astype(np.float32)
         return cv2.remap(f.alpha, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
 
-    def render(self, surface: SurfaceDescription, rng: np.random.Generator | None = None) -> np.ndarray:
-        """One frame (height_px, width_px) uint8. ``rng`` is required when noise is enabled."""
+    def render(self, surface: SurfaceDescription, rng: np.random.Generator | None = None,
+               window: tuple[int, int, int, int] | None = None) -> np.ndarray:
+        """One frame (height_px, width_px) uint8, or only its ``window`` (row0, row1, col0,
+        col1) as a (row1 - row0, col1 - col0) array: the same pixels as the whole frame's
+        there and the same random draws (what the image pipeline reads, drawn at a fraction
+        of the cost). ``rng`` is required when noise is enabled."""
         if self.config.noisy and rng is None:
             raise ValueError("render: rng required when noise_sigma > 0")
+        g = self.geometry
+        r0, r1, c0, c1 = window or (0, g.height_px, 0, g.width_px)
+        if not (0 <= r0 < r1 <= g.height_px and 0 <= c0 < c1 <= g.width_px):
+            raise ValueError(f"render: window {window} outside the {g.height_px} x {g.width_px} px frame")
         if self._lib is not None:
-            return self._render_c(surface, rng)
+            return self._render_c(surface, rng, (r0, r1, c0, c1))
+        return self._render_numpy(surface, rng)[r0:r1, c0:c1].copy()
+
+    def _render_numpy(self, surface: SurfaceDescription, rng: np.random.Generator | None) -> np.ndarray:
         import cv2
 
         img = self.liquid_cover(surface)
@@ -220,14 +232,17 @@ class Renderer(Stateful):
         np.clip(img, 0.0, 255.0, out=img)
         return img.astype(np.uint8)
 
-    def _render_c(self, surface: SurfaceDescription, rng: np.random.Generator | None) -> np.ndarray:
-        """:meth:`render` with the per-pixel work in C (same random draws, same order)."""
+    def _render_c(self, surface: SurfaceDescription, rng: np.random.Generator | None,
+                  window: tuple[int, int, int, int]) -> np.ndarray:
+        """:meth:`render` with the per-pixel work in C (same random draws, same order), on
+        ``window`` (row0, row1, col0, col1) of the frame."""
         lib, p, g, cfg = self._lib, self._p, self.geometry, self.config
         assert lib is not None
-        h, w = g.height_px, g.width_px
+        w = g.width_px
+        win = (w, *window)
         if isinstance(surface, SurfaceLine):
             th = surface.theta_rad
-            lib.cover_line(h, w, p["_y_px"], p["_row_z"], math.sin(th), math.cos(th),
+            lib.cover_line(*win, p["_y_px"], p["_row_z"], math.sin(th), math.cos(th),
                            0.5 + surface.offset_m * g.px_per_m, p["_cov"])
             cov = p["_cov"]
         elif isinstance(surface, SurfaceField):
@@ -235,20 +250,21 @@ class Renderer(Stateful):
             cov = _ptr(cov_a)
         else:
             zs = np.ascontiguousarray(np.asarray(surface.z_at(self.col_y_m)) * g.px_per_m, dtype=np.float32)
-            lib.cover_columns(h, w, _ptr(zs), p["_row_z"], p["_cov"])
+            lib.cover_columns(*win, _ptr(zs), p["_row_z"], p["_cov"])
             cov = p["_cov"]
         if cfg.noisy:
             assert rng is not None
             n = rng.standard_normal(2)
             gc, gr = cfg.gradient * rng.uniform(-1.0, 1.0, 2)
             addr, stride = self._noise_window(rng)
-            lib.compose(h, w, cov, p["_base"], p["_liq_gain"], 1, 1.0 + cfg.gain_sigma * float(n[0]), float(gc),
+            lib.compose(*win, cov, p["_base"], p["_liq_gain"], 1, 1.0 + cfg.gain_sigma * float(n[0]), float(gc),
                         p["_ramp_c"], float(gr), p["_ramp_r"], cfg.offset_sigma * float(n[1]), addr, stride,
                         self._out_addr)
         else:
-            lib.compose(h, w, cov, p["_base"], p["_liq_gain"], 0, 1.0, 0.0, p["_ramp_c"], 0.0, p["_ramp_r"], 0.0,
+            lib.compose(*win, cov, p["_base"], p["_liq_gain"], 0, 1.0, 0.0, p["_ramp_c"], 0.0, p["_ramp_r"], 0.0,
                         self._base.ctypes.data, w, self._out_addr)
-        return self._out.copy()
+        r0, r1, c0, c1 = window
+        return self._out[r0:r1, c0:c1].copy()
 
     def _noise_window(self, rng: np.random.Generator) -> tuple[int, int]:
         """:meth:`_noise_frame` as (address of its first element, row stride in elements)."""

@@ -118,7 +118,9 @@ class SensingStage(Stateful):
         theta_true, z_true = ideal_board_reading(surface, self.tank, L)
         frame, flags, quality_ok = None, [], True
         if self.renderer is not None and self.pipeline is not None:
-            frame = self.renderer.render(surface, rng)
+            # only the part of the frame the pipeline reads, unless the whole frame is kept
+            window = None if self.config.store_frames else self.pipeline.window(L, self.z_band_m)
+            frame = self.renderer.render(surface, rng, window)
             res = self.pipeline.process(frame, L, self.z_band_m)
             theta_seen, z_seen, quality_ok = res.theta_rad, res.z_rod_m, res.quality_ok
             if res.flags:

@@ -117,3 +117,37 @@ def test_compiled_renderer_draws_the_numpy_frames(tank, noise):
         assert np.abs(a.astype(int) - b.astype(int)).max() <= 1, k
         differing += np.count_nonzero(a != b)
     assert differing <= 1e-3 * a.size * len(surfaces)
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_a_window_is_the_same_pixels_as_the_whole_frame(tank, native):
+    """``render(..., window)``: exactly the whole frame's pixels there (same noise draws), for
+    straight, curved and field surfaces; the generator left in the same state; the image
+    pipeline reads the window as it reads the frame. A window outside the frame is refused."""
+    from cosim.sensing import BoardGeometry, ImagePipeline
+    from cosim.sensing.pipeline import surface_band_m
+    from cosim.sensing.surface import SurfaceField, SurfacePolyline
+
+    r, r_win = Renderer(tank, native=native), Renderer(tank, native=native)  # each draws its noise bank
+    pipe = ImagePipeline(tank, r.geometry)
+    L = BoardGeometry().board_length_m(tank, 0.5)
+    band = surface_band_m(tank, 0.5, L)
+    win = pipe.window(L, band)
+    assert (win[1] - win[0]) * (win[3] - win[2]) < 0.5 * r.geometry.height_px * r.geometry.width_px
+    y = np.linspace(-1.3, 1.3, 200)
+    yy, zz = np.meshgrid(np.linspace(-1.3, 1.3, 40), np.linspace(-1.0, 1.0, 30))
+    surfaces = [SurfaceLine.level(tank, 0.5, math.radians(a)) for a in (-17.0, 0.0, 9.0)]
+    surfaces += [SurfacePolyline(y, 0.05 * np.sin(6.0 * y) + 0.1 * y)]
+    surfaces += [SurfaceField((zz < 0.15 * yy).astype(float), -1.3, -1.0, 2.6 / 40, 2.0 / 30)]
+    for k, s in enumerate(surfaces):
+        g_full, g_win = np.random.default_rng(k), np.random.default_rng(k)
+        full, part = r.render(s, g_full), r_win.render(s, g_win, win)
+        assert np.array_equal(part, full[win[0]:win[1], win[2]:win[3]]), k
+        assert g_full.bit_generator.state == g_win.bit_generator.state
+        a, b = pipe.process(full, L, band), pipe.process(part, L, band)
+        assert (a.quality_ok, a.flags, a.n_points) == (b.quality_ok, b.flags, b.n_points)
+        assert a.theta_fit_rad == b.theta_fit_rad or (math.isnan(a.theta_fit_rad) and math.isnan(b.theta_fit_rad))
+    with pytest.raises(ValueError, match="outside the"):
+        r.render(surfaces[0], np.random.default_rng(0), (0, r.geometry.height_px + 1, 0, 10))
+    with pytest.raises(ValueError, match="neither the"):
+        pipe.process(np.zeros((7, 9), np.uint8), L, band)
