@@ -47,6 +47,8 @@ def add_serve_args(p: argparse.ArgumentParser) -> None:
                    help="let submitted scenarios launch external solvers: the built-in solver server, and "
                         "`command:`s whose executable is one of EXE (default: no process may be started)")
     p.add_argument("--allow-root", action="store_true", help="run even as root (the jobs then run as root)")
+    p.add_argument("--http", metavar="[HOST:]PORT", help="also serve the web dashboard there (loopback unless "
+                                                          "--allow-remote; 0 = any free port)")
 
 
 def _endpoints(a: argparse.Namespace) -> tuple[str, str | None]:
@@ -101,9 +103,11 @@ def cmd_serve(a: argparse.Namespace) -> int:
                         jobs_root=Path(a.jobs_root) if a.jobs_root else None,
                         allow_solver_commands=a.allow_solver_commands is not None,
                         solver_commands=tuple(a.allow_solver_commands or ()), allow_root=a.allow_root)
+    from cosim.dashboard.server import HttpAddressError
+
     try:
-        return main_serve(cfg)
-    except ServiceConfigError as exc:
+        return main_serve(cfg, a.http)
+    except (ServiceConfigError, HttpAddressError) as exc:
         print(f"serve: {exc}", file=sys.stderr)
         return 2
 

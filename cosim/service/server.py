@@ -563,15 +563,40 @@ def _file_options(data: dict[str, Any]) -> list[tuple[str, str]]:
     return out
 
 
-def main_serve(cfg: ServiceConfig) -> int:
-    """Run the service in the foreground; prints the endpoints. Returns the exit code."""
+def main_serve(cfg: ServiceConfig, http: str | None = None) -> int:
+    """Run the service in the foreground; prints the endpoints. ``http``: also serve the
+    dashboard at ``[HOST:]PORT`` (:mod:`cosim.dashboard`). Returns the exit code."""
+    dash_addr = None
+    if http is not None:
+        from cosim.dashboard.server import parse_http_address
+
+        dash_addr = parse_http_address(http)
+        if not is_loopback(dash_addr[0]) and not cfg.allow_remote:
+            raise ServiceConfigError(f"--http {http}: not a loopback address; binding it needs --allow-remote and a "
+                                     "token (SLOSH_COSIM_TOKEN)")
     svc = Service(cfg)
     cmd, ev = svc.bind()
-    if svc.recovered:
-        print(f"marked failed after a restart: {', '.join(svc.recovered)}", file=sys.stderr)
-    print(f"slosh-cosim service: commands {cmd}, events {ev}, directory {svc.dir}, workers {cfg.max_workers}, "
-          f"jobs root {svc.jobs_root}", flush=True)
-    if not cfg.token:
-        print(f"clients authenticate with the token in {svc.dir / TOKEN_FILE} (mode 0600)", flush=True)
-    svc.serve_forever()
+    dashboard = None
+    try:
+        if dash_addr is not None:
+            from cosim.dashboard.app import DashboardConfig
+            from cosim.dashboard.server import start_dashboard
+
+            dashboard = start_dashboard(DashboardConfig(cmd, ev, svc.token, svc.runs, svc.jobs_root, svc.jobs_root),
+                                        *dash_addr)
+            info = json.loads((svc.dir / "service.json").read_text())
+            write_atomic(svc.dir / "service.json", json.dumps({**info, "http": dashboard.url}, indent=2))
+        if svc.recovered:
+            print(f"marked failed after a restart: {', '.join(svc.recovered)}", file=sys.stderr)
+        print(f"slosh-cosim service: commands {cmd}, events {ev}, directory {svc.dir}, workers {cfg.max_workers}, "
+              f"jobs root {svc.jobs_root}", flush=True)
+        if not cfg.token:
+            print(f"clients authenticate with the token in {svc.dir / TOKEN_FILE} (mode 0600)", flush=True)
+        if dashboard is not None:
+            print(f"dashboard: {dashboard.url}/login?token={svc.token}  (the token is the service's; "
+                  "keep the URL private)", flush=True)
+        svc.serve_forever()
+    finally:
+        if dashboard is not None:
+            dashboard.stop()
     return 0
