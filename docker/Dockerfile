@@ -33,7 +33,7 @@ RUN slosh-cosim fmu build \
 RUN useradd --create-home --uid 1000 slosh && mkdir -p /data /shared && chown slosh /data /shared
 USER slosh
 WORKDIR /data
-EXPOSE 5570 5571
+EXPOSE 5570 5571 8080
 # A container is not loopback to its clients: bind all interfaces, which needs
 # --allow-remote and a token (>= 16 characters) in SLOSH_COSIM_TOKEN; without it serve refuses to start.
-CMD ["slosh-cosim", "serve", "--dir", "/data/service", "--host", "0.0.0.0", "--allow-remote", "--port", "5570"]
+CMD ["slosh-cosim", "serve", "--dir", "/data/service", "--host", "0.0.0.0", "--allow-remote", "--port", "5570", "--http", "0.0.0.0:8080"]

@@ -26,6 +26,7 @@ services:
     ports:
       - "127.0.0.1:5570:5570"
       - "127.0.0.1:5571:5571"
+      - "127.0.0.1:8080:8080"   # the web dashboard (serve --http)
 
   scheduler:
     <<: *image

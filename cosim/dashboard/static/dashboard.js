@@ -432,7 +432,9 @@ function comparePage() {
       if (i > 0) head.append(el("th", { text: `Δ vs ${all[0].ref}` }));
     });
     thead.append(head);
-    const keys = [...new Set(all.flatMap((r) => Object.keys(r.metrics)))].sort();
+    const inAll = (k) => all.every((r) => r.metrics[k] !== undefined && r.metrics[k] !== null);
+    const union = [...new Set(all.flatMap((r) => Object.keys(r.metrics)))].sort();
+    const keys = union.filter(inAll).concat(union.filter((k) => !inAll(k)));  // comparable ones first
     const tbody = document.querySelector("#metrics tbody");
     for (const k of keys) {
       const tr = el("tr", { "data-metric": k }, el("td", { text: k }));
@@ -484,13 +486,15 @@ function sweepPage() {
       img.src = `/api/sweeps/${encodeURIComponent(name)}/plot`;
       img.hidden = false;
     }
-    const skip = new Set(["run", "hash", "ran", "error"]);
-    const cols = [...new Set(r.rows.flatMap((row) => Object.keys(row)))].filter((k) => !skip.has(k));
-    document.querySelector("#rows thead").append(el("tr", {}, ...cols.map((c) => el("th", { text: c })), el("th", { text: "run" })));
+    // the run link, the case and its overrides (dotted paths), status, then every metric
+    const skip = new Set(["run", "hash", "ran", "case", "status", "error"]);
+    const keys = [...new Set(r.rows.flatMap((row) => Object.keys(row)))].filter((k) => !skip.has(k));
+    const cols = ["case", ...keys.filter((k) => k.includes(".")), "status", "error", ...keys.filter((k) => !k.includes("."))];
+    document.querySelector("#rows thead").append(el("tr", {}, el("th", { text: "run" }), ...cols.map((c) => el("th", { text: c }))));
     const tbody = document.querySelector("#rows tbody");
     for (const row of r.rows) {
-      tbody.append(el("tr", {}, ...cols.map((c) => el("td", { class: typeof row[c] === "number" ? "num" : "", text: fmt(row[c]) })),
-        el("td", {}, row.run ? el("a", { href: `/run/${encodeURIComponent(row.run)}`, class: "case", text: "open" }) : "")));
+      tbody.append(el("tr", {}, el("td", {}, row.run ? el("a", { href: `/run/${encodeURIComponent(row.run)}`, class: "case", text: "open" }) : ""),
+        ...cols.map((c) => el("td", { class: typeof row[c] === "number" ? "num" : "", text: fmt(row[c]) }))));
     }
     document.body.dataset.loaded = "1";
   });
