@@ -113,6 +113,8 @@ def main() -> int:
                 pg.screenshot(path=str(a.screenshots / "compare.png"))
                 pg.goto(f"{url}/sweep/smoke_sweep")
                 pg.wait_for_selector("body[data-loaded='1']")
+                while not pg.evaluate("document.getElementById('sweep-plot').naturalWidth > 0"):
+                    time.sleep(0.05)
                 pg.screenshot(path=str(a.screenshots / "sweep.png"))
                 pg.goto(url + "/")
                 pg.wait_for_selector("#conn[data-state=live]")
