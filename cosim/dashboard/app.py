@@ -33,6 +33,7 @@ import hmac
 import json
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs
@@ -198,7 +199,7 @@ def create_app(cfg: DashboardConfig) -> Starlette:
         async def handler(request: Request) -> Response:
             if not dash.authorised(request):
                 return RedirectResponse("/login", status_code=303)
-            return _security_headers(FileResponse(STATIC / f"{name}.html", media_type="text/html"))
+            return _security_headers(HTMLResponse(_page_html(name)))
         return handler
 
     def api(fn: Any) -> Any:
@@ -354,6 +355,17 @@ def create_app(cfg: DashboardConfig) -> Starlette:
         Mount("/static", StaticFiles(directory=STATIC), name="static"),
     ]
     return Starlette(routes=routes, exception_handlers={404: not_found})
+
+
+PAGE_TITLES = {"jobs": "Jobs", "run": "Run", "compare": "Compare", "sweeps": "Sweeps", "sweep": "Sweep"}
+
+
+@lru_cache(maxsize=None)
+def _page_html(name: str) -> str:
+    """A page: ``static/layout.html`` (head, header, the one script) around ``static/pages/NAME.html``."""
+    layout = (STATIC / "layout.html").read_text()
+    body = (STATIC / "pages" / f"{name}.html").read_text()
+    return layout.replace("{title}", PAGE_TITLES[name]).replace("{page}", name).replace("{body}", body)
 
 
 def _login_page(message: str, status: int = 200) -> Response:
