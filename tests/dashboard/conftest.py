@@ -12,6 +12,7 @@ import sys
 import time
 import urllib.request
 from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -104,13 +105,19 @@ class Served:
         raise AssertionError(f"job {job_id} did not finish")
 
 
-@pytest.fixture(scope="module")
-def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
-    d = tmp_path_factory.mktemp("dash")
-    s = Served(d / "service", free_port(), free_port(), "")
+@contextmanager
+def serving(tmp_path_factory: pytest.TempPathFactory, jobs_root: Path = REPO) -> Iterator[Served]:
+    """``serve --http`` in a new service directory, stopped on exit."""
+    s = Served(tmp_path_factory.mktemp("dash") / "service", free_port(), free_port(), "", jobs_root=jobs_root)
     s.directory.mkdir()
     s.start()
     try:
         yield s
     finally:
         s.stop()
+
+
+@pytest.fixture(scope="module")
+def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
+    with serving(tmp_path_factory) as s:
+        yield s

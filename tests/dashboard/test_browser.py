@@ -20,7 +20,7 @@ from pathlib import Path
 import pytest
 
 from tests.conftest import REPO
-from tests.dashboard.conftest import Served, free_port
+from tests.dashboard.conftest import Served, serving
 
 CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -60,13 +60,8 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
                             "--out", str(root / "sweeps" / "smoke_sweep"), "--workers", "1"],
                            cwd=root, capture_output=True, text=True, timeout=300)
     assert sweep.returncode == 0, sweep.stderr
-    s = Served(tmp_path_factory.mktemp("dash") / "service", free_port(), free_port(), "", jobs_root=root)
-    s.directory.mkdir()
-    s.start()
-    try:
+    with serving(tmp_path_factory, root) as s:
         yield s
-    finally:
-        s.stop()
 
 
 @pytest.fixture(scope="module")
