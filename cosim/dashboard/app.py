@@ -35,6 +35,7 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from collections.abc import Awaitable, Callable
 from typing import Any
 from urllib.parse import parse_qs
 
@@ -189,171 +190,195 @@ async def _body_json(request: Request) -> dict[str, Any]:
     return data
 
 
-def create_app(cfg: DashboardConfig) -> Starlette:
-    """The Starlette application of the dashboard for ``cfg``."""
+Handler = Callable[[Dashboard, Request], Awaitable[Response]]
+
+
+def _page(dash: Dashboard, name: str) -> Callable[[Request], Awaitable[Response]]:
+    """A page route: the login page for a stranger, else the page (its data comes from the API)."""
+    async def handler(request: Request) -> Response:
+        if not dash.authorised(request):
+            return RedirectResponse("/login", status_code=303)
+        return _security_headers(HTMLResponse(_page_html(name)))
+    return handler
+
+
+def _api(dash: Dashboard, fn: Handler) -> Callable[[Request], Awaitable[Response]]:
+    """An API route: 401 for a stranger; errors as JSON with a status and a message, never a
+    traceback."""
     from cosim.service.client import ServiceError, ServiceTimeout
 
+    async def handler(request: Request) -> Response:
+        if not dash.authorised(request):
+            return _security_headers(_error(401, "unauthorized", "log in: open the URL `serve --http` printed, "
+                                                                  "or send Authorization: Bearer <token>"))
+        try:
+            resp = await fn(dash, request)
+        except RunDataError as exc:
+            resp = _error(404, "not-found", str(exc))
+        except ServiceTimeout as exc:
+            resp = _error(503, "service-unreachable", f"the job service does not answer ({exc})")
+        except ServiceError as exc:
+            resp = _error(400 if exc.code in ("bad-scenario", "invalid", "forbidden") else
+                          404 if exc.code == "unknown-job" else 409, exc.code, str(exc))
+        except ValueError as exc:
+            resp = _error(400, "invalid", str(exc))
+        except Exception as exc:  # noqa: BLE001 - a message, never a traceback, to the browser
+            resp = _error(500, "internal", f"{type(exc).__name__}: {exc}")
+        return _security_headers(resp)
+    return handler
+
+
+async def login(dash: Dashboard, request: Request) -> Response:
+    """``GET /login?token=`` or the form's POST: the session cookie, or the login page."""
+    token = request.query_params.get("token", "")
+    if request.method == "POST":
+        body = (await request.body())[:4096].decode("utf-8", "replace")
+        token = (parse_qs(body).get("token") or [""])[0].strip()
+    if token:
+        if not dash.valid_token(token):
+            return _security_headers(_login_page("That is not the service's token.", 401))
+        resp = RedirectResponse("/", status_code=303)
+        resp.set_cookie(COOKIE, dash.session, httponly=True, samesite="strict", path="/")
+        return _security_headers(resp)
+    return _security_headers(_login_page(""))
+
+
+async def jobs(dash: Dashboard, request: Request) -> Response:
+    return _json({"ok": True, "jobs": await dash.call("jobs", None, 200)})
+
+
+async def scenarios(dash: Dashboard, request: Request) -> Response:
+    return _json({"ok": True, "scenarios": dash.scenarios()})
+
+
+async def submit(dash: Dashboard, request: Request) -> Response:
+    """``{scenario: NAME}`` (one of :meth:`Dashboard.scenarios`) or ``{yaml, filename}``,
+    validated here first so that the problems come back with file, line and field."""
+    data = await _body_json(request)
+    if "scenario" in data:
+        name = str(data["scenario"])
+        if name not in dash.scenarios():
+            return _error(400, "invalid", f"scenario: {name!r} is not one of the offered scenarios")
+        return _json({"ok": True, "job": await dash.call("submit_path", str(dash.cfg.jobs_root / name))})
+    text, filename = data.get("yaml"), str(data.get("filename") or "uploaded.yaml")
+    if not isinstance(text, str) or not text.strip():
+        return _error(400, "invalid", "give {scenario: NAME} or {yaml: TEXT, filename: NAME}")
+    from cosim.errors import ScenarioError
+    from cosim.scenario import parse_scenario
+
+    try:
+        await run_in_threadpool(parse_scenario, text, filename)
+    except ScenarioError as exc:
+        problems = [{"file": filename, "line": line, "field": loc, "message": msg} for line, loc, msg in exc.problems]
+        return _error(400, "bad-scenario", str(exc), problems=problems)
+    job = await dash.call("submit_yaml", text, None, Path(filename).stem or None)
+    return _json({"ok": True, "job": job})
+
+
+async def cancel(dash: Dashboard, request: Request) -> Response:
+    job_id = request.path_params["job_id"]
+    if not SAFE_NAME.match(job_id):
+        return _error(400, "invalid", "job id: not a job id")
+    await _body_json(request)
+    return _json({"ok": True, "job": await dash.call("cancel", job_id)})
+
+
+async def events(dash: Dashboard, request: Request) -> Response:
+    return StreamingResponse(_event_stream(dash, request), media_type="text/event-stream",
+                             headers={"Cache-Control": "no-store", "X-Accel-Buffering": "no"})
+
+
+async def run_summary(dash: Dashboard, request: Request) -> Response:
+    rd = await dash.run_dir(request.path_params["ref"])
+    if not rd.exists():
+        raise RunDataError(f"run {request.path_params['ref']}: no results yet")
+    return _json({"ok": True, "ref": request.path_params["ref"], **(await run_in_threadpool(rd.summary))})
+
+
+async def run_signals(dash: Dashboard, request: Request) -> Response:
+    """``?names=A,B&t0=&t1=&points=``: :meth:`RunDir.series`."""
+    rd = await dash.run_dir(request.path_params["ref"])
+    q = request.query_params
+    names = [n for n in q.get("names", "").split(",") if n]
+    if not names:
+        return _error(400, "invalid", "names: give one or more signal names, comma-separated")
+    if len(names) > 32:
+        return _error(400, "invalid", f"names: at most 32 signals at once, got {len(names)}")
+    t0, t1 = _float(q.get("t0")), _float(q.get("t1"))
+    points = int(_float(q.get("points")) or 2000)
+    if not 10 <= points <= 200_000:
+        return _error(400, "invalid", f"points: got {points}; allowed: 10..200000")
+    return _json({"ok": True, **(await run_in_threadpool(rd.series, names, t0, t1, points))})
+
+
+async def run_animation(dash: Dashboard, request: Request) -> Response:
+    rd = await dash.run_dir(request.path_params["ref"])
+    return _json({"ok": True, **(await run_in_threadpool(rd.animation))})
+
+
+async def run_file(dash: Dashboard, request: Request) -> Response:
+    rd = await dash.run_dir(request.path_params["ref"])
+    name = request.path_params["name"]
+    return FileResponse(rd.file_path(name), filename=f"{rd.path.name}-{name}", content_disposition_type="attachment")
+
+
+async def sweeps(dash: Dashboard, request: Request) -> Response:
+    out = []
+    for name, path in find_sweeps(dash.cfg.sweeps_root).items():
+        try:
+            n = len(json.loads((path / "summary.json").read_text()))
+        except (OSError, ValueError, TypeError):
+            n = None
+        out.append({"name": name, "cases": n})
+    return _json({"ok": True, "sweeps": out})
+
+
+def _sweep_dir(dash: Dashboard, name: str) -> Path:
+    found = find_sweeps(dash.cfg.sweeps_root)
+    if name not in found:
+        raise RunDataError(f"sweep {name!r}: not found")
+    return found[name]
+
+
+async def sweep(dash: Dashboard, request: Request) -> Response:
+    return _json({"ok": True, **sweep_table(_sweep_dir(dash, request.path_params["name"]))})
+
+
+async def sweep_plot(dash: Dashboard, request: Request) -> Response:
+    path = _sweep_dir(dash, request.path_params["name"]) / "summary.png"
+    if not path.is_file():
+        raise RunDataError(f"sweep {request.path_params['name']!r}: no summary plot")
+    return FileResponse(path, media_type="image/png")
+
+
+API: list[tuple[str, Handler, list[str]]] = [
+    ("/api/jobs", jobs, ["GET"]), ("/api/scenarios", scenarios, ["GET"]), ("/api/submit", submit, ["POST"]),
+    ("/api/jobs/{job_id}/cancel", cancel, ["POST"]), ("/api/events", events, ["GET"]),
+    ("/api/runs/{ref}", run_summary, ["GET"]), ("/api/runs/{ref}/signals", run_signals, ["GET"]),
+    ("/api/runs/{ref}/animation", run_animation, ["GET"]), ("/api/runs/{ref}/files/{name}", run_file, ["GET"]),
+    ("/api/sweeps", sweeps, ["GET"]), ("/api/sweeps/{name}", sweep, ["GET"]),
+    ("/api/sweeps/{name}/plot", sweep_plot, ["GET"]),
+]
+"""The JSON API: (path, handler, methods); every route needs the session or the token."""
+
+PAGES = {"/": "jobs", "/run/{ref}": "run", "/compare": "compare", "/sweeps": "sweeps", "/sweep/{name}": "sweep"}
+
+
+def create_app(cfg: DashboardConfig) -> Starlette:
+    """The Starlette application of the dashboard for ``cfg`` (routes: module docstring)."""
     dash = Dashboard(cfg)
 
-    def page(name: str) -> Any:
-        async def handler(request: Request) -> Response:
-            if not dash.authorised(request):
-                return RedirectResponse("/login", status_code=303)
-            return _security_headers(HTMLResponse(_page_html(name)))
-        return handler
-
-    def api(fn: Any) -> Any:
-        async def handler(request: Request) -> Response:
-            if not dash.authorised(request):
-                return _security_headers(_error(401, "unauthorized", "log in: open the URL `serve --http` printed, "
-                                                                      "or send Authorization: Bearer <token>"))
-            try:
-                resp = await fn(request)
-            except RunDataError as exc:
-                resp = _error(404, "not-found", str(exc))
-            except ServiceTimeout as exc:
-                resp = _error(503, "service-unreachable", f"the job service does not answer ({exc})")
-            except ServiceError as exc:
-                resp = _error(400 if exc.code in ("bad-scenario", "invalid", "forbidden") else
-                              404 if exc.code == "unknown-job" else 409, exc.code, str(exc))
-            except ValueError as exc:
-                resp = _error(400, "invalid", str(exc))
-            except Exception as exc:  # noqa: BLE001 - a message, never a traceback, to the browser
-                resp = _error(500, "internal", f"{type(exc).__name__}: {exc}")
-            return _security_headers(resp)
-        return handler
-
-    async def login(request: Request) -> Response:
-        token = request.query_params.get("token", "")
-        if request.method == "POST":
-            body = (await request.body())[:4096].decode("utf-8", "replace")
-            token = (parse_qs(body).get("token") or [""])[0].strip()
-        if token:
-            if not dash.valid_token(token):
-                return _security_headers(_login_page("That is not the service's token.", 401))
-            resp = RedirectResponse("/", status_code=303)
-            resp.set_cookie(COOKIE, dash.session, httponly=True, samesite="strict", path="/")
-            return _security_headers(resp)
-        return _security_headers(_login_page(""))
-
-    async def jobs(request: Request) -> Response:
-        return _json({"ok": True, "jobs": await dash.call("jobs", None, 200)})
-
-    async def scenarios(request: Request) -> Response:
-        return _json({"ok": True, "scenarios": dash.scenarios()})
-
-    async def submit(request: Request) -> Response:
-        data = await _body_json(request)
-        if "scenario" in data:
-            name = str(data["scenario"])
-            if name not in dash.scenarios():
-                return _error(400, "invalid", f"scenario: {name!r} is not one of the offered scenarios")
-            return _json({"ok": True, "job": await dash.call("submit_path", str(cfg.jobs_root / name))})
-        text, filename = data.get("yaml"), str(data.get("filename") or "uploaded.yaml")
-        if not isinstance(text, str) or not text.strip():
-            return _error(400, "invalid", "give {scenario: NAME} or {yaml: TEXT, filename: NAME}")
-        from cosim.errors import ScenarioError
-        from cosim.scenario import parse_scenario
-
-        try:
-            await run_in_threadpool(parse_scenario, text, filename)
-        except ScenarioError as exc:
-            problems = [{"file": filename, "line": line, "field": loc, "message": msg} for line, loc, msg in exc.problems]
-            return _error(400, "bad-scenario", str(exc), problems=problems)
-        job = await dash.call("submit_yaml", text, None, Path(filename).stem or None)
-        return _json({"ok": True, "job": job})
-
-    async def cancel(request: Request) -> Response:
-        job_id = request.path_params["job_id"]
-        if not SAFE_NAME.match(job_id):
-            return _error(400, "invalid", "job id: not a job id")
-        await _body_json(request)
-        return _json({"ok": True, "job": await dash.call("cancel", job_id)})
-
-    async def events(request: Request) -> Response:
-        return StreamingResponse(_event_stream(dash, request), media_type="text/event-stream",
-                                 headers={"Cache-Control": "no-store", "X-Accel-Buffering": "no"})
-
-    async def run_summary(request: Request) -> Response:
-        rd = await dash.run_dir(request.path_params["ref"])
-        if not rd.exists():
-            raise RunDataError(f"run {request.path_params['ref']}: no results yet")
-        return _json({"ok": True, "ref": request.path_params["ref"], **(await run_in_threadpool(rd.summary))})
-
-    async def run_signals(request: Request) -> Response:
-        rd = await dash.run_dir(request.path_params["ref"])
-        q = request.query_params
-        names = [n for n in q.get("names", "").split(",") if n]
-        if not names:
-            return _error(400, "invalid", "names: give one or more signal names, comma-separated")
-        if len(names) > 32:
-            return _error(400, "invalid", f"names: at most 32 signals at once, got {len(names)}")
-        t0, t1 = _float(q.get("t0")), _float(q.get("t1"))
-        points = int(_float(q.get("points")) or 2000)
-        if not 10 <= points <= 200_000:
-            return _error(400, "invalid", f"points: got {points}; allowed: 10..200000")
-        return _json({"ok": True, **(await run_in_threadpool(rd.series, names, t0, t1, points))})
-
-    async def run_animation(request: Request) -> Response:
-        rd = await dash.run_dir(request.path_params["ref"])
-        return _json({"ok": True, **(await run_in_threadpool(rd.animation))})
-
-    async def run_file(request: Request) -> Response:
-        rd = await dash.run_dir(request.path_params["ref"])
-        name = request.path_params["name"]
-        path = rd.file_path(name)
-        return FileResponse(path, filename=f"{rd.path.name}-{name}", content_disposition_type="attachment")
-
-    async def sweeps(request: Request) -> Response:
-        found = find_sweeps(cfg.sweeps_root)
-        out = []
-        for name, path in found.items():
-            try:
-                n = len(json.loads((path / "summary.json").read_text()))
-            except (OSError, ValueError, TypeError):
-                n = None
-            out.append({"name": name, "cases": n})
-        return _json({"ok": True, "sweeps": out})
-
-    async def sweep(request: Request) -> Response:
-        name = request.path_params["name"]
-        found = find_sweeps(cfg.sweeps_root)
-        if name not in found:
-            raise RunDataError(f"sweep {name!r}: not found")
-        return _json({"ok": True, **sweep_table(found[name])})
-
-    async def sweep_plot(request: Request) -> Response:
-        name = request.path_params["name"]
-        found = find_sweeps(cfg.sweeps_root)
-        if name not in found or not (found[name] / "summary.png").is_file():
-            raise RunDataError(f"sweep {name!r}: no summary plot")
-        return FileResponse(found[name] / "summary.png", media_type="image/png")
+    async def login_route(request: Request) -> Response:
+        return await login(dash, request)
 
     async def not_found(request: Request, exc: Exception) -> Response:
         return _security_headers(PlainTextResponse("not found", status_code=404))
 
-    routes = [
-        Route("/", page("jobs")),
-        Route("/favicon.ico", lambda request: Response(status_code=204)),
-        Route("/login", login, methods=["GET", "POST"]),
-        Route("/run/{ref}", page("run")),
-        Route("/compare", page("compare")),
-        Route("/sweeps", page("sweeps")),
-        Route("/sweep/{name}", page("sweep")),
-        Route("/api/jobs", api(jobs)),
-        Route("/api/scenarios", api(scenarios)),
-        Route("/api/submit", api(submit), methods=["POST"]),
-        Route("/api/jobs/{job_id}/cancel", api(cancel), methods=["POST"]),
-        Route("/api/events", api(events)),
-        Route("/api/runs/{ref}", api(run_summary)),
-        Route("/api/runs/{ref}/signals", api(run_signals)),
-        Route("/api/runs/{ref}/animation", api(run_animation)),
-        Route("/api/runs/{ref}/files/{name}", api(run_file)),
-        Route("/api/sweeps", api(sweeps)),
-        Route("/api/sweeps/{name}", api(sweep)),
-        Route("/api/sweeps/{name}/plot", api(sweep_plot)),
-        Mount("/static", StaticFiles(directory=STATIC), name="static"),
-    ]
+    routes = [Route(path, _page(dash, name)) for path, name in PAGES.items()]
+    routes += [Route("/login", login_route, methods=["GET", "POST"]),
+               Route("/favicon.ico", lambda request: Response(status_code=204))]
+    routes += [Route(path, _api(dash, fn), methods=methods) for path, fn, methods in API]
+    routes.append(Mount("/static", StaticFiles(directory=STATIC), name="static"))
     return Starlette(routes=routes, exception_handlers={404: not_found})
 
 
