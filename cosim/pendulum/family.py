@@ -46,6 +46,7 @@ file is accepted and evaluated at the run's fill, inside the fitted range.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -239,8 +240,45 @@ def family_params(kind: str, family: Mapping[str, Any], fill: float, where: str)
         raise ParameterError(f"{where} (fill)", fill, f"{fills[0]:g} <= fill <= {fills[-1]:g}: the family's "
                              "fitted range (it does not extrapolate)")
     x = {n: float(PchipInterpolator(fills, v)(fill)) for n, v in coords.items()}
+    nearest = int(np.argmin(np.abs(fills - fill)))
     start = None
     if kind == "dmtp" and len(fitted) == fills.size:
-        nearest = int(np.argmin(np.abs(fills - fill)))
         start = params_from_dict("dmtp", fitted[nearest], where=f"{where} family.params.")
-    return params_at(kind, x, tank, fill, start)
+    return _inside_the_tank(kind, x, {n: float(v[nearest]) for n, v in coords.items()}, tank, fill, start, where)
+
+
+BLEND_STEPS = 20
+"""Bisection steps of :func:`_inside_the_tank` (the blend known to 1e-6)."""
+
+
+def _inside_the_tank(kind: str, x: dict[str, float], x_near: dict[str, float], tank: EllipticalTank, fill: float,
+                     start: PendulumParams | None, where: str) -> PendulumParams:
+    """The member with coordinates ``x``, or, where it would not fit the tank (a bob below the
+    bottom, a trammel taller than the tank: fits that sit on such a bound, as fits on sines do,
+    can have interpolated coordinates a little past it between them), the member nearest to it
+    on the way to the nearest fit's coordinates ``x_near`` that does (bisection on the blend),
+    with a warning naming how far it had to go."""
+    def member(s: float) -> PendulumParams | None:
+        xs = {n: (1.0 - s) * x[n] + s * x_near[n] for n in x}
+        try:
+            p = params_at(kind, xs, tank, fill, start)
+            p.kernel_vector(tank, fill)
+        except (ParameterError, ValueError):
+            return None
+        return p
+
+    p = member(0.0)
+    if p is not None:
+        return p
+    if member(1.0) is None:
+        params_at(kind, x, tank, fill, start).kernel_vector(tank, fill)  # raises, naming the bound
+        raise ParameterError(f"{where} (fill)", fill, "a family member that fits the tank")
+    lo, hi = 0.0, 1.0
+    for _ in range(BLEND_STEPS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if member(mid) is not None else (mid, hi)
+    warnings.warn(f"{where}: the {kind} family at fill {fill:g} would not fit the tank; held inside it, "
+                  f"{100 * hi:.1f} % of the way to the nearest fit's coordinates", stacklevel=3)
+    out = member(hi)
+    assert out is not None
+    return out

@@ -5,6 +5,7 @@ from a scenario, and the score on the held-out CFD fills (data/no1_heldout.h5)."
 from __future__ import annotations
 
 import shutil
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +18,7 @@ from cosim.fitting.ga import loss_of
 from cosim.fitting.space import FIT_KINDS
 from cosim.pendulum.defaults import default_params, linear_frequencies_Hz, modes
 from cosim.pendulum.family import coordinates, params_at
+from cosim.errors import ParameterError
 from cosim.pendulum.params_file import ParamsFileError, read_params_file
 from cosim.tank import EllipticalTank
 from tests.conftest import REPO
@@ -208,3 +210,57 @@ def test_shipped_family_holds_under_sines_at_held_out_fills(kind: str) -> None:
                         for f in (lo, hi)])
         E_family = mean_E(load_fitted(FITS, kind, fill), held.select(fill), fill)
         assert E_family <= 1.2 * E_nb, (kind, fill, E_family, E_nb)
+
+
+FITS_NO2 = REPO / "data" / "fits" / "no2_sine"
+NO2_FAMILY_KINDS = sorted(k for k in FIT_KINDS if (FITS_NO2 / k / "family.yaml").is_file())
+"""Kinds with a sine-fitted family shipped (data/fits/no2_sine: fitted on No.2's sines at
+every fill, `slosh-cosim family --dataset data/no2_sine.h5`)."""
+
+
+@pytest.mark.parametrize("kind", NO2_FAMILY_KINDS)
+def test_sine_fitted_family_holds_on_held_out_sines(kind: str) -> None:
+    """data/no2_heldout.h5 (never fitted on): the family fitted on No.2's sines scores a mean E
+    within 1.2 x the mean in-sample E of the two neighbouring sine fits on the same conditions
+    (A = 1, 3, 5 m/s^2; T = 6, 4, 2 s), and beats the step-fitted family and the defaults there."""
+    no2, held = load_dataset(REPO / "data" / "no2_sine.h5"), load_dataset(REPO / "data" / "no2_heldout.h5")
+    conditions = {(c.amplitude_mps2, c.period_s) for c in held.cases}
+
+    def mean_E(params, cases, fill: float) -> float:  # type: ignore[no-untyped-def]
+        _, per = loss_of(kind, params, held.tank, fill, cases)
+        return float(np.mean(np.sqrt(per.sum(axis=1))))
+
+    for fill in HELD_OUT:
+        lo, hi = max(f for f in FITTED if f < fill), min(f for f in FITTED if f > fill)
+        E_in = np.mean([mean_E(load_fitted(FITS_NO2, kind, f), [c for c in no2.select(f) if
+                                                               (c.amplitude_mps2, c.period_s) in conditions], f)
+                        for f in (lo, hi)])
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # members held inside the tank (the next test)
+            E_family = mean_E(load_fitted(FITS_NO2, kind, fill), held.select(fill), fill)
+        assert E_family <= 1.2 * E_in, (kind, fill, E_family, E_in)
+        assert E_family < mean_E(load_fitted(FITS, kind, fill), held.select(fill), fill), (kind, fill)
+        assert E_family < mean_E(default_params(kind, TANK, fill), held.select(fill), fill), (kind, fill)
+
+
+def test_a_family_member_past_the_tank_is_held_inside_it() -> None:
+    """The sine-fitted SP sits with its bob on the tank's bottom at 40 and 50 %; the coordinates
+    interpolated at 45 % put it a little below. The family gives the member nearest to them that
+    fits (on the way to the nearest fit), says so, and is exact at the fits."""
+    from cosim.pendulum.family import family_params
+    from cosim.yamlio import load_yaml
+
+    fam = load_yaml((FITS_NO2 / "sp" / "family.yaml").read_text())["family"]
+    from scipy.interpolate import PchipInterpolator
+
+    x = {n: float(PchipInterpolator(fam["fills"], v)(0.45)) for n, v in fam["coordinates"].items()}
+    with pytest.raises(ParameterError, match="inside the tank"):  # the family's interpolation as it is
+        params_at("sp", x, TANK, 0.45).kernel_vector(TANK, 0.45)
+    with pytest.warns(UserWarning, match="would not fit the tank; held inside it"):
+        p = family_params("sp", fam, 0.45, "no2 sp family")
+    p.kernel_vector(TANK, 0.45)  # fits
+    assert p.H_m - p.L_m == pytest.approx(-TANK.b_m, abs=0.02)  # on the bottom, as its neighbours
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        at_fit = family_params("sp", fam, 0.5, "no2 sp family")
+    assert at_fit.L_m == pytest.approx(read_params_file(FITS_NO2 / "sp" / "fill_50.yaml", "fit")["L_m"], rel=1e-9)

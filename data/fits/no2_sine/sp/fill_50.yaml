@@ -1,0 +1,74 @@
+# sp fitted to no2_sine at fill 0.5 by slosh-cosim fit (2026-12-18T01:17:38+00:00)
+# use it as a fluid backend: fluid: {backend: sp, params_file: <this file>}
+kind: sp
+fill: 0.5
+tank:
+  a_m: 1.24
+  b_m: 0.9
+  length_m: 11.0
+  density_kgpm3: 1000.0
+loss: 10.850874606590303
+default_loss: 62.7209890899823
+restart_losses:
+- 10.850874606590786
+- 10.850874606610859
+- 10.850874606590303
+dataset:
+  name: no2_sine
+  path: data/no2_sine.h5
+  created: '2026-12-13T23:01:58+00:00'
+  fluid:
+    backend: openfoam
+    cell_size_m: 0.04
+    n_procs: 1
+    timeout_s: 300
+    write_interval_s: 10.0
+    max_time_s: 30
+    keep_case: false
+  cases:
+  - f50_sine_a1_T10
+  - f50_sine_a2_T10
+  - f50_sine_a3_T10
+  - f50_sine_a4_T10
+  - f50_sine_a5_T10
+  - f50_sine_a1_T8
+  - f50_sine_a2_T8
+  - f50_sine_a3_T8
+  - f50_sine_a4_T8
+  - f50_sine_a5_T8
+  - f50_sine_a1_T6
+  - f50_sine_a2_T6
+  - f50_sine_a3_T6
+  - f50_sine_a4_T6
+  - f50_sine_a5_T6
+  - f50_sine_a1_T4
+  - f50_sine_a2_T4
+  - f50_sine_a3_T4
+  - f50_sine_a4_T4
+  - f50_sine_a5_T4
+  - f50_sine_a1_T2
+  - f50_sine_a2_T2
+  - f50_sine_a3_T2
+  - f50_sine_a4_T2
+  - f50_sine_a5_T2
+settings:
+  restarts: 3
+  seed: 0
+  popsize: 10
+  maxiter: 150
+  tol: 0.0001
+  mutation:
+  - 0.5
+  - 1.0
+  recombination: 0.7
+  polish: true
+  nsub: 2
+  damping: linear
+  weights: case
+params:
+  m1_kg: 11344.587968095837
+  L_m: 1.1556059898833362
+  H_m: 0.2565059898833363
+  c1_1ps: 0.7089242674284265
+  I0_kgm2: 0.0
+  d1_1prad: 0.0
