@@ -332,9 +332,9 @@ def calibrate_K(model: PendulumModel, fusion: AngleFusion, dt_s: float = 0.01, d
     (tilted surface, both modes displaced) and sloshes freely in a still tank for
     ``duration_s``. theta is the fused angle g2 (eq. 30), theta_surf the model's equivalent
     surface angle (what the float board sees of this liquid); the least-squares fit is
-    :func:`cosim.sensing.calibration.calibrate_K`.
+    :func:`cosim.sensing.calibration.least_squares_K`.
     """
-    from cosim.sensing.calibration import calibrate_K as least_squares_K
+    from cosim.sensing.calibration import least_squares_K
 
     n = round(duration_s / dt_s)
     u0 = np.zeros(5)

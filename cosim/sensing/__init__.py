@@ -14,7 +14,7 @@ from __future__ import annotations
 from cosim.lazy import lazy_attributes
 
 _WHERE = {
-    "ChainError": "calibration", "FreeSloshingRun": "calibration", "calibrate_K": "calibration",
+    "ChainError": "calibration", "FreeSloshingRun": "calibration", "least_squares_K": "calibration",
     "calibrate_K_from_model": "calibration", "chain_error": "calibration", "free_sloshing_run": "calibration",
     "rms_error_rad": "calibration",
     "BoardGeometry": "floatboard", "BoardReading": "floatboard", "FloatBoardSensor": "floatboard",

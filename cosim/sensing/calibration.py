@@ -19,7 +19,7 @@ from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.sensing.surface import surface_from_model
 
 
-def calibrate_K(theta_model: np.ndarray, theta_surf_measured: np.ndarray) -> tuple[float, float]:
+def least_squares_K(theta_model: np.ndarray, theta_surf_measured: np.ndarray) -> tuple[float, float]:
     """Least-squares K of ``theta_model ~ K theta_surf_measured`` (seed eq. 17).
 
     Samples where either value is NaN (rejected frames) are skipped.
@@ -29,12 +29,12 @@ def calibrate_K(theta_model: np.ndarray, theta_surf_measured: np.ndarray) -> tup
     """
     a, b = np.asarray(theta_model, float), np.asarray(theta_surf_measured, float)
     if a.shape != b.shape or a.ndim != 1:
-        raise ParameterError("calibrate_K", (a.shape, b.shape), "two 1-D arrays of equal length")
+        raise ParameterError("least_squares_K", (a.shape, b.shape), "two 1-D arrays of equal length")
     ok = np.isfinite(a) & np.isfinite(b)
     a, b = a[ok], b[ok]
     den = float(b @ b)
     if a.size < 2 or den <= 1e-16:
-        raise ParameterError("calibrate_K.theta_surf_measured", f"{a.size} valid samples, sum of squares {den:g}",
+        raise ParameterError("least_squares_K.theta_surf_measured", f"{a.size} valid samples, sum of squares {den:g}",
                              ">= 2 finite samples with a non-zero signal")
     K = float(a @ b) / den
     return K, float(np.sqrt(np.mean((a - K * b) ** 2)))
@@ -140,5 +140,5 @@ def calibrate_K_from_model(model, config: SensingConfig, **run_options) -> tuple
     run = free_sloshing_run(model, config, **run_options)
     usable = np.array([r.quality_ok and not r.saturated for r in run.readings])
     meas = np.where(usable, run.theta_surf_measured_rad, np.nan)
-    K, rms = calibrate_K(run.theta_model_rad, meas)
+    K, rms = least_squares_K(run.theta_model_rad, meas)
     return K, rms, run

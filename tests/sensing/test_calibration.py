@@ -11,26 +11,26 @@ from cosim.errors import ParameterError
 from cosim.pendulum import make_model
 from cosim.sensing import (
     SensingConfig,
-    calibrate_K,
+    least_squares_K,
     calibrate_K_from_model,
     free_sloshing_run,
     rms_error_rad,
 )
 
 
-def test_calibrate_K_exact_and_skips_nan():
+def test_least_squares_K_exact_and_skips_nan():
     s = np.sin(np.linspace(0, 10, 200))
-    K, rms = calibrate_K(1.3 * s, s)
+    K, rms = least_squares_K(1.3 * s, s)
     assert K == pytest.approx(1.3, rel=1e-12) and rms < 1e-12
     s2 = s.copy()
     s2[::7] = np.nan
-    K2, _ = calibrate_K(1.3 * s, s2)
+    K2, _ = least_squares_K(1.3 * s, s2)
     assert K2 == pytest.approx(1.3, rel=1e-12)
 
 
-def test_calibrate_K_rejects_empty():
-    with pytest.raises(ParameterError, match="calibrate_K"):
-        calibrate_K(np.zeros(5), np.zeros(5))
+def test_least_squares_K_rejects_empty():
+    with pytest.raises(ParameterError, match="least_squares_K"):
+        least_squares_K(np.zeros(5), np.zeros(5))
 
 
 def test_rms_error():
