@@ -47,6 +47,9 @@ VEHICLE_INPUTS = ("steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N",
                   "liquid_Mx_Nm")
 KINEMATICS = ("tank_ay_mps2", "tank_az_mps2", "trailer_roll_rad", "trailer_roll_rate_radps", "trailer_roll_acc_radps2")
 PAYLOAD_OUT = ("payload_Fx_N", "payload_Fy_N", "payload_Fz_N", "payload_Mx_Nm")
+STRAIGHT_PATH_X_M = (-50.0, 1e5)
+"""Ends [m] of the straight path the driver follows before a manoeuvre starts (from behind
+the start to beyond any run's reach)."""
 
 _OPS: dict[str, Callable[[float, float], bool]] = {">": operator.gt, ">=": operator.ge, "<": operator.lt,
                                                     "<=": operator.le, "==": operator.eq, "!=": operator.ne}
@@ -168,7 +171,7 @@ class Coordinator:
         self.man.gates = [(g.x_m, g.y_min_m, g.y_max_m) for g in sc.gates]
         self._gate_names = [g.name or f"gate{i + 1}" for i, g in enumerate(sc.gates)]
         self._gates_done: set[int] = set()
-        self.straight = RefPath(np.array([-50.0, 1e5]), np.array([float(self.y[self._oi["front_axle_y_m"]])] * 2))
+        self.straight = RefPath(np.array(STRAIGHT_PATH_X_M), np.array([float(self.y[self._oi["front_axle_y_m"]])] * 2))
         d = sc.driver
         wb = float(self.vehicle.get("axle2_x_m") + self.vehicle.get("axle3_x_m")) / 2.0
         rate = None if d.max_steering_rate_degps is None else math.radians(d.max_steering_rate_degps) / self.steering_ratio

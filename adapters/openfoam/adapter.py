@@ -50,6 +50,19 @@ BACKEND = "openfoam"
 MIN_CELLS_PER_SEMI_AXIS = 5
 """Coarsest mesh the backend accepts: this many cells across each semi-axis of the tank."""
 
+BARRIER_IDLE_MIN_S = 600.0
+BARRIER_IDLE_STEPS = 10.0
+"""The solver-side barrier gives up (and the solver exits) after waiting this long for the
+coupling: at least BARRIER_IDLE_MIN_S, or BARRIER_IDLE_STEPS macro-step timeouts, so that an
+orphaned solver never outlives its coupling by long, but a slow coupled step never kills it."""
+
+FORCES_WAIT_S = 5.0
+"""How long to wait for the forces files to reach the end of a macro step after the solver
+reported it [s] (the function object's output is flushed a little after the barrier)."""
+
+PLAUSIBLE_LOADS_MG = 1e3
+"""Loads above this many times the liquid's weight mean a diverged solver, not sloshing."""
+
 
 class OpenFOAMOptions(BaseModel):
     """Options of the ``openfoam`` backend (scenario ``fluid:`` section besides ``backend``)."""
@@ -289,7 +302,7 @@ class OpenFOAMFluid:
                 old.unlink(missing_ok=True)
         sync = root / uuid.uuid4().hex[:12]
         sync.mkdir()
-        idle = int(max(600.0, 10.0 * self.options.timeout_s))
+        idle = int(max(BARRIER_IDLE_MIN_S, BARRIER_IDLE_STEPS * self.options.timeout_s))
         (sync / "barrier.sh").write_text(C.BARRIER.format(sync=sync, idle=idle))
         (sync / "barrier.sh").chmod(0o755)
         for f in ("to_py", "to_of"):
@@ -378,7 +391,7 @@ class OpenFOAMFluid:
 
     def _read_forces(self, k: int, t_end: float) -> np.ndarray:
         """New rows of force.dat / moment.dat: each (t, Fy, Fz, Mx), whole tank, tank axes."""
-        deadline = time.monotonic() + 5.0
+        deadline = time.monotonic() + FORCES_WAIT_S
         scale = self._length / self.spec.slab_m
         while True:
             new = []
@@ -517,8 +530,9 @@ class OpenFOAMFluid:
         if abs(sel[-1, 0] - t1) > 1e-6 * max(1.0, t1):
             raise self._fail(f"forces ended at t = {sel[-1, 0]:.9g} s, expected {t1:.9g} s", k, t_s)
         m_g = self.init.tank.liquid_mass_kg(self.init.fill) * self.init.tank.g_mps2
-        if np.max(np.abs(loads)) > 1e3 * m_g:
-            raise self._fail(f"loads {loads} are not plausible (> 1000 m g): solver diverged?", k, t_s)
+        if np.max(np.abs(loads)) > PLAUSIBLE_LOADS_MG * m_g:
+            raise self._fail(f"loads {loads} are not plausible (> {PLAUSIBLE_LOADS_MG:g} m g): solver diverged?",
+                             k, t_s)
         # step mean: trapezoid over the solver's time steps inside the step
         ts = np.concatenate([[t_s], sel[:, 0]])
         vs = np.vstack([self._last_loads, sel[:, 1:]])
