@@ -144,10 +144,13 @@ class RunDir:
                         "n_total": int(t.size), "decimated": bool(idx.size < t.size)})
 
     def animation(self, fps: float = ANIMATION_FPS) -> dict[str, Any]:
-        """The liquid's cross-section over time: per frame the surface angle [rad] (tank
-        axes) and the signed offset [m] of the straight surface holding the fill (what
-        :meth:`cosim.tank.EllipticalTank.surface_offset_m` gives), from the recorded
-        ``fluid_surface_angle_rad``."""
+        """The liquid's cross-section over time, ``fps`` frames per simulated second: per frame
+        the surface angle [rad] (tank axes) and the signed offset [m] of the straight surface
+        holding the fill (:meth:`cosim.tank.EllipticalTank.surface_offset_m`), from the recorded
+        ``fluid_surface_angle_rad``; and, when the run recorded the free surface itself
+        (``outputs.surface_rate_Hz``: a CFD's, or a model's with its wave), ``surface``: per
+        frame the nearest recorded polyline as a flat ``[y0, z0, y1, z1, ...]`` [m] of at most
+        :data:`SURFACE_POINTS` points."""
         import h5py
 
         from cosim.tank import EllipticalTank
@@ -160,19 +163,49 @@ class RunDir:
             if "fluid_surface_angle_rad" not in grp:
                 raise RunDataError(f"{self.path.name}: no fluid_surface_angle_rad signal")
             t, theta = grp["time_s"][()], grp["fluid_surface_angle_rad"][()]
+            surf = ({k: h5["surface"][k][()] for k in ("t_s", "lengths", "points")}
+                    if "surface" in h5 and all(k in h5["surface"] for k in ("t_s", "lengths", "points")) else None)
         n = max(int((t[-1] - t[0]) * fps) + 1, 1) if t.size else 0
         tf = t[0] + np.arange(n) / fps if n else np.zeros(0)
         th = np.interp(tf, t, theta) if n else np.zeros(0)
         th = np.clip(np.nan_to_num(th), -1.5, 1.5)
         geo = EllipticalTank(a_m=tank["a_m"], b_m=tank["b_m"], length_m=1.0)
         off = [geo.surface_offset_m(tank["fill"], float(a)) for a in th]
-        return {"tank": tank, "fps": fps, "t": tf.tolist(), "theta_rad": th.tolist(), "offset_m": off}
+        out: dict[str, Any] = {"tank": tank, "fps": fps, "t": tf.tolist(), "theta_rad": th.tolist(), "offset_m": off}
+        if surf is not None and surf["t_s"].size:
+            out["surface"] = _polylines_at(surf, tf)
+        return out
 
     def file_path(self, name: str) -> Path:
         """The path of a downloadable file (:data:`DOWNLOADS` only)."""
         if name not in DOWNLOADS or not (self.path / name).is_file():
             raise RunDataError(f"{self.path.name}: no downloadable file {name!r}")
         return self.path / name
+
+
+SURFACE_POINTS = 64
+"""Most points per free-surface polyline sent to the animation (a uniform subset, ends kept)."""
+
+
+def _polylines_at(surf: dict[str, np.ndarray], times: np.ndarray) -> list[list[float]]:
+    """The recorded polyline nearest in time to each of ``times`` [s], flattened (y, z) pairs
+    rounded to 0.1 mm, thinned to :data:`SURFACE_POINTS`."""
+    ends = np.cumsum(surf["lengths"].astype(int))
+    starts = np.concatenate([[0], ends[:-1]])
+    ts = surf["t_s"]
+    k = np.clip(np.searchsorted(ts, times), 1, max(ts.size - 1, 1)) if ts.size > 1 else np.zeros(times.size, int)
+    if ts.size > 1:
+        k = np.where(np.abs(ts[k - 1] - times) <= np.abs(ts[k] - times), k - 1, k)
+    cache: dict[int, list[float]] = {}
+    out = []
+    for i in k.tolist():
+        if i not in cache:
+            pts = surf["points"][starts[i]:ends[i]]
+            if pts.shape[0] > SURFACE_POINTS:
+                pts = pts[np.unique(np.linspace(0, pts.shape[0] - 1, SURFACE_POINTS).round().astype(int))]
+            cache[i] = np.round(pts, 4).ravel().tolist()
+        out.append(cache[i])
+    return out
 
 
 def decimate(values: np.ndarray, points: int) -> np.ndarray:

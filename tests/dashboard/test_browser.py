@@ -159,6 +159,7 @@ def test_run_page_plots_zoom_and_animation(page, site: Served) -> None:  # type:
     lo2, hi2 = (float(v) for v in (page.get_attribute("#plot", "data-range") or "").split(","))
     assert lo2 == pytest.approx(lo + (hi - lo) / 2, abs=2e-3) and hi2 - lo2 == pytest.approx(hi - lo, abs=2e-3)
     # moving over the plot moved the animation to the time under the cursor; it plays from there
+    assert page.get_attribute("#tank", "data-surface") == "plane"  # no recorded surface: the equivalent plane
     f0 = int(page.get_attribute("#tank", "data-frame") or 0)
     assert f0 > 0 and abs(float(page.text_content("#anim-t") or 0) - f0 / 25.0) < 1e-6
     page.click("#play")
@@ -166,6 +167,17 @@ def test_run_page_plots_zoom_and_animation(page, site: Served) -> None:  # type:
     with page.expect_download() as dl:
         page.click("#files a:has-text('metrics.json')")
     assert dl.value.suggested_filename.endswith("metrics.json")
+
+
+def test_the_animation_draws_a_recorded_free_surface(page, site: Served, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
+    _upload(page, tmp_path, "smoke_surface.yaml", SMOKE + "\noutputs:\n  surface_rate_Hz: 50\n")
+    job = _job_of(page, "smoke_surface")
+    page.wait_for_selector(f"tr[data-job='{job}'][data-state=complete] a.open", timeout=60000)
+    page.click(f"tr[data-job='{job}'] a.open")
+    page.wait_for_selector("body[data-loaded='1']", timeout=20000)
+    assert page.get_attribute("#tank", "data-surface") == "recorded"
+    page.click("#play")
+    _until(lambda: int(page.get_attribute("#tank", "data-frame") or 0) > 10, what="the animation to play")
 
 
 def test_compare_two_runs(page, site: Served, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]

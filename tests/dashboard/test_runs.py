@@ -93,3 +93,30 @@ def test_sweeps_are_found_and_link_their_cases(tmp_path) -> None:
     assert found == {"fill_sweep": sw}
     t = sweep_table(sw)
     assert [r["run"] for r in t["rows"]] == ["sweep~fill_sweep~abc123", None] and t["rows"][0]["x"] is None
+
+
+def test_animation_shows_the_recorded_free_surface(tmp_path) -> None:
+    """With ``outputs.surface_rate_Hz`` the run keeps the free surface; the animation sends, per
+    frame, the recorded polyline nearest in time (thinned, wall to wall, level at rest)."""
+    from cosim.api import RunOptions, run_loaded
+    from cosim.dashboard.runs import SURFACE_POINTS
+    from cosim.scenario import parse_scenario
+    from cosim.tank import EllipticalTank
+
+    text = (REPO / "scenarios" / "smoke.yaml").read_text() + "\noutputs:\n  surface_rate_Hz: 50\n"
+    if "\noutputs:" in (REPO / "scenarios" / "smoke.yaml").read_text():
+        pytest.skip("smoke.yaml has its own outputs section")
+    run_loaded(parse_scenario(text, "smoke+surface"), text, REPO / "scenarios", RunOptions(out_dir=tmp_path, plot=False))
+    a = RunDir(tmp_path).animation()
+    assert len(a["surface"]) == len(a["t"]) == 151
+    tank = EllipticalTank(a_m=1.24, b_m=0.9)
+    first = np.array(a["surface"][0]).reshape(-1, 2)
+    assert 2 <= first.shape[0] <= SURFACE_POINTS
+    assert np.allclose(first[:, 1], tank.surface_offset_m(0.5, 0.0), atol=1e-3)  # level at rest
+    for poly in a["surface"][::10]:
+        y, z = np.array(poly).reshape(-1, 2).T
+        assert np.all(np.diff(y) > 0)
+        for yy, zz in ((y[0], z[0]), (y[-1], z[-1])):  # its ends on the wall
+            assert (yy / 1.24) ** 2 + (zz / 0.9) ** 2 == pytest.approx(1.0, abs=0.03)
+    moving = np.array(a["surface"][100]).reshape(-1, 2)
+    assert np.ptp(moving[:, 1]) > 0.05  # the liquid moves in the lane change

@@ -219,7 +219,7 @@ function jobsPage() {
 // ---------------------------------------------------------------------------------------
 // run page
 
-function drawTank(canvas, tank, theta, offset) {
+function drawTank(canvas, tank, theta, offset, polyline) {
   const ctx = canvas.getContext("2d");
   const W = canvas.width, H = canvas.height, m = 12;
   const s = Math.min((W - 2 * m) / (2 * tank.a_m), (H - 2 * m) / (2 * tank.b_m));
@@ -233,16 +233,23 @@ function drawTank(canvas, tank, theta, offset) {
   ctx.clip();
   ctx.fillStyle = "#eef3fb";
   ctx.fillRect(0, 0, W, H);
-  // liquid: below the line -sin(t) y + cos(t) z = offset
-  const Y = 2 * tank.a_m, c = Math.cos(theta), sn = Math.sin(theta);
-  const zAt = (y) => (offset + sn * y) / c;
   ctx.beginPath();
-  let [x0, y0] = px(-Y, zAt(-Y));
-  ctx.moveTo(x0, y0);
-  [x0, y0] = px(Y, zAt(Y));
-  ctx.lineTo(x0, y0);
-  ctx.lineTo(x0, H + 10);
-  ctx.lineTo(px(-Y, 0)[0], H + 10);
+  if (polyline && polyline.length >= 4) {  // the recorded free surface, from wall to wall
+    const n = polyline.length / 2;
+    ctx.moveTo(...px(polyline[0], polyline[1]));
+    for (let i = 1; i < n; i++) ctx.lineTo(...px(polyline[2 * i], polyline[2 * i + 1]));
+    const yEnd = polyline[2 * n - 2], yStart = polyline[0];
+    ctx.lineTo(px(yEnd, 0)[0], H + 10);
+    ctx.lineTo(px(yStart, 0)[0], H + 10);
+  } else {  // the straight surface -sin(t) y + cos(t) z = offset
+    const Y = 2 * tank.a_m, c = Math.cos(theta), sn = Math.sin(theta);
+    const zAt = (y) => (offset + sn * y) / c;
+    ctx.moveTo(...px(-Y, zAt(-Y)));
+    const [x1, y1] = px(Y, zAt(Y));
+    ctx.lineTo(x1, y1);
+    ctx.lineTo(x1, H + 10);
+    ctx.lineTo(px(-Y, 0)[0], H + 10);
+  }
   ctx.closePath();
   ctx.fillStyle = "#3b7dd8";
   ctx.fill();
@@ -328,7 +335,8 @@ function runPage() {
     animIdx = i;
     slider.value = String(i);
     canvas.dataset.frame = String(i);
-    drawTank(canvas, anim.tank, anim.theta_rad[i], anim.offset_m[i]);
+    drawTank(canvas, anim.tank, anim.theta_rad[i], anim.offset_m[i], anim.surface ? anim.surface[i] : null);
+    canvas.dataset.surface = anim.surface ? "recorded" : "plane";
     document.getElementById("anim-t").textContent = anim.t[i].toFixed(2);
     document.getElementById("anim-theta").textContent = (anim.theta_rad[i] * 180 / Math.PI).toFixed(1);
     if (plot) plot.redraw(false);
