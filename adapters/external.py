@@ -104,6 +104,7 @@ class ExternalFluid:
         self._closed = False
         self._surface: Any = None
         self._surface_msg: Any = None
+        self._truth: Any = None
         self._k, self._t = -1, 0.0
         if self._tmp_dir:
             _remove_dead_runs_dirs()
@@ -265,7 +266,22 @@ class ExternalFluid:
                      macro_step_s=float(init.macro_step_s))
         r = self._request(msg, "start", self.options.start_timeout_s)
         self.state_names = tuple(r.state_names)
+        self._truth = None
+        if r.truth is not None:  # the served pendulum, checked as any parameter set is
+            from cosim.errors import ParameterError
+            from cosim.pendulum.models import make_model
+            from cosim.pendulum.params import params_from_dict
+
+            try:
+                self._truth = make_model(r.truth.kind, init.tank, init.fill,
+                                         params_from_dict(r.truth.kind, dict(r.truth.params), "truth."))
+            except (ParameterError, ValueError) as exc:
+                raise self._fail(self._where(), f"the solver's truth model is not a valid pendulum ({exc})") from None
         return self._reply(r)
+
+    def truth_model(self) -> Any:
+        """The pendulum the solver steps, as it announced it at init (None if it is none)."""
+        return self._truth
 
     def step(self, k: int, t_s: float, dt_s: float, u0: np.ndarray, u1: np.ndarray) -> FluidReply:
         """One macro step from ``t_s`` [s] over ``dt_s`` [s]; ``u0``, ``u1``: tank kinematics (5,)."""

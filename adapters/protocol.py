@@ -216,9 +216,17 @@ class StepResult(_Message):
     diagnostics: dict[str, float] = Field(default_factory=dict)
 
 
+class TruthModelMsg(_Strict):
+    """The pendulum a served surrogate steps (:meth:`cosim.stages.FluidAdapter.truth_model`)."""
+
+    kind: str = Field(max_length=40)
+    params: dict[str, float] = Field(max_length=64, description="its parameter set, SI units as in the names")
+
+
 class InitReply(StepResult):
     type: Literal["init_ok"] = "init_ok"
     state_names: list[str] = Field(max_length=100_000)
+    truth: TruthModelMsg | None = Field(None, description="the pendulum whose state the replies carry, if one")
 
 
 class Step(_Message):

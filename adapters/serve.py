@@ -26,7 +26,7 @@ import numpy as np
 
 from adapters import protocol as P
 from adapters.serve_args import add_arguments
-from cosim.stages import FluidAdapter, FluidInit, FluidReply
+from cosim.stages import FluidAdapter, FluidInit, FluidReply, truth_model_of
 from cosim.tank import EllipticalTank
 
 
@@ -105,7 +105,11 @@ class FluidServer:
             tank = EllipticalTank(t.a_m, t.b_m, t.length_m, t.rho_kgpm3, t.g_mps2)
             reply = self.adapter.start(FluidInit(tank, req.fill, req.start_time_s, req.macro_step_s))
             self.phase = "running"
-            return P.InitReply(**base, **self._result(reply, False), state_names=list(self.adapter.state_names))
+            model = truth_model_of(self.adapter)
+            truth = None if model is None else P.TruthModelMsg(kind=model.kind, params={
+                k: float(v) for k, v in model.params.as_dict().items() if v is not None})
+            return P.InitReply(**base, **self._result(reply, False), state_names=list(self.adapter.state_names),
+                               truth=truth)
         if self.phase != "running":
             raise P.ProtocolError(f"{req.type} before init")
         if isinstance(req, P.Step):

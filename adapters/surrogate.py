@@ -149,8 +149,8 @@ class SurrogateFluid:
     def close(self) -> None:
         self._phase = "closed"
 
-    @property
-    def pendulum(self) -> PendulumModel | None:
+    def truth_model(self) -> PendulumModel | None:
+        """The pendulum stepped here (None for the quasi-static, rigid and modal liquids)."""
         from cosim.pendulum.models import PendulumModel
 
         return self.model if isinstance(self.model, PendulumModel) else None

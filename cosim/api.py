@@ -39,6 +39,7 @@ from cosim.metrics import (
 )
 from cosim.record import versions, write_atomic, write_json
 from cosim.scenario import Scenario, dump_scenario, load_scenario, parse_scenario, read_text_file
+from cosim.stages import truth_model_of
 
 
 @dataclass
@@ -366,7 +367,7 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
             metrics[f"observer_{label}_failed_at_s"] = t_fail
             message = (message + "; " if message else "") + \
                 f"observer {label} failed at t = {t_fail:.3f} s ({err}); its estimates are NaN from then on"
-        pend = getattr(coord.fluid, "pendulum", None)
+        pend = truth_model_of(coord.fluid)
         if pend is not None and pend.kind == "dmtp":
             metrics.update(fusion_comparison_metrics(signals, pend.params, coord.tank, coord.fill))
         metrics["gates_passed"] = sum(1 for e in coord.state.events if e.action == "gate-pass")

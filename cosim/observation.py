@@ -15,6 +15,7 @@ import dataclasses
 import math
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +27,7 @@ from cosim.record import SignalInfo
 from cosim.scenario import ObserverSpec, Scenario
 from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.signals import OBSERVER_SIGNALS, SENSOR_SIGNALS, TRUTH_SIGNALS
-from cosim.stages import FluidAdapter
+from cosim.stages import FluidAdapter, truth_model_of
 from cosim.state import State
 from cosim.tank import EllipticalTank
 
@@ -85,6 +86,8 @@ class ObservationChain:
         self.readings_used: dict[str, float] = {}
         """Per observer label: how many of them it used (``Estimate.extra['sensor_used']``)."""
         self.truth_fusion: AngleFusion | None = None
+        self.truth: Any = None
+        """The fluid's pendulum model, if it is one (:func:`cosim.stages.truth_model_of`)."""
         if sc.observer is not None:
             obs = sc.observer
             section = {"model_params": observer_model_params(obs, fill, base_dir or Path.cwd()),
@@ -95,7 +98,7 @@ class ObservationChain:
             self.imu_sigma = math.sqrt(obs.imu_noise_variance)
             self.estimates = {label: (math.nan,) * 4 for label in self.observers}
             self.readings_used = {label: 0.0 for label in self.observers}
-            pend = getattr(fluid, "pendulum", None)
+            pend = self.truth = truth_model_of(fluid)
             if pend is not None and pend.kind == "dmtp":
                 self.truth_fusion = AngleFusion.for_dmtp(pend.params, obs.truth_fusion)
             self.sp_loads = SPLoads(tank, fill)
@@ -208,7 +211,7 @@ class ObservationChain:
         if self.truth_fusion is not None:
             return (self.truth_fusion.fuse(float(fluid_state[0]), float(fluid_state[1])),
                     fused_rate(self.truth_fusion, fluid_state))
-        pend = getattr(self.fluid, "pendulum", None)
+        pend = self.truth
         if pend is not None and pend.kind in ("sp", "linear-sp"):
             return float(fluid_state[0]), float(fluid_state[1])
         return math.nan, math.nan

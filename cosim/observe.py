@@ -93,7 +93,6 @@ class _TruthSurfaces:
 
     name = "truth"
     capabilities = frozenset({"surface"})
-    pendulum = None
 
     def __init__(self, truth: Truth) -> None:
         t0 = float(truth.t_s[0])
@@ -102,6 +101,10 @@ class _TruthSurfaces:
 
     def surface(self) -> Any:
         return self.by_step[self.k]
+
+    def truth_model(self) -> None:
+        """A CFD's liquid is no pendulum."""
+        return None
 
 
 def replay(truth: Truth, opt: ObserveOptions) -> ObserveResult:

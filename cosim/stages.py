@@ -89,6 +89,19 @@ class FluidAdapter(Protocol):
 
     def close(self) -> None: ...
 
+    def truth_model(self) -> Any:
+        """The pendulum model (:class:`cosim.pendulum.models.PendulumModel`: kind and
+        parameters) whose state ``FluidReply.state`` is, when the backend is one (in process or
+        served), else None; known after :meth:`start`. Runs use it for the truth's SP angle
+        beside the observers and for the seed's fusion comparison."""
+        ...
+
+
+def truth_model_of(fluid: Any) -> Any:
+    """``fluid.truth_model()``; None for a backend (a plugin) written before the method existed."""
+    method = getattr(fluid, "truth_model", None)
+    return method() if callable(method) else None
+
 
 @runtime_checkable
 class ScenarioCheckedOptions(Protocol):

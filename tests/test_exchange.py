@@ -104,7 +104,10 @@ def _fault_server(argv: list[str]) -> int:
                 return 4
             continue
         req = P.decode(data, "request")
-        hit = (a.at < 0 and req.type == "hello") or (req.type == "step" and req.k == a.at)
+        if a.fault == "bad-truth":  # the init reply announces a pendulum that is none
+            hit = req.type == "init"
+        else:
+            hit = (a.at < 0 and req.type == "hello") or (req.type == "step" and req.k == a.at)
         reply = server.handle(data)
         if not hit or a.fault == "none":
             tr.send(reply)
@@ -117,6 +120,9 @@ def _fault_server(argv: list[str]) -> int:
         obj = json.loads(reply)
         if a.fault == "garbage":
             tr.send(b"\x00\xffnot json at all{")
+        elif a.fault == "bad-truth":  # a bob far below the tank
+            tr.send(json.dumps({**obj, "truth": {"kind": "sp", "params": {"m1_kg": 1e4, "L_m": 5.0, "H_m": 0.1,
+                                                                         "c1_1ps": 0.1}}}).encode())
         elif a.fault == "wrong-version":
             tr.send(json.dumps({**obj, "version": 99}).encode())
         elif a.fault == "wrong-run-id":
@@ -162,6 +168,7 @@ def _all_messages() -> list[Any]:
         P.Init(**r, tank=P.TankSpec(a_m=1.24, b_m=0.9, length_m=11.0, rho_kgpm3=1000.0, g_mps2=9.80665), fill=0.5,
                start_time_s=0.0, macro_step_s=0.01),
         P.InitReply(**r, **res, state_names=["a", "b"]),
+        P.InitReply(**r, **res, state_names=["a", "b"], truth=P.TruthModelMsg(kind="sp", params={"m1_kg": 1e4, "L_m": 0.9})),
         _step(3, 7, want_surface=True),
         P.StepReply(**r, k=7, **res, surface=P.SurfaceLineMsg(theta_rad=0.1, offset_m=-0.2), diagnostics={"it": 3.0}),
         P.StepReply(**r, k=7, **res, surface=P.SurfacePolylineMsg(y_m=[0.0, 1.0], z_m=[0.1, 0.2])),
@@ -386,8 +393,8 @@ def _scenario(tmp: Path, fluid: str, sensing: bool = False) -> Any:
     text = (REPO / "scenarios" / "step_steer.yaml").read_text()
     text = text.replace("stop_time_s: 10.0", "stop_time_s: 3.0").replace("fluid: {backend: dmtp}", f"fluid: {fluid}")
     text += "outputs: {formats: [csv]}\n"
-    if sensing:
-        text += "sensing: {}\n"
+    if sensing:  # and an observer: the truth's SP angle beside it needs the served pendulum
+        text += "sensing: {}\nobserver: {run: [{name: open-loop-sp}]}\n"
     path = tmp / f"s{abs(hash(fluid))}.yaml"
     path.write_text(text)
     return load_scenario(path), text, path
@@ -426,6 +433,13 @@ def test_served_dmtp_gives_the_in_process_signals_bit_for_bit(backend: str, sens
     for name, v in ref.items():
         assert np.array_equal(np.asarray(res.signals[name]), np.asarray(v), equal_nan=True), name
     assert np.max(np.abs(ref["fluid_theta1_rad"])) > 0.01  # the liquid really moved
+    # the served pendulum is known (its kind and parameters came with the init reply): the same
+    # truth SP angle, the seed's fusion comparison and the observers' metrics as in process
+    ref_m = {k: v for k, v in inprocess_runs[sensing].metrics.items() if k not in ("wall_time_s", "real_time_factor")}
+    assert any(k.startswith("fusion_conv22") for k in ref_m)
+    assert {k: res.metrics.get(k) for k in ref_m} == ref_m
+    if sensing:
+        assert np.all(np.isfinite(np.asarray(res.signals["truth_theta_sp_rad"])))
 
 
 def test_checkpoint_restore_over_the_wire() -> None:
@@ -490,6 +504,7 @@ FAULTS = [  # (transport, fault, at, expected text)
     ("files", "truncated", 2, "truncated message"), ("zmq", "truncated", 2, "not valid JSON .*truncated"),
     ("files", "oversized", 2, "oversized"), ("zmq", "oversized", 2, "oversized"),
     ("zmq", "die", -1, "start \\(t=0.0000 s\\): .*(died|disconnected)"),
+    ("zmq", "bad-truth", -1, "truth model is not a valid pendulum .*sp.L_m"),
 ]
 
 

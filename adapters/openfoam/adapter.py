@@ -644,6 +644,10 @@ class OpenFOAMFluid:
         self._angle = float(token["angle"])
         self._surface_cache = None
 
+    def truth_model(self) -> None:
+        """The CFD's liquid is no pendulum: no truth model."""
+        return None
+
     def close(self) -> None:
         self._kill(polite=True)
         self._copy_logs()

@@ -262,4 +262,5 @@ def sweep_table(path: Path) -> dict[str, Any]:
         h = str(r.get("hash", "")) if isinstance(r, dict) else ""
         if isinstance(r, dict):
             r["run"] = f"sweep~{path.name}~{h}" if SAFE_NAME.match(h) and (path / h).is_dir() else None
-    return _finite({"name": path.name, "rows": rows, "plot": "summary.png" if (path / "summary.png").is_file() else None})
+    plot = "summary.png" if (path / "summary.png").is_file() else None
+    return _finite({"name": path.name, "rows": rows, "plot": plot})

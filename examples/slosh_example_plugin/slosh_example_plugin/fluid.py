@@ -51,6 +51,10 @@ class LaggedQuasiStatic:
     def restore(self, token: dict[str, np.ndarray]) -> None:
         self.theta, self._last = float(token["theta"]), np.array(token["last"], float)
 
+    def truth_model(self) -> None:
+        """Not a pendulum: no truth SP angle for the observers' comparison."""
+        return None
+
     def close(self) -> None:
         pass
 
