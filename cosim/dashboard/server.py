@@ -46,10 +46,9 @@ class DashboardServer:
         self.thread.join(timeout_s)
 
 
-def start_dashboard(cfg: DashboardConfig, host: str, port: int) -> DashboardServer:
-    """Bind ``host:port`` (0: a free port) and serve the dashboard from a daemon thread."""
-    import uvicorn
-
+def bind_http(host: str, port: int) -> socket.socket:
+    """A listening socket on ``host:port`` (0: a free port); bound before the service binds its
+    own, so that a taken port stops ``serve`` before anything else started."""
     family = socket.AF_INET6 if ":" in host else socket.AF_INET
     sock = socket.socket(family, socket.SOCK_STREAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
@@ -59,7 +58,14 @@ def start_dashboard(cfg: DashboardConfig, host: str, port: int) -> DashboardServ
         sock.close()
         raise HttpAddressError(f"--http {host}:{port}: cannot bind ({exc.strerror or exc})") from None
     sock.listen(128)
-    bound = sock.getsockname()[1]
+    return sock
+
+
+def start_dashboard(cfg: DashboardConfig, sock: socket.socket) -> DashboardServer:
+    """Serve the dashboard on the bound ``sock`` (:func:`bind_http`) from a daemon thread."""
+    import uvicorn
+
+    host, bound = sock.getsockname()[:2]
     config = uvicorn.Config(create_app(cfg), log_level="warning", lifespan="off", access_log=False,
                             timeout_graceful_shutdown=2)
     server = uvicorn.Server(config)

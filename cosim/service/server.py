@@ -566,24 +566,26 @@ def _file_options(data: dict[str, Any]) -> list[tuple[str, str]]:
 def main_serve(cfg: ServiceConfig, http: str | None = None) -> int:
     """Run the service in the foreground; prints the endpoints. ``http``: also serve the
     dashboard at ``[HOST:]PORT`` (:mod:`cosim.dashboard`). Returns the exit code."""
-    dash_addr = None
+    http_sock = None
     if http is not None:
-        from cosim.dashboard.server import parse_http_address
+        from cosim.dashboard.server import bind_http, parse_http_address
 
-        dash_addr = parse_http_address(http)
-        if not is_loopback(dash_addr[0]) and not cfg.allow_remote:
+        host, port = parse_http_address(http)
+        if not is_loopback(host) and not cfg.allow_remote:
             raise ServiceConfigError(f"--http {http}: not a loopback address; binding it needs --allow-remote and a "
                                      "token (SLOSH_COSIM_TOKEN)")
+        cfg.check()  # the service's own refusals first (e.g. root), then the port
+        http_sock = bind_http(host, port)
     svc = Service(cfg)
     cmd, ev = svc.bind()
     dashboard = None
     try:
-        if dash_addr is not None:
+        if http_sock is not None:
             from cosim.dashboard.app import DashboardConfig
             from cosim.dashboard.server import start_dashboard
 
             dashboard = start_dashboard(DashboardConfig(cmd, ev, svc.token, svc.runs, svc.jobs_root, svc.jobs_root),
-                                        *dash_addr)
+                                        http_sock)
             info = json.loads((svc.dir / "service.json").read_text())
             write_atomic(svc.dir / "service.json", json.dumps({**info, "http": dashboard.url}, indent=2))
         if svc.recovered:
