@@ -27,15 +27,14 @@ The service is reached over its ZeroMQ command socket with :class:`cosim.service
 
 from __future__ import annotations
 
-import asyncio
 import hashlib
 import hmac
 import json
 import math
+from collections.abc import Awaitable, Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from collections.abc import Awaitable, Callable
 from typing import Any
 from urllib.parse import parse_qs
 
@@ -417,8 +416,9 @@ def _sse(event: str, data: Any) -> bytes:
 async def _event_stream(dash: Dashboard, request: Request) -> Any:
     """The server-sent events of one browser tab: ``retry`` (reconnect after 1 s), a ``jobs``
     snapshot, then every service event as ``job``; a comment every :data:`HEARTBEAT_S` idle.
-    The service's PUB socket is subscribed before the snapshot is taken, so no event falls
-    between the two."""
+    The service's PUB socket is subscribed before the snapshot is asked for (a ZeroMQ
+    subscription takes effect after a round trip, about the time the snapshot takes; the page
+    refreshes the table when an event names a job it does not know)."""
     import zmq
     import zmq.asyncio
 
@@ -444,7 +444,5 @@ async def _event_stream(dash: Dashboard, request: Request) -> Any:
                         continue
             else:
                 yield b": heartbeat\n\n"
-    except asyncio.CancelledError:
-        raise
     finally:
         sub.close(0)
