@@ -106,7 +106,7 @@ class RunDir:
         return p
 
     def signals(self) -> list[dict[str, str]]:
-        """(name, unit, description) of every recorded signal, in file order."""
+        """(name, unit, description) of every recorded signal, by name."""
         import h5py
 
         try:
