@@ -188,13 +188,11 @@ def test_continuation_puts_the_tpsp_fits_on_one_branch(tmp_path: Path) -> None:
     assert (d / "tpsp" / "fill_75.yaml").read_text() == before
 
 
-@pytest.mark.parametrize("kind", FIT_KINDS)
-def test_shipped_family_holds_under_sines_at_held_out_fills(kind: str) -> None:
-    """data/no2_heldout.h5: No.2's sines (A = 1, 3, 5 m/s^2; T = 6, 4, 2 s) at 33/45/55/67/82 %,
-    never fitted on. The shipped (step-fitted) family's mean E is within 1.2 x the mean E of the
-    two neighbouring fits on No.2's same conditions at their fills: it generalises over fill
-    under sines as well as the fits themselves do (how good step fits are under sines, near
-    resonance, is another matter: the README's table)."""
+def _sine_scores(kind: str, fits: Path) -> list[tuple[float, float, float, float, float]]:
+    """Per held-out fill of data/no2_heldout.h5 (No.2's sines, A = 1, 3, 5 m/s^2; T = 6, 4, 2 s,
+    never fitted on): (fill, mean E of the family in ``fits`` there, the mean over the two
+    neighbouring fits of their mean E on No.2's same conditions at their fills, the step-fitted
+    family's and the defaults' mean E there)."""
     no2, held = load_dataset(REPO / "data" / "no2_sine.h5"), load_dataset(REPO / "data" / "no2_heldout.h5")
     assert held.fills == HELD_OUT and held.meta["status"] == "complete" and len(held.cases) == 45
     conditions = {(c.amplitude_mps2, c.period_s) for c in held.cases}
@@ -203,12 +201,27 @@ def test_shipped_family_holds_under_sines_at_held_out_fills(kind: str) -> None:
         _, per = loss_of(kind, params, held.tank, fill, cases)
         return float(np.mean(np.sqrt(per.sum(axis=1))))
 
+    out = []
     for fill in HELD_OUT:
         lo, hi = max(f for f in FITTED if f < fill), min(f for f in FITTED if f > fill)
-        E_nb = np.mean([mean_E(load_fitted(FITS, kind, f), [c for c in no2.select(f) if
-                                                           (c.amplitude_mps2, c.period_s) in conditions], f)
-                        for f in (lo, hi)])
-        E_family = mean_E(load_fitted(FITS, kind, fill), held.select(fill), fill)
+        E_nb = float(np.mean([mean_E(load_fitted(fits, kind, f), [c for c in no2.select(f) if
+                                                                  (c.amplitude_mps2, c.period_s) in conditions], f)
+                              for f in (lo, hi)]))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # members held inside the tank (test below)
+            E_family = mean_E(load_fitted(fits, kind, fill), held.select(fill), fill)
+        out.append((fill, E_family, E_nb, mean_E(load_fitted(FITS, kind, fill), held.select(fill), fill),
+                    mean_E(default_params(kind, TANK, fill), held.select(fill), fill)))
+    return out
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
+def test_shipped_family_holds_under_sines_at_held_out_fills(kind: str) -> None:
+    """The shipped (step-fitted) family under the held-out sines is within 1.2 x the mean E of
+    its two neighbouring fits on No.2's same conditions: it generalises over fill under sines as
+    well as the fits themselves do (how good step fits are under sines, near resonance, is
+    another matter: the README's table)."""
+    for fill, E_family, E_nb, _, _ in _sine_scores(kind, FITS):
         assert E_family <= 1.2 * E_nb, (kind, fill, E_family, E_nb)
 
 
@@ -220,27 +233,12 @@ every fill, `slosh-cosim family --dataset data/no2_sine.h5`)."""
 
 @pytest.mark.parametrize("kind", NO2_FAMILY_KINDS)
 def test_sine_fitted_family_holds_on_held_out_sines(kind: str) -> None:
-    """data/no2_heldout.h5 (never fitted on): the family fitted on No.2's sines scores a mean E
-    within 1.2 x the mean in-sample E of the two neighbouring sine fits on the same conditions
-    (A = 1, 3, 5 m/s^2; T = 6, 4, 2 s), and beats the step-fitted family and the defaults there."""
-    no2, held = load_dataset(REPO / "data" / "no2_sine.h5"), load_dataset(REPO / "data" / "no2_heldout.h5")
-    conditions = {(c.amplitude_mps2, c.period_s) for c in held.cases}
-
-    def mean_E(params, cases, fill: float) -> float:  # type: ignore[no-untyped-def]
-        _, per = loss_of(kind, params, held.tank, fill, cases)
-        return float(np.mean(np.sqrt(per.sum(axis=1))))
-
-    for fill in HELD_OUT:
-        lo, hi = max(f for f in FITTED if f < fill), min(f for f in FITTED if f > fill)
-        E_in = np.mean([mean_E(load_fitted(FITS_NO2, kind, f), [c for c in no2.select(f) if
-                                                               (c.amplitude_mps2, c.period_s) in conditions], f)
-                        for f in (lo, hi)])
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # members held inside the tank (the next test)
-            E_family = mean_E(load_fitted(FITS_NO2, kind, fill), held.select(fill), fill)
+    """The family fitted on No.2's sines, on the held-out sines: within 1.2 x the mean in-sample
+    E of its two neighbouring sine fits on the same conditions, and below the step-fitted family
+    and the defaults there."""
+    for fill, E_family, E_in, E_step_family, E_defaults in _sine_scores(kind, FITS_NO2):
         assert E_family <= 1.2 * E_in, (kind, fill, E_family, E_in)
-        assert E_family < mean_E(load_fitted(FITS, kind, fill), held.select(fill), fill), (kind, fill)
-        assert E_family < mean_E(default_params(kind, TANK, fill), held.select(fill), fill), (kind, fill)
+        assert E_family < E_step_family and E_family < E_defaults, (kind, fill)
 
 
 def test_a_family_member_past_the_tank_is_held_inside_it() -> None:
