@@ -270,15 +270,18 @@ def _inside_the_tank(kind: str, x: dict[str, float], x_near: dict[str, float], t
     p = member(0.0)
     if p is not None:
         return p
-    if member(1.0) is None:
+    best = member(1.0)
+    if best is None:  # not even the nearest fit's coordinates fit here
         params_at(kind, x, tank, fill, start).kernel_vector(tank, fill)  # raises, naming the bound
         raise ParameterError(f"{where} (fill)", fill, "a family member that fits the tank")
     lo, hi = 0.0, 1.0
     for _ in range(BLEND_STEPS):
         mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if member(mid) is not None else (mid, hi)
+        found = member(mid)
+        if found is not None:
+            hi, best = mid, found
+        else:
+            lo = mid
     warnings.warn(f"{where}: the {kind} family at fill {fill:g} would not fit the tank; held inside it, "
                   f"{100 * hi:.1f} % of the way to the nearest fit's coordinates", stacklevel=3)
-    out = member(hi)
-    assert out is not None
-    return out
+    return best

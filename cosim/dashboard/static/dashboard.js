@@ -115,6 +115,15 @@ function fillSignalPicker(select, filterInput, signals, chosen, onChange) {
   render();
 }
 
+// A run's signals as uPlot data [t, s1, s2, ...]: decimated for the view, every sample of
+// [t0, t1] when that range is small enough (the server decides, RunDir.series).
+async function fetchSignals(ref, names, t0, t1) {
+  let q = `/api/runs/${encodeURIComponent(ref)}/signals?points=2000&names=${names.map(encodeURIComponent).join(",")}`;
+  if (t0 !== undefined) q += `&t0=${t0}&t1=${t1}`;
+  const r = await api(q);
+  return [r.t, ...names.map((n) => r.series[n])];
+}
+
 const DEFAULT_SIGNALS = ["liquid_Mx_Nm", "observer_modal-kf_Mx_Nm", "LTR_trailer", "fluid_surface_angle_rad"];
 
 // ---------------------------------------------------------------------------------------
@@ -266,13 +275,7 @@ function runPage() {
   const chosen = new Set();
   let plot = null, signals = [], full = null, anim = null, animIdx = 0, playing = false;
 
-  const fetchSeries = async (t0, t1) => {
-    const names = [...chosen];
-    let q = `/api/runs/${encodeURIComponent(ref)}/signals?points=2000&names=${names.map(encodeURIComponent).join(",")}`;
-    if (t0 !== undefined) q += `&t0=${t0}&t1=${t1}`;
-    const r = await api(q);
-    return [r.t, ...names.map((n) => r.series[n])];
-  };
+  const fetchSeries = (t0, t1) => fetchSignals(ref, [...chosen], t0, t1);
   const cursorLine = (u) => {
     if (!anim) return;
     const x = u.valToPos(anim.t[animIdx], "x", true);
@@ -415,10 +418,7 @@ function comparePage() {
     if (plot) { plot.destroy(); plot = null; }
     if (!chosen.size || !runs.length) return;
     const names = [...chosen];
-    const tables = await Promise.all(runs.map(async (r) => {
-      const d = await api(`/api/runs/${encodeURIComponent(r.ref)}/signals?points=2000&names=${names.map(encodeURIComponent).join(",")}`);
-      return [d.t, ...names.map((n) => d.series[n])];
-    }));
+    const tables = await Promise.all(runs.map((r) => fetchSignals(r.ref, names)));
     const data = uPlot.join(tables);
     const series = [];
     runs.forEach((r) => names.forEach((n) => {
