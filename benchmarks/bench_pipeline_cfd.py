@@ -9,8 +9,9 @@ the accepted frames [deg], the per-excitation RMS, RMS / max over the accepted f
 ideal angle is within the board's +-20 deg range (beyond it the board saturates), and the cost of pipeline.process [ms/frame] (process CPU time, best of 5 passes
 over the frames, so other load on a shared machine inflates it little).
 
-``--baseline REV`` also runs ``cosim/sensing/pipeline.py`` and ``render.py`` as they are in
-git revision REV (e.g. HEAD) side by side, loaded from ``git show`` without touching the tree.
+``--baseline REV`` also runs the project as it is in git revision REV (e.g. HEAD) on the same
+frames, from a temporary ``git worktree`` (its Python and its C sources: the compiled paths
+differ between revisions), without touching this tree; its rows come first.
 
     python benchmarks/bench_pipeline_cfd.py [--baseline HEAD] [--data tests/data]
 """
@@ -21,8 +22,9 @@ import argparse
 import math
 import subprocess
 import sys
+import os
+import tempfile
 import time
-import types
 from pathlib import Path
 
 import numpy as np
@@ -39,16 +41,18 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 from make_cfd_surfaces import load_surfaces  # noqa: E402
 
 
-def module_at(rev: str, rel: str, name: str) -> types.ModuleType:
-    """The module ``rel`` (a path in the repository) as of git revision ``rev`` (its own
-    imports resolve to the working tree, e.g. the baseline pipeline's ImageGeometry)."""
-    src = subprocess.run(["git", "show", f"{rev}:{rel}"], cwd=ROOT, check=True, capture_output=True,
-                         text=True).stdout
-    mod = types.ModuleType(name)
-    mod.__file__ = f"{rev}:{rel}"
-    sys.modules[name] = mod
-    exec(compile(src, mod.__file__, "exec"), mod.__dict__)
-    return mod
+def run_baseline(rev: str, data: Path) -> None:
+    """This benchmark on the project as of git revision ``rev`` (a temporary worktree first on
+    the import path), printing its rows labelled ``rev``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        tree = Path(tmp) / "tree"
+        subprocess.run(["git", "worktree", "add", "--detach", "-q", str(tree), rev], cwd=ROOT, check=True)
+        try:
+            env = {**os.environ, "PYTHONPATH": str(tree)}
+            subprocess.run([sys.executable, __file__, "--data", str(data), "--label", rev, "--no-header"], env=env,
+                           check=True)
+        finally:
+            subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT, check=False)
 
 
 def evaluate(render_mod, pipe_mod, surfaces: list[SurfacePolyline], cases: np.ndarray, tank: EllipticalTank,
@@ -97,15 +101,16 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--data", type=Path, default=ROOT / "tests" / "data")
     ap.add_argument("--baseline", default=None, help="git revision to compare with (e.g. HEAD)")
+    ap.add_argument("--label", default="now", help=argparse.SUPPRESS)
+    ap.add_argument("--no-header", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
-    variants = [("now", render_now, pipeline_now)]
+    if not a.no_header:
+        print(f"{'fill':>4} {'noise':>5} {'version':>8} {'ok/n':>9} {'rms [deg]':>9} {'max [deg]':>9} "
+              f"{'rms sine/step/roll [deg]':>26} {'rms/max |ideal|<=20 deg':>24} {'ms/frame':>8}", flush=True)
     if a.baseline:
-        r_old = module_at(a.baseline, "cosim/sensing/render.py", "bench_baseline_render")
-        p_old = module_at(a.baseline, "cosim/sensing/pipeline.py", "bench_baseline_pipeline")
-        variants.insert(0, (a.baseline, r_old, p_old))
+        run_baseline(a.baseline, a.data.resolve())
+    variants = [(a.label, render_now, pipeline_now)]
     tank = EllipticalTank()
-    print(f"{'fill':>4} {'noise':>5} {'version':>8} {'ok/n':>9} {'rms [deg]':>9} {'max [deg]':>9} "
-          f"{'rms sine/step/roll [deg]':>26} {'rms/max |ideal|<=20 deg':>24} {'ms/frame':>8}")
     for path in sorted(a.data.glob("cfd_surfaces_f*.npz")):
         surfaces, attrs = load_surfaces(path)
         fill, cases = attrs["fill"], np.asarray(attrs["case"])

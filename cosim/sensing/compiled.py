@@ -1,4 +1,4 @@
-"""The sensing chain's compiled per-point steps (``_pipeline.c``), loaded through ctypes.
+"""The image pipeline's compiled path (``_pipeline.c``), loaded through ctypes.
 
 Built on first use like the pendulum kernels (:func:`cosim.pendulum.native.compiled`); None
 when no C compiler works or ``SLOSH_COSIM_KERNELS=numpy``: the callers then run their NumPy
@@ -29,14 +29,26 @@ def clib() -> ctypes.CDLL | None:
     lib = compiled(_C_SOURCE, "pipeline", "image pipeline", "-O3")
     if lib is None:
         return None
-    L, D = ctypes.c_long, ctypes.c_double
-    lib.edge_points.argtypes = [L, L, u8p, i16p, L, L, D, D, D, L, f32p, f32p, i32p]
-    lib.edge_points.restype = L
+    L, D, P = ctypes.c_long, ctypes.c_double, ctypes.c_void_p
     lib.board_fit.argtypes = [L, f64p, f64p, D, u8p, f64p]
     lib.board_fit.restype = None
-    lib.board_read.argtypes = [L, f32p, f32p, i32p, D, D, D, D, D, D, f32p, i64p, f64p, f64p, i32p, f32p,
-                               u8p, u8p, f64p]
-    lib.board_read.restype = ctypes.c_int
+    lib.guide_line.argtypes = [L, f32p, f32p, D, D, D, f64p, f64p]
+    lib.guide_line.restype = ctypes.c_int
+    # addresses as plain integers: a frame's call converts four arguments, not twenty
+    lib.read_window.argtypes = [P, P, L, P]
+    lib.read_window.restype = ctypes.c_int
     return lib
+
+
+class WindowReader(ctypes.Structure):
+    """``window_reader`` of ``_pipeline.c``: one frame window's settings and scratch."""
+
+    _fields_ = [(n, ctypes.c_long) for n in ("h", "w", "r0", "c0")] + [
+        ("mask", ctypes.c_void_p), ("mask_stride", ctypes.c_long), ("blur_k", ctypes.c_long)] + [
+        (n, ctypes.c_double) for n in ("canny_low", "canny_high", "cx", "cy", "px_per_m", "board_length_m",
+                                       "inlier_px", "huber_px", "reps", "aeps")] + [
+        ("cap", ctypes.c_long)] + [(n, ctypes.c_void_p) for n in (
+            "gray", "edges", "map", "extra", "work", "tmp", "mag", "col", "surf_col", "dx", "dy", "stack", "order",
+            "Y", "Z", "r", "surf_r", "wts", "ys", "zs")]
 
 

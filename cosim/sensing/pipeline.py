@@ -12,10 +12,10 @@ Steps, on a frame drawn in the convention of :mod:`cosim.sensing.render`:
    ``wall_margin_px`` survive (removes the wall outline), and only those of the board's
    columns ``|y| <= L/2`` around the rod (y = 0), with L the board length the pulley sets at
    this fill;
-4. a guide line robust to splash (``cv2.fitLine`` with the Huber norm, in pixel units so the
-   norm's constant is 1.345 px) picks the surface in each column: the edge point nearest it
-   and the column's other edge points within ``inlier_px`` of that one; their mean height is
-   the column's surface height;
+4. a guide line robust to splash (:func:`guide_line`: a Huber line by iteratively reweighted
+   orthogonal least squares, in pixel units so the norm's constant is 1.345 px) picks the
+   surface in each column: the edge point nearest it and the column's other edge points
+   within ``inlier_px`` of that one; their mean height is the column's surface height;
 5. theta_surf and the height at the rod are the board fit of those column heights
    (:func:`cosim.sensing.floatboard.fit_board_line`: orthogonal least squares over
    ``|y| <= L/2``, then over the points within L/2 of the rod point along that line), the very
@@ -25,6 +25,10 @@ Steps, on a frame drawn in the convention of :mod:`cosim.sensing.render`:
    curved surface farther than ~1 px from the line and read CFD surfaces 0.5 deg RMS off the
    ideal board; counting every edge pixel instead of one height per column over-weights the
    steep parts.)
+
+Two implementations of one algorithm: the reference (OpenCV's ``GaussianBlur`` and ``Canny``,
+NumPy for the rest) and the compiled path (``_pipeline.c``: the whole frame in one call, with
+its own blur and Canny, equal to OpenCV's pixel for pixel; tested), used when it builds.
 
 Quality (a bad frame gives NaN and flags, never a wrong number). In each image column under
 the board the edge points of step 4 are the surface points; other edge points in that column
@@ -40,6 +44,7 @@ these fail:
 
 from __future__ import annotations
 
+import ctypes
 import math
 from dataclasses import dataclass
 
@@ -47,10 +52,19 @@ import cv2
 import numpy as np
 
 from cosim.errors import check_range
-from cosim.sensing.compiled import PTR, f32p, i16p, i32p, u8p, clib
+from cosim.sensing.compiled import WindowReader, clib, f32p, f64p
 from cosim.sensing.floatboard import fit_board_line
 from cosim.sensing.render import ImageGeometry
 from cosim.tank import EllipticalTank
+
+
+BLUR_SIZES_PX = (1, 3, 5, 7)
+"""Gaussian kernel sizes of the pipeline: those whose OpenCV kernels are exact binary
+fractions, which the compiled path reproduces bit for bit."""
+HUBER_PX = 1.345
+"""Huber constant of the guide line [px] (95 % efficiency for unit-variance noise)."""
+GUIDE_REPS_PX, GUIDE_AEPS_RAD = 0.2, 0.01
+"""The guide's convergence: centroid step [px] and angle step [rad] (it only selects points)."""
 
 
 @dataclass(frozen=True)
@@ -68,7 +82,7 @@ class PipelineConfig:
         max_jump_px: largest surface step between neighbouring columns [px].
     """
 
-    blur_px: int = 3
+    blur_px: int = 3  # 1, 3, 5 or 7: OpenCV's exact (dyadic) Gaussian kernels
     canny_low: float = 40.0
     canny_high: float = 100.0
     wall_margin_px: float = 3.0
@@ -80,9 +94,8 @@ class PipelineConfig:
     max_jump_px: float = 3.0
 
     def __post_init__(self) -> None:
-        check_range("pipeline.blur_px", self.blur_px, ge=1, le=15, unit="px")
-        if int(self.blur_px) % 2 != 1:
-            check_range("pipeline.blur_px", math.nan, why="odd kernel size")
+        if self.blur_px not in BLUR_SIZES_PX:
+            check_range("pipeline.blur_px", math.nan, why=f"one of {BLUR_SIZES_PX} px")
         check_range("pipeline.canny_low", self.canny_low, gt=0.0, le=self.canny_high)
         check_range("pipeline.canny_high", self.canny_high, gt=0.0, le=2000.0)
         check_range("pipeline.wall_margin_px", self.wall_margin_px, ge=0.0, le=20.0, unit="px")
@@ -135,8 +148,8 @@ class ImagePipeline:
         self._windows: dict = {}
         self._lib = clib() if native else None
         self.native = self._lib is not None
-        """The per-point steps run compiled (``_pipeline.c``); False: the NumPy path."""
-        self._buf: dict[str, _Buffer] | None = None
+        """Frames are read by the compiled path (``_pipeline.c``); False: the reference path."""
+        self._readers: dict[tuple, _CompiledReader] = {}
 
     def window(self, board_length_m: float, z_band_m: tuple[float, float] | None) -> tuple[int, int, int, int]:
         """Pixel window (row0, row1, col0, col1) that can hold the surface under the board:
@@ -195,26 +208,17 @@ class ImagePipeline:
 
     def board_points(self, image: np.ndarray, board_length_m: float, z_band_m: tuple[float, float] | None = None
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Steps 1-3: the sub-pixel edge points under the board's columns, as (Y, Z) float32
-        pixel units in tank orientation (``Y = y px_per_m``, ``Z = z px_per_m``) and their
-        image column (int32), in the row-major order of the edge map."""
+        """Steps 1-3 (reference path): the sub-pixel edge points under the board's columns, as
+        (Y, Z) float32 pixel units in tank orientation (``Y = y px_per_m``, ``Z = z px_per_m``)
+        and their image column (int32), in the row-major order of the edge map."""
         g = self.geometry
         win = self.window(board_length_m, z_band_m)
         half = 0.5 * board_length_m * g.px_per_m
-        if self._lib is None:
-            cols, rows = self.edge_points(image, win)
-            Y = (g.cx - cols).astype(np.float32)
-            Z = (g.cy - rows).astype(np.float32)
-            sel = np.abs(Y) <= half
-            return Y[sel], Z[sel], cols[sel].astype(np.int32)
-        e, gray = self.edges(image, win)
-        gy = np.ascontiguousarray(cv2.Sobel(gray, cv2.CV_16S, 0, 1, ksize=3))
-        e = np.ascontiguousarray(e)
-        h, w = e.shape
-        buf = self._buffers(h * w)
-        n = self._lib.edge_points(h, w, e.ctypes.data_as(u8p), gy.ctypes.data_as(i16p), win[0], win[2], g.cx, g.cy,
-                                  half, h * w, buf["Y"].p, buf["Z"].p, buf["col"].p)
-        return buf["Y"].a[:n].copy(), buf["Z"].a[:n].copy(), buf["col"].a[:n].copy()
+        cols, rows = self.edge_points(image, win)
+        Y = (g.cx - cols).astype(np.float32)
+        Z = (g.cy - rows).astype(np.float32)
+        sel = np.abs(Y) <= half
+        return Y[sel], Z[sel], cols[sel].astype(np.int32)
 
     def process(self, image: np.ndarray, board_length_m: float,
                 z_band_m: tuple[float, float] | None = None) -> PipelineResult:
@@ -225,15 +229,15 @@ class ImagePipeline:
         ``image``: the whole frame or only its :meth:`window` (the same reading).
         """
         cfg, g = self.config, self.geometry
-        Y, Z, col = self.board_points(image, board_length_m, z_band_m)
-        guide = _robust_line(Y, Z)
-        if guide is None:
-            return PipelineResult(math.nan, math.nan, math.nan, int(Y.size), math.nan, 0.0, False,
+        read = self._read_reference if self._lib is None else self._read_compiled
+        status, (theta, z0, n_fit, n, outlier_fraction, coverage, max_jump, max_gap, n_points) = read(
+            image, board_length_m, z_band_m)
+        if status == 3:  # no guide line
+            return PipelineResult(math.nan, math.nan, math.nan, int(n_points), math.nan, 0.0, False,
                                   "too few edge points")
-        read = self._read_numpy if self._lib is None else self._read_c
-        theta, z0, n_fit, n, outlier_fraction, coverage, max_jump, max_gap = read(Y, Z, col, guide, board_length_m)
-        if not math.isfinite(theta):
-            return PipelineResult(math.nan, math.nan, math.nan, n_fit, math.nan, 0.0, False, "too few edge points")
+        if status == 1:  # fewer than two columns under the board
+            return PipelineResult(math.nan, math.nan, math.nan, int(n_fit), math.nan, 0.0, False,
+                                  "too few edge points")
         flags = []
         if n < cfg.min_point_fraction * board_length_m * g.px_per_m:
             flags.append("too few edge points")
@@ -242,8 +246,21 @@ class ImagePipeline:
         if coverage < cfg.min_coverage or max_gap > cfg.max_gap_fraction or max_jump > cfg.max_jump_px:
             flags.append("surface broken")
         ok = not flags
-        return PipelineResult(theta if ok else math.nan, float(z0) if ok else math.nan, theta, n,
+        return PipelineResult(theta if ok else math.nan, float(z0) if ok else math.nan, theta, int(n),
                               outlier_fraction, coverage, ok, ",".join(flags))
+
+    def _read_reference(self, image: np.ndarray, board_length_m: float, z_band_m: tuple[float, float] | None
+                        ) -> tuple[int, tuple[float, ...]]:
+        """Steps 1-5 on the reference path: (status, (theta, z0 [m], points in the fit, points
+        under the fitted board, outlier fraction, coverage, largest jump [px], largest gap
+        fraction, edge points under the board's columns)); status 0 read, 1 fewer than two
+        columns, 3 no guide line (the compiled path's codes)."""
+        Y, Z, col = self.board_points(image, board_length_m, z_band_m)
+        guide = guide_line(Y, Z, native=False)
+        if guide is None:
+            return 3, (math.nan, math.nan, 0, 0, math.nan, 0.0, 0.0, 0.0, Y.size)
+        out = self._read_numpy(Y, Z, col, guide, board_length_m)
+        return (0 if math.isfinite(out[0]) else 1), (*out, Y.size)
 
     def _read_numpy(self, Y: np.ndarray, Z: np.ndarray, col: np.ndarray, guide: tuple[float, float],
                     board_length_m: float) -> tuple[float, float, int, int, float, float, float, float]:
@@ -287,42 +304,60 @@ class ImagePipeline:
         max_gap = float(gaps.max()) / n_cols
         return theta, z0, n_fit, n, outlier_fraction, coverage, max_jump, max_gap
 
-    def _read_c(self, Y: np.ndarray, Z: np.ndarray, col: np.ndarray, guide: tuple[float, float],
-                board_length_m: float) -> tuple[float, float, int, int, float, float, float, float]:
-        """:meth:`_read_numpy` in C (``_pipeline.c``)."""
-        lib, g, n = self._lib, self.geometry, Y.size
-        assert lib is not None
-        b = self._buffers(n)
-        Yc, Zc, cc = (np.ascontiguousarray(a) for a in (Y, Z, col))
-        status = lib.board_read(n, Yc.ctypes.data_as(f32p), Zc.ctypes.data_as(f32p), cc.ctypes.data_as(i32p),
-                                guide[0], guide[1], self.config.inlier_px, g.px_per_m, board_length_m, g.cx,
-                                b["r"].p, b["order"].p, b["ys"].p, b["zs"].p, b["surf_col"].p, b["surf_r"].p,
-                                b["extra"].p, b["work"].p, b["out"].p)
-        o = b["out"].a
+    def _read_compiled(self, image: np.ndarray, board_length_m: float, z_band_m: tuple[float, float] | None
+                       ) -> tuple[int, tuple[float, ...]]:
+        """:meth:`_read_reference` in one C call (``_pipeline.c``, ``read_window``)."""
+        win = self.window(board_length_m, z_band_m)
+        reader = self._readers.get((win, board_length_m))
+        if reader is None:
+            reader = self._readers[(win, board_length_m)] = _CompiledReader(self, win, board_length_m)
+        gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        if gray.dtype != np.uint8 or gray.strides[1] != 1:
+            gray = np.ascontiguousarray(gray, dtype=np.uint8)
+        g = self.geometry
+        r0, r1, c0, c1 = win
+        if gray.shape == (g.height_px, g.width_px):
+            addr = gray.ctypes.data + r0 * gray.strides[0] + c0
+        elif gray.shape == (r1 - r0, c1 - c0):
+            addr = gray.ctypes.data
+        else:
+            raise ValueError(f"image pipeline: a {gray.shape[0]} x {gray.shape[1]} px image is neither the "
+                             f"{g.height_px} x {g.width_px} px frame nor its {r1 - r0} x {c1 - c0} px window")
+        assert self._lib is not None
+        status = self._lib.read_window(reader.addr, addr, gray.strides[0], reader.out_addr)
         if status == 2:
-            raise MemoryError("image pipeline: out of memory in board_read")
-        if status == 1:
-            return math.nan, math.nan, int(o[2]), 0, math.nan, 0.0, 0.0, 0.0
-        return float(o[0]), float(o[1]), int(o[2]), int(o[3]), float(o[4]), float(o[5]), float(o[6]), float(o[7])
-
-    def _buffers(self, n: int) -> dict[str, _Buffer]:
-        """Scratch arrays of at least ``n`` points for the compiled path (grown on demand)."""
-        if self._buf is None or self._buf["Y"].a.size < n:
-            m = max(n, 256)
-            self._buf = {k: _Buffer(np.zeros(size, dtype)) for k, (size, dtype) in {
-                "Y": (m, np.float32), "Z": (m, np.float32), "col": (m, np.int32), "r": (m, np.float32),
-                "order": (m, np.int64), "ys": (m, np.float64), "zs": (m, np.float64), "surf_col": (m, np.int32),
-                "surf_r": (m, np.float32), "extra": (m, np.uint8), "work": (m, np.uint8), "out": (8, np.float64),
-            }.items()}
-        return self._buf
+            raise MemoryError("image pipeline: out of memory in read_window")
+        o = reader.out
+        return status, (float(o[0]), float(o[1]), int(o[2]), int(o[3]), float(o[4]), float(o[5]), float(o[6]),
+                        float(o[7]), int(o[8]))
 
 
-class _Buffer:
-    """A scratch array and its ctypes pointer (made once)."""
+class _CompiledReader:
+    """The compiled path's settings and scratch for one window and board length (made once)."""
 
-    def __init__(self, a: np.ndarray) -> None:
-        self.a = a
-        self.p = a.ctypes.data_as(PTR[a.dtype.str])
+    def __init__(self, pipeline: ImagePipeline, win: tuple[int, int, int, int], board_length_m: float) -> None:
+        cfg, g = pipeline.config, pipeline.geometry
+        r0, r1, c0, c1 = win
+        h, w = r1 - r0, c1 - c0
+        n, border = h * w, (h + 2) * (w + 2)
+        long_t = np.dtype(f"i{ctypes.sizeof(ctypes.c_long)}")
+        self.arrays = {name: np.zeros(size, dtype) for name, (size, dtype) in {
+            "gray": (n, np.uint8), "edges": (n, np.uint8), "map": (border, np.uint8), "extra": (n, np.uint8),
+            "work": (n, np.uint8), "tmp": (n, np.int32), "mag": (border, np.int32), "col": (n, np.int32),
+            "surf_col": (n, np.int32), "dx": (n, np.int16), "dy": (n, np.int16), "stack": (n, long_t),
+            "order": (n, long_t), "Y": (n, np.float32), "Z": (n, np.float32), "r": (n, np.float32),
+            "surf_r": (n, np.float32), "wts": (n, np.float64), "ys": (n, np.float64), "zs": (n, np.float64),
+        }.items()}
+        self.mask = pipeline.mask  # kept alive: the struct points into it
+        self.struct = WindowReader(
+            h=h, w=w, r0=r0, c0=c0, mask=self.mask.ctypes.data + r0 * self.mask.strides[0] + c0,
+            mask_stride=self.mask.strides[0], blur_k=int(cfg.blur_px), canny_low=cfg.canny_low,
+            canny_high=cfg.canny_high, cx=g.cx, cy=g.cy, px_per_m=g.px_per_m, board_length_m=board_length_m,
+            inlier_px=cfg.inlier_px, huber_px=HUBER_PX, reps=GUIDE_REPS_PX, aeps=GUIDE_AEPS_RAD, cap=n,
+            **{name: a.ctypes.data for name, a in self.arrays.items()})
+        self.addr = ctypes.addressof(self.struct)
+        self.out = np.zeros(9)
+        self.out_addr = self.out.ctypes.data
 
 
 def surface_band_m(tank: EllipticalTank, fill: float, board_length_m: float,
@@ -335,18 +370,38 @@ def surface_band_m(tank: EllipticalTank, fill: float, board_length_m: float,
     return min(z) - reach, max(z) + reach
 
 
-def _robust_line(Y: np.ndarray, Z: np.ndarray) -> tuple[float, float] | None:
-    """Huber line fit of points [px]: (angle [rad] in (-pi/2, pi/2), Z at Y = 0 [px]).
+def guide_line(Y: np.ndarray, Z: np.ndarray, native: bool = True) -> tuple[float, float] | None:
+    """Huber line through points [px]: (angle [rad] in (-pi/2, pi/2), Z at Y = 0 [px]), or None
+    for fewer than two points or a near-vertical line.
 
-    Only a guide (it selects points, the reading is a least-squares fit): iterations stop at
-    0.2 px / 0.01 rad, which halves fitLine's cost on curved surfaces."""
+    Iteratively reweighted orthogonal least squares from the unweighted fit: weight 1 within
+    :data:`HUBER_PX` of the line, ``HUBER_PX / distance`` beyond; it stops when the angle moves
+    less than :data:`GUIDE_AEPS_RAD` and the weighted centroid less than :data:`GUIDE_REPS_PX`
+    (at most 30 fits). Only a guide: it selects points, the reading is a least-squares fit.
+    ``native``: the compiled twin (``_pipeline.c``), when it builds."""
+    lib = clib() if native else None
+    if lib is not None:
+        y32, z32 = (np.ascontiguousarray(a, dtype=np.float32) for a in (Y, Z))
+        work, out = np.empty(max(y32.size, 1)), np.empty(2)
+        ok = lib.guide_line(y32.size, y32.ctypes.data_as(f32p), z32.ctypes.data_as(f32p), HUBER_PX, GUIDE_REPS_PX,
+                            GUIDE_AEPS_RAD, work.ctypes.data_as(f64p), out.ctypes.data_as(f64p))
+        return (float(out[0]), float(out[1])) if ok else None
     if Y.size < 2:
         return None
-    pts = np.column_stack((Y, Z)).astype(np.float32)
-    vy, vz, y0, z0 = (float(v) for v in cv2.fitLine(pts, cv2.DIST_HUBER, 0, 0.2, 0.01).ravel())
-    if vy < 0:
-        vy, vz = -vy, -vz
-    if vy < 1e-6:
+    y, z = np.asarray(Y, np.float64), np.asarray(Z, np.float64)
+    w = np.ones_like(y)
+    phi = my = mz = 0.0
+    for it in range(30):
+        sw = w.sum()
+        ny, nz = (w * y).sum() / sw, (w * z).sum() / sw
+        dy, dz = y - ny, z - nz
+        nphi = 0.5 * math.atan2(2.0 * (w * dy * dz).sum(), (w * dy * dy).sum() - (w * dz * dz).sum())
+        done = it > 0 and abs(nphi - phi) < GUIDE_AEPS_RAD and math.hypot(ny - my, nz - mz) < GUIDE_REPS_PX
+        phi, my, mz = nphi, ny, nz
+        if done:
+            break
+        d = np.abs(math.cos(phi) * (z - mz) - math.sin(phi) * (y - my))
+        w = HUBER_PX / np.maximum(d, HUBER_PX)
+    if math.cos(phi) < 1e-6:
         return None
-    theta = math.atan2(vz, vy)
-    return theta, z0 - math.tan(theta) * y0
+    return phi, mz - math.tan(phi) * my

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from cosim.errors import check_range
-from cosim.sensing.surface import SurfaceDescription, SurfaceField, SurfaceLine
+from cosim.sensing.surface import SurfaceDescription, SurfaceField, SurfaceLine, SurfacePolyline
 from cosim.state import State, Stateful, generator_from_state
 from cosim.tank import EllipticalTank
 
@@ -43,7 +43,6 @@ _NOISE_BANK = 8
 _NOISE_PAD = 16
 
 _C_SOURCE = Path(__file__).resolve().with_name("_render.c")
-_fp = ctypes.POINTER(ctypes.c_float)
 
 
 @lru_cache(maxsize=1)
@@ -54,18 +53,22 @@ def _clib() -> ctypes.CDLL | None:
     lib = compiled(_C_SOURCE, "render", "image renderer", "-O3")  # -O3: the per-pixel loops vectorise
     if lib is None:
         return None
-    L, D, I = ctypes.c_long, ctypes.c_double, ctypes.c_int
-    W = [L] * 5  # row stride, then the window r0, r1, c0, c1
-    lib.cover_line.argtypes = [*W, _fp, _fp, D, D, D, _fp]
-    lib.cover_columns.argtypes = [*W, _fp, _fp, _fp]
-    lib.compose.argtypes = [*W, _fp, _fp, _fp, I, D, D, _fp, D, _fp, D, ctypes.c_void_p, L, ctypes.c_void_p]
-    for f in (lib.cover_line, lib.cover_columns, lib.compose):
+    L, D, P = ctypes.c_long, ctypes.c_double, ctypes.c_void_p  # addresses as plain integers: cheap calls
+    lib.paint_line.argtypes = [P, D, D, D]
+    lib.paint_columns.argtypes = [P]
+    lib.paint_polyline.argtypes = [P, L, P, P]
+    lib.paint_frame.argtypes = [P, P, P, P, L]
+    for f in (lib.paint_line, lib.paint_columns, lib.paint_polyline, lib.paint_frame):
         f.restype = None
     return lib
 
 
-def _ptr(a: np.ndarray) -> ctypes._Pointer:  # type: ignore[name-defined]
-    return a.ctypes.data_as(_fp)
+class _Painter(ctypes.Structure):
+    """``painter`` of ``_render.c``: one window of the frame and the renderer's tables."""
+
+    _fields_ = [(n, ctypes.c_long) for n in ("w", "r0", "r1", "c0", "c1")] + [
+        (n, ctypes.c_void_p) for n in ("y_px", "row_z_px", "base", "liq_gain", "ramp_c", "ramp_r", "col_y_m")] + [
+        ("px_per_m", ctypes.c_double)] + [(n, ctypes.c_void_p) for n in ("cov", "zs_px", "out")]
 
 
 @dataclass(frozen=True)
@@ -167,10 +170,12 @@ class Renderer(Stateful):
             h, w = g.height_px, g.width_px
             self._cov = np.zeros((h, w), np.float32)
             self._row_z = np.ascontiguousarray(self._row_z_px[:, 0])
-            self._p = {k: _ptr(getattr(self, k)) for k in ("_y_px", "_row_z", "_cov", "_base", "_liq_gain",
-                                                           "_ramp_c", "_ramp_r")}
+            self._zs_px = np.zeros(w, np.float32)
             self._out = np.zeros((h, w), np.uint8)
-            self._out_addr = self._out.ctypes.data
+            self._cov_addr = self._cov.ctypes.data
+            self._light = np.zeros(5)  # noisy, gain, ramp across, ramp down, offset (paint_frame)
+            self._light_addr = self._light.ctypes.data
+            self._painters: dict[tuple[int, int, int, int], tuple[_Painter, int]] = {}
 
     def liquid_cover(self, surface: SurfaceDescription) -> np.ndarray:
         """Liquid area coverage (0..1, float32) of each pixel, before clipping to the tank."""
@@ -232,52 +237,70 @@ class Renderer(Stateful):
         np.clip(img, 0.0, 255.0, out=img)
         return img.astype(np.uint8)
 
+    def _painter(self, window: tuple[int, int, int, int]) -> int:
+        """Address of the C painter of ``window`` (made once per window)."""
+        made = self._painters.get(window)
+        if made is None:
+            g = self.geometry
+            q = _Painter(g.width_px, *window, *(getattr(self, k).ctypes.data for k in (
+                "_y_px", "_row_z", "_base", "_liq_gain", "_ramp_c", "_ramp_r", "col_y_m")), g.px_per_m,
+                self._cov.ctypes.data, self._zs_px.ctypes.data, self._out.ctypes.data)
+            made = self._painters[window] = (q, ctypes.addressof(q))
+        return made[1]
+
     def _render_c(self, surface: SurfaceDescription, rng: np.random.Generator | None,
                   window: tuple[int, int, int, int]) -> np.ndarray:
         """:meth:`render` with the per-pixel work in C (same random draws, same order), on
         ``window`` (row0, row1, col0, col1) of the frame."""
-        lib, p, g, cfg = self._lib, self._p, self.geometry, self.config
+        lib, g, cfg = self._lib, self.geometry, self.config
         assert lib is not None
-        w = g.width_px
-        win = (w, *window)
+        q = self._painter(window)
+        cov = self._cov_addr
         if isinstance(surface, SurfaceLine):
             th = surface.theta_rad
-            lib.cover_line(*win, p["_y_px"], p["_row_z"], math.sin(th), math.cos(th),
-                           0.5 + surface.offset_m * g.px_per_m, p["_cov"])
-            cov = p["_cov"]
+            lib.paint_line(q, math.sin(th), math.cos(th), 0.5 + surface.offset_m * g.px_per_m)
+        elif isinstance(surface, SurfacePolyline):
+            y, z = (np.ascontiguousarray(a, dtype=np.float64) for a in (surface.y_m, surface.z_m))
+            lib.paint_polyline(q, y.size, y.ctypes.data, z.ctypes.data)
         elif isinstance(surface, SurfaceField):
             cov_a = np.ascontiguousarray(np.clip(self._field_cover(surface), 0.0, 1.0), dtype=np.float32)
-            cov = _ptr(cov_a)
+            cov = cov_a.ctypes.data
         else:
-            zs = np.ascontiguousarray(np.asarray(surface.z_at(self.col_y_m)) * g.px_per_m, dtype=np.float32)
-            lib.cover_columns(*win, _ptr(zs), p["_row_z"], p["_cov"])
-            cov = p["_cov"]
+            self._zs_px[:] = np.asarray(surface.z_at(self.col_y_m)) * g.px_per_m
+            lib.paint_columns(q)
+        light = self._light
         if cfg.noisy:
             assert rng is not None
             n = rng.standard_normal(2)
             gc, gr = cfg.gradient * rng.uniform(-1.0, 1.0, 2)
             addr, stride = self._noise_window(rng)
-            lib.compose(*win, cov, p["_base"], p["_liq_gain"], 1, 1.0 + cfg.gain_sigma * float(n[0]), float(gc),
-                        p["_ramp_c"], float(gr), p["_ramp_r"], cfg.offset_sigma * float(n[1]), addr, stride,
-                        self._out_addr)
+            light[:] = (1.0, 1.0 + cfg.gain_sigma * float(n[0]), gc, gr, cfg.offset_sigma * float(n[1]))
+            lib.paint_frame(q, cov, self._light_addr, addr, stride)
         else:
-            lib.compose(*win, cov, p["_base"], p["_liq_gain"], 0, 1.0, 0.0, p["_ramp_c"], 0.0, p["_ramp_r"], 0.0,
-                        self._base.ctypes.data, w, self._out_addr)
+            light[:] = (0.0, 1.0, 0.0, 0.0, 0.0)
+            lib.paint_frame(q, cov, self._light_addr, None, 0)
         r0, r1, c0, c1 = window
         return self._out[r0:r1, c0:c1].copy()
 
     def _noise_window(self, rng: np.random.Generator) -> tuple[int, int]:
         """:meth:`_noise_frame` as (address of its first element, row stride in elements)."""
         bank, base = self._noise_bank(rng)
-        k, i, j = (int(v) for v in rng.integers(0, (_NOISE_BANK, _NOISE_PAD + 1, _NOISE_PAD + 1)))
+        k, i, j = self._noise_offsets(rng)
         _, rows, cols = bank.shape
         return base + bank.itemsize * ((k * rows + i) * cols + j), cols
 
     def _noise_frame(self, rng: np.random.Generator) -> np.ndarray:
         h, w = self.geometry.height_px, self.geometry.width_px
         bank, _ = self._noise_bank(rng)
-        k, i, j = (int(v) for v in rng.integers(0, (_NOISE_BANK, _NOISE_PAD + 1, _NOISE_PAD + 1)))
+        k, i, j = self._noise_offsets(rng)
         return bank[k, i:i + h, j:j + w]
+
+    @staticmethod
+    def _noise_offsets(rng: np.random.Generator) -> tuple[int, int, int]:
+        """(bank image, row, column) of a frame's noise window. Three scalar draws: the same
+        numbers and generator state as ``rng.integers(0, (8, 17, 17))``, at half its cost."""
+        return (int(rng.integers(0, _NOISE_BANK)), int(rng.integers(0, _NOISE_PAD + 1)),
+                int(rng.integers(0, _NOISE_PAD + 1)))
 
     def _noise_bank(self, rng: np.random.Generator) -> tuple[np.ndarray, int]:
         """The camera-noise bank (drawn from ``rng`` on first use) and its address: each frame

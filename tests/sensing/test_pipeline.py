@@ -168,6 +168,94 @@ def test_compiled_pipeline_equals_the_numpy_pipeline(tank, rng):
     assert flagged >= 3  # the stepped, splashed and empty frames: both branches compared
 
 
+def _random_frames(tank, rng, n: int) -> list[tuple[np.ndarray, float, tuple[float, float] | None]]:
+    """Noisy frames of random straight and wavy surfaces at random fills, some splashed, with
+    each frame's board length and surface band (None: the whole frame)."""
+    from cosim.sensing.pipeline import surface_band_m
+
+    r, board = Renderer(tank), BoardGeometry()
+    g = r.geometry
+    out = []
+    for k in range(n):
+        fill = float(rng.uniform(0.2, 0.9))
+        L = board.board_length_m(tank, fill)
+        th = float(rng.uniform(-0.5, 0.5))
+        line = SurfaceLine.level(tank, fill, th)
+        if k % 3 == 0:
+            y = np.linspace(-1.3, 1.3, 200)
+            surf = SurfacePolyline(y, line.z_at(y) + rng.uniform(0.0, 0.05) * np.sin(rng.uniform(2.0, 12.0) * y))
+        else:
+            surf = line
+        img = r.render(surf, rng)
+        if k % 5 == 0:
+            for _ in range(int(rng.integers(1, 8))):
+                c, row = g.to_pixels(rng.uniform(-L / 2, L / 2), rng.uniform(-0.4, 0.4))
+                cv2.circle(img, (int(c), int(row)), int(rng.integers(1, 4)), int(LIQUID), -1)
+        out.append((img, L, None if k % 2 else surface_band_m(tank, fill, L)))
+    return out
+
+
+def test_compiled_edges_equal_opencv_pixel_for_pixel(tank, rng):
+    """The compiled path's own Gaussian blur and Canny give OpenCV's edge points exactly: the
+    sub-pixel edge points under the board (blur -> Canny -> wall mask -> gradient parabola)
+    of the compiled path equal the reference path's (cv2.GaussianBlur, cv2.Canny, cv2.Sobel)
+    bit for bit, for every blur size, on noisy, curved and splashed frames."""
+    from cosim.sensing.pipeline import BLUR_SIZES_PX, PipelineConfig
+
+    r = Renderer(tank)
+    frames = _random_frames(tank, rng, 60)
+    compared = 0
+    for k in BLUR_SIZES_PX:
+        cfg = PipelineConfig(blur_px=k)
+        fast, ref = ImagePipeline(tank, r.geometry, cfg), ImagePipeline(tank, r.geometry, cfg, native=False)
+        if not fast.native:
+            pytest.skip("no C compiler: the compiled pipeline is unavailable (reference path in use)")
+        for img, L, band in frames:
+            fast.process(img, L, band)
+            reader = fast._readers[(fast.window(L, band), L)]
+            n = int(reader.out[8])
+            Y, Z, col = ref.board_points(img, L, band)
+            assert n == Y.size
+            assert np.array_equal(reader.arrays["Y"][:n], Y) and np.array_equal(reader.arrays["Z"][:n], Z)
+            assert np.array_equal(reader.arrays["col"][:n], col)
+            compared += n
+    assert compared > 10000
+
+
+def test_compiled_guide_line_equals_numpy(rng):
+    """The Huber guide line, compiled and NumPy, on point sets with outliers (and too few)."""
+    from cosim.sensing.compiled import clib
+    from cosim.sensing.pipeline import guide_line
+
+    if clib() is None:
+        pytest.skip("no C compiler: the compiled guide is unavailable")
+    for k in range(300):
+        n = int(rng.integers(0, 150))
+        Y = rng.uniform(-60.0, 60.0, n).astype(np.float32)
+        Z = (rng.uniform(-0.6, 0.6) * Y + rng.normal(0.0, 0.7, n)).astype(np.float32)
+        if n > 5 and k % 3 == 0:
+            Z[: n // 5] += rng.uniform(-30.0, 30.0, n // 5).astype(np.float32)
+        a, b = guide_line(Y, Z), guide_line(Y, Z, native=False)
+        assert (a is None) == (b is None) == (n < 2)
+        if a is not None and b is not None:
+            assert abs(a[0] - b[0]) < 1e-9 and abs(a[1] - b[1]) < 1e-7, (a, b)
+
+
+def test_guide_line_ignores_outliers(rng):
+    """The guide is robust: a tenth of the points 25 px off the line at one end tilt it by
+    under a degree, where an unweighted fit tilts by about 7."""
+    from cosim.sensing.pipeline import guide_line
+
+    Y = np.linspace(-50.0, 50.0, 101).astype(np.float32)
+    Z = (0.2 * Y + 3.0 + rng.normal(0.0, 0.3, Y.size)).astype(np.float32)
+    Z[80::2] += 25.0
+    slope = np.polyfit(Y, Z, 1)[0]
+    assert math.atan(slope) - math.atan(0.2) > math.radians(5.0)
+    for native in (True, False):
+        th, z0 = guide_line(Y, Z, native=native)
+        assert abs(th - math.atan(0.2)) < math.radians(1.0) and abs(z0 - 3.0) < 0.5, (th, z0)
+
+
 def test_compiled_board_fit_equals_numpy(rng):
     """floatboard.fit_board_line, compiled and NumPy, on noisy curved point sets (with
     non-finite points and too few points)."""
