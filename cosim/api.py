@@ -18,7 +18,6 @@ import signal
 import sys
 import threading
 import time
-import traceback
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -296,6 +295,8 @@ def _run_in(sc: Scenario, text: str, resolved: str, scenario_dir: Path, options:
     except Exception as exc:  # a component failed: keep what was recorded, say where
         status = "failed"
         message = f"{type(exc).__name__}: {exc}"
+        import traceback
+
         (run_dir / "error.txt").write_text(traceback.format_exc())
     finally:
         coord.close()

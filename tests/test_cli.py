@@ -82,15 +82,19 @@ def test_validate_imports_none_of_the_run_stacks() -> None:
 
 def test_a_warm_run_imports_no_scipy_sympy_or_filterpy(tmp_path: Path) -> None:
     """The run path (the main CDLC's stages: DMTP liquid, images, six observers) needs no SciPy,
-    SymPy or filterpy once the set-up results are on disk (modes, defaults, tilt factors): a
-    second run in a fresh process imports none of them (the README's Speed section)."""
+    SymPy or filterpy once the set-up results are on disk (modes, defaults, tilt factors), nor
+    OpenCV where the compiled image path builds: a second run in a fresh process imports none of
+    them (the README's Speed section)."""
+    from cosim.sensing.compiled import clib
+
+    unwanted = ("scipy", "sympy", "filterpy") + (("cv2",) if clib() is not None else ())
     text = (REPO / "scenarios" / "cdlc_70kmh.yaml").read_text().replace("stop_time_s: 25.0", "stop_time_s: 0.5")
     assert "stop_time_s: 0.5" in text
     scenario = tmp_path / "short.yaml"
     scenario.write_text(text)
     code = ("import sys\nfrom cosim.api import RunOptions, run_scenario\n"
             f"r = run_scenario({str(scenario)!r}, RunOptions(out_dir={str(tmp_path / 'run')!r}, plot=False, overwrite=True))\n"
-            "print(r.status, [m for m in ('scipy', 'sympy', 'filterpy') if m in sys.modules])\n")
+            f"print(r.status, [m for m in {unwanted!r} if m in sys.modules])\n")
     for _ in range(2):  # the first run may compute and keep the set-up results
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)
     assert out.stdout.strip().splitlines()[-1] == "complete []", out.stdout + out.stderr

@@ -48,7 +48,6 @@ import ctypes
 import math
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
 from cosim.errors import check_range
@@ -133,9 +132,6 @@ class ImagePipeline:
 
     def __init__(self, tank: EllipticalTank, geometry: ImageGeometry, config: PipelineConfig | None = None,
                  native: bool = True) -> None:
-        # one OpenCV thread: on frames of ~100 x 60 px the thread hand-off costs more than the
-        # split saves (a frame took 25 % longer with OpenCV's default pool on 2 cores)
-        cv2.setNumThreads(1)
         self.tank = tank
         self.geometry = g = geometry
         self.config = cfg = config or PipelineConfig()
@@ -149,6 +145,12 @@ class ImagePipeline:
         self._lib = clib() if native else None
         self.native = self._lib is not None
         """Frames are read by the compiled path (``_pipeline.c``); False: the reference path."""
+        if self._lib is None:
+            import cv2  # the reference path only: the compiled path runs without OpenCV
+
+            # one OpenCV thread: on frames of ~100 x 60 px the thread hand-off costs more than
+            # the split saves (a frame took 25 % longer with OpenCV's default pool on 2 cores)
+            cv2.setNumThreads(1)
         self._readers: dict[tuple, _CompiledReader] = {}
 
     def window(self, board_length_m: float, z_band_m: tuple[float, float] | None) -> tuple[int, int, int, int]:
@@ -172,8 +174,10 @@ class ImagePipeline:
         """Steps 1-3 (wall mask) inside ``win``: (masked Canny edge map uint8, blurred gray).
         ``image``: the whole frame, or only its ``win`` part (:meth:`Renderer.render`'s
         ``window``)."""
+        import cv2
+
         r0, r1, c0, c1 = win or (0, image.shape[0], 0, image.shape[1])
-        gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        gray = _gray(image)
         g = self.geometry
         if gray.shape == (g.height_px, g.width_px):
             gray = gray[r0:r1, c0:c1]
@@ -189,6 +193,8 @@ class ImagePipeline:
     def edge_points(self, image: np.ndarray, win: tuple[int, int, int, int] | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
         """Sub-pixel edge points (col, row) [px, full-image coordinates] inside ``win``."""
+        import cv2
+
         e, gray = self.edges(image, win)
         r0, _, c0, _ = win or (0, 0, 0, 0)
         nz = cv2.findNonZero(e)  # much cheaper than np.nonzero on small images
@@ -311,7 +317,7 @@ class ImagePipeline:
         reader = self._readers.get((win, board_length_m))
         if reader is None:
             reader = self._readers[(win, board_length_m)] = _CompiledReader(self, win, board_length_m)
-        gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
+        gray = _gray(image)
         if gray.dtype != np.uint8 or gray.strides[1] != 1:
             gray = np.ascontiguousarray(gray, dtype=np.uint8)
         g = self.geometry
@@ -358,6 +364,15 @@ class _CompiledReader:
         self.addr = ctypes.addressof(self.struct)
         self.out = np.zeros(9)
         self.out_addr = self.out.ctypes.data
+
+
+def _gray(image: np.ndarray) -> np.ndarray:
+    """A gray frame as is; a BGR frame converted (OpenCV's weights)."""
+    if image.ndim == 2:
+        return image
+    import cv2
+
+    return cv2.cvtColor(image, cv2.COLOR_BGR2GRAY)
 
 
 def surface_band_m(tank: EllipticalTank, fill: float, board_length_m: float,
