@@ -243,7 +243,8 @@ class ExternalFluid:
             raise self._fail(where, f"stale reply: seq {reply.seq}, expected {msg.seq}")
         want = P.REPLY_TO[msg.type]
         if reply.type != want:
-            raise self._fail(where, f"garbage from the solver: a {reply.type!r} reply to {msg.type!r}; expected {want!r}")
+            raise self._fail(where, f"garbage from the solver: a {reply.type!r} reply to {msg.type!r}; "
+                                    f"expected {want!r}")
         return reply
 
     def _next(self) -> dict[str, Any]:
@@ -391,7 +392,7 @@ def _remove_dead_runs_dirs() -> None:
             continue
 
 
-def _factory(transport: Literal["files", "zmq"]):  # type: ignore[no-untyped-def]
+def _factory(transport: Literal["files", "zmq"]):
     def make(options: dict[str, Any] | None = None, base_dir: Path | None = None) -> ExternalFluid:
         return ExternalFluid(transport, options, base_dir)
 

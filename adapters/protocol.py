@@ -22,15 +22,15 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Final, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
 from cosim.errors import SloshCosimError
 
-PROTOCOL_NAME = "slosh-cosim-fluid"
-PROTOCOL_VERSION = 1
+PROTOCOL_NAME: Final = "slosh-cosim-fluid"
+PROTOCOL_VERSION: Final = 1
 MAX_MESSAGE_BYTES = 8 * 1024 * 1024
 """Largest accepted message [bytes] (a 400 x 400 float64 volume-fraction field fits)."""
 
@@ -297,8 +297,8 @@ REPLY_TO = {"hello": "hello_ok", "init": "init_ok", "step": "step_ok", "surface"
             "checkpoint": "checkpoint_ok", "restore": "restore_ok", "stop": "stop_ok"}
 """Reply type expected for each request type (besides ``error``)."""
 
-_REQUESTS = TypeAdapter(Request)
-_REPLIES = TypeAdapter(Reply)
+_REQUESTS: TypeAdapter[Any] = TypeAdapter(Request)
+_REPLIES: TypeAdapter[Any] = TypeAdapter(Reply)
 
 
 # --- encoding -----------------------------------------------------------------------------------

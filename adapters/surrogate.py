@@ -25,6 +25,7 @@ from cosim.stages import FluidInit, FluidReply, whole_steps
 from cosim.tank import EllipticalTank
 
 if TYPE_CHECKING:
+    from cosim.pendulum.kernels import Stepper
     from cosim.pendulum.models import PendulumModel, SloshModel
     from cosim.sensing.surface import SurfaceDescription
 
@@ -66,10 +67,10 @@ class SurrogateFluid:
         self._nsub = 1
         self._last_loads = np.zeros(3)
         self._u = np.zeros(5)
-        self._stepper = None
+        self._stepper: Stepper | None = None
         self._phase = "created"
 
-    def _params(self, init: FluidInit):  # type: ignore[no-untyped-def]
+    def _params(self, init: FluidInit):
         from cosim.pendulum.defaults import scaled_params, with_overrides
 
         if self.kind in ("quasi-static", "rigid"):
@@ -140,7 +141,7 @@ class SurrogateFluid:
     def checkpoint(self) -> dict[str, np.ndarray]:
         return {"x": self.x.copy(), "last_loads": self._last_loads.copy(), "u": self._u.copy()}
 
-    def restore(self, token: dict[str, np.ndarray]) -> None:  # type: ignore[override]
+    def restore(self, token: dict[str, np.ndarray]) -> None:
         self.x, self._last_loads = np.array(token["x"], float), np.array(token["last_loads"], float)
         self._u = np.array(token["u"], float)
         if self._stepper is not None:
@@ -196,7 +197,7 @@ _DESCRIPTIONS = {
 }
 
 
-def _factory(kind: str):  # type: ignore[no-untyped-def]
+def _factory(kind: str):
     def make(options: dict[str, Any] | None = None, base_dir: Path | None = None) -> SurrogateFluid:
         return SurrogateFluid(kind, options, base_dir)
 

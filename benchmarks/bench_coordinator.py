@@ -13,6 +13,7 @@ shipped scenario at 100 Hz.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -23,8 +24,7 @@ from cosim.coordinator import Coordinator
 from cosim.scenario import load_scenario
 from cosim.sensing.config import SensingConfig
 from cosim.stages import FluidInit, FluidReply
-from cosim.vehicle import VehicleFMU, builtin_fmu_path
-from pathlib import Path
+from cosim.vehicle import builtin_fmu_path
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "cdlc_70kmh.yaml"
 
@@ -127,7 +127,8 @@ def main() -> None:
                     ("DMTP + sensing + 4 observers at 100 Hz", t_obs)):
         print(f"{name:52s} {t:9.3f} {sim / t:16.1f}x")
     print(f"\nDMTP / floor: {t_dmtp / t_floor:.2f}   floor / bare fmpy: {t_floor / t_bare:.2f}")
-    print(f"sensing adds (geometric): {100 * (t_geo / t_dmtp - 1):.0f} %   (images): {100 * (t_img / t_dmtp - 1):.0f} %")
+    print(f"sensing adds (geometric): {100 * (t_geo / t_dmtp - 1):.0f} %   "
+          f"(images): {100 * (t_img / t_dmtp - 1):.0f} %")
 
 
 if __name__ == "__main__":

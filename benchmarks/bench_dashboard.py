@@ -118,7 +118,8 @@ def main() -> int:
                 pg.screenshot(path=str(a.screenshots / "sweep.png"))
                 pg.goto(url + "/")
                 pg.wait_for_selector("#conn[data-state=live]")
-                long = (root / "scenarios" / "cdlc_70kmh.yaml").read_text().replace("stop_time_s: 25.0", "stop_time_s: 600.0")
+                long = (root / "scenarios" / "cdlc_70kmh.yaml").read_text().replace("stop_time_s: 25.0",
+                                                                                    "stop_time_s: 600.0")
                 job = _api(url, token, "/api/submit", {"yaml": long, "filename": "cdlc_long.yaml"})["job"]["id"]
                 pg.wait_for_selector(f"tr[data-job='{job}'][data-state=running]")
                 pg.wait_for_timeout(3000)

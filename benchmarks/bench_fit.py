@@ -23,8 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(REPO))
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # the checkout's cosim first
 
 from cosim.dataset.store import load_dataset
 from cosim.fitting.ga import GASettings, fit_model
@@ -32,6 +31,8 @@ from cosim.fitting.loss import CaseBatch
 from cosim.fitting.space import search_space
 from cosim.pendulum.defaults import default_params
 from cosim.pendulum.models import make_model
+
+REPO = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:

@@ -24,7 +24,8 @@ except ModuleNotFoundError:  # run from a checkout without installing the packag
     from fmu.build import ensure_fmu
 
 INPUTS = {
-    "TractorSemitrailer": ["steering_wheel_angle_rad", "target_speed_mps", "liquid_Fy_N", "liquid_Fz_N", "liquid_Mx_Nm"],
+    "TractorSemitrailer": ["steering_wheel_angle_rad", "target_speed_mps", "liquid_Fy_N", "liquid_Fz_N",
+                           "liquid_Mx_Nm"],
     "Noop": ["u"] * 5,
 }
 OUTPUTS = {
@@ -71,7 +72,8 @@ def main() -> None:
     args = parser.parse_args()
     paths = {m: ensure_fmu(m) for m in ("TractorSemitrailer", "Noop")}
     print(f"simulated time per run: {args.sim_time:g} s; per step: setReal(5) + doStep + getReal(10)")
-    print(f"{'communication step':>20} | {'TractorSemitrailer':>26} | {'Noop (FMI-call floor)':>26} | {'RK4 inside C':>14}")
+    print(f"{'communication step':>20} | {'TractorSemitrailer':>26} | {'Noop (FMI-call floor)':>26} | "
+          f"{'RK4 inside C':>14}")
     print(f"{'':>20} | {'wall s/sim s  (us/step)':>26} | {'wall s/sim s  (us/step)':>26} | {'us/RK4 step':>14}")
     for h in (1e-3, 1e-2):
         truck = run(paths["TractorSemitrailer"], "TractorSemitrailer", args.sim_time, h)

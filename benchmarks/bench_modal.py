@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 
-from cosim.modal import _lateral_modes_cached, DEFAULT_RESOLUTION, lateral_modes
+from cosim.modal import DEFAULT_RESOLUTION, _lateral_modes_cached, lateral_modes
 from cosim.tank import EllipticalTank
 
 A_M, B_M = 1.24, 0.9  # default tank semi-axes [m]

@@ -6,8 +6,9 @@ configuration (160 x 120 px; camera noise on, seed 0, and off), runs the image p
 the board length of ``FloatBoardSensor`` and the stage's surface band, and prints per fill
 and noise setting: accepted frames, RMS and max of (pipeline angle - ideal board angle) over
 the accepted frames [deg], the per-excitation RMS, RMS / max over the accepted frames whose
-ideal angle is within the board's +-20 deg range (beyond it the board saturates), and the cost of pipeline.process [ms/frame] (process CPU time, best of 5 passes
-over the frames, so other load on a shared machine inflates it little).
+ideal angle is within the board's +-20 deg range (beyond it the board saturates), and the
+cost of pipeline.process [ms/frame] (process CPU time, best of 5 passes over the frames, so
+other load on a shared machine inflates it little).
 
 ``--baseline REV`` also runs the project as it is in git revision REV (e.g. HEAD) on the same
 frames, from a temporary ``git worktree`` (its Python and its C sources: the compiled paths
@@ -20,9 +21,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import subprocess
 import sys
-import os
 import tempfile
 import time
 from pathlib import Path
@@ -31,8 +32,8 @@ import numpy as np
 
 from cosim.sensing import pipeline as pipeline_now
 from cosim.sensing import render as render_now
-from cosim.sensing.floatboard import FloatBoardSensor, ideal_board_reading
 from cosim.sensing.config import SensingConfig
+from cosim.sensing.floatboard import FloatBoardSensor, ideal_board_reading
 from cosim.sensing.surface import SurfacePolyline
 from cosim.tank import EllipticalTank
 
@@ -71,7 +72,7 @@ def evaluate(render_mod, pipe_mod, surfaces: list[SurfacePolyline], cases: np.nd
     rng = np.random.default_rng(0)
     frames = [renderer.render(s, rng if noisy else None) for s in surfaces]
     err, flags, in_range = [], [], []
-    for s, img in zip(surfaces, frames):
+    for s, img in zip(surfaces, frames, strict=True):
         ideal, _ = ideal_board_reading(s, tank, L)
         res = pipe.process(img, L, band)
         err.append(math.degrees(res.theta_rad - ideal) if res.quality_ok else math.nan)

@@ -69,7 +69,8 @@ def main() -> None:
     surface = SurfaceLine.level(tank, fill, math.radians(10.0))
     rng = np.random.default_rng(1)
     print("image path per frame (default noise), default tank at 50 %:")
-    print(f"{'resolution':>11} {'render us':>10} {'pipeline us':>12} {'total us':>9} {'max err deg':>12} {'rms err deg':>12}")
+    print(f"{'resolution':>11} {'render us':>10} {'pipeline us':>12} {'total us':>9} "
+          f"{'max err deg':>12} {'rms err deg':>12}")
     for w, h in RESOLUTIONS:
         cfg = RenderConfig(width_px=w, height_px=h)
         r = Renderer(tank, cfg)

@@ -84,7 +84,7 @@ def bench_jobs(client: ServiceClient, sub: zmq.Socket, smoke: str, n: int, plot:
     for r in rows:
         print(f"{1e3 * r[0]:9.1f} {1e3 * (r[1] or float('nan')):9.1f} {r[2] or float('nan'):14.2f} "
               f"{r[3] or float('nan'):7.2f} {r[4]:10.2f}")
-    med = [statistics.median(x for x in col if x is not None) for col in zip(*rows)]
+    med = [statistics.median(x for x in col if x is not None) for col in zip(*rows, strict=True)]
     print(f"median: submit reply {1e3 * med[0]:.1f} ms, submit->start {1e3 * med[1]:.1f} ms, "
           f"submit->first progress {med[2]:.2f} s, submit->done {med[3]:.2f} s, run itself {med[4]:.2f} s; "
           f"overhead per job {med[3] - med[4]:.2f} s (spawn, imports{', plots' if plot else ''}, result)")

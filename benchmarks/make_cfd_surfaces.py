@@ -137,7 +137,7 @@ def load_surfaces(path: Path) -> tuple[list[SurfacePolyline], dict]:
         y, z, st = d["y_m"].astype(float), d["z_m"].astype(float), d["start"]
         attrs = json.loads(str(d["attrs"]))
         attrs["t_s"], attrs["case"] = d["t_s"], d["case"]
-    return [SurfacePolyline(y[i:j], z[i:j]) for i, j in zip(st[:-1], st[1:])], attrs
+    return [SurfacePolyline(y[i:j], z[i:j]) for i, j in zip(st[:-1], st[1:], strict=True)], attrs
 
 
 if __name__ == "__main__":

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from cosim import checkpoint
-from cosim.coordinator import Coordinator
+from cosim.coordinator import Coordinator, RunOutputs
 from cosim.errors import ParameterError, ScenarioError
 from cosim.metrics import (
     SATURATION_WARN,
@@ -72,6 +72,8 @@ class RunResult:
         expectations: (metric, passed, message) for the scenario's ``expect`` bounds.
         message: failure or interruption reason ("" when complete).
         signals: recorded signals by name.
+        wall_time_s: wall-clock time of the run [s] (setup included, writing the results not).
+        resume: the command that continues an unfinished run (None when complete).
     """
 
     status: str
@@ -81,6 +83,7 @@ class RunResult:
     message: str = ""
     signals: dict[str, Any] = field(default_factory=dict)
     wall_time_s: float = 0.0
+    resume: str | None = None
 
     @property
     def expectations_met(self) -> bool:
@@ -289,7 +292,8 @@ def _run_in(sc: Scenario, text: str, resolved: str, scenario_dir: Path, options:
         if coord.state.stopped_by:
             message = f"stopped by event {coord.state.stopped_by!r}"
         if coord.state.checkpoint_error:
-            message = (message + "; " if message else "") + f"warning: checkpoints stopped at {coord.state.checkpoint_error}"
+            message = ((message + "; " if message else "")
+                       + f"warning: checkpoints stopped at {coord.state.checkpoint_error}")
     except KeyboardInterrupt:
         status, message = "incomplete", f"interrupted by the user at t = {coord.state.k * coord.h:.3f} s"
     except Exception as exc:  # a component failed: keep what was recorded, say where
@@ -325,78 +329,35 @@ def _sigint_deferred() -> Iterator[list[bool]]:
 
 def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, message: str, wall: float,
             started: str, source: str, scenario_dir: Path, options: RunOptions) -> RunResult:
-    rec = getattr(coord, "recorder", None)
-    signals = rec.as_dict() if rec is not None and rec.rows else {}
+    """Write what the run recorded (time series, metrics, events, run.json, plots, report) and
+    say what it was."""
+    out = coord.outputs()
+    signals = out.recorder.as_dict() if out is not None and out.recorder.rows else {}
+    notes = [message] if message else []
     metrics: dict[str, Any] = {}
     expectations: list[tuple[str, bool, str]] = []
-    if signals:
+    if out is not None and signals:
         only = None if sc.outputs.signals == "all" else ["time_s"] + [s for s in sc.outputs.signals if s != "time_s"]
         if only is not None:
-            missing = [s for s in only if s not in rec.index]
-            if missing:
-                status, message = "failed", (message + "; " if message else "") + \
-                    f"outputs.signals: unknown signals {missing}"
-                only = [s for s in only if s in rec.index]
-        attrs = {"scenario": sc.name, "status": status}
-        if "csv" in sc.outputs.formats:
-            rec.write_csv(run_dir / "timeseries.csv", only)
-        chain = getattr(coord, "chain", None)
-        frames = (np.stack(chain.frames), np.array(chain.frame_times)) if chain is not None and chain.frames else None
-        surfaces = coord.surfaces.arrays() if coord.surfaces is not None else None
-        if "parquet" in sc.outputs.formats:
-            rec.write_parquet(run_dir / "timeseries.parquet", only, attrs)
-        if "hdf5" in sc.outputs.formats:
-            rec.write_hdf5(run_dir / "timeseries.h5", only, attrs, frames, surfaces)
-        elif surfaces is not None:
-            message = (message + "; " if message else "") + "outputs.surface_rate_Hz needs outputs.formats hdf5"
-        elif frames is not None:
-            message = (message + "; " if message else "") + "sensing.store_frames needs outputs.formats hdf5"
-        man = getattr(coord, "man", None)
-        path_start = man.started_at_s if man is not None and man.path is not None else None
-        metrics = compute_metrics(signals, coord.m_liq, coord.tank.g_mps2, path_start)
-        metrics.update(sensing_metrics(signals))
-        metrics.update(observer_run_metrics(signals))
-        if chain is not None and chain.observers:
-            for label, frac in chain.observed_fractions().items():
-                metrics[f"observer_{label}_observed_fraction"] = frac
-        sat = metrics.get("sensing_saturated_fraction", 0.0)
-        if sat > SATURATION_WARN:
-            message = (message + "; " if message else "") + (
-                f"warning: the float board was saturated {100 * sat:.0f} % of the time (more than "
-                f"{100 * SATURATION_WARN:.0f} %): the observers ran on their models alone then")
-        for label, (t_fail, err) in (chain.failures.items() if chain is not None else ()):
-            metrics[f"observer_{label}_failed_at_s"] = t_fail
-            message = (message + "; " if message else "") + \
-                f"observer {label} failed at t = {t_fail:.3f} s ({err}); its estimates are NaN from then on"
-        pend = truth_model_of(coord.fluid)
-        if pend is not None and pend.kind == "dmtp":
-            metrics.update(fusion_comparison_metrics(signals, pend.params, coord.tank, coord.fill))
-        metrics["gates_passed"] = sum(1 for e in coord.state.events if e.action == "gate-pass")
-        metrics["gates_failed"] = sum(1 for e in coord.state.events if e.action == "gate-fail")
+            unknown = [s for s in only if s not in out.recorder.index]
+            if unknown:
+                status = "failed"
+                notes.append(f"outputs.signals: unknown signals {unknown}")
+                only = [s for s in only if s in out.recorder.index]
+        _write_timeseries(sc, out, run_dir, only, {"scenario": sc.name, "status": status}, notes)
+        metrics = _run_metrics(coord, out, signals, notes)
         if status == "complete":
-            bounds = {k: (b.min, b.max) for k, b in sc.expect.items()}
-            expectations = check_expectations(metrics, bounds)
+            expectations = check_expectations(metrics, {k: (b.min, b.max) for k, b in sc.expect.items()})
         metrics["wall_time_s"] = wall
         metrics["real_time_factor"] = metrics["simulated_time_s"] / wall if wall > 0 else None
         write_json(run_dir / "metrics.json", metrics)
         write_json(run_dir / "events.json", [e.__dict__ for e in coord.state.events])
-    resume = None
-    if status != "complete":
-        k_ck = checkpoint.saved_step(run_dir)
-        t_ck = None if k_ck is None else k_ck * coord.h
-        if t_ck is not None:
-            resume = (f"slosh-cosim run --resume {shlex.quote(str(run_dir))}  "
-                      f"(continues from the checkpoint at t = {t_ck:.3f} s)")
-        else:
-            checkpoint.remove(run_dir)  # a rows file without its snapshot
-            why = ("an observer without state()/set_state() cannot be checkpointed"
-                   if getattr(coord, "chain", None) is not None and not coord.checkpointable else "no checkpoint yet")
-            resume = (f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))} --overwrite  "
-                      f"({why}: starts again from t = 0)")
-    else:
+    message = "; ".join(notes)
+    resume = _resume_hint(coord, out, run_dir, source) if status != "complete" else None
+    if status == "complete":
         checkpoint.remove(run_dir)  # a completed run leaves no stale leftovers
         (run_dir / "error.txt").unlink(missing_ok=True)
-    info = {
+    write_json(run_dir / "run.json", {
         "scenario": sc.name, "source": source, "status": status, "message": message,
         "started_utc": started, "wall_time_s": wall,
         "simulated_time_s": metrics.get("simulated_time_s", 0.0), "stop_time_s": sc.stop_time_s,
@@ -408,20 +369,88 @@ def _finish(sc: Scenario, coord: Coordinator, run_dir: Path, status: str, messag
         "input_files": _input_file_record(run_dir),
         "resumed_from_s": coord.resumed_from_s,
         "resume": resume,
-    }
-    write_json(run_dir / "run.json", info)
+    })
     if options.plot and signals:
-        try:
-            from cosim.report import plot_run
-
-            plot_run(run_dir)
-        except Exception as exc:  # plots are a convenience: never lose a run over them
-            print(f"plots: failed: {exc}", file=sys.stderr)
+        _plot(run_dir)
     if signals:
-        try:
-            from cosim.html_report import write_run_report
+        _write_report(run_dir)
+    return RunResult(status, run_dir, metrics, expectations, message, signals, wall, resume)
 
-            write_run_report(run_dir)
-        except Exception as exc:  # as the plots
-            print(f"report.html: failed: {exc}", file=sys.stderr)
-    return RunResult(status, run_dir, metrics, expectations, message, signals, wall)
+
+def _write_timeseries(sc: Scenario, out: RunOutputs, run_dir: Path, only: list[str] | None,
+                      attrs: dict[str, str], notes: list[str]) -> None:
+    """Write the recorded signals (``only`` those, None: all) in ``outputs.formats``, with the
+    stored frames and surfaces in HDF5; what cannot be written goes to ``notes``."""
+    rec = out.recorder
+    if "csv" in sc.outputs.formats:
+        rec.write_csv(run_dir / "timeseries.csv", only)
+    chain = out.chain
+    frames = (np.stack(chain.frames), np.array(chain.frame_times)) if chain.frames else None
+    surfaces = out.surfaces.arrays() if out.surfaces is not None else None
+    if "parquet" in sc.outputs.formats:
+        rec.write_parquet(run_dir / "timeseries.parquet", only, attrs)
+    if "hdf5" in sc.outputs.formats:
+        rec.write_hdf5(run_dir / "timeseries.h5", only, attrs, frames, surfaces)
+    elif surfaces is not None:
+        notes.append("outputs.surface_rate_Hz needs outputs.formats hdf5")
+    elif frames is not None:
+        notes.append("sensing.store_frames needs outputs.formats hdf5")
+
+
+def _run_metrics(coord: Coordinator, out: RunOutputs, signals: dict[str, Any], notes: list[str]) -> dict[str, Any]:
+    """The run's metrics (vehicle, sensing, observers, fusion, gates); warnings about
+    saturation and failed observers go to ``notes``."""
+    metrics = compute_metrics(signals, coord.m_liq, coord.tank.g_mps2, out.path_start_s)
+    metrics.update(sensing_metrics(signals))
+    metrics.update(observer_run_metrics(signals))
+    chain = out.chain
+    if chain.observers:
+        for label, frac in chain.observed_fractions().items():
+            metrics[f"observer_{label}_observed_fraction"] = frac
+    sat = metrics.get("sensing_saturated_fraction") or 0.0
+    if sat > SATURATION_WARN:
+        notes.append(f"warning: the float board was saturated {100 * sat:.0f} % of the time (more than "
+                     f"{100 * SATURATION_WARN:.0f} %): the observers ran on their models alone then")
+    for label, (t_fail, err) in chain.failures.items():
+        metrics[f"observer_{label}_failed_at_s"] = t_fail
+        notes.append(f"observer {label} failed at t = {t_fail:.3f} s ({err}); its estimates are NaN from then on")
+    pend = truth_model_of(coord.fluid)
+    if pend is not None and pend.kind == "dmtp":
+        metrics.update(fusion_comparison_metrics(signals, pend.params, coord.tank, coord.fill))
+    metrics["gates_passed"] = sum(1 for e in coord.state.events if e.action == "gate-pass")
+    metrics["gates_failed"] = sum(1 for e in coord.state.events if e.action == "gate-fail")
+    return metrics
+
+
+def _resume_hint(coord: Coordinator, out: RunOutputs | None, run_dir: Path, source: str) -> str:
+    """The command that continues an unfinished run: from its last checkpoint, or from t = 0."""
+    k_ck = checkpoint.saved_step(run_dir)
+    if k_ck is not None:
+        return (f"slosh-cosim run --resume {shlex.quote(str(run_dir))}  "
+                f"(continues from the checkpoint at t = {k_ck * coord.h:.3f} s)")
+    checkpoint.remove(run_dir)  # a rows file without its snapshot
+    why = ("an observer without state()/set_state() cannot be checkpointed"
+           if out is not None and not out.checkpointable else "no checkpoint yet")
+    return (f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))} --overwrite  "
+            f"({why}: starts again from t = 0)")
+
+
+def _plot(run_dir: Path) -> None:
+    """A run directory's plots; a failure is printed, never raised (plots are a convenience:
+    never lose a run over them)."""
+    try:
+        from cosim.report import plot_run
+
+        plot_run(run_dir)
+    except Exception as exc:
+        print(f"plots: failed: {exc}", file=sys.stderr)
+
+
+def _write_report(run_dir: Path) -> None:
+    """A run directory's ``report.html``; a failure is printed, never raised (as the plots)."""
+    try:
+        from cosim.html_report import write_run_report
+
+        write_run_report(run_dir)
+    except Exception as exc:
+        print(f"report.html: failed: {exc}", file=sys.stderr)

@@ -90,7 +90,7 @@ class CheckpointWriter:
 
         def track_items() -> list[tuple[float, np.ndarray]]:
             track = surfaces() if surfaces is not None else None
-            return list(zip(track.t, track.pts)) if track is not None else []
+            return list(zip(track.t, track.pts, strict=True)) if track is not None else []
 
         self.streams = [
             _Stream(run_dir / ROWS, lambda: recorder.rows, lambda r: np.asarray(r, "<f8").tobytes(), "n_rows",
@@ -106,7 +106,7 @@ class CheckpointWriter:
             stream.append(meta)
         tmp = self.run_dir / f".{CHECKPOINT}.tmp.npz"
         meta = {**meta, "n_cols": self.n_cols, "scenario_sha256": self.scenario_sha256}
-        np.savez(tmp, **arrays, meta_json=np.array(json.dumps(meta)))
+        np.savez(tmp, **arrays, meta_json=np.array(json.dumps(meta)))  # type: ignore[arg-type]  # numpy's stub
         os.replace(tmp, self.run_dir / CHECKPOINT)
 
 
@@ -131,7 +131,8 @@ def load(run_dir: Path, scenario: str | None = None) -> Snapshot:
         if flat.size != n * n_cols:
             raise ValueError(f"{ROWS} holds {flat.size // max(n_cols, 1)} rows, the checkpoint needs {n}")
         n_frames, (h, w) = int(meta.get("n_frames", 0)), meta.get("frame_shape", (0, 0))
-        frames = np.fromfile(run_dir / FRAMES, dtype=np.uint8, count=n_frames * h * w) if n_frames else np.zeros(0, np.uint8)
+        frames = (np.fromfile(run_dir / FRAMES, dtype=np.uint8, count=n_frames * h * w) if n_frames
+                  else np.zeros(0, np.uint8))
         if frames.size != n_frames * h * w:
             raise ValueError(f"{FRAMES} holds {frames.size // max(h * w, 1)} frames, the checkpoint needs {n_frames}")
     except (OSError, ValueError, KeyError, TypeError) as exc:
@@ -150,7 +151,10 @@ def _read_surfaces(path: Path, n: int, checkpoint_path: Path) -> dict[str, np.nd
     """The first ``n`` polyline records of ``checkpoint.surfaces`` in the layout of
     :meth:`cosim.sensing.surface.SurfaceTrack.arrays`."""
     data = np.fromfile(path, dtype="<f8") if n else np.zeros(0)
-    t, lengths, pts, i = [], [], [], 0
+    t: list[float] = []
+    lengths: list[int] = []
+    pts: list[np.ndarray] = []
+    i = 0
     for _ in range(n):
         if i + 2 > data.size or i + 2 + 2 * int(data[i + 1]) > data.size:
             raise ParameterError("--resume", str(checkpoint_path), f"a readable checkpoint ({SURFACES} holds "

@@ -78,12 +78,11 @@ def _cmd_run(a: argparse.Namespace) -> int:
         write_junit(Path(a.junit), sc.name, res.status, res.message, res.expectations, res.wall_time_s)
     print(f"run directory: {res.run_dir}")
     if res.status != "complete":
-        info = json.loads((res.run_dir / "run.json").read_text())
         print(f"run {res.status}: {res.message}", file=sys.stderr)
         print(f"recorded up to t = {res.metrics.get('simulated_time_s', 0.0):.3f} s is kept in {res.run_dir}",
               file=sys.stderr)
-        if info.get("resume"):
-            print(f"to resume: {info['resume']}", file=sys.stderr)
+        if res.resume:
+            print(f"to resume: {res.resume}", file=sys.stderr)
         return EXIT_FAILED
     if not a.quiet:
         for key in ("max_path_error_m", "peak_ay_tractor_mps2", "peak_ay_trailer_mps2", "rearward_amplification",
@@ -212,7 +211,8 @@ def _cmd_export(a: argparse.Namespace) -> int:
         import importlib.util
 
         if importlib.util.find_spec("pyarrow") is None:
-            raise ParameterError("--format", "parquet", "csv (parquet needs pyarrow: pip install 'slosh-cosim[parquet]')")
+            raise ParameterError("--format", "parquet",
+                                 "csv (parquet needs pyarrow: pip install 'slosh-cosim[parquet]')")
         write_parquet(out, signals, infos, attrs)
     else:
         rec = Recorder([infos[n] for n in signals])
@@ -356,7 +356,8 @@ def build_parser() -> argparse.ArgumentParser:
     sb = sub.add_parser("submit", help="submit scenario files to the job service")
     sb.add_argument("scenarios", nargs="+")
     sb.add_argument("--name", help="job label (default: the scenario name)")
-    sb.add_argument("--by-path", action="store_true", help="send the path (the service reads the file) instead of the text")
+    sb.add_argument("--by-path", action="store_true",
+                    help="send the path (the service reads the file) instead of the text")
     sb.add_argument("--no-plot", action="store_true", help="the jobs skip the PNG plots")
     sb.add_argument("--wait", action="store_true", help="wait for the jobs to finish; exit 1 unless all complete")
     sb.add_argument("--follow", action="store_true", help="with --wait: show streamed progress")
@@ -392,11 +393,13 @@ def build_parser() -> argparse.ArgumentParser:
     ob = sub.add_parser("observe", help="score observers against a truth file (CFD loads and free surfaces)")
     ob.add_argument("truth", help="truth file (cosim/truth.py layout) or a dataset file with --case")
     ob.add_argument("--case", help="case of a dataset file")
-    ob.add_argument("--observers", help=f"comma-separated observer names (default: {','.join(['open-loop-sp', 'open-loop-dmtp', 'open-loop-modal', 'ukf-dmtp-paper', 'ukf-dmtp-full', 'modal-kf'])})")
+    ob.add_argument("--observers", help="comma-separated observer names (default: open-loop-sp, open-loop-dmtp, "
+                                        "open-loop-modal, ukf-dmtp-paper, ukf-dmtp-full, modal-kf)")
     ob.add_argument("--config", help="YAML with a scenario-style observer: section (run, model_params, "
                                      "model_params_files) and sensing: section")
     ob.add_argument("--params-file", action="append", metavar="KIND=PATH",
-                    help="fitted parameters for a model kind (repeatable), e.g. dmtp=data/fits/no1_step/dmtp/fill_50.yaml")
+                    help="fitted parameters for a model kind (repeatable), "
+                         "e.g. dmtp=data/fits/no1_step/dmtp/fill_50.yaml")
     ob.add_argument("--ideal-board", action="store_true", help="ideal board reading of the polylines instead of "
                                                               "rendered images through the image pipeline")
     ob.add_argument("--board-length", help="pulley (default), mode2-blind, or metres")
@@ -457,7 +460,8 @@ def _observe(a: argparse.Namespace) -> int:
         params[kind] = {**params.get(kind, {}), **values}
     sensing = {"use_images": not a.ideal_board, **dict(cfg.get("sensing") or {})}
     if a.board_length:
-        sensing["board_length"] = a.board_length if a.board_length in ("pulley", "mode2-blind") else float(a.board_length)
+        named = a.board_length in ("pulley", "mode2-blind")
+        sensing["board_length"] = a.board_length if named else float(a.board_length)
     opt = ObserveOptions(observers=run, model_params=params, sensing=sensing,
                          imu_noise_variance=float(obs.get("imu_noise_variance", 0.001)), seed=a.seed,
                          progress=None if a.quiet else progress_bar(f"observe {truth.name}"))
@@ -475,12 +479,13 @@ def _observe(a: argparse.Namespace) -> int:
         if "failed" in v:
             print(f"{lab:22s} failed: {v['failed']}")
             continue
+        sp, dmtp, modal = (v.get(f"Mx_ratio_to_open-loop-{b}", float("nan")) for b in ("sp", "dmtp", "modal"))
         print(f"{lab:22s} {v['Mx_error_Nm']:9.0f} {v['Mx_rollcentre_error_Nm']:9.0f} {v['Fy_error_N']:9.0f} "
-              f"{v.get('Mx_ratio_to_open-loop-sp', float('nan')):7.3f} {v.get('Mx_ratio_to_open-loop-dmtp', float('nan')):8.3f} "
-              f"{v.get('Mx_ratio_to_open-loop-modal', float('nan')):9.3f} {v['observed_fraction']:8.2f}")
+              f"{sp:7.3f} {dmtp:8.3f} {modal:9.3f} {v['observed_fraction']:8.2f}")
     sen = res.metrics["sensing"]
     print(f"sensing: board {sen['board_length_m']:.3f} m, saturated {100 * sen['saturated_fraction']:.1f} %, "
-          f"rejected {100 * sen['rejected_fraction']:.1f} %, board error vs ideal {sen['board_error_rms_deg']:.3f} deg RMS")
+          f"rejected {100 * sen['rejected_fraction']:.1f} %, "
+          f"board error vs ideal {sen['board_error_rms_deg']:.3f} deg RMS")
     for w in res.warnings:
         print(f"warning: {w}", file=sys.stderr)
     print(f"-> {out}")

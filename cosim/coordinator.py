@@ -79,6 +79,21 @@ class RunState:
     """Why checkpoints stopped (the run went on without them), None while they work."""
 
 
+@dataclass(frozen=True)
+class RunOutputs:
+    """What a run has recorded so far: the views its finishing step (metrics, files, plots)
+    reads. The objects are the run's own and keep growing while it steps."""
+
+    recorder: Recorder
+    chain: ObservationChain
+    surfaces: SurfaceTrack | None
+    """Free-surface polylines (None unless ``outputs.surface_rate_Hz``)."""
+    path_start_s: float | None
+    """Simulated time [s] at which the manoeuvre's path started (None: no path, or never started)."""
+    checkpointable: bool
+    """Whether a snapshot captures the whole run (every stage can save its state)."""
+
+
 class Coordinator:
     """Lockstep master for one scenario.
 
@@ -111,6 +126,7 @@ class Coordinator:
         self.surface_every = 0
         self.resumed_from_s: float | None = None
         """Simulated time [s] of the checkpoint this run continued from (None: from t = 0)."""
+        self._recording = False
 
     # --- setup -----------------------------------------------------------------------------
     def vehicle_parameters(self) -> dict[str, float]:
@@ -174,7 +190,8 @@ class Coordinator:
         self.straight = RefPath(np.array(STRAIGHT_PATH_X_M), np.array([float(self.y[self._oi["front_axle_y_m"]])] * 2))
         d = sc.driver
         wb = float(self.vehicle.get("axle2_x_m") + self.vehicle.get("axle3_x_m")) / 2.0
-        rate = None if d.max_steering_rate_degps is None else math.radians(d.max_steering_rate_degps) / self.steering_ratio
+        rate = (None if d.max_steering_rate_degps is None
+                else math.radians(d.max_steering_rate_degps) / self.steering_ratio)
         self.driver = PreviewDriver(DriverParams(d.preview_time_s, d.min_preview_m, wb, d.gain, d.lag_s,
                                                  d.feedforward_time_s, d.understeer_gain_s2pm,
                                                  max_road_wheel_rate_radps=rate))
@@ -185,13 +202,15 @@ class Coordinator:
 
         if sc.outputs.surface_rate_Hz:
             if "surface" not in self.fluid.capabilities:
-                raise CoordinatorError(f"outputs.surface_rate_Hz: fluid backend {sc.fluid.backend!r} gives no free surface")
+                raise CoordinatorError(f"outputs.surface_rate_Hz: fluid backend {sc.fluid.backend!r} "
+                                       "gives no free surface")
             self.surface_every = sc.steps_in(1.0 / sc.outputs.surface_rate_Hz, "outputs.surface_rate_Hz")
             self.surfaces = SurfaceTrack(self.tank, self.fill)
             self.surfaces.add(0.0, self.fluid.surface())
         self.chain = ObservationChain(sc, self.tank, self.fill, self.fluid, self.dir)
         self.chain.update(0.0, 0, self._named_outputs())
         self.recorder = Recorder(self._signal_infos() + self.chain.signals())
+        self._recording = True
         self.rec_every = sc.steps_in(1.0 / sc.outputs.rate_Hz, "outputs.rate_Hz")
         self._phase = "running"
         self._record(0.0)
@@ -204,8 +223,8 @@ class Coordinator:
         if problems:
             raise CoordinatorError("vehicle.variables: " + "; ".join(f"{r}: {m}" for r, m in problems.items()))
         if self.mode == "added-mass" and roles.missing("added-mass"):
-            raise CoordinatorError(f"coupling.mode added-mass: {label} gives no {', '.join(roles.missing('added-mass'))}"
-                                   "; use coupling.mode: implicit")
+            raise CoordinatorError(f"coupling.mode added-mass: {label} gives no "
+                                   f"{', '.join(roles.missing('added-mass'))}; use coupling.mode: implicit")
         return roles
 
     def _signal_infos(self) -> list[SignalInfo]:
@@ -226,7 +245,7 @@ class Coordinator:
     def _applied(self, F: np.ndarray, y: np.ndarray) -> np.ndarray:
         """Loads given to the FMU for liquid loads F with the vehicle in state y."""
         if self.mode == "added-mass":
-            return F - y[self._pay]
+            return np.asarray(F - y[self._pay])
         return F
 
     def _steer_command(self, t: float) -> float:
@@ -236,7 +255,7 @@ class Coordinator:
         man = self.man
         path = man.path if (man.path is not None and man.started_at_s is not None) else self.straight
         if man.steer_sw_rad is not None and man.started_at_s is not None:
-            self.steer = man.steer_sw_rad(t - man.started_at_s)  # type: ignore[operator]
+            self.steer = man.steer_sw_rad(t - man.started_at_s)
         else:
             self.steer = self.driver.steer(path, fx, fy, yaw, v, self.h) * self.steering_ratio
         if man.path is not None or man.steer_sw_rad is None:
@@ -253,7 +272,7 @@ class Coordinator:
         k, h = self.state.k, self.h
         t = k * h
         steer = self._steer_command(t)
-        speed_t = self.man.speed_mps(t - (self.man.started_at_s or 0.0))  # type: ignore[operator]
+        speed_t = self.man.speed_mps(t - (self.man.started_at_s or 0.0))
         if self.mode == "implicit":
             self._step_implicit(k, t, steer, speed_t)
         else:
@@ -283,7 +302,7 @@ class Coordinator:
         self.vehicle.step(t, self.h)
         self.y = self.vehicle.outputs()
         if not np.all(np.isfinite(self.y)):
-            bad = [n for n, v in zip(self.out_names, self.y) if not math.isfinite(v)][:5]
+            bad = [n for n, v in zip(self.out_names, self.y, strict=True) if not math.isfinite(v)][:5]
             raise CoordinatorError(f"vehicle: step {self.state.k} (t={t + self.h:.4f} s): non-finite outputs {bad}")
         self.u = self.y[self._kin].copy()
 
@@ -342,12 +361,12 @@ class Coordinator:
     # --- events, gates, recording ----------------------------------------------------------
     def _named_outputs(self) -> dict[str, float]:
         """Vehicle outputs by name (read-only view for the sensing and observer stages)."""
-        return dict(zip(self.out_names, self.y.tolist()))
+        return dict(zip(self.out_names, self.y.tolist(), strict=True))
 
     def current_values(self) -> dict[str, float]:
         """Latest value of every signal, by name (read-only view for events and stages)."""
         row = self._row(self.state.k * self.h)
-        return {s.name: float(v) for s, v in zip(self.recorder.signals, row)}
+        return {s.name: float(v) for s, v in zip(self.recorder.signals, row, strict=True)}
 
     def _events_and_gates(self, t: float) -> None:
         sc = self.sc
@@ -383,7 +402,7 @@ class Coordinator:
         lift = float(self.vehicle.get("wheel_lift")) if self._has_lift else math.nan
         F = self.F
         d_rc = self._d_rollcentre
-        extra = [lift, self.steer, self.man.speed_mps(t - (self.man.started_at_s or 0.0)),  # type: ignore[operator]
+        extra = [lift, self.steer, self.man.speed_mps(t - (self.man.started_at_s or 0.0)),
                  self.path_error, self.y_ref, F[0], F[1], F[2], F[3], F[3] - d_rc * F[1],
                  *self.F_applied, self.reply.surface_angle_rad, float(self.state.implicit_iterations)]
         return np.concatenate([[t], self.y, extra, self.reply.state, self.chain.row(self.reply.state, self.u)])
@@ -419,6 +438,13 @@ class Coordinator:
             if self.chain.frames:
                 meta["frame_shape"] = list(self.chain.frames[0].shape)
         return {k: np.array(v, copy=True) for k, v in arrays.items()}, meta
+
+    def outputs(self) -> RunOutputs | None:
+        """What the run has recorded so far; None when :meth:`setup` failed before recording."""
+        if not self._recording:
+            return None
+        path_start = self.man.started_at_s if self.man.path is not None else None
+        return RunOutputs(self.recorder, self.chain, self.surfaces, path_start, self.checkpointable)
 
     @property
     def checkpointable(self) -> bool:

@@ -7,9 +7,10 @@ Path manoeuvres (lane changes, steady turn) are polylines ``(X, Y)`` sampled eve
 ``PATH_STEP_M``; lane-change offsets follow a minimum-jerk (quintic, default), cosine or
 sine-acceleration transition (``sine``: the lateral acceleration along the path is one sine
 period, ``2 pi d v^2 / X^2`` at its peak for an offset d over a length X at speed v, the
-rearward-amplification lane change of SAE J2179 / ISO 14791). Open-loop manoeuvres (step steer, sine steer) prescribe the steering-wheel angle
-over time and have no path. Every manoeuvre has an ``anchor`` (X where it starts, and time
-when it starts): scenario events may start it when a state condition is met.
+rearward-amplification lane change of SAE J2179 / ISO 14791). Open-loop manoeuvres (step
+steer, sine steer) prescribe the steering-wheel angle over time and have no path. Every
+manoeuvre has an ``anchor`` (X where it starts, and time when it starts): scenario events may
+start it when a state condition is met.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -232,17 +234,19 @@ def speed_law(spec: object) -> Callable[[float], float]:
     return piecewise_linear([(t, s / 3.6) for t, s in profile]) if profile else constant(spec.speed_kmh / 3.6)  # type: ignore[attr-defined]
 
 
-def build_manoeuvre(spec: object) -> Manoeuvre:
-    """A :class:`Manoeuvre` from a scenario manoeuvre section (cosim.scenario; a plugin's
-    section builds itself)."""
+def build_manoeuvre(spec: Any) -> Manoeuvre:
+    """A :class:`Manoeuvre` from a scenario manoeuvre section (one of cosim.scenario's
+    manoeuvre specs, typed loosely: that module imports this one; a plugin's section builds
+    itself)."""
     from cosim.scenario import PluginManoeuvreSpec
 
     if isinstance(spec, PluginManoeuvreSpec):
         man = spec.build()
         if not isinstance(man, Manoeuvre):
-            raise TypeError(f"manoeuvre {spec.type!r}: build() returned {type(man).__name__}, not a cosim.driver.Manoeuvre")
+            raise TypeError(f"manoeuvre {spec.type!r}: build() returned {type(man).__name__}, "
+                            "not a cosim.driver.Manoeuvre")
         return man
-    kind = spec.type  # type: ignore[attr-defined]
+    kind = spec.type
     speed = speed_law(spec)
     sign = -1.0 if getattr(spec, "direction", "left") == "right" else 1.0
     if kind in ("cdlc", "dlc", "slc"):

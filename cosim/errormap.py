@@ -56,7 +56,7 @@ def _excitation(c: CaseData) -> str:
     return "step" if c.kind == "step" else f"T={c.period_s:g}"
 
 
-def load_fitted(fits: Path, kind: str, fill: float):  # type: ignore[no-untyped-def]
+def load_fitted(fits: Path, kind: str, fill: float):
     """The fitted parameter set of ``kind`` at ``fill`` from a fit output directory: the fit at
     that fill, else the family (``<kind>/family.yaml``) when it covers the fill; None if neither."""
     from cosim.pendulum.params_file import read_params_file
@@ -134,7 +134,7 @@ def write_errormap(rows: list[ErrorRow], out: Path) -> dict[str, Path]:
         lines += [f"## fill {fill:g}", ""]
         wins = {m: 0 for m in models}
         n = 0
-        for (f, e, a), m in best.items():
+        for (f, _e, _a), m in best.items():
             if f == fill:
                 wins[m] += 1
                 n += 1

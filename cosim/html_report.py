@@ -86,8 +86,9 @@ def write_run_report(run_dir: Path) -> Path:
     metrics = _read_json(run_dir / "metrics.json", {})
     events = _read_json(run_dir / "events.json", [])
     status = info.get("status", "unknown")
-    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{_esc(info.get('scenario', run_dir.name))}"
-             f" - slosh-cosim</title><style>{_STYLE}</style></head><body>",
+    parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'>"
+             f"<title>{_esc(info.get('scenario', run_dir.name))} - slosh-cosim</title>"
+             f"<style>{_STYLE}</style></head><body>",
              f"<h1>{_esc(info.get('scenario', run_dir.name))}</h1>",
              f"<p>status <b class='{'pass' if status == 'complete' else 'fail'}'>{_esc(status)}</b>; simulated "
              f"{_num(info.get('simulated_time_s', 0.0))} of {_num(info.get('stop_time_s', 0.0))} s in "
@@ -142,7 +143,8 @@ def write_sweep_report(out: Path, title: str, rows: list[dict[str, Any]], axes: 
                 cells.append(f"<td class='{'pass' if v == 'complete' else 'fail'}'>{_esc(v)}"
                              f"{': ' + _esc(r['error']) if r.get('error') else ''}</td>")
             else:
-                cells.append(f"<td class='num'>{_num(v)}</td>" if isinstance(v, (int, float)) else f"<td>{_esc(v)}</td>")
+                cells.append(f"<td class='num'>{_num(v)}</td>" if isinstance(v, (int, float))
+                             else f"<td>{_esc(v)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     failed = sum(r.get("status") != "complete" for r in rows)
     parts = [f"<!DOCTYPE html><html lang='en'><head><meta charset='utf-8'><title>{_esc(title)} - slosh-cosim sweep"

@@ -5,9 +5,10 @@ tenths of a second each and a large part of SciPy to compute, and every run of t
 and fill needs the same numbers. :func:`disk_memo` keeps them as JSON under
 ``<cache root>/memo/<name>/`` (:func:`cosim.cache.cache_root`), keyed by the arguments *and*
 a hash of the source files that compute them, so a code change recomputes and nothing is
-stale (the sources are hashed once per process). A file that cannot be read or decoded is recomputed and rewritten (never an error);
-writes are atomic (a concurrent run never reads half a file). ``SLOSH_COSIM_MEMO=off``
-disables the disk layer (the in-process ``lru_cache`` of the callers stays).
+stale (the sources are hashed once per process). A file that cannot be read or decoded is
+recomputed and rewritten (never an error); writes are atomic (a concurrent run never reads
+half a file). ``SLOSH_COSIM_MEMO=off`` disables the disk layer (the in-process ``lru_cache`` of
+the callers stays).
 """
 
 from __future__ import annotations

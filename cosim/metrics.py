@@ -12,7 +12,6 @@ import numpy as np
 
 from cosim.signals import BASELINES
 
-
 SATURATION_WARN = 0.05
 """A run (or replay) whose float board is saturated more than this fraction of its samples
 says so: the observers ran on their models alone then."""
@@ -92,12 +91,13 @@ def sensing_metrics(sig: dict[str, np.ndarray]) -> dict[str, float]:
     out = {"sensing_saturated_fraction": float(np.mean(sig["sensor_saturated"] > 0.5)),
            "sensing_rejected_fraction": float(np.mean(sig["sensor_quality_ok"] < 0.5))}
     if ok.any():
-        out["sensing_rms_error_deg"] = math.degrees(float(np.sqrt(np.mean((meas[ok] - sig["sensor_theta_true_rad"][ok]) ** 2))))
+        true = sig["sensor_theta_true_rad"][ok]
+        out["sensing_rms_error_deg"] = math.degrees(float(np.sqrt(np.mean((meas[ok] - true) ** 2))))
         if "fluid_surface_angle_rad" in sig:
             d = meas[ok] - sig["fluid_surface_angle_rad"][ok]
             out["sensing_rms_vs_equivalent_angle_deg"] = math.degrees(float(np.sqrt(np.mean(d**2))))
         sm = sig["sensor_theta_smoothed_rad"][ok]
-        out["sensing_smoothed_rms_error_deg"] = math.degrees(float(np.sqrt(np.mean((sm - sig["sensor_theta_true_rad"][ok]) ** 2))))
+        out["sensing_smoothed_rms_error_deg"] = math.degrees(float(np.sqrt(np.mean((sm - true) ** 2))))
     return out
 
 

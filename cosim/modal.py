@@ -33,7 +33,6 @@ from __future__ import annotations
 import functools
 import math
 from dataclasses import dataclass
-
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -210,7 +209,7 @@ def _ellipse_mesh(a: float, b: float, depth: float, resolution: int) -> _Mesh:
     return _Mesh(nodes, tri6, surf_edges, fixed)
 
 
-def _p2_mesh(pts: np.ndarray, n_boundary: int, t_wall: np.ndarray, wall_at) -> tuple[np.ndarray, np.ndarray]:  # type: ignore[no-untyped-def]
+def _p2_mesh(pts: np.ndarray, n_boundary: int, t_wall: np.ndarray, wall_at) -> tuple[np.ndarray, np.ndarray]:
     """(nodes, (ne, 6) connectivity) of a convex domain from its points: the first
     ``n_boundary`` on the boundary, of which the first ``len(t_wall)`` on the wall at ellipse
     parameters ``t_wall`` (``wall_at(t) -> (n, 2)`` points), then interior points (moved in
@@ -265,7 +264,8 @@ def _delaunay(pts: np.ndarray) -> np.ndarray:
 
     tri = Delaunay(pts).simplices
     p = pts[tri]
-    area2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
+    area2 = ((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+             - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
     # The domain is convex, so the hull is the domain; drop only the
     # zero-area slivers Qhull may leave along the straight boundary lines.
     scale = np.max(np.ptp(pts, axis=0)) ** 2
@@ -356,7 +356,7 @@ def _assemble(mesh: _Mesh) -> _System:
     Ke = np.zeros((ne, 6, 6))
     gy = np.zeros((ne, 6))
     rx = np.zeros((ne, 6))
-    for (shp, dshp), w in zip(_SHAPES, _QWT):
+    for (shp, dshp), w in zip(_SHAPES, _QWT, strict=True):
         J = np.einsum("eka,kb->eab", X, dshp)  # d(y,z)/d(xi,eta)
         det = J[:, 0, 0] * J[:, 1, 1] - J[:, 0, 1] * J[:, 1, 0]
         if np.any(det <= 0.0):

@@ -65,7 +65,6 @@ from cosim.modal import MAX_MODES
 from cosim.pendulum.models import QuasiStaticModel
 from cosim.tank import EllipticalTank
 
-
 MODE1_MOMENTS = ("tilted-cg", "linear")
 FREQUENCY_LAWS = ("fixed", "tilted")
 FACTOR_STEP = 1e-3
@@ -130,7 +129,8 @@ class ModalLiquid:
         self.n = n
         self.qs = QuasiStaticModel(tank, fill)
         eps = 1e-4
-        slope = -self.qs.liquid_mass_kg * self.g * (tank.cg_tilted(fill, eps)[0] - tank.cg_tilted(fill, -eps)[0]) / (2 * eps)
+        dy_cg = tank.cg_tilted(fill, eps)[0] - tank.cg_tilted(fill, -eps)[0]
+        slope = -self.qs.liquid_mass_kg * self.g * dy_cg / (2 * eps)
         self.alpha1 = -self.mass_kg[0] * self.g * self.hinge_z_m[0] / slope
         """Mode 1's share of the whole liquid's c.g. moment per angle [-] (``tilted-cg``)."""
         self.J = self._load_matrix()

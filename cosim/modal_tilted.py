@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cosim.modal import _assemble, _boundary_edges_where, _graded_points, _Mesh, _p2_mesh
 from cosim.memo import disk_memo
+from cosim.modal import _assemble, _boundary_edges_where, _graded_points, _Mesh, _p2_mesh
 
 TILT_GRID_RAD = tuple(round(0.1 * k, 1) for k in range(9))
 """Tilts [rad] at which :func:`tilt_factor_table` solves (0..46 deg); in between the factor is

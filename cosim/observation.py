@@ -31,6 +31,7 @@ from cosim.stages import FluidAdapter, truth_model_of
 from cosim.state import State
 from cosim.tank import EllipticalTank
 
+
 def _steps(sc: Scenario, period_s: float, where: str) -> int:
     # scenarios built with model_copy skip validation: check the rate here too
     try:
@@ -123,7 +124,7 @@ class ObservationChain:
             "reading": dataclasses.asdict(self.reading) if self.reading is not None else None,
             # the frames themselves go to the checkpoint's append-only file (cosim.checkpoint)
             "n_frames": len(self.frames), "frame_times": list(self.frame_times),
-            "observers": {label: ob.state() for label, ob in self.observers.items()},  # type: ignore[attr-defined]
+            "observers": {label: ob.state() for label, ob in self.observers.items()},
             "estimates": {k: list(v) for k, v in self.estimates.items()},
             "failures": {k: list(v) for k, v in self.failures.items()},
             "sensor_samples": self.sensor_samples, "readings_used": dict(self.readings_used),
@@ -134,7 +135,8 @@ class ObservationChain:
         """Continue from :meth:`state` of a chain built from the same scenario; ``frames``:
         the stored frames (n, h, w) the checkpoint kept (at least ``n_frames`` of them)."""
         if sorted(s["observers"]) != sorted(self.observers):
-            raise SloshCosimError(f"checkpoint: observers {sorted(s['observers'])}, this run's {sorted(self.observers)}")
+            raise SloshCosimError(f"checkpoint: observers {sorted(s['observers'])}, "
+                                  f"this run's {sorted(self.observers)}")
         self.rng.bit_generator.state = s["rng"]
         if self.sensing is not None:
             self.sensing.set_state(s["sensing"])
@@ -149,7 +151,7 @@ class ObservationChain:
         self.frames = [np.array(f, np.uint8) for f in frames[:n_frames]] if n_frames else []  # type: ignore[index]
         self.frame_times = [float(t) for t in s["frame_times"]]
         for label, ob in self.observers.items():
-            ob.set_state(s["observers"][label])  # type: ignore[attr-defined]
+            ob.set_state(s["observers"][label])
         self.estimates = {k: tuple(float(x) for x in v) for k, v in s["estimates"].items()}  # type: ignore[misc]
         self.failures = {k: (float(v[0]), str(v[1])) for k, v in s["failures"].items()}
         self.sensor_samples = int(s["sensor_samples"])

@@ -32,13 +32,16 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from cosim.metrics import SATURATION_WARN
 from cosim.signals import BASELINES
 from cosim.truth import Truth
+
+if TYPE_CHECKING:
+    from cosim.scenario import Scenario
 
 DEFAULT_OBSERVERS = ("open-loop-sp", "open-loop-dmtp", "open-loop-modal", "ukf-dmtp-paper", "ukf-dmtp-full",
                      "modal-kf")
@@ -49,7 +52,9 @@ def default_roll_centre_depth_m() -> float:
     from fmu.variables import TRACTOR_SEMITRAILER
 
     start = {v.name: v.start for v in TRACTOR_SEMITRAILER}
-    return float(start["tank_centre_height_m"]) - float(start["trailer_roll_centre_height_m"])
+    centre, roll_centre = start["tank_centre_height_m"], start["trailer_roll_centre_height_m"]
+    assert centre is not None and roll_centre is not None  # parameters of the builtin FMU
+    return float(centre) - float(roll_centre)
 
 
 @dataclass
@@ -111,33 +116,11 @@ def replay(truth: Truth, opt: ObserveOptions) -> ObserveResult:
     """Run the sensing chain and the observers over ``truth`` (module docstring): the same
     :class:`cosim.observation.ObservationChain` a co-simulation runs, one macro step per truth
     sample, the truth's surfaces as the fluid's."""
-    from cosim.errors import ParameterError
     from cosim.observation import ObservationChain
     from cosim.observers.imu import imu_of_kinematics
-    from cosim.observers.metrics import time_averaged_error
-    from cosim.scenario import Scenario
-    from pydantic import ValidationError
 
-    tank, fill = truth.tank, truth.fill
-    rate, srate = truth.rate_Hz, truth.surface_rate_Hz
-    if "rate_Hz" in opt.sensing:
-        raise ParameterError("sensing.rate_Hz", opt.sensing["rate_Hz"], "not given: the truth's surface rate is used")
-    ratio = rate / srate
-    if abs(ratio - round(ratio)) > 1e-6 or not np.allclose(truth.surface_t_s * srate, np.round(truth.surface_t_s * srate)):
-        raise ParameterError("truth surface/t_s", srate, f"surfaces on a grid that divides the sample rate {rate:g} Hz")
-    n = truth.t_s.size
-    try:
-        sc = Scenario.model_validate({
-            "name": f"observe-{truth.name}", "stop_time_s": (n - 1) / rate, "seed": opt.seed,
-            "tank": {"a_m": tank.a_m, "b_m": tank.b_m, "length_m": tank.length_m, "fill": fill,
-                     "liquid": {"density_kgpm3": tank.rho_kgpm3}},
-            "coupling": {"macro_step_s": 1.0 / rate},
-            "sensing": {**opt.sensing, "rate_Hz": srate},
-            "observer": {"rate_Hz": rate, "imu_noise_variance": opt.imu_noise_variance,
-                         "model_params": opt.model_params, "run": opt.observers}})
-    except ValidationError as exc:
-        e = exc.errors()[0]
-        raise ParameterError(".".join(str(x) for x in e["loc"]), e.get("input"), e["msg"]) from None
+    tank, fill, rate, n = truth.tank, truth.fill, truth.rate_Hz, truth.t_s.size
+    sc = _replay_scenario(truth, opt)
     surfaces = _TruthSurfaces(truth)
     chain = ObservationChain(sc, tank, fill, surfaces)  # type: ignore[arg-type]
     assert chain.sensing is not None
@@ -161,37 +144,11 @@ def replay(truth: Truth, opt: ObserveOptions) -> ObserveResult:
         if opt.progress is not None and (k % 250 == 0 or k == n - 1):
             opt.progress(k + 1, n)
     failures = {lab: f"t = {t:.3f} s: {err}" for lab, (t, err) in chain.failures.items()}
-    used = chain.observed_fractions()
-    observers = chain.observers
     d_rc = opt.roll_centre_depth_m
     if d_rc is None:
         d_rc = float(truth.attrs.get("roll_centre_depth_m", default_roll_centre_depth_m()))
-    truth_mx_rc = truth.loads[:, 2] - d_rc * truth.loads[:, 0]
-    truth_jump = float(np.max(np.abs(np.diff(truth.loads[:, 2]))))
-    m: dict[str, Any] = {}
-    for lab, E in est.items():
-        if lab in failures:
-            m[lab] = {"failed": failures[lab]}
-            continue
-        m[lab] = {
-            "Mx_error_Nm": time_averaged_error(E[:, 3], truth.loads[:, 2]),
-            "Mx_rollcentre_error_Nm": time_averaged_error(E[:, 3] - d_rc * E[:, 1], truth_mx_rc),
-            "Fy_error_N": time_averaged_error(E[:, 1], truth.loads[:, 0]),
-            "Fz_error_N": time_averaged_error(E[:, 2], truth.loads[:, 1]),
-            "observed_fraction": used[lab],
-            "max_step_Mx_Nm": float(np.max(np.abs(np.diff(E[:, 3])))),
-        }
-    for base in BASELINES:
-        for lab in [b for b in est if b == base or observers[b].name == base][:1]:
-            ref = m[lab]
-            if "failed" in ref:
-                continue
-            for other in m.values():
-                if "failed" in other:
-                    continue
-                for key in ("Mx_error_Nm", "Mx_rollcentre_error_Nm"):
-                    name = key.replace("_error_Nm", "")
-                    other[f"{name}_ratio_to_{base}"] = other[key] / ref[key] if ref[key] > 0 else math.nan
+    m = _observer_errors(truth, est, failures, chain.observed_fractions(), d_rc)
+    _add_ratios(m, {lab: ob.name for lab, ob in chain.observers.items()})
     ok_rows = np.isfinite(sensor[:, 1]) & np.isfinite(sensor[:, 0]) & (sensor[:, 3] > 0.5)  # clean samples only
     nsamp = max(flags["samples"], 1)
     sens = {"samples": flags["samples"], "saturated_fraction": flags["saturated"] / nsamp,
@@ -208,12 +165,81 @@ def replay(truth: Truth, opt: ObserveOptions) -> ObserveResult:
     for lab, why in failures.items():
         warnings.append(f"observer {lab} failed at {why}")
     metrics = {"truth": truth.name, "n_samples": n, "duration_s": float(truth.t_s[-1] - truth.t_s[0]),
-               "truth_max_step_Mx_Nm": truth_jump, "roll_centre_depth_m": d_rc,
+               "truth_max_step_Mx_Nm": float(np.max(np.abs(np.diff(truth.loads[:, 2])))), "roll_centre_depth_m": d_rc,
                "truth_mean_abs_Mx_Nm": float(np.mean(np.abs(truth.loads[:, 2]))),
                "sensing": sens, "observers": m}
     series = {"t_s": truth.t_s, "truth_loads": truth.loads, "sensor": sensor,
               **{f"obs_{lab}": E for lab, E in est.items()}}
     return ObserveResult(metrics, series, warnings)
+
+
+def _replay_scenario(truth: Truth, opt: ObserveOptions) -> Scenario:
+    """The scenario whose observation chain replays ``truth``: its tank, one macro step per
+    truth sample, the board read at the truth's surface rate."""
+    from pydantic import ValidationError
+
+    from cosim.errors import ParameterError
+    from cosim.scenario import Scenario
+
+    tank, rate, srate = truth.tank, truth.rate_Hz, truth.surface_rate_Hz
+    if "rate_Hz" in opt.sensing:
+        raise ParameterError("sensing.rate_Hz", opt.sensing["rate_Hz"], "not given: the truth's surface rate is used")
+    ratio = rate / srate
+    on_grid = np.allclose(truth.surface_t_s * srate, np.round(truth.surface_t_s * srate))
+    if abs(ratio - round(ratio)) > 1e-6 or not on_grid:
+        raise ParameterError("truth surface/t_s", srate, f"surfaces on a grid that divides the sample rate {rate:g} Hz")
+    try:
+        return Scenario.model_validate({
+            "name": f"observe-{truth.name}", "stop_time_s": (truth.t_s.size - 1) / rate, "seed": opt.seed,
+            "tank": {"a_m": tank.a_m, "b_m": tank.b_m, "length_m": tank.length_m, "fill": truth.fill,
+                     "liquid": {"density_kgpm3": tank.rho_kgpm3}},
+            "coupling": {"macro_step_s": 1.0 / rate},
+            "sensing": {**opt.sensing, "rate_Hz": srate},
+            "observer": {"rate_Hz": rate, "imu_noise_variance": opt.imu_noise_variance,
+                         "model_params": opt.model_params, "run": opt.observers}})
+    except ValidationError as exc:
+        e = exc.errors()[0]
+        raise ParameterError(".".join(str(x) for x in e["loc"]), e.get("input"), e["msg"]) from None
+
+
+def _observer_errors(truth: Truth, est: dict[str, np.ndarray], failures: dict[str, str], used: dict[str, float],
+                     d_rc: float) -> dict[str, Any]:
+    """Each observer's time-averaged errors against the truth's loads (``est[label]``: n x 4,
+    angle [rad], Fy [N], Fz [N], Mx [N m]); Mx also about the roll centre ``d_rc`` [m] below the
+    tank centre."""
+    from cosim.observers.metrics import time_averaged_error
+
+    truth_mx_rc = truth.loads[:, 2] - d_rc * truth.loads[:, 0]
+    m: dict[str, Any] = {}
+    for lab, E in est.items():
+        if lab in failures:
+            m[lab] = {"failed": failures[lab]}
+            continue
+        m[lab] = {
+            "Mx_error_Nm": time_averaged_error(E[:, 3], truth.loads[:, 2]),
+            "Mx_rollcentre_error_Nm": time_averaged_error(E[:, 3] - d_rc * E[:, 1], truth_mx_rc),
+            "Fy_error_N": time_averaged_error(E[:, 1], truth.loads[:, 0]),
+            "Fz_error_N": time_averaged_error(E[:, 2], truth.loads[:, 1]),
+            "observed_fraction": used[lab],
+            "max_step_Mx_Nm": float(np.max(np.abs(np.diff(E[:, 3])))),
+        }
+    return m
+
+
+def _add_ratios(m: dict[str, Any], kinds: dict[str, str]) -> None:
+    """Each observer's Mx error ratios to the first observer of every baseline kind
+    (``kinds``: label -> registered name; failed observers get none)."""
+    for base in BASELINES:
+        for lab in [b for b in m if b == base or kinds[b] == base][:1]:
+            ref = m[lab]
+            if "failed" in ref:
+                continue
+            for other in m.values():
+                if "failed" in other:
+                    continue
+                for key in ("Mx_error_Nm", "Mx_rollcentre_error_Nm"):
+                    name = key.replace("_error_Nm", "")
+                    other[f"{name}_ratio_to_{base}"] = other[key] / ref[key] if ref[key] > 0 else math.nan
 
 
 def write_outputs(res: ObserveResult, out: Path, inputs: dict[str, Any], plot: bool = True) -> None:
@@ -226,7 +252,7 @@ def write_outputs(res: ObserveResult, out: Path, inputs: dict[str, Any], plot: b
     write_json(out / "observe.json", {"inputs": inputs, "versions": versions(), "warnings": res.warnings,
                                       "metrics": res.metrics})
     buf = io.BytesIO()
-    np.savez_compressed(buf, **res.series)
+    np.savez_compressed(buf, **res.series)  # type: ignore[arg-type]  # numpy's stub
     write_atomic(out / "observe.npz", buf.getvalue())
     if plot:
         _plot(res, out / "observe.png")

@@ -13,10 +13,11 @@ A package adds them by declaring entry points (``pyproject.toml``)::
 
 The entry point's name is the registered name; its value names the module that registers it
 with the same decorators the built-in ones use (:func:`adapters.registry.register`,
-:func:`cosim.observers.base.register`; manoeuvres: :func:`cosim.scenario.register_manoeuvre`). Nothing is imported until a scenario names the plugin
-or a listing asks for all of them (``slosh-cosim list``, the JSON Schema). A one-off observer
-class needs no package: ``name: my_module:MyObserver`` in a scenario (see
-:func:`import_object`). ``examples/slosh_example_plugin`` is a complete plugin package.
+:func:`cosim.observers.base.register`; manoeuvres: :func:`cosim.scenario.register_manoeuvre`).
+Nothing is imported until a scenario names the plugin or a listing asks for all of them
+(``slosh-cosim list``, the JSON Schema). A one-off observer class needs no package:
+``name: my_module:MyObserver`` in a scenario (see :func:`import_object`).
+``examples/slosh_example_plugin`` is a complete plugin package.
 """
 
 from __future__ import annotations

@@ -29,10 +29,10 @@ from pydantic import (
 )
 
 from cosim.errors import ScenarioError
-from cosim.yamlio import MAX_YAML_BYTES, compose_yaml
 from cosim.sensing.config import SensingConfig
 from cosim.stages import whole_steps
 from cosim.tank import EllipticalTank
+from cosim.yamlio import MAX_YAML_BYTES, compose_yaml
 
 
 class _Strict(BaseModel):
@@ -119,7 +119,7 @@ class _Speed(_Strict):
     def _profile(cls, v: list[tuple[float, float]] | None) -> list[tuple[float, float]] | None:
         if v is not None:
             ts = [p[0] for p in v]
-            if len(v) < 2 or any(b <= a for a, b in zip(ts, ts[1:])):
+            if len(v) < 2 or any(b <= a for a, b in zip(ts, ts[1:], strict=False)):
                 raise ValueError("needs >= 2 points with strictly increasing times")
             if any(not 0.0 < p[1] <= 150.0 for p in v):
                 raise ValueError("speeds must be in (0, 150] km/h")
@@ -286,11 +286,17 @@ class CouplingSpec(_Strict):
     implicit: ImplicitSpec = ImplicitSpec()
 
 
+OutputFormat = Literal["csv", "hdf5", "parquet"]
+DEFAULT_FORMATS: tuple[OutputFormat, ...] = ("csv", "hdf5")
+"""Time-series files a run writes unless ``outputs.formats`` says otherwise."""
+
+
 class OutputsSpec(_Strict):
     signals: Literal["all"] | list[str] = Field("all", description="'all' or a list of signal names")
-    rate_Hz: float = Field(100.0, gt=0.0, le=10000.0, description="recording rate; the macro rate must be a whole multiple")
-    formats: list[Literal["csv", "hdf5", "parquet"]] = Field(
-        default_factory=lambda: ["csv", "hdf5"], min_length=1,
+    rate_Hz: float = Field(100.0, gt=0.0, le=10000.0,
+                           description="recording rate; the macro rate must be a whole multiple")
+    formats: list[OutputFormat] = Field(
+        default_factory=lambda: list(DEFAULT_FORMATS), min_length=1,
         description="timeseries files: csv, hdf5 (needed for frames and surfaces), parquet (needs pyarrow)")
     checkpoint_every_s: float = Field(1.0, ge=0.0, le=3600.0,
                                       description="simulated time between checkpoints written to the run "
@@ -408,7 +414,8 @@ class Scenario(_Strict):
             names = set(BUILTIN) | _registered_observers()
             for i, r in enumerate(self.observer.run):
                 # a one-off module:Class is imported when the run builds it, not when a file is checked
-                if r.name not in names and r.name not in plugins.names("observer") and not plugins.OBJECT_SPEC.match(r.name):
+                known = r.name in names or r.name in plugins.names("observer")
+                if not known and not plugins.OBJECT_SPEC.match(r.name):
                     raise ValueError(f"observer.run[{i}].name: got {r.name!r}; allowed: "
                                      f"{sorted(names | set(plugins.names('observer')))}, or module:Class")
         return self
@@ -507,11 +514,15 @@ def _named_field(msg: str) -> tuple[tuple, str] | None:
     return tuple(path), m.group(1)
 
 
+Problem = tuple[int | None, str, str]
+"""(line or None, field, reason) of one problem found before t = 0."""
+
+
 def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple = (), root: Any = None
-                   ) -> list[tuple[int | None, str, str]]:
+                   ) -> list[Problem]:
     """(line, field path, message) for each pydantic error, union members folded together
     (``root``: the file's schema, default :class:`Scenario`)."""
-    out: list[tuple[int | None, str, str]] = []
+    out: list[Problem] = []
     merged: dict[tuple[int | None, str], int] = {}
     for err in exc.errors():
         loc = prefix + tuple(err["loc"])
@@ -602,7 +613,7 @@ def parse_scenario(text: str, file: str = "<string>", base_dir: Path | None = No
     YAML mappings, and hold parameters of the right kind fitted at the scenario's fill."""
     data, lines = read_yaml_mapping(text, file, ScenarioError,
                                     "a scenario is a mapping of sections (name, stop_time_s, ...)")
-    problems: list[tuple[int | None, str, str]] = []
+    problems: list[Problem] = []
     sc = None
     try:
         sc = Scenario.model_validate(data)
@@ -633,7 +644,7 @@ def parse_scenario(text: str, file: str = "<string>", base_dir: Path | None = No
 
 
 def _name_problems(sc: Scenario, lines: dict[tuple, int], vehicle_outputs: list[str] | None = None,
-                   metrics_too: bool = True) -> list[tuple[int | None, str, str]]:
+                   metrics_too: bool = True) -> list[Problem]:
     """``expect`` metrics and event signals this scenario's run cannot produce (misspelt, or
     of a stage the scenario does not have), with the closest names; ``vehicle_outputs`` as
     :func:`cosim.signals.signal_names` takes them (a user's FMU, read)."""
@@ -646,7 +657,7 @@ def _name_problems(sc: Scenario, lines: dict[tuple, int], vehicle_outputs: list[
         hint = f"; did you mean {', '.join(close)}?" if close else ""
         return f"{name!r} is not a {what} of this scenario's run{hint}"
 
-    out: list[tuple[int | None, str, str]] = []
+    out: list[Problem] = []
     metrics = metric_names(sc)
     for name in (sc.expect if metrics_too else ()):
         if name not in metrics:
@@ -664,20 +675,25 @@ def _name_problems(sc: Scenario, lines: dict[tuple, int], vehicle_outputs: list[
 _PENDULUM_BACKENDS = ("sp", "linear-sp", "tp", "dmtp", "tpsp")
 
 
-def _stage_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None) -> list[tuple[int | None, str, str]]:
-    """What the run's stages would refuse when built, found now: pendulum parameter overrides
-    (``fluid.params`` and the file's, ``observer.model_params``, per-observer ``model_params``:
-    unknown names, ranges, geometry) and each observer's ``options``."""
-    from cosim.errors import ParameterError
+def _stage_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None) -> list[Problem]:
+    """What the run's stages would refuse when built, found now: the fluid backend's options and
+    capabilities, pendulum parameter overrides (``fluid.params`` and the file's,
+    ``observer.model_params``, per-observer ``model_params``: unknown names, ranges, geometry)
+    and each observer's ``options``."""
+    return (_fluid_problems(sc, lines) + _override_problems(sc, lines, base_dir)
+            + _observer_option_problems(sc, lines))
 
+
+def _fluid_problems(sc: Scenario, lines: dict[tuple, int]) -> list[Problem]:
+    """Backend options that must agree with the step or the tank, and capabilities the scenario
+    needs of the backend (a free surface, checkpoints)."""
     from adapters.registry import capabilities, options_model
     from cosim.stages import ScenarioCheckedOptions
 
-    out: list[tuple[int | None, str, str]] = []
-    tank, fill = sc.tank.tank(), sc.tank.fill
+    out: list[Problem] = []
     options = options_model(sc.fluid.backend).model_validate(sc.fluid.model_extra or {})
-    if isinstance(options, ScenarioCheckedOptions):  # options that must agree with the step or the tank
-        for name, reason in options.scenario_problems(tank, fill, sc.coupling.macro_step_s):
+    if isinstance(options, ScenarioCheckedOptions):
+        for name, reason in options.scenario_problems(sc.tank.tank(), sc.tank.fill, sc.coupling.macro_step_s):
             out.append((lines.get(("fluid", name), lines.get(("fluid",))), f"fluid.{name}", reason))
     caps = capabilities(sc.fluid.backend)
     if caps is not None:
@@ -689,6 +705,16 @@ def _stage_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None
         for wanted, key, field, cap, what in needs:
             if wanted and cap not in caps:
                 out.append((lines.get(key), field, f"fluid backend {sc.fluid.backend!r} gives no {what}"))
+    return out
+
+
+def _override_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None) -> list[Problem]:
+    """Pendulum parameter overrides of the fluid (with its parameter file's) and the observers:
+    unknown names, ranges, the tank's geometry."""
+    from cosim.errors import ParameterError
+
+    out: list[Problem] = []
+    tank, fill = sc.tank.tank(), sc.tank.fill
 
     def params(kind: str, given: dict[str, Any], key: tuple, where: str) -> None:
         if not given:
@@ -720,15 +746,24 @@ def _stage_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None
         for i, r in enumerate(sc.observer.run):
             for kind, values in r.model_params.items():
                 params(kind, values, ("observer", "run", i, "model_params", kind), f"observer.run.{i}.model_params")
-            if r.options:
-                from cosim.observers.base import check_options
+    return out
 
-                try:
-                    check_options(r.name, r.options, f"observer.run.{i}.options")
-                except ParameterError as exc:
-                    path = tuple(int(p) if p.isdigit() else p for p in exc.field.split("."))
-                    line = next((lines[path[:n]] for n in range(len(path), 0, -1) if path[:n] in lines), None)
-                    out.append((line, exc.field, f"got {exc.value!r}; allowed: {exc.allowed}"))
+
+def _observer_option_problems(sc: Scenario, lines: dict[tuple, int]) -> list[Problem]:
+    """Each observer's ``options`` checked against its options model."""
+    from cosim.errors import ParameterError
+
+    out: list[Problem] = []
+    for i, r in enumerate(sc.observer.run if sc.observer is not None else ()):
+        if r.options:
+            from cosim.observers.base import check_options
+
+            try:
+                check_options(r.name, r.options, f"observer.run.{i}.options")
+            except ParameterError as exc:
+                path = tuple(int(p) if p.isdigit() else p for p in exc.field.split("."))
+                line = next((lines[path[:n]] for n in range(len(path), 0, -1) if path[:n] in lines), None)
+                out.append((line, exc.field, f"got {exc.value!r}; allowed: {exc.allowed}"))
     return out
 
 
@@ -753,7 +788,7 @@ def vehicle_interface(sc: Scenario, base_dir: Path | None) -> tuple[Any, str]:
     return FmuInterface.of_model_description(md), path.name
 
 
-def _vehicle_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None) -> list[tuple[int | None, str, str]]:
+def _vehicle_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | None) -> list[Problem]:
     """The vehicle FMU checked against what the run needs of it (:mod:`cosim.vehicle_map`):
     every role bound with a convertible unit, the payload roles when coupling is added-mass,
     the parameter overrides known to the FMU."""
@@ -794,7 +829,7 @@ def _vehicle_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path | No
     return out
 
 
-def _params_file_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path) -> list[tuple[int | None, str, str]]:
+def _params_file_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path) -> list[Problem]:
     """The parameter files a scenario names (``fluid.params_file``, ``observer.model_params_files``)
     checked before t = 0: present, a mapping, of the kind they are given for, fitted at the
     scenario's fill (when the file says). One rule for the fluid and the observers."""
@@ -807,7 +842,7 @@ def _params_file_problems(sc: Scenario, lines: dict[tuple, int], base_dir: Path)
     if sc.observer is not None:
         for kind, name in (sc.observer.model_params_files or {}).items():
             wanted.append((("observer", "model_params_files", kind), name, kind))
-    out: list[tuple[int | None, str, str]] = []
+    out: list[Problem] = []
     for key, name, kind in wanted:
         where = ".".join(key)
         try:
@@ -825,7 +860,7 @@ def _registered_observers() -> set[str]:
     return set(base.available()) if base is not None else set()
 
 
-def _backend_problems(fluid: dict[str, Any], lines: dict[tuple, int]) -> list[tuple[int | None, str, str]]:
+def _backend_problems(fluid: dict[str, Any], lines: dict[tuple, int]) -> list[Problem]:
     """Problems in the backend name or in the backend's own options."""
     from adapters.registry import options_model
 

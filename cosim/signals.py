@@ -65,7 +65,8 @@ OBSERVER_SIGNALS: tuple[tuple[str, str, str], ...] = (
 RUN_METRICS = (
     "simulated_time_s", "peak_ay_tractor_mps2", "peak_ay_trailer_mps2", "peak_ay_tank_mps2", "rearward_amplification",
     "peak_LTR_tractor", "peak_LTR_trailer", "peak_LTR_axle", "peak_roll_tractor_deg", "peak_roll_trailer_deg",
-    "wheel_lift_time_s", "ay_at_wheel_lift_g", "peak_steering_rate_degps", "max_path_error_m", "rms_path_error_m", "peak_liquid_Fy_N", "peak_liquid_dFz_N",
+    "wheel_lift_time_s", "ay_at_wheel_lift_g", "peak_steering_rate_degps", "max_path_error_m", "rms_path_error_m",
+    "peak_liquid_Fy_N", "peak_liquid_dFz_N",
     "peak_liquid_Mx_Nm", "peak_liquid_Mx_rollcentre_Nm", "peak_surface_angle_deg", "min_speed_mps",
     "gates_passed", "gates_failed", "wall_time_s", "real_time_factor",
 )

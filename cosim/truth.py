@@ -75,7 +75,7 @@ class Truth:
         """(time [s], polyline) of every surface sample, in time order."""
         ends = np.cumsum(self.surface_lengths.astype(int))
         start = 0
-        for t, end in zip(self.surface_t_s, ends):
+        for t, end in zip(self.surface_t_s, ends, strict=True):
             p = self.surface_points[start:end]
             start = end
             y, idx = np.unique(p[:, 0], return_index=True)  # a graph z(y): strictly increasing y
@@ -147,7 +147,9 @@ def read_truth(path: str | Path, case: str | None = None) -> Truth:
     fill = float(attrs["fill"])
     if not 0.0 < fill < 1.0:
         raise _fail(p, f"attribute fill = {fill} outside 0 < fill < 1")
-    return Truth(str(attrs.get("name", p.stem)), tank, fill, *arrays, attrs)
+    t_s, u, loads, surface_t_s, surface_lengths, surface_points = arrays
+    return Truth(str(attrs.get("name", p.stem)), tank, fill, t_s, u, loads, surface_t_s, surface_lengths,
+                 surface_points, attrs)
 
 
 def _from_dataset(p: Path, case: str | None) -> Truth:
@@ -225,8 +227,8 @@ def write_truth(path: str | Path, truth: Truth) -> Path:
             if k not in f.attrs and k != "format":
                 f.attrs[k] = v
         f.attrs["name"] = truth.name
-        for k, v in (("t_s", truth.t_s), ("u", truth.u), ("loads", truth.loads), ("surface/t_s", truth.surface_t_s),
+        for k, a in (("t_s", truth.t_s), ("u", truth.u), ("loads", truth.loads), ("surface/t_s", truth.surface_t_s),
                      ("surface/lengths", truth.surface_lengths), ("surface/points", truth.surface_points)):
-            f.create_dataset(k, data=np.asarray(v, float), compression="gzip", compression_opts=4, shuffle=True)
+            f.create_dataset(k, data=np.asarray(a, float), compression="gzip", compression_opts=4, shuffle=True)
     os.replace(tmp, p)
     return p

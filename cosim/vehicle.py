@@ -14,6 +14,7 @@ import shutil
 import sys
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from fmpy import extract, read_model_description
@@ -21,7 +22,6 @@ from fmpy.fmi2 import FMU2Slave
 
 from cosim.errors import SloshCosimError
 from cosim.vehicle_map import ROLE, Binding, RoleMap, output_roles, recorded_name
-
 
 _FMI2_WARNING = 1
 """fmi2Warning: statuses above it (discard, error, fatal, pending) are failures."""
@@ -52,7 +52,7 @@ def builtin_fmu_path() -> Path:
 _CALLBACKS: dict[str, object] = {}
 
 
-def _callbacks():  # type: ignore[no-untyped-def]
+def _callbacks():
     """The FMI callbacks of every VehicleFMU of the process, alive as long as the process.
 
     fmpy's native logger proxy keeps one process-wide pointer to the Python logger of the last
@@ -73,8 +73,8 @@ def _callbacks():  # type: ignore[no-untyped-def]
         cb.freeMemory = fmi2.fmi2CallbackFreeMemoryTYPE(fmi2.free)
         _CALLBACKS["struct"] = cb
     cb = _CALLBACKS["struct"]
-    cb.logger = _CALLBACKS["logger"]  # type: ignore[attr-defined]
-    addLoggerProxy(ctypes.byref(cb))  # type: ignore[arg-type]
+    cb.logger = _CALLBACKS["logger"]
+    addLoggerProxy(ctypes.byref(cb))
     return cb
 
 
@@ -123,7 +123,7 @@ class VehicleFMU:
         if self._phase not in phases:
             raise VehicleError(f"vehicle: call order violated (in phase {self._phase!r}, needs {phases})")
 
-    def _call(self, what: str, fn, *args):  # type: ignore[no-untyped-def]
+    def _call(self, what: str, fn, *args):
         try:
             return fn(*args)
         except Exception as exc:  # fmpy raises plain Exception on fmi2Error/fmi2Fatal
@@ -244,8 +244,9 @@ class VehicleFMU:
         slot = self._get_slots.get(name)
         if slot is None:
             v = self._var(name, "vehicle.get")
-            ctype, fn = {"Real": (ctypes.c_double, "fmi2GetReal"), "Integer": (ctypes.c_int, "fmi2GetInteger")
-                         }.get(v.type, (ctypes.c_int, "fmi2GetBoolean"))
+            getters: dict[str, tuple[Any, str]] = {"Real": (ctypes.c_double, "fmi2GetReal"),
+                                                   "Integer": (ctypes.c_int, "fmi2GetInteger")}
+            ctype, fn = getters.get(v.type, (ctypes.c_int, "fmi2GetBoolean"))
             slot = ((ctypes.c_uint * 1)(v.vr), (ctype * 1)(), self._fmu._functions[fn], v.type)
             self._get_slots[name] = slot
         vr, buf, fn, kind = slot

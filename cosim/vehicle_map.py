@@ -71,7 +71,8 @@ ROLES: tuple[Role, ...] = (
     _r("liquid_Fz_N", "input", "N", "always", "liquid load on the tank, trailer-body z (+ up), with the weight"),
     _r("liquid_Mx_Nm", "input", "N.m", "always", "liquid roll moment about the tank centre"),
     _r("initial_speed_mps", "parameter", "m/s", "always", "initial forward speed"),
-    _r("payload_yaw_inertia_kgm2", "parameter", "kg.m2", "optional", "the liquid's yaw inertia (it turns with the tank)"),
+    _r("payload_yaw_inertia_kgm2", "parameter", "kg.m2", "optional",
+       "the liquid's yaw inertia (it turns with the tank)"),
     _r("payload_mass_kg", "parameter", "kg", "added-mass", "rigid payload mass at the tank centre"),
     _r("payload_cg_z_rel_tank_m", "parameter", "m", "added-mass", "payload c.g. height above the tank centre"),
     _r("payload_roll_inertia_kgm2", "parameter", "kg.m2", "added-mass", "payload roll inertia about its c.g."),
@@ -171,7 +172,8 @@ class FmuInterface:
 
     def listing(self, kinds: tuple[str, ...]) -> str:
         """``name [unit]`` of the variables of the given causalities, for error messages."""
-        return ", ".join(f"{v.name} [{v.unit or '-'}]" for v in self.variables.values() if v.causality in kinds) or "none"
+        names = [f"{v.name} [{v.unit or '-'}]" for v in self.variables.values() if v.causality in kinds]
+        return ", ".join(names) or "none"
 
 
 @dataclass(frozen=True)
@@ -242,7 +244,8 @@ def _unit_factor(unit: str, role: Role, fmu: FmuInterface) -> tuple[float | None
         return None, (f"unit {unit!r} is neither defined in the FMU's UnitDefinitions nor known "
                       f"({', '.join(sorted(u for u in KNOWN_UNITS if u))}); give `unit:` in the map")
     if dims != want and not (role.unit == "1" and not dims):
-        return None, f"unit {unit!r} ({source}: {dims or 'dimensionless'}) is not a {role.unit} ({want or 'dimensionless'})"
+        return None, (f"unit {unit!r} ({source}: {dims or 'dimensionless'}) is not a {role.unit} "
+                      f"({want or 'dimensionless'})")
     if offset != 0.0:
         return None, f"unit {unit!r} has an offset ({offset:g}): only factors are converted"
     return factor, ""
@@ -267,7 +270,8 @@ def resolve(spec: dict[str, Any], fmu: FmuInterface) -> tuple[RoleMap, dict[str,
         entry: dict[str, Any] = {"name": given} if isinstance(given, str) else dict(given or {})
         if entry.get("value") is not None:
             if role.kind != "constant":
-                problems[role.name] = f"`value:` is for constants the coordinator reads once; {role.name} is of kind {role.kind}"
+                problems[role.name] = (f"`value:` is for constants the coordinator reads once; "
+                                       f"{role.name} is of kind {role.kind}")
             else:
                 bound[role.name] = Binding(role.name, None, 1.0, float(entry["value"]))
             continue
@@ -275,11 +279,13 @@ def resolve(spec: dict[str, Any], fmu: FmuInterface) -> tuple[RoleMap, dict[str,
         v = fmu.variables.get(name)
         if v is None:
             if role.name in spec or role.need == "always":
-                problems[role.name] = (f"no variable {name!r}" + ("" if role.name in spec else " (the role is not mapped)")
+                problems[role.name] = (f"no variable {name!r}"
+                                       + ("" if role.name in spec else " (the role is not mapped)")
                                        + f"; map it to the FMU's {role.kind} [{role.unit}]: {role.description}")
             continue
         if v.causality not in _CAUSALITIES[role.kind]:
-            problems[role.name] = f"{name!r} is of causality {v.causality}; the role needs {' or '.join(_CAUSALITIES[role.kind])}"
+            problems[role.name] = (f"{name!r} is of causality {v.causality}; "
+                                   f"the role needs {' or '.join(_CAUSALITIES[role.kind])}")
             continue
         if role.name == "wheel_lift":
             ok_types: tuple[str, ...] = ("Boolean", "Integer", "Real")

@@ -37,12 +37,17 @@ class YamlLimitError(yaml.YAMLError):
         super().__init__(message if line is None else f"line {line}: {message}")
         self.reason = message
         self.line = line
-        self.problem_mark = None if line is None else yaml.Mark("<yaml>", 0, line - 1, 0, None, None)
+        self.problem_mark = None if line is None else yaml.Mark("<yaml>", 0, line - 1, 0, None, 0)
 
 
 _Loader = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 """libyaml's parser when PyYAML has it (100x faster than the pure-Python one: a 1 MiB file
 parses in well under a second), else PyYAML's own; both with the safe constructor."""
+
+
+def _line(mark: Any) -> int | None:
+    """1-based line of a parser mark (None when the event has none)."""
+    return None if mark is None else int(mark.line) + 1
 
 
 def _check_events(text: str) -> None:
@@ -51,11 +56,11 @@ def _check_events(text: str) -> None:
     depth = 0
     for ev in yaml.parse(text, Loader=_Loader):
         if isinstance(ev, yaml.AliasEvent):
-            raise YamlLimitError("aliases (*name) are not allowed", ev.start_mark.line + 1)
+            raise YamlLimitError("aliases (*name) are not allowed", _line(ev.start_mark))
         if isinstance(ev, (yaml.SequenceStartEvent, yaml.MappingStartEvent)):
             depth += 1
             if depth > MAX_DEPTH:
-                raise YamlLimitError(f"nested deeper than {MAX_DEPTH} levels", ev.start_mark.line + 1)
+                raise YamlLimitError(f"nested deeper than {MAX_DEPTH} levels", _line(ev.start_mark))
         elif isinstance(ev, (yaml.SequenceEndEvent, yaml.MappingEndEvent)):
             depth -= 1
 

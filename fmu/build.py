@@ -83,7 +83,7 @@ def build_fmu(model: str = "TractorSemitrailer", out_dir: Path | None = None) ->
         (root / "modelDescription.xml").write_text(model_description_xml(model))
         (root / "documentation").mkdir()
         (root / "documentation" / "index.html").write_text(documentation_html(model, _README.read_text()))
-        c_files = [str(src / s) for s in MODELS[model]["sources"]]  # type: ignore[union-attr]
+        c_files = [str(src / s) for s in MODELS[model]["sources"]]
         suffix = ".dylib" if sys.platform == "darwin" else ".so"
         cmd = [_compiler(), *CFLAGS, f"-I{src}", "-o", str(binaries / f"{model}{suffix}"), *c_files, *LIBS]
         proc = subprocess.run(cmd, capture_output=True, text=True)

@@ -75,7 +75,7 @@ UNIT_FACTORS: dict[str, float] = {"deg": math.pi / 180.0, "deg/s": math.pi / 180
 
 def source_files(model: str) -> list[Path]:
     """All hand-written source files the model's binary is compiled from."""
-    names = COMMON_SOURCES + list(MODELS[model]["sources"])  # type: ignore[arg-type]
+    names = COMMON_SOURCES + list(MODELS[model]["sources"])
     return [SRC_DIR / n for n in names]
 
 
@@ -145,7 +145,8 @@ def _variable_xml(v: Var, vr: int) -> str:
     if v.causality == "parameter":
         var_attrs = 'causality="parameter" variability="fixed" initial="exact"'
     elif v.causality == "input":
-        var_attrs = 'causality="input" variability="continuous"' if v.type == "Real" else 'causality="input" variability="discrete"'
+        variability = "continuous" if v.type == "Real" else "discrete"
+        var_attrs = f'causality="input" variability="{variability}"'
     else:
         variability = "continuous" if v.type == "Real" else "discrete"
         var_attrs = f'causality="output" variability="{variability}" initial="calculated"'
@@ -199,7 +200,7 @@ def model_description_xml(model: str) -> str:
     refs = value_references(model)
     spec = MODELS[model]
     units = sorted({v.unit for v in vs if v.type == "Real" and v.unit})
-    sources = "".join(f'      <File name="{s}"/>\n' for s in spec["sources"])  # type: ignore[union-attr]
+    sources = "".join(f'      <File name="{s}"/>\n' for s in spec["sources"])
     xml = [
         '<?xml version="1.0" encoding="UTF-8"?>\n',
         "<fmiModelDescription\n",
@@ -226,7 +227,8 @@ def model_description_xml(model: str) -> str:
         "  </UnitDefinitions>\n",
         "  <LogCategories>\n",
         '    <Category name="logStatusWarning" description="warnings"/>\n',
-        '    <Category name="logStatusError" description="errors (bad parameters, non-finite values, wrong call order)"/>\n',
+        '    <Category name="logStatusError" '
+        'description="errors (bad parameters, non-finite values, wrong call order)"/>\n',
         '    <Category name="logAll" description="everything, incl. informational messages"/>\n',
         "  </LogCategories>\n",
         '  <DefaultExperiment startTime="0.0" stopTime="10.0" stepSize="0.001"/>\n',

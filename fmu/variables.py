@@ -11,7 +11,7 @@ right side goes down, yaw positive to the left), SI units, radians.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, TypedDict
 
 VarType = Literal["Real", "Integer", "Boolean"]
 Causality = Literal["parameter", "input", "output"]
@@ -269,7 +269,15 @@ TRUCKSIM_STYLE: list[Var] = _trucksim_style()
 """The project's model behind another interface (:data:`TRUCKSIM_RENAMES`), for testing the
 scenario's ``vehicle.variables`` map: the same dynamics, other names, units and a sign."""
 
-MODELS: dict[str, dict[str, object]] = {
+class ModelEntry(TypedDict):
+    """One FMU model: its variable table, C sources (in ``fmu/src``) and description."""
+
+    variables: list[Var]
+    sources: list[str]
+    description: str
+
+
+MODELS: dict[str, ModelEntry] = {
     "TractorSemitrailer": {
         "variables": TRACTOR_SEMITRAILER,
         "sources": ["fmi2_glue.c", "tractor_semitrailer.c"],
@@ -291,7 +299,7 @@ MODELS: dict[str, dict[str, object]] = {
 def variables(model: str) -> list[Var]:
     """Variables of `model` in table order."""
     try:
-        return MODELS[model]["variables"]  # type: ignore[return-value]
+        return MODELS[model]["variables"]
     except KeyError:
         raise ValueError(f"unknown model {model!r}; known: {sorted(MODELS)}") from None
 

@@ -62,7 +62,7 @@ def main() -> int:
     text = README.read_text()
     new = rewrite(text, metrics)
     README.write_text(new)
-    changed = sum(a != b for a, b in zip(figures(text), figures(new)))
+    changed = sum(a != b for a, b in zip(figures(text), figures(new), strict=False))
     print(f"README.md: {len(figures(new))} figures, {changed} changed")
     return 0
 

@@ -46,7 +46,7 @@ def test_mode_angle_is_the_static_tilt() -> None:
     res = modes(TANK, 0.5, MAX_MODES)
     c = mode_angle_coefficients(res)
     y = res.modes[0].surface_y_m
-    plane = sum(ci * m.surface_shape for ci, m in zip(c, res.modes))
+    plane = sum(ci * m.surface_shape for ci, m in zip(c, res.modes, strict=True))
     assert np.max(np.abs(plane - y)) < 0.03 * np.max(np.abs(y))
 
 
@@ -74,7 +74,7 @@ def test_physical_K_and_the_seed_board() -> None:
     assert 1.05 < k50[0] < 1.25 and -0.25 < k50[1] < -0.05
     Ks = [physical_K(TANK, f, _pulley_length(f)) for f in (0.5, 0.6, 0.75, 0.9)]
     assert all(0.6 < K < 1.0 for K in Ks)
-    assert all(a > b for a, b in zip(Ks, Ks[1:]))
+    assert all(a > b for a, b in zip(Ks, Ks[1:], strict=False))
 
 
 @pytest.mark.parametrize("fill", [0.5, 0.75, 0.9])

@@ -168,7 +168,8 @@ class _Forgetful:
 def test_a_run_with_an_observer_that_cannot_save_its_state_says_it_restarts(tmp_path: Path) -> None:
     if "test-forgetful" not in _REGISTRY:
         register("test-forgetful")(_Forgetful)
-    text = STEP.replace("{name: modal-kf}", "{name: test-forgetful}").replace("store_frames: true", "store_frames: false")
+    text = STEP.replace("{name: modal-kf}", "{name: test-forgetful}").replace("store_frames: true",
+                                                                            "store_frames: false")
     res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False,
                                                                       progress=_interrupt_at(1.27)))
     assert res.status == "incomplete"

@@ -93,7 +93,8 @@ def test_a_warm_run_imports_no_scipy_sympy_or_filterpy(tmp_path: Path) -> None:
     scenario = tmp_path / "short.yaml"
     scenario.write_text(text)
     code = ("import sys\nfrom cosim.api import RunOptions, run_scenario\n"
-            f"r = run_scenario({str(scenario)!r}, RunOptions(out_dir={str(tmp_path / 'run')!r}, plot=False, overwrite=True))\n"
+            f"r = run_scenario({str(scenario)!r}, "
+            f"RunOptions(out_dir={str(tmp_path / 'run')!r}, plot=False, overwrite=True))\n"
             f"print(r.status, [m for m in {unwanted!r} if m in sys.modules])\n")
     for _ in range(2):  # the first run may compute and keep the set-up results
         out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path)

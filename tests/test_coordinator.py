@@ -18,8 +18,8 @@ from adapters.surrogate import SurrogateFluid, SurrogateOptions
 from cosim.api import RunOptions, run_loaded, run_scenario
 from cosim.cli import main as main_cli
 from cosim.coordinator import Coordinator, CoordinatorError
-from cosim.record import read_timeseries
 from cosim.errors import ScenarioError
+from cosim.record import read_timeseries
 from cosim.scenario import load_scenario, parse_scenario
 from cosim.vehicle import VehicleError, VehicleFMU
 from tests.conftest import REPO
@@ -64,7 +64,7 @@ def test_fmu_error_message_after_fmpy_simulate_in_the_same_process() -> None:
     """fmpy.simulate_fmu leaves fmpy's process-wide logger proxy pointing at a logger it frees;
     the vehicle FMU's first error message must still reach stderr, not crash the process
     (cosim.vehicle._callbacks). Own process: a crash would take the test session with it."""
-    code = f"""
+    code = """
 import fmpy
 from cosim.vehicle import VehicleError, builtin_fmu_path
 from tests.test_coordinator import run, step_text
@@ -157,7 +157,8 @@ def test_speed_event_starts_the_manoeuvre_at_the_right_time(tmp_path: Path) -> N
 
 
 def test_stop_event_ends_the_run_when_ltr_exceeds_a_threshold(tmp_path: Path) -> None:
-    text = step_text("added-mass") + "events:\n  - {name: ltr, when: {signal: LTR_trailer, op: '>', value: 0.3, abs: true}, do: stop}\n"
+    text = (step_text("added-mass") +
+            "events:\n  - {name: ltr, when: {signal: LTR_trailer, op: '>', value: 0.3, abs: true}, do: stop}\n")
     res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
     assert res.status == "complete" and "stopped by event 'ltr'" in res.message
     s = res.signals
@@ -167,8 +168,8 @@ def test_stop_event_ends_the_run_when_ltr_exceeds_a_threshold(tmp_path: Path) ->
 
 
 def test_gates_pass_and_fail(tmp_path: Path) -> None:
-    text = (REPO / "scenarios" / "dlc.yaml").read_text().replace("{name: exit, x_m: 170, y_min_m: -0.75, y_max_m: 0.75}",
-                                                               "{name: exit, x_m: 170, y_min_m: 1.0, y_max_m: 2.0}")
+    text = (REPO / "scenarios" / "dlc.yaml").read_text().replace(
+        "{name: exit, x_m: 170, y_min_m: -0.75, y_max_m: 0.75}", "{name: exit, x_m: 170, y_min_m: 1.0, y_max_m: 2.0}")
     res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
     assert res.metrics["gates_passed"] == 2 and res.metrics["gates_failed"] == 1
     assert not res.expectations_met
@@ -238,7 +239,8 @@ def test_failing_component_marks_the_run_failed_with_stage_step_and_time(tmp_pat
 
 
 def test_output_subset_and_formats(tmp_path: Path) -> None:
-    text = step_text("added-mass", stop=1.0) + "outputs: {signals: [trailer_roll_rad, liquid_Mx_Nm], rate_Hz: 50, formats: [csv]}\n"
+    text = (step_text("added-mass", stop=1.0) +
+            "outputs: {signals: [trailer_roll_rad, liquid_Mx_Nm], rate_Hz: 50, formats: [csv]}\n")
     res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
     assert res.status == "complete"
     header = (tmp_path / "run" / "timeseries.csv").read_text().splitlines()[0]
@@ -279,7 +281,8 @@ def test_unknown_event_signal_fails_clearly(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError, match=r":7: events.0.when.signal: 'ltr' is not a signal"):
         parse_scenario(text)  # before t = 0 (the builtin FMU's outputs are known)
     # a scenario built in code skips that check (and a user's FMU is known only once loaded): the run says
-    good = parse_scenario(step_text("added-mass", stop=1.0) + "events:\n  - {when: {signal: LTR_trailer, op: '>', value: 1}}\n")
+    good = parse_scenario(step_text("added-mass", stop=1.0) +
+                          "events:\n  - {when: {signal: LTR_trailer, op: '>', value: 1}}\n")
     bad = good.model_copy(update={"events": [good.events[0].model_copy(update={"when": good.events[0].when.model_copy(
         update={"signal": "ltr"})})]})
     res = run_loaded(bad, text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))

@@ -78,6 +78,77 @@ class _Fake:
         pass
 
 
+def _send_garbage(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
+    tr.send(b"\x00\xffnot json at all{")
+
+
+def _send_bad_truth(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
+    """A bob far below the tank."""
+    tr.send(json.dumps({**obj, "truth": {"kind": "sp", "params": {"m1_kg": 1e4, "L_m": 5.0, "H_m": 0.1,
+                                                                 "c1_1ps": 0.1}}}).encode())
+
+
+def _send_wrong_version(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
+    tr.send(json.dumps({**obj, "version": 99}).encode())
+
+
+def _send_wrong_run_id(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
+    tr.send(json.dumps({**obj, "run_id": "another-run"}).encode())
+
+
+def _send_wrong_seq(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
+    tr.send(json.dumps({**obj, "seq": obj["seq"] - 1}).encode())
+
+
+def _send_truncated(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
+    from adapters import transport_files as TF
+
+    if a.transport == "files":  # a data file shorter than its flag says
+        TF.write_atomic(tr.dir / "reply.json", reply[: len(reply) // 2])
+        TF.write_atomic(tr.dir / "reply.flag", json.dumps(
+            {"run_id": a.run_id, "seq": req.seq, "bytes": len(reply)}).encode())
+    else:
+        tr.send(reply[: len(reply) // 2])
+
+
+def _send_oversized(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
+    tr.send(reply + b" " * (P.MAX_MESSAGE_BYTES + 10))
+
+
+def _post_stale_flag(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
+    """Files: a reply flag of an older run."""
+    from adapters import transport_files as TF
+
+    TF.post(tr.dir, "reply", reply, "old-run-0001", req.seq)
+
+
+_BAD_REPLIES = {  # fault -> how the solver sends the reply it owes
+    "garbage": _send_garbage, "bad-truth": _send_bad_truth, "wrong-version": _send_wrong_version,
+    "wrong-run-id": _send_wrong_run_id, "wrong-seq": _send_wrong_seq, "truncated": _send_truncated,
+    "oversized": _send_oversized, "stale-flag": _post_stale_flag,
+}
+
+
+def _fault_due(a: Any, req: Any) -> bool:
+    """Whether ``a.fault`` strikes at request ``req``."""
+    if a.fault == "bad-truth":  # the init reply announces a pendulum that is none
+        return req.type == "init"
+    return (a.at < 0 and req.type == "hello") or (req.type == "step" and req.k == a.at)
+
+
+def _misbehave(a: Any, tr: Any, req: Any, reply: bytes) -> None:
+    """Fault ``a.fault`` instead of sending ``reply`` to ``req``: die, hang, or send a bad reply."""
+    if a.fault == "die":
+        os._exit(7)
+    if a.fault in ("hang", "kill-me"):
+        time.sleep(3600)
+    obj = json.loads(reply)
+    bad_reply = _BAD_REPLIES.get(a.fault)
+    if bad_reply is None:
+        raise SystemExit(f"unknown fault {a.fault}")
+    bad_reply(a, tr, req, reply, obj)
+
+
 def _fault_server(argv: list[str]) -> int:
     """Serve the fake backend and misbehave as told at step ``--at`` (or at hello: ``--at -1``)."""
     from adapters import serve as S
@@ -104,44 +175,13 @@ def _fault_server(argv: list[str]) -> int:
                 return 4
             continue
         req = P.decode(data, "request")
-        if a.fault == "bad-truth":  # the init reply announces a pendulum that is none
-            hit = req.type == "init"
-        else:
-            hit = (a.at < 0 and req.type == "hello") or (req.type == "step" and req.k == a.at)
+        hit = _fault_due(a, req)
         reply = server.handle(data)
         if not hit or a.fault == "none":
             tr.send(reply)
             continue
         S._log(f"fault {a.fault} now (request {req.type} seq {req.seq})")
-        if a.fault == "die":
-            os._exit(7)
-        if a.fault in ("hang", "kill-me"):
-            time.sleep(3600)
-        obj = json.loads(reply)
-        if a.fault == "garbage":
-            tr.send(b"\x00\xffnot json at all{")
-        elif a.fault == "bad-truth":  # a bob far below the tank
-            tr.send(json.dumps({**obj, "truth": {"kind": "sp", "params": {"m1_kg": 1e4, "L_m": 5.0, "H_m": 0.1,
-                                                                         "c1_1ps": 0.1}}}).encode())
-        elif a.fault == "wrong-version":
-            tr.send(json.dumps({**obj, "version": 99}).encode())
-        elif a.fault == "wrong-run-id":
-            tr.send(json.dumps({**obj, "run_id": "another-run"}).encode())
-        elif a.fault == "wrong-seq":
-            tr.send(json.dumps({**obj, "seq": obj["seq"] - 1}).encode())
-        elif a.fault == "truncated":
-            if a.transport == "files":  # a data file shorter than its flag says
-                TF.write_atomic(tr.dir / "reply.json", reply[: len(reply) // 2])
-                TF.write_atomic(tr.dir / "reply.flag", json.dumps(
-                    {"run_id": a.run_id, "seq": req.seq, "bytes": len(reply)}).encode())
-            else:
-                tr.send(reply[: len(reply) // 2])
-        elif a.fault == "oversized":
-            tr.send(reply + b" " * (P.MAX_MESSAGE_BYTES + 10))
-        elif a.fault == "stale-flag":  # files: a reply flag of an older run
-            TF.post(tr.dir, "reply", reply, "old-run-0001", req.seq)
-        else:
-            raise SystemExit(f"unknown fault {a.fault}")
+        _misbehave(a, tr, req, reply)
     return 0
 
 
@@ -159,7 +199,8 @@ def _step(seq: int = 1, k: int = 0, **kw: Any) -> P.Step:
 
 def _all_messages() -> list[Any]:
     r = {"run_id": "run-1", "seq": 3}
-    res = {"loads_end": P.Loads(Fy_N=1.0, Fz_N=-2.0, Mx_Nm=3.5), "loads_mean": P.Loads(Fy_N=0.1, Fz_N=0.2, Mx_Nm=1e-300),
+    res = {"loads_end": P.Loads(Fy_N=1.0, Fz_N=-2.0, Mx_Nm=3.5),
+           "loads_mean": P.Loads(Fy_N=0.1, Fz_N=0.2, Mx_Nm=1e-300),
            "surface_angle_rad": -0.1, "state": [1.0, 2.0]}
     arr = P.Array.from_numpy(np.arange(6.0).reshape(2, 3) / 7.0)
     return [
@@ -168,7 +209,8 @@ def _all_messages() -> list[Any]:
         P.Init(**r, tank=P.TankSpec(a_m=1.24, b_m=0.9, length_m=11.0, rho_kgpm3=1000.0, g_mps2=9.80665), fill=0.5,
                start_time_s=0.0, macro_step_s=0.01),
         P.InitReply(**r, **res, state_names=["a", "b"]),
-        P.InitReply(**r, **res, state_names=["a", "b"], truth=P.TruthModelMsg(kind="sp", params={"m1_kg": 1e4, "L_m": 0.9})),
+        P.InitReply(**r, **res, state_names=["a", "b"],
+                    truth=P.TruthModelMsg(kind="sp", params={"m1_kg": 1e4, "L_m": 0.9})),
         _step(3, 7, want_surface=True),
         P.StepReply(**r, k=7, **res, surface=P.SurfaceLineMsg(theta_rad=0.1, offset_m=-0.2), diagnostics={"it": 3.0}),
         P.StepReply(**r, k=7, **res, surface=P.SurfacePolylineMsg(y_m=[0.0, 1.0], z_m=[0.1, 0.2])),
@@ -531,7 +573,8 @@ def fault_results(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, s
     from concurrent.futures import ThreadPoolExecutor
 
     with ThreadPoolExecutor(max_workers=4) as pool:
-        futures = {(t, f, at): pool.submit(_one_fault, t, f, at, tmp_path_factory.mktemp(f"{t}-{f}")) for t, f, at, _ in FAULTS}
+        futures = {(t, f, at): pool.submit(_one_fault, t, f, at, tmp_path_factory.mktemp(f"{t}-{f}"))
+                   for t, f, at, _ in FAULTS}
         return {key: fut.result(timeout=120) for key, fut in futures.items()}
 
 

@@ -94,5 +94,5 @@ def test_vectorised_decomposition_equals_the_scalar_one(method: str) -> None:
     f = AngleFusion.for_dmtp(default_dmtp(EllipticalTank(), 0.5), method)
     theta = np.linspace(-0.4, 0.4, 9)
     a1, a2 = decompose_many(f, theta, 0.05, -0.02)
-    for t, b1, b2 in zip(theta, a1, a2):
+    for t, b1, b2 in zip(theta, a1, a2, strict=True):
         assert (b1, b2) == pytest.approx(f.decompose(float(t), 0.05, -0.02), abs=1e-15)

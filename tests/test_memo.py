@@ -77,4 +77,5 @@ def test_the_defaults_from_disk_equal_the_computed_ones(cache: Path) -> None:
     a = _lateral_modes_cached(1.24, 0.9, 0.8, 3, 9.81, 1000.0, 24)
     _lateral_modes_cached.cache_clear()
     b = _lateral_modes_cached(1.24, 0.9, 0.8, 3, 9.81, 1000.0, 24)
-    assert a.modes[1].omega_radps == b.modes[1].omega_radps and (a.modes[0].surface_shape == b.modes[0].surface_shape).all()
+    assert (a.modes[1].omega_radps == b.modes[1].omega_radps and
+            (a.modes[0].surface_shape == b.modes[0].surface_shape).all())

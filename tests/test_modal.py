@@ -217,7 +217,7 @@ def test_result_structure_and_cache() -> None:
     assert res is lateral_modes(1.24, 0.9, 0.9, n_modes=4)  # cached
     assert len(res.modes) == 4
     freqs = [m.freq_Hz for m in res.modes]
-    assert all(f2 > f1 for f1, f2 in zip(freqs, freqs[1:]))
+    assert all(f2 > f1 for f1, f2 in zip(freqs, freqs[1:], strict=False))
     assert sum(m.mass_fraction for m in res.modes) < 1.0
     # Default tank, 50 % fill: the brief quotes about 0.49 Hz.
     assert res.modes[0].freq_Hz == pytest.approx(0.49, abs=0.005)

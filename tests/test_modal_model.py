@@ -127,7 +127,8 @@ def test_tilted_cg_moment_is_the_linear_one_at_small_angles() -> None:
     for dev, rel in ((1e-4, 1e-3), (math.radians(15), None)):
         x = nl.static_state(u)
         x[0] += dev
-        a, b = nl.loads(x, u)[2] - nl.loads(nl.static_state(u), u)[2], lin.loads(x, u)[2] - lin.loads(lin.static_state(u), u)[2]
+        a, b = (nl.loads(x, u)[2] - nl.loads(nl.static_state(u), u)[2],
+                lin.loads(x, u)[2] - lin.loads(lin.static_state(u), u)[2])
         if rel is None:
             assert abs(a - b) > 0.02 * abs(b)
         else:

@@ -376,7 +376,7 @@ def test_c_and_numpy_kernels_agree(kind: str) -> None:
     X = rng.uniform(-0.5, 0.5, size=(20, mc.state_size))
     U0 = rng.uniform(-1, 1, size=(20, 5))
     U1 = rng.uniform(-1, 1, size=(20, 5))
-    for x, u0, u1 in zip(X, U0, U1):
+    for x, u0, u1 in zip(X, U0, U1, strict=True):
         np.testing.assert_allclose(mc.loads(x, u0), mp.loads(x, u0), rtol=1e-12, atol=1e-9)
         np.testing.assert_allclose(mc.step(x, u0, 0.01, u1, 3), mp.step(x, u0, 0.01, u1, 3), rtol=1e-12, atol=1e-14)
         assert mc.energy(x, 0.1) == pytest.approx(mp.energy(x, 0.1), rel=1e-12)

@@ -88,7 +88,8 @@ def test_a_manoeuvre_plugin_drives_the_vehicle(site: Path, tmp_path: Path) -> No
     bad = tmp_path / "bad.yaml"
     bad.write_text(text.replace("dwell_s: 0.5", "dwell_s: -1"))
     check = _cli(site, "validate", str(bad))
-    assert check.returncode == 2 and "manoeuvre.dwell_s" in check.stderr and "greater than or equal to 0" in check.stderr
+    assert (check.returncode == 2 and "manoeuvre.dwell_s" in check.stderr and
+            "greater than or equal to 0" in check.stderr)
     run = _cli(site, "run", str(tmp_path / "fishhook.yaml"), "--out", str(tmp_path / "run"), "--no-plot", "--quiet")
     assert run.returncode == 0, run.stderr[-2000:]
     import numpy as np

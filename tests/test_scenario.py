@@ -94,7 +94,8 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
     (BASE + "manoeuvre:\n  type: figure8\n", 4, "manoeuvre.type", "tag 'figure8'"),
     (BASE + "manoeuvre:\n  type: cdlc\n  offset_m: 0\n", 5, "manoeuvre.offset_m", "greater than 0"),
     (BASE + "manoeuvre:\n  type: slc\n  gap_m: 100\n", 5, "manoeuvre.gap_m", "unknown key; allowed: change_length_m"),
-    (BASE + "manoeuvre:\n  type: dlc\n  shape: square\n", 5, "manoeuvre.shape", "'cosine', 'quintic', 'sine' or 'linear'"),
+    (BASE + "manoeuvre:\n  type: dlc\n  shape: square\n", 5, "manoeuvre.shape",
+     "'cosine', 'quintic', 'sine' or 'linear'"),
     # options that must agree with the macro step or the tank: refused before t = 0, not at start()
     (BASE + "fluid:\n  backend: dmtp\n  internal_step_s: 0.003\n", 5, "fluid.internal_step_s",
      "divides the macro step 0.01 s"),
@@ -145,7 +146,8 @@ MALFORMED: list[tuple[str, int | None, str, str]] = [
 ]
 
 
-@pytest.mark.parametrize("text,line,field,fragment", MALFORMED, ids=[m[2] + ":" + str(i) for i, m in enumerate(MALFORMED)])
+@pytest.mark.parametrize("text,line,field,fragment", MALFORMED,
+                         ids=[m[2] + ":" + str(i) for i, m in enumerate(MALFORMED)])
 def test_malformed_scenarios_give_file_line_field_and_reason(tmp_path: Path, text: str, line: int | None,
                                                              field: str, fragment: str) -> None:
     path = tmp_path / "bad.yaml"

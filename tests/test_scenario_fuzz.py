@@ -19,8 +19,8 @@ from tests.conftest import REPO
 SHIPPED = sorted((REPO / "scenarios").glob("*.yaml"))
 TEXTS = [p.read_text() for p in SHIPPED]
 NASTY = ["1e400", "-1e400", ".nan", "-.inf", "99999999999999999999999999", "-0", "''", "null", "[]", "{}",
-         "!!binary aGVsbG8=", "0x7fffffffffffffff", "~", "*a", "&a x", "'\\x00'", "\"\\uffff\"", "[[[[[[[[[[1]]]]]]]]]]",
-         "yes", "2001-12-14", "|\n  block"]
+         "!!binary aGVsbG8=", "0x7fffffffffffffff", "~", "*a", "&a x", "'\\x00'", "\"\\uffff\"",
+         "[[[[[[[[[[1]]]]]]]]]]", "yes", "2001-12-14", "|\n  block"]
 
 
 def _mutate(text: str, edits: list[tuple[int, int, int]]) -> str:
@@ -85,7 +85,7 @@ def test_random_bytes_and_text(tmp: Path, data: bytes) -> None:
 def test_deep_nesting_and_alias_bombs(tmp: Path, depth: int) -> None:
     _check(tmp, ("name: x\nstop_time_s: 1\ntank: " + "[" * depth + "1" + "]" * depth + "\n").encode())
     bomb = "a: &a [" + ",".join(["x"] * 9) + "]\n" + "".join(
-        f"{c}: &{c} [{','.join(['*' + p] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi"))
+        f"{c}: &{c} [{','.join(['*' + p] * 9)}]\n" for p, c in zip("abcdefgh", "bcdefghi", strict=True))
     _check(tmp, bomb.encode())
 
 

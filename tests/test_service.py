@@ -33,7 +33,8 @@ AS_ROOT = ["--allow-root"] if ROOT else []
 """The test machine may run as root (CI containers): the service must then be told."""
 
 
-def _start(directory: Path, workers: int = 3, extra: tuple[str, ...] = ()) -> tuple[subprocess.Popen, ServiceClient, str]:
+def _start(directory: Path, workers: int = 3,
+           extra: tuple[str, ...] = ()) -> tuple[subprocess.Popen, ServiceClient, str]:
     (directory / "service.json").unlink(missing_ok=True)
     proc = subprocess.Popen([sys.executable, "-m", "cosim.cli", "serve", "--dir", str(directory), "--port", "0",
                              "--workers", str(workers), *AS_ROOT, *extra], cwd=REPO, stdout=subprocess.PIPE,
@@ -161,7 +162,8 @@ def test_bad_messages_get_error_replies(service: tuple[ServiceClient, str, Path]
     # without the token a JSON object learns nothing more than that
     assert set(codes[3:-1]) == {"unauthorized"}
     assert codes[-1] == "too-large" and "exceeds the limit" in client.raw(BAD_FRAMES[-1])["error"]
-    authed = [client.raw(json.dumps({**json.loads(f), "token": client.token}).encode())["code"] for f in BAD_FRAMES[3:6]]
+    authed = [client.raw(json.dumps({**json.loads(f), "token": client.token}).encode())["code"]
+              for f in BAD_FRAMES[3:6]]
     assert authed == ["bad-version"] * 3
     # with the token, the submitted scenario itself is checked (a bad one: the field named)
     authed = json.dumps({**json.loads(BAD_FRAMES[10]), "token": client.token}).encode()

@@ -79,7 +79,7 @@ def _yaml(rng: random.Random) -> str:
 
 def _frames(seed: int, token: str) -> Iterator[bytes]:
     rng = random.Random(seed)
-    for i in range(N_FRAMES):
+    for _ in range(N_FRAMES):
         kind = rng.randrange(10)
         if kind == 0:  # bytes
             yield bytes(rng.randrange(256) for _ in range(rng.randrange(0, 300)))

@@ -102,7 +102,8 @@ def test_an_interrupted_case_continues_from_its_checkpoint(tmp_path: Path) -> No
     assert first.status == "incomplete" and (out / case.hash / "checkpoint.npz").exists()
     res = run_sweep(p, out, n_workers=1, progress=False, plot=False)
     assert res.rows[0]["status"] == "complete"
-    ref = run_loaded(parse_scenario(case.text), case.text, scenario_dir, RunOptions(out_dir=tmp_path / "ref", plot=False))
+    ref = run_loaded(parse_scenario(case.text), case.text, scenario_dir,
+                     RunOptions(out_dir=tmp_path / "ref", plot=False))
     assert res.rows[0]["peak_LTR_trailer"] == ref.metrics["peak_LTR_trailer"]
     run = json.loads((out / case.hash / "run.json").read_text())
     assert run["status"] == "complete" and not (out / case.hash / "checkpoint.npz").exists()

@@ -188,6 +188,7 @@ def test_event_signals_of_a_user_fmu_are_checked_before_t0(ts_fmu: Path, tmp_pat
               {"when": {"signal": "Ay_1", "op": ">", "value": 0.1}, "do": "mark"}]  # unmapped: its own name
     r = _validate(_scenario(tmp_path, ts_fmu, essentials, coupling={"mode": "implicit"}, events=events, expect={}))
     assert r.returncode == 2 and "Traceback" not in r.stderr
-    assert "events.0.when.signal: 'tank_ay_mps' is not a signal of this scenario's run; did you mean tank_ay_mps2" in r.stderr
+    assert ("events.0.when.signal: 'tank_ay_mps' is not a signal of this scenario's run; "
+            "did you mean tank_ay_mps2" in r.stderr)
     assert "events.1.when.signal: trucksim_style.fmu gives no wheel lift" in r.stderr
     assert "events.2" not in r.stderr

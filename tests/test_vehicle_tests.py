@@ -34,14 +34,15 @@ def test_the_default_smooth_path_keeps_the_cdlc_in_lane_without_a_steering_jump(
 
     assert CDLCSpec().shape == "quintic"
     cosine = _run(cdlc_loop, tmp_path, "cosine").metrics
-    smooth = _run(cdlc_loop.model_copy(update={"manoeuvre": cdlc_loop.manoeuvre.model_copy(update={"shape": "quintic"})}),
-                  tmp_path, "quintic").metrics
+    smooth = _run(cdlc_loop.model_copy(update={"manoeuvre": cdlc_loop.manoeuvre.model_copy(
+        update={"shape": "quintic"})}), tmp_path, "quintic").metrics
     assert smooth["max_path_error_m"] <= 0.5
     assert smooth["peak_steering_rate_degps"] <= 400.0 < cosine["peak_steering_rate_degps"]
 
 
 def test_a_steering_rate_limit_holds_and_the_driver_still_follows(cdlc_loop, tmp_path) -> None:  # type: ignore[no-untyped-def]
-    limited = cdlc_loop.model_copy(update={"driver": cdlc_loop.driver.model_copy(update={"max_steering_rate_degps": 250.0})})
+    limited = cdlc_loop.model_copy(update={"driver": cdlc_loop.driver.model_copy(
+        update={"max_steering_rate_degps": 250.0})})
     m = _run(limited, tmp_path, "limited").metrics
     assert m["peak_steering_rate_degps"] <= 250.0 * (1 + 1e-9)
     assert m["max_path_error_m"] <= 0.6

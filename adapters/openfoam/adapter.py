@@ -32,7 +32,7 @@ import tempfile
 import time
 import uuid
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
@@ -71,9 +71,10 @@ class OpenFOAMOptions(BaseModel):
     cell_size_m: float = Field(0.02, gt=0.0, le=0.5, description="square cell size of the staircase mesh [m]")
     n_procs: int = Field(1, ge=1, le=64, description="MPI ranks (simple decomposition along y)")
     timeout_s: float = Field(120.0, gt=0.0, description="longest wall time one macro step may take [s]")
-    write_interval_s: float = Field(1.0, gt=0.0, description="restart data (fields) every this much simulated time [s]; "
-                                    "a whole multiple of the macro step")
-    max_time_s: float = Field(60.0, gt=0.0, le=3600.0, description="longest simulated time the case is prepared for [s]")
+    write_interval_s: float = Field(1.0, gt=0.0, description="restart data (fields) every this much simulated "
+                                    "time [s]; a whole multiple of the macro step")
+    max_time_s: float = Field(60.0, gt=0.0, le=3600.0,
+                              description="longest simulated time the case is prepared for [s]")
     case_dir: str | None = Field(None, description="case folder (relative to the scenario); default: a new temp dir "
                                  "slosh-openfoam-* under $TMPDIR")
     keep_case: bool = Field(True, description="keep the case folder after close (needed to resume)")
@@ -155,7 +156,7 @@ class OpenFOAMFluid:
         self._last_surface: Any = None
         self._last_loads = np.zeros(3)
         self._angle = 0.0
-        self._log = None
+        self._log: IO[str] | None = None
         self.wall_s = 0.0
         self.sim_s = 0.0
 
@@ -203,8 +204,8 @@ class OpenFOAMFluid:
     def _run_tool(self, args: list[str], log: str) -> None:
         assert self.case is not None
         with open(self.case / log, "w") as fh:
-            r = subprocess.run(args, cwd=self.case, env=openfoam_env(), stdout=fh, stderr=subprocess.STDOUT, check=False,
-                               timeout=max(60.0, self.options.timeout_s))
+            r = subprocess.run(args, cwd=self.case, env=openfoam_env(), stdout=fh, stderr=subprocess.STDOUT,
+                               check=False, timeout=max(60.0, self.options.timeout_s))
         if r.returncode != 0:
             tail = "\n".join((self.case / log).read_text(errors="replace").splitlines()[-20:])
             raise SloshCosimError(f"fluid {BACKEND}: case generation: {' '.join(args)} failed "
@@ -408,7 +409,7 @@ class OpenFOAMFluid:
             n = min(len(lines[0]), len(lines[1]))
             for i in range(2):
                 self._forces_pos[i] += sum(len(x.encode()) for x in lines[i][:n])
-            for lf, lm in zip(lines[0][:n], lines[1][:n]):
+            for lf, lm in zip(lines[0][:n], lines[1][:n], strict=True):
                 if lf.lstrip().startswith("#") or not lf.strip():
                     continue
                 try:
@@ -622,7 +623,7 @@ class OpenFOAMFluid:
         return {"t": np.array(self._t), "k": np.array(self._k), "last_loads": self._last_loads.copy(),
                 "angle": np.array(self._angle), "case_dir": np.array(str(self.case))}
 
-    def restore(self, token: dict[str, np.ndarray]) -> None:  # type: ignore[override]
+    def restore(self, token: dict[str, np.ndarray]) -> None:
         """Continue from a checkpoint: restart interFoam from the fields written at its time
         (in the checkpoint's case folder). Only before the first step or between steps."""
         t = float(token["t"])

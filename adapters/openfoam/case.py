@@ -17,11 +17,12 @@ Lockstep (DESIGN section 8): ``systemCall`` (writeCalls, adjustableRunTime every
 runs ``<sync>/barrier.sh``: it says ``ready`` on the FIFO ``<sync>/to_py`` and blocks on
 ``<sync>/to_of`` for ``go``. ``<sync>`` is a new folder ``sync/<id>`` at every solver launch:
 a barrier left waiting by a killed solver (its ``go`` reader, its abort timer) holds the old
-FIFOs and can neither take the next solver's ``go`` nor stop it. During the barrier the coordinator writes the next acceleration
-table ``constant/accel<k%2>.dat`` and ``system/fvOptions.<k%2>``; ``timeActivatedFileUpdate``
-(listed after the barrier) copies the latter onto ``system/fvOptions`` in the same time step,
-so the re-read happens without lag (``fileModificationSkew 0``; the table is only re-read
-when its file name changes, hence the two alternating names).
+FIFOs and can neither take the next solver's ``go`` nor stop it. During the barrier the
+coordinator writes the next acceleration table ``constant/accel<k%2>.dat`` and
+``system/fvOptions.<k%2>``; ``timeActivatedFileUpdate`` (listed after the barrier) copies the
+latter onto ``system/fvOptions`` in the same time step, so the re-read happens without lag
+(``fileModificationSkew 0``; the table is only re-read when its file name changes, hence the
+two alternating names).
 """
 
 from __future__ import annotations
@@ -346,12 +347,14 @@ def block_mesh_dict(spec: CaseSpec) -> str:
     nx, ny = spec.n_half
     h = spec.cell_size_m
     X, Y, Z = nx * h, ny * h, 0.5 * spec.slab_m
+    back, front = (" ".join(f"({x:.12g} {y:.12g} {z:.12g})" for x, y in ((-X, -Y), (X, -Y), (X, Y), (-X, Y)))
+                   for z in (-Z, Z))
     return f"""
 convertToMeters 1;
 vertices
 (
-    ({-X:.12g} {-Y:.12g} {-Z:.12g}) ({X:.12g} {-Y:.12g} {-Z:.12g}) ({X:.12g} {Y:.12g} {-Z:.12g}) ({-X:.12g} {Y:.12g} {-Z:.12g})
-    ({-X:.12g} {-Y:.12g} {Z:.12g}) ({X:.12g} {-Y:.12g} {Z:.12g}) ({X:.12g} {Y:.12g} {Z:.12g}) ({-X:.12g} {Y:.12g} {Z:.12g})
+    {back}
+    {front}
 );
 blocks ( hex (0 1 2 3 4 5 6 7) ({2 * nx} {2 * ny} 1) simpleGrading (1 1 1) );
 edges ();

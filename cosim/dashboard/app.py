@@ -41,9 +41,16 @@ from urllib.parse import parse_qs
 from starlette.applications import Starlette
 from starlette.concurrency import run_in_threadpool
 from starlette.requests import Request
-from starlette.responses import (FileResponse, HTMLResponse, JSONResponse, PlainTextResponse, RedirectResponse,
-                                 Response, StreamingResponse)
-from starlette.routing import Mount, Route
+from starlette.responses import (
+    FileResponse,
+    HTMLResponse,
+    JSONResponse,
+    PlainTextResponse,
+    RedirectResponse,
+    Response,
+    StreamingResponse,
+)
+from starlette.routing import BaseRoute, Mount, Route
 from starlette.staticfiles import StaticFiles
 
 from cosim.dashboard.runs import SAFE_NAME, RunDataError, RunDir, find_sweeps, sweep_table
@@ -373,7 +380,7 @@ def create_app(cfg: DashboardConfig) -> Starlette:
     async def not_found(request: Request, exc: Exception) -> Response:
         return _security_headers(PlainTextResponse("not found", status_code=404))
 
-    routes = [Route(path, _page(dash, name)) for path, name in PAGES.items()]
+    routes: list[BaseRoute] = [Route(path, _page(dash, name)) for path, name in PAGES.items()]
     routes += [Route("/login", login_route, methods=["GET", "POST"]),
                Route("/favicon.ico", lambda request: Response(status_code=204))]
     routes += [Route(path, _api(dash, fn), methods=methods) for path, fn, methods in API]
@@ -435,7 +442,7 @@ async def _event_stream(dash: Dashboard, request: Request) -> Any:
         except Exception as exc:  # noqa: BLE001 - the service may be restarting: say so, keep the stream
             yield _sse("service", {"ok": False, "message": f"the job service does not answer ({exc})"})
         while not await request.is_disconnected():
-            if await sub.poll(int(HEARTBEAT_S * 1000), zmq.POLLIN):
+            if await sub.poll(int(HEARTBEAT_S * 1000)):  # POLLIN
                 frames = await sub.recv_multipart()
                 if len(frames) == 2:
                     try:

@@ -221,7 +221,7 @@ def decimate(values: np.ndarray, points: int) -> np.ndarray:
     keep = [edges[:-1], [n - 1]]
     finite = np.where(np.isfinite(values), values, np.nan)
     for row in finite:
-        for a, b in zip(edges[:-1], edges[1:]):
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
             seg = row[a:b]
             if seg.size and np.isfinite(seg).any():
                 keep.append([a + int(np.nanargmin(seg)), a + int(np.nanargmax(seg))])

@@ -102,7 +102,7 @@ def _npz_bytes(**arrays: np.ndarray) -> bytes:
     import io
 
     b = io.BytesIO()
-    np.savez_compressed(b, **arrays)
+    np.savez_compressed(b, **arrays)  # type: ignore[arg-type]  # numpy's stub
     return b.getvalue()
 
 
@@ -162,7 +162,7 @@ def generate_dataset(spec_path: str | Path, out: str | Path | None = None, n_wor
     spec_json = spec.model_dump_json()
     write_atomic(parts / "spec.yaml", sp.read_text())
     bar: Callable[[int, int, str], None] | None
-    bar = ProgressBar(spec.name, len(todo), kind="dataset") if progress is True else (progress or None)  # type: ignore[assignment]
+    bar = ProgressBar(spec.name, len(todo), kind="dataset") if progress is True else (progress or None)
     failed: list[dict[str, Any]] = []
     done = 0
     if bar and todo:

@@ -298,7 +298,8 @@ def parse_dataset_spec(text: str, file: str = "<string>") -> DatasetSpec:
         ratio = spec.rate_Hz / spec.surface_rate_Hz
         if abs(ratio - round(ratio)) > 1e-9:
             problems.append((lines.get(("surface_rate_Hz",)), "surface_rate_Hz",
-                             f"{spec.surface_rate_Hz:g} Hz must divide rate_Hz {spec.rate_Hz:g} Hz a whole number of times"))
+                             f"{spec.surface_rate_Hz:g} Hz must divide rate_Hz {spec.rate_Hz:g} Hz "
+                             "a whole number of times"))
     if spec is not None and not problems:
         base = Path(file).parent if file != "<string>" else Path.cwd()
         for i, ex in enumerate(spec.excitation):

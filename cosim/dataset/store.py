@@ -92,7 +92,8 @@ class Dataset:
 
     def select(self, fill: float | None = None, kind: str | None = None) -> list[CaseData]:
         """Cases at ``fill`` (to 1e-9) and/or of ``kind``."""
-        return [c for c in self.cases if (fill is None or abs(c.fill - fill) < 1e-9) and (kind is None or c.kind == kind)]
+        return [c for c in self.cases
+                if (fill is None or abs(c.fill - fill) < 1e-9) and (kind is None or c.kind == kind)]
 
     def case(self, name: str) -> CaseData:
         for c in self.cases:
@@ -128,7 +129,8 @@ def write_dataset(path: Path, meta: dict[str, Any], cases: list[tuple[dict[str, 
 def load_dataset(path: str | Path) -> Dataset:
     """Read a dataset file (raises :class:`DatasetError` naming the file and what is wrong)."""
     p = Path(path)
-    with open_hdf5(p, DatasetError, "no such dataset file (make one with: slosh-cosim dataset generate SPEC.yaml)") as f:
+    missing = "no such dataset file (make one with: slosh-cosim dataset generate SPEC.yaml)"
+    with open_hdf5(p, DatasetError, missing) as f:
         if h5_attr(f.attrs.get("format")) != FORMAT:
             raise DatasetError(f"{p}: format attribute is {h5_attr(f.attrs.get('format'))!r}, expected {FORMAT!r}")
         meta = {k: h5_attr(v) for k, v in f.attrs.items()}
@@ -144,8 +146,8 @@ def load_dataset(path: str | Path) -> Dataset:
                                   g["surface_angle_rad"][()], a, surf))
     order = {n: i for i, n in enumerate(meta.get("case_order", "").split(","))} if meta.get("case_order") else {}
     cases.sort(key=lambda c: order.get(c.name, len(order)))
-    return Dataset(p, str(meta.get("name", p.stem)), TankShapeSpec.model_validate(meta["tank"]).tank(), dict(meta.get("fluid", {})), cases,
-                   meta)
+    return Dataset(p, str(meta.get("name", p.stem)), TankShapeSpec.model_validate(meta["tank"]).tank(),
+                   dict(meta.get("fluid", {})), cases, meta)
 
 
 def merge_datasets(datasets: list[Dataset]) -> Dataset:

@@ -11,7 +11,6 @@ import sys
 from pathlib import Path
 
 
-
 def add_arguments(sub: argparse._SubParsersAction) -> None:
     ds = sub.add_parser("dataset", help="excitation datasets of a fluid backend (CFD) for fitting")
     dss = ds.add_subparsers(dest="dataset_command", required=True)
@@ -144,7 +143,8 @@ def cmd_dataset_info(a: argparse.Namespace) -> int:
           f"{m.get('n_cases_planned')} cases, created {m.get('created')}\n  tank a={ds.tank.a_m} b={ds.tank.b_m} "
           f"L={ds.tank.length_m} m, fluid {ds.fluid}")
     for c in ds.cases:
-        print(f"  {c.name:24s} fill {c.fill:.2f} {c.label:18s} {c.t_s[-1]:6.1f} s  wall {c.attrs.get('wall_s', 0):6.1f} s")
+        print(f"  {c.name:24s} fill {c.fill:.2f} {c.label:18s} {c.t_s[-1]:6.1f} s  "
+              f"wall {c.attrs.get('wall_s', 0):6.1f} s")
     return 0
 
 
@@ -173,19 +173,19 @@ def cmd_fit(a: argparse.Namespace) -> int:
     return 0
 
 
-def write_family(fits: Path, kind: str, dataset=None) -> tuple[Path, dict]:  # type: ignore[no-untyped-def,type-arg]
+def write_family(fits: Path, kind: str, dataset=None) -> tuple[Path, dict]:
     """(path, ``family:`` section) of ``<fits>/<kind>/family.yaml``, written from the per-fill
     fits ``<fits>/<kind>/fill_*.yaml``
     (:mod:`cosim.pendulum.family`); every fit must be of one tank. With ``dataset`` (the one
     they were fitted to) the fits are first put on one branch (:mod:`cosim.fitting.continuation`)."""
+    import yaml
+
     from cosim.pendulum.family import build_family
     from cosim.pendulum.params import params_from_dict
     from cosim.pendulum.params_file import ParamsFileError, read_params_file
     from cosim.record import write_atomic
     from cosim.tank import EllipticalTank
     from cosim.yamlio import load_yaml
-
-    import yaml
 
     members, tanks, case_names = [], set(), {}
     for path in sorted((fits / kind).glob("fill_*.yaml")):
@@ -280,7 +280,8 @@ def cmd_errormap(a: argparse.Namespace) -> int:
     write_json(paths["inputs"], {"fits": str(a.fits), "models": sorted({r.model for r in rows}),
                                  "datasets": [{"path": str(d.path), "name": d.name, "created": d.meta.get("created")}
                                               for d in dss],
-                                 "command": " ".join(sys.argv), "created": datetime.now(UTC).isoformat(timespec="seconds"),
+                                 "command": " ".join(sys.argv),
+                                 "created": datetime.now(UTC).isoformat(timespec="seconds"),
                                  "versions": versions()})
     print("\n".join(f"{k}: {v}" for k, v in paths.items()))
     return 0
@@ -290,7 +291,6 @@ def cmd_spectrum(a: argparse.Namespace) -> int:
     import numpy as np
 
     from cosim.dataset.store import DatasetError
-
     from cosim.pendulum.defaults import modes
     from cosim.spectrum import load_spectrum, plot_spectrum
 

@@ -58,7 +58,7 @@ def continue_fits(kind: str, dataset: Dataset, fits: list[tuple[float, PendulumP
     else all its cases."""
     tank = dataset.tank
 
-    def _cases(dataset: Dataset, fill: float) -> list:  # type: ignore[type-arg]
+    def _cases(dataset: Dataset, fill: float) -> list:
         names = (case_names or {}).get(fill)
         return [dataset.case(n) for n in names] if names else _default_cases(dataset, fill)
 
@@ -88,7 +88,7 @@ def continue_fits(kind: str, dataset: Dataset, fits: list[tuple[float, PendulumP
     return [used[f] for f in fills]
 
 
-def _default_cases(dataset: Dataset, fill: float) -> list:  # type: ignore[type-arg]
+def _default_cases(dataset: Dataset, fill: float) -> list:
     cases = [c for c in dataset.cases if abs(c.fill - fill) < 1e-9 and c.kind == "step"] or \
         [c for c in dataset.cases if abs(c.fill - fill) < 1e-9]
     if not cases:
@@ -97,7 +97,7 @@ def _default_cases(dataset: Dataset, fill: float) -> list:  # type: ignore[type-
 
 
 def _local_fit(kind: str, dataset: Dataset, fill: float, start: PendulumParams, cases: list
-               ) -> PendulumParams | None:  # type: ignore[type-arg]
+               ) -> PendulumParams | None:
     from cosim.errors import ParameterError
 
     tank = dataset.tank

@@ -105,7 +105,7 @@ def _one_restart(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseD
 
     every = max(1, settings.maxiter // 10)
 
-    def cb(intermediate_result):  # type: ignore[no-untyped-def]
+    def cb(intermediate_result):
         history.append(float(intermediate_result.fun))
         if report and len(history) % every == 0:
             print(f"fit {kind} fill {fill:g}: restart {i + 1}/{settings.restarts} generation "
@@ -141,7 +141,9 @@ def refine(obj: Objective, x0: np.ndarray, max_nfev: int = 60) -> np.ndarray:
     def fun(x: np.ndarray) -> np.ndarray:
         v = vec(x)
         if v is None:
-            return np.full(batch.residuals(space.kind, space.kernel_vector(x0)[None, :]).shape[1], math.sqrt(PENALTY))
+            v0 = space.kernel_vector(x0)
+            assert v0 is not None  # the start point is feasible
+            return np.full(batch.residuals(space.kind, v0[None, :]).shape[1], math.sqrt(PENALTY))
         return batch.residuals(space.kind, v[None, :])[0]
 
     def jac(x: np.ndarray) -> np.ndarray:

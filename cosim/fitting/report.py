@@ -44,7 +44,7 @@ def fill_tag(fill: float) -> str:
     return f"fill_{round(fill * 100):d}" if abs(fill * 100 - round(fill * 100)) < 1e-6 else f"fill_{fill:g}"
 
 
-def cfd_free_frequency(ds: Dataset, fill: float) -> dict[str, float] | None:
+def cfd_free_frequency(ds: Dataset, fill: float) -> dict[str, Any] | None:
     """Free-sloshing frequency of the smallest step at ``fill`` (None if the dataset has no step there)."""
     steps = sorted(ds.select(fill, "step"), key=lambda c: abs(c.amplitude_mps2))
     if not steps:
@@ -66,8 +66,9 @@ def params_document(r: FitResult, ds: Dataset, settings: GASettings) -> dict[str
             "params": {k: v for k, v in r.params.as_dict().items() if v is not None}}
 
 
-def fit_dataset(ds: Dataset, kinds: list[str], out: Path, fills: list[float] | None = None, kind_filter: str = "step",
-                settings: GASettings = GASettings(), workers: int = 1, progress: bool = True) -> dict[str, list[FitResult]]:
+def fit_dataset(ds: Dataset, kinds: list[str], out: Path, fills: list[float] | None = None,
+                kind_filter: str = "step", settings: GASettings = GASettings(), workers: int = 1,
+                progress: bool = True) -> dict[str, list[FitResult]]:
     """Fit every model in ``kinds`` at every fill (default: all the dataset's fills) on the cases of
     ``kind_filter`` (``step``, ``sine`` or ``all``) and write the outputs (see the module doc)."""
     for k in kinds:
@@ -227,9 +228,10 @@ def plot_cases(r: FitResult, ds: Dataset, cases: list[CaseData], path: Path) -> 
     for i, c in enumerate(cases):
         F = model_loads(model, c)  # type: ignore[arg-type]
         for j, ax in enumerate(axes):
-            ax.plot(c.t_s, c.loads[:, j] / 1e3, color=f"C{i % 10}", lw=1.0, label=f"{c.label} reference" if j == 0 else None)
+            ax.plot(c.t_s, c.loads[:, j] / 1e3, color=f"C{i % 10}", lw=1.0,
+                    label=f"{c.label} reference" if j == 0 else None)
             ax.plot(c.t_s, F[:, j] / 1e3, color=f"C{i % 10}", lw=1.0, ls="--")
-    for j, (ax, lab) in enumerate(zip(axes, ("Fy [kN]", "Fz [kN]", "Mx [kN m]"), strict=True)):
+    for ax, lab in zip(axes, ("Fy [kN]", "Fz [kN]", "Mx [kN m]"), strict=True):
         ax.set_ylabel(lab)
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, ncol=3)

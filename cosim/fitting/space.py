@@ -36,11 +36,11 @@ from cosim.errors import ParameterError
 from cosim.pendulum.defaults import linear_frequencies_Hz, modes
 from cosim.pendulum.params import (
     DMTPParams,
-    dmtp_rod_room,
     PendulumParams,
     SPParams,
     TPParams,
     TPSPParams,
+    dmtp_rod_room,
 )
 from cosim.tank import EllipticalTank
 
@@ -94,7 +94,7 @@ class SearchSpace:
                            c1_1ps=v["c1_1ps"], c2_1ps=v["c2_1ps"])
         quad = {n: v[n] for n in ("d1_1prad", "d2_1prad") if n in v}
         if quad:
-            p = replace(p, **quad)
+            p = replace(p, **quad)  # type: ignore[arg-type]  # mypy cannot replace() on a union
         p.kernel_vector(self.tank, self.fill)  # full validation (geometry, fixed mass)
         f = max(linear_frequencies_Hz(self.kind, p, self.tank.g_mps2))
         if not f <= self.max_freq_Hz:

@@ -122,7 +122,7 @@ def register(name: str) -> Callable[[type], type]:
             raise ValueError(f"observer {name!r}: add it to cosim.observers.BUILTIN as {name!r}: {module!r}")
         doc = (cls.__doc__ or "").strip().splitlines()
         _REGISTRY[name] = (cls, doc[0] if doc else "")
-        cls.name = name
+        cls.name = name  # type: ignore[attr-defined]  # every observer class carries its name
         return cls
 
     return deco
@@ -220,8 +220,8 @@ def create_all(section: Mapping[str, Any], *, tank: EllipticalTank, fill: float,
         if label in out:
             raise ParameterError(f"observer.run[{i}].label", label, "a label not used by another observer")
         mp = {**shared, **dict(item.get("model_params") or {})}
-        out[label] = create(item["name"], tank=tank, fill=fill, model_params=mp, options=dict(item.get("options") or {}),
-                            sensor=sensor)
+        out[label] = create(item["name"], tank=tank, fill=fill, model_params=mp,
+                            options=dict(item.get("options") or {}), sensor=sensor)
     return out
 
 
@@ -269,7 +269,9 @@ class SPLoads:
     the same kernel as ``PendulumModel.loads`` without its per-call array set-up.)
     """
 
-    def __init__(self, tank: EllipticalTank, fill: float, params: SPParams | None = None) -> None:
+    def __init__(self, tank: EllipticalTank, fill: float, params: PendulumParams | None = None) -> None:
+        if params is not None and not isinstance(params, SPParams):
+            raise TypeError(f"the SP force formula needs SP parameters, got {type(params).__name__}")
         model = make_model("linear-sp", tank, fill, params)
         assert isinstance(model, PendulumModel)
         self.model = model
@@ -292,7 +294,7 @@ class SPLoads:
 def fuse_many(fusion: AngleFusion, th1: np.ndarray, th2: np.ndarray) -> np.ndarray:
     """g2 (eq. 30) of many DMTP angle pairs [rad] (vectorised for the convex methods)."""
     if fusion.method == "cg":
-        return np.array([fusion.fuse(float(a), float(b)) for a, b in zip(th1, th2)])
+        return np.array([fusion.fuse(float(a), float(b)) for a, b in zip(th1, th2, strict=True)])
     k = fusion.k_conv
     return k * th1 + (1.0 - k) * th2  # eq. (20)
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -182,8 +182,7 @@ def left_cornering_excitation(opt: ManoeuvreOptions = ManoeuvreOptions(duration_
     t, _ = _grid(opt)
     xi = np.clip((t - start_s) / ramp_s, 0.0, 1.0)
     a = ay_mps2 * 0.5 * (1.0 - np.cos(math.pi * xi))
-    return _respond("left-cornering", t, a, ManoeuvreOptions(**{**asdict(opt), "peak_ay_mps2": None,
-                                                                "ay_lag_Hz": 5.0}))
+    return _respond("left-cornering", t, a, replace(opt, peak_ay_mps2=None, ay_lag_Hz=5.0))
 
 
 # --- truth -------------------------------------------------------------------------------------
@@ -410,8 +409,8 @@ def _sp_formula_floor(truth_model: PendulumModel, truth: TruthRun, exc: Excitati
     placed for exact statics: 1080-1192 N m against 1934)."""
     from cosim.observers.metrics import load_errors
 
-    sp = SPLoads(tank, fill, model_params_for("linear-sp", tank, fill, model_params))  # type: ignore[arg-type]
-    f = AngleFusion.for_dmtp(truth_model.params, fusion)  # type: ignore[arg-type]
+    sp = SPLoads(tank, fill, model_params_for("linear-sp", tank, fill, model_params))
+    f = AngleFusion.for_dmtp(truth_model.params, fusion)
     loads = np.array([sp.loads(f.fuse(x[0], x[1]), fused_rate(f, x), exc.u[k]) for k, x in enumerate(truth.x)])
     return load_errors(loads, truth.loads)
 
@@ -452,14 +451,14 @@ def fusion_comparison(runs: Mapping[str, tuple[Excitation, np.ndarray]], tank: E
     dmtp = make_model("dmtp", tank, fill, model_params_for("dmtp", tank, fill, mp))
     lsp = make_model("linear-sp", tank, fill, model_params_for("linear-sp", tank, fill, mp))
     assert isinstance(dmtp, PendulumModel) and isinstance(lsp, PendulumModel)
-    sp = SPLoads(tank, fill, lsp.params)  # type: ignore[arg-type]
+    sp = SPLoads(tank, fill, lsp.params)
     out: dict[str, dict[str, dict[str, float]]] = {}
     for name, (exc, truth_loads) in runs.items():
         td = simulate_truth(dmtp, exc, nsub)
         ts = simulate_truth(lsp, exc, nsub)
         res: dict[str, dict[str, float]] = {}
         for m in methods:
-            f = AngleFusion.for_dmtp(dmtp.params, m)  # type: ignore[arg-type]
+            f = AngleFusion.for_dmtp(dmtp.params, m)
             loads = np.array([sp.loads(f.fuse(x[0], x[1]), fused_rate(f, x), exc.u[k])
                               for k, x in enumerate(td.x)])
             res[m] = load_errors(loads, truth_loads)

@@ -171,6 +171,7 @@ class ImuConditioner(Stateful):
 
     def _ay_kalman(self, z: float, dt: float) -> float:
         """One predict + update of the (a_y, a_y') filter (scalar arithmetic: it runs per sample)."""
+        assert self.opt.ay_jerk_psd is not None  # called only with the filter on
         q = float(self.opt.ay_jerk_psd)
         a, da, p00, p01, p11 = self._ay_kf
         a = a + dt * da

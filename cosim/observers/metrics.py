@@ -30,7 +30,7 @@ def load_errors(loads: np.ndarray, truth_loads: np.ndarray) -> dict[str, float]:
     """Time-averaged error of each load channel (loads (n, 3)), keys ``Fy_N``, ``Fz_N``, ``Mx_Nm``."""
     units = ("N", "N", "Nm")
     return {f"{n}_{u}": time_averaged_error(loads[:, i], truth_loads[:, i])
-            for i, (n, u) in enumerate(zip(LOAD_NAMES, units))}
+            for i, (n, u) in enumerate(zip(LOAD_NAMES, units, strict=True))}
 
 
 def observer_metrics(theta: np.ndarray, loads: np.ndarray, truth_theta: np.ndarray,

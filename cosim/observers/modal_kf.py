@@ -186,7 +186,8 @@ class ModalKF(Stateful):
         if self._lib is not None:
             liq = self.liquid
             self._xb, self._Pb = np.zeros(self.nx), np.zeros((self.nx, self.nx))
-            self._w0, self._w1, self._T, self._innov = np.zeros(n), np.zeros(n), np.zeros((self.nx, self.nx)), np.zeros(1)
+            self._w0, self._w1 = np.zeros(n), np.zeros(n)
+            self._T, self._innov = np.zeros((self.nx, self.nx)), np.zeros(1)
             self._h = np.ascontiguousarray(self.h)
             # one call per update (``modal_kf_step``): constants in _filters.c's MODAL_C_* order
             self._c = np.array([liq.g, liq.qs.liquid_mass_kg, liq.qs.I0, tank.a_m, tank.b_m,
@@ -197,7 +198,7 @@ class ModalKF(Stateful):
             self._ptr = {k: getattr(self, k).ctypes.data_as(dp) for k in ("_xb", "_Pb", "_w0", "_w1", "_T", "_innov",
                                                                         "_h", "_c", "_bob_z", "_J", "_u", "_eqb",
                                                                         "_out")}
-            self._disc_ptr: dict[int, tuple] = {}
+            self._disc_ptr: dict[tuple[int, tuple[int, int]], tuple[Any, ...]] = {}
         self.reset()
 
     def reset(self) -> None:
@@ -211,14 +212,18 @@ class ModalKF(Stateful):
         self.innovation = 0.0
         self._sm_started = False
         self.observed = False
-        self._eq = self._eq_prev = np.zeros(self.opt.n_modes)  # equilibrium angles of this / the previous update
+        # equilibrium angles of this / the previous update
+        self._eq: np.ndarray = np.zeros(self.opt.n_modes)
+        self._eq_prev: np.ndarray | None = self._eq
         self._th_qs = 0.0  # quasi-static surface angle of this update [rad]
 
     # --- pieces -----------------------------------------------------------------------------
     def _process_noise(self, dt: float) -> np.ndarray:
         key = round(dt * 1e9)
         if key not in self._Q:  # from the step in ns: the same matrix whichever rounding came first
-            self._Q[key] = white_accel_Q(self.opt.q, key * 1e-9)
+            q = self.opt.q
+            assert isinstance(q, tuple)  # one per mode after __post_init__
+            self._Q[key] = white_accel_Q(q, key * 1e-9)
         return self._Q[key]
 
     def _reading(self, inp: ObserverInputs) -> float | None:

@@ -80,6 +80,7 @@ class _OpenLoop(Stateful):
     def _advance(self, inp: ObserverInputs) -> np.ndarray:
         """Condition the IMU sample, step the model; returns the state after the step."""
         if self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s):
+            assert self.track.u_prev is not None  # advance() says a step is due
             self._stepper.step(self.track.u_prev, self.track.u, checked_dt(inp, f"observer.{self.name}"),
                                self.opt.nsub, with_loads=True)
         else:

@@ -135,7 +135,8 @@ class FullUKFOptions:
             raise ValueError(f"reading: got {self.reading!r}; allowed: {list(READINGS)}")
         if isinstance(self.smoother_poles, str):
             if self.smoother_poles != "chain":
-                raise ValueError(f"smoother_poles: got {self.smoother_poles!r}; allowed: two poles [1/s], chain or null")
+                raise ValueError(f"smoother_poles: got {self.smoother_poles!r}; "
+                                 "allowed: two poles [1/s], chain or null")
         elif self.smoother_poles is not None:
             object.__setattr__(self, "smoother_poles", tuple(float(v) for v in self.smoother_poles))
             if len(self.smoother_poles) != 2:
@@ -189,6 +190,7 @@ class FullUKF(Stateful):
         if not self.dmtp or self.opt.measurement == "surface":
             self.K = self.opt.K if isinstance(self.opt.K, float) else 1.0
         else:
+            assert self.fusion is not None
             self.K = resolve_K(self.opt.K, model, self.fusion, tank, fill, sensor)
         self.sp = SPLoads(tank, fill, model_params_for("linear-sp", tank, fill, model_params))
         self.track = InputTrack(imu, tank.g_mps2)
@@ -229,11 +231,13 @@ class FullUKF(Stateful):
             return X[:, 0] / self.K
         if self.opt.measurement == "surface":
             return surface_angle_many(self.model, X)
+        assert self.fusion is not None
         return fuse_many(self.fusion, X[:, 0], X[:, 1]) / self.K  # (30), (17)
 
     def _fx_batch(self, X: np.ndarray, dt: float) -> np.ndarray:
         nx = self.nx
         self._stepper.x[...] = X[:, :nx]
+        assert self.track.u_prev is not None  # the UKF predicts only once a step is due
         self._stepper.step(self.track.u_prev, self.track.u, dt, self.opt.nsub, with_loads=False)
         out = np.empty_like(X)
         out[:, :nx] = self._stepper.x
@@ -296,7 +300,7 @@ class FullUKF(Stateful):
                 ukf.update(np.array([y]), self._R)
                 self.innovation = float(ukf.y[0])
         x = ukf.x
-        if self.dmtp:
+        if self.fusion is not None:  # a DMTP
             th = self.fusion.fuse(float(x[0]), float(x[1]))
             dth = fused_rate(self.fusion, x)
             k = self.fusion.k_conv if self.fusion.method != "cg" else float("nan")

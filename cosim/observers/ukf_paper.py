@@ -163,8 +163,10 @@ class PaperUKF(Stateful):
     # --- the process model (32), batched over the sigma points -----------------------------
     def _fx_batch(self, Z: np.ndarray, dt: float) -> np.ndarray:
         X = self._stepper.x
-        X[:, 0], X[:, 1] = decompose_many(self.fusion, Z[:, 0] + Z[:, 1], float(self.x[0]), float(self.x[1]))  # g1, (29)
+        # g1, eq. (29)
+        X[:, 0], X[:, 1] = decompose_many(self.fusion, Z[:, 0] + Z[:, 1], float(self.x[0]), float(self.x[1]))
         X[:, 2:] = self.x[2:]
+        assert self.track.u_prev is not None  # the UKF predicts only once a step is due
         self._stepper.step(self.track.u_prev, self.track.u, dt, self.opt.nsub, with_loads=False)  # (31)
         out = np.zeros_like(Z)
         out[:, 0] = fuse_many(self.fusion, X[:, 0], X[:, 1])  # g2, (30)

@@ -77,7 +77,7 @@ def _body(exprs: list[sp.Expr], outs: list[str], lang: str) -> list[str]:
     lines = []
     for s, e in subs:
         lines.append(f"    const double {s} = {pr.doprint(e)};" if lang == "c" else f"    {s} = {pr.doprint(e)}")
-    for o, e in zip(outs, reduced):
+    for o, e in zip(outs, reduced, strict=True):
         lines.append(f"    const double {o} = {pr.doprint(e)};" if lang == "c" else f"    {o} = {pr.doprint(e)}")
     return lines
 
@@ -98,8 +98,10 @@ def _accel_exprs(d: Derived) -> tuple[list[sp.Expr], list[str]]:
 
 def _solve_syms(d: Derived) -> list[sp.Expr]:
     """Symbols the Cramer solve reads besides M and f (rates and dampings)."""
-    syms = [sp.Symbol(c) * sp.Symbol("d" + q) for c, q in zip(d.spec.dampings, d.spec.dofs)]
-    return syms + [sp.Symbol(c) * sp.Symbol("d" + q) for c, q in zip(d.spec.quadratic_dampings, d.spec.dofs)]
+    syms = [sp.Symbol(c) * sp.Symbol("d" + q) for c, q in zip(d.spec.dampings, d.spec.dofs, strict=True)]
+    # quadratic dampings: none, or one per DOF
+    return syms + [sp.Symbol(c) * sp.Symbol("d" + q)
+                   for c, q in zip(d.spec.quadratic_dampings, d.spec.dofs, strict=False)]
 
 
 def _damping_term(d: Derived, i: int, lang: str) -> str:
@@ -147,7 +149,8 @@ def _c_model(d: Derived) -> str:
     out += _solve_lines(d, "c")
     out.append("}")
     out.append("")
-    out.append(f"static void {name}_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)")
+    out.append(f"static void {name}_loads(const double *p, const double *x, const double *qdd, const double *u, "
+               "double *out)")
     out.append("{")
     out += _unpack(d, "c", list(d.loads), with_qdd=True, with_u=True)
     out += _body(list(d.loads), ["Fy", "Fz", "Mx"], "c")
@@ -156,7 +159,8 @@ def _c_model(d: Derived) -> str:
     out.append("{")
     out += _unpack(d, "c", [d.energy], with_qdd=False, with_u=False)
     out += _body([d.energy], ["E"], "c")
-    out += ["    (void)phi;", "    return E;", "}", "", f"DEFINE_KERNELS({name}, {name.upper()}_NP, {name.upper()}_NX)", ""]
+    out += ["    (void)phi;", "    return E;", "}", "",
+            f"DEFINE_KERNELS({name}, {name.upper()}_NP, {name.upper()}_NX)", ""]
     return "\n".join(out)
 
 

@@ -36,6 +36,7 @@ from collections.abc import Mapping
 from dataclasses import replace
 from functools import lru_cache
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 
@@ -119,8 +120,9 @@ def default_tpsp(tank: EllipticalTank, fill: float) -> TPSPParams:
     mr = modes(tank, fill)
     m1, m2 = mr.modes[0], mr.modes[1]
     ap, bp, zc = _trammel_for(tank, m1.pendulum_length_m, m1.hinge_z_m)
-    return _with_exact_statics(TPSPParams(m1_kg=m1.mass_kg_per_m * tank.length_m, m2_kg=m2.mass_kg_per_m * tank.length_m,
-                                          ap_m=ap, bp_m=bp, zc_m=zc, L2_m=m2.pendulum_length_m, H2_m=m2.hinge_z_m,
+    return _with_exact_statics(TPSPParams(m1_kg=m1.mass_kg_per_m * tank.length_m,
+                                          m2_kg=m2.mass_kg_per_m * tank.length_m, ap_m=ap, bp_m=bp, zc_m=zc,
+                                          L2_m=m2.pendulum_length_m, H2_m=m2.hinge_z_m,
                                           c1_1ps=_damping(m1.omega_radps), c2_1ps=_damping(m2.omega_radps)),
                                tank, fill)
 
@@ -177,7 +179,10 @@ def default_dmtp(tank: EllipticalTank, fill: float) -> DMTPParams:
     return _with_exact_statics(params, tank, fill)
 
 
-def _with_exact_statics(params: PendulumParams, tank: EllipticalTank, fill: float) -> PendulumParams:
+_P = TypeVar("_P", SPParams, TPParams, DMTPParams, TPSPParams)
+
+
+def _with_exact_statics(params: _P, tank: EllipticalTank, fill: float) -> _P:
     """``params`` with the fixed mass at the height ``z0_m`` that makes the static roll moment
     under a small steady lateral specific force equal the quasi-static liquid's (exact, module
     docstring). The fixed mass's moment is linear in its height, so one correction is exact."""
@@ -217,7 +222,7 @@ def _fit_zc(tank: EllipticalTank, params: DMTPParams) -> float:
     best = None
     for zc in np.linspace(-tank.b_m, tank.b_m, 721):
         try:
-            DMTPParams(**{**params.as_dict(), "zc_m": float(zc)}).check_geometry(tank)
+            replace(params, zc_m=float(zc)).check_geometry(tank)
         except ParameterError:
             continue
         if best is None or abs(zc - params.zc_m) < abs(best - params.zc_m):
@@ -309,4 +314,4 @@ def scaled_params(params: PendulumParams, frequency_scale: float = 1.0, damping_
             changes[f.name] = v * s
         elif f.name.endswith("_1ps") or f.name.endswith("_1prad"):
             changes[f.name] = v * damping_scale
-    return dataclasses.replace(params, **changes)
+    return dataclasses.replace(params, **changes)  # type: ignore[arg-type]  # mypy cannot replace() on a union

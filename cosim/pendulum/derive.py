@@ -22,8 +22,8 @@ Loads of the liquid ON the tank (seed eqs. 12-14 in ISO signs), in rolled tank
     F_i = -m_i (a_i + g e_Z)  expressed in tank axes,  Fy = sum F_iy,  Fz = sum F_iz,
     Mx = sum (r_iy F_iz - r_iz F_iy) - I0 phi''   with r_i the position in tank axes
 
-(the seed's eq. 14 has the opposite sign; Mx about the x axis is the same in either frame). The fixed mass m0 at (0, z0) with roll inertia
-I0 is the liquid that does not slosh.
+(the seed's eq. 14 has the opposite sign; Mx about the x axis is the same in either frame).
+The fixed mass m0 at (0, z0) with roll inertia I0 is the liquid that does not slosh.
 
 Inputs order (the kernels' ``u`` vector): ``[Y'', Z'', phi, phi', phi'']``.
 """
@@ -131,7 +131,7 @@ def derive(spec: ModelSpec) -> Derived:
     g = _sym("g_mps2")
     c, s = sp.cos(phif), sp.sin(phif)
 
-    to_time = {q: qt for q, qt in zip(qs, qf)}
+    to_time = {q: qt for q, qt in zip(qs, qf, strict=True)}
     dY, dZ = sp.diff(Yf, t), sp.diff(Zf, t)
     dphi_t = sp.diff(phif, t)
     bodies = []  # (mass, r in tank axes, w = r' + phi' J r: velocity relative to the centre, tank axes)
@@ -155,7 +155,7 @@ def derive(spec: ModelSpec) -> Derived:
     dq = [_sym("d" + n) for n in spec.dofs]
     ddq = [_sym("dd" + n) for n in spec.dofs]
     plain: dict[sp.Expr, sp.Expr] = {}
-    for qt, q, d1, d2 in zip(qf, qs, dq, ddq):
+    for qt, d1, d2 in zip(qf, dq, ddq, strict=True):
         plain[sp.diff(qt, t, 2)] = d2
         plain[sp.diff(qt, t)] = d1
     plain[sp.diff(Yf, t, 2)] = ay
@@ -165,7 +165,7 @@ def derive(spec: ModelSpec) -> Derived:
 
     def to_plain(expr: sp.Expr) -> sp.Expr:
         expr = expr.subs(plain)
-        expr = expr.subs({qt: q for qt, q in zip(qf, qs)})
+        expr = expr.subs({qt: q for qt, q in zip(qf, qs, strict=True)})
         return expr.subs({phif: phi})
 
     eoms = []

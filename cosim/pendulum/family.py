@@ -112,9 +112,9 @@ def coordinates(params: PendulumParams, tank: EllipticalTank, fill: float) -> di
         from cosim.pendulum.defaults import _dmtp_arm, dmtp_linear_modes
 
         p = params
-        om, mu, vec = dmtp_linear_modes(p.m1_kg, p.m2_kg, p.ap_m, p.bp_m, p.r_m, g)
+        oms, mu, vec = dmtp_linear_modes(p.m1_kg, p.m2_kg, p.ap_m, p.bp_m, p.r_m, g)
         arm = p.zc_m + _dmtp_arm(p.m1_kg, p.m2_kg, p.ap_m, p.bp_m, p.r_m, g, vec[:, 0])
-        return {"q1": mu[0] / M[0], "q2": mu[1] / M[1], "r1": om[0] / w[0], "r2": om[1] / w[1],
+        return {"q1": mu[0] / M[0], "q2": mu[1] / M[1], "r1": oms[0] / w[0], "r2": oms[1] / w[1],
                 "h1": (arm - H[0]) / b, "shape": p.bp_m / p.ap_m,
                 "zeta1": p.c1_1ps / (2 * w[0]), "zeta2": p.c2_1ps / (2 * w[1]),
                 "dq1": p.d1_1prad, "dq2": p.d2_1prad}

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.pendulum.params import DMTPParams
+from cosim.pendulum.params import DMTPParams, PendulumParams
 
 FUSION_METHODS: tuple[str, ...] = ("cg", "conv21", "conv22")
 
@@ -47,7 +47,10 @@ class AngleFusion:
             raise ValueError(f"fusion method: got {self.method!r}; allowed: {list(FUSION_METHODS)}")
 
     @classmethod
-    def for_dmtp(cls, params: DMTPParams, method: str = "conv22") -> AngleFusion:
+    def for_dmtp(cls, params: PendulumParams, method: str = "conv22") -> AngleFusion:
+        """The fusion of a DMTP's two angles (``params`` of another kind: TypeError)."""
+        if not isinstance(params, DMTPParams):
+            raise TypeError(f"angle fusion needs DMTP parameters, got {type(params).__name__}")
         return cls(method, params.m1_kg, params.m2_kg, params.ap_m, params.bp_m, params.r_m)
 
     @property

@@ -26,7 +26,7 @@ def kernel_params(name: str) -> tuple[str, ...]:
     return tuple(getattr(py, f"{name.upper()}_PARAMS"))
 
 
-def _ptr(a: np.ndarray) -> ctypes._Pointer:  # type: ignore[name-defined]
+def _ptr(a: np.ndarray) -> ctypes._Pointer:
     return a.ctypes.data_as(_dp)
 
 

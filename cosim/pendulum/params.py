@@ -88,7 +88,7 @@ class _Params:
                 f"sum of swinging masses <= liquid mass {m_liq:.1f} kg (fill {fill:g})",
             )
         m0 = max(m0, 0.0)
-        z0 = getattr(self, "z0_m")
+        z0 = self.z0_m  # type: ignore[attr-defined]  # a field of every kind (after its own)
         if z0 is None:
             zcg = tank.cg_upright_z_m(fill)
             z0 = (m_liq * zcg - sum(m * z for m, z in swing)) / m0 if m0 > 0 else 0.0
@@ -100,7 +100,8 @@ class _Params:
                 )
         else:
             check_range(f"{self.kind}.z0_m", z0, ge=-tank.b_m, le=tank.b_m, unit="m")
-        values = {"m0_kg": m0, "z0_m": z0, "I0_kgm2": getattr(self, "I0_kgm2"), "g_mps2": tank.g_mps2}
+        values = {"m0_kg": m0, "z0_m": z0, "I0_kgm2": self.I0_kgm2,  # type: ignore[attr-defined]  # as z0_m
+                  "g_mps2": tank.g_mps2}
         values.update(self.kernel_values())
         return np.array([values[n] for n in kernel_params(self.kind)], dtype=float)
 
@@ -264,12 +265,12 @@ class TPSPParams(_Params):
                 "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad}
 
 
-PARAMS_BY_KIND: dict[str, type[_Params]] = {
+PendulumParams = SPParams | TPParams | DMTPParams | TPSPParams
+
+PARAMS_BY_KIND: dict[str, type[PendulumParams]] = {
     c.kind: c for c in (SPParams, TPParams, DMTPParams, TPSPParams)
 }
 """Parameter class of each pendulum kind (the linearised SP uses SPParams)."""
-
-PendulumParams = SPParams | TPParams | DMTPParams | TPSPParams
 
 
 def params_from_dict(kind: str, values: dict[str, float | None], where: str = "") -> PendulumParams:
@@ -283,7 +284,7 @@ def params_from_dict(kind: str, values: dict[str, float | None], where: str = ""
     if unknown:
         raise ParameterError(f"{where}{key}.{unknown[0]}", values[unknown[0]], f"fields of {key}: {sorted(names)}")
     try:
-        return cls(**values)  # type: ignore[arg-type]
+        return cls(**values)  # type: ignore[arg-type]  # checked by the class
     except TypeError as exc:
         optional = ("c1_1ps", "c2_1ps", "d1_1prad", "d2_1prad", "z0_m", "I0_kgm2", "zc_m")
         missing = sorted(n for n in names if n not in values and n not in optional)

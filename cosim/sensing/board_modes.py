@@ -65,7 +65,7 @@ def span_slopes(result: ModalResult, board_length_m: float, n_points: int = 2001
     den = np.trapezoid(yy * yy, yy)
     c = mode_angle_coefficients(result)
     return np.array([ci * np.trapezoid(yy * np.interp(yy, m.surface_y_m, m.surface_shape), yy) / den
-                     for ci, m in zip(c, result.modes)])
+                     for ci, m in zip(c, result.modes, strict=True)])
 
 
 @lru_cache(maxsize=256)
@@ -101,7 +101,7 @@ def mode2_blind_length_m(tank: EllipticalTank, fill: float) -> float:
     lo, hi = 0.3 * width, 0.99 * width
     grid = np.linspace(lo, hi, 40)
     vals = [k2(L) for L in grid]
-    for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:]):
+    for a, b, fa, fb in zip(grid[:-1], grid[1:], vals[:-1], vals[1:], strict=True):
         if fa == 0.0:
             return float(a)
         if fa * fb < 0.0:

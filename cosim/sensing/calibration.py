@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -107,7 +108,7 @@ class FreeSloshingRun:
 
 def free_sloshing_run(model, config: SensingConfig, *, a_y_mps2: float = 1.5, duration_s: float = 20.0,
                       rng: np.random.Generator | None = None,
-                      theta_of: Callable[[object, np.ndarray, np.ndarray], float] | None = None,
+                      theta_of: Callable[[Any, np.ndarray, np.ndarray], float] | None = None,
                       nsub: int = 4) -> FreeSloshingRun:
     """Release ``model`` from its static tilt under a lateral acceleration and record it.
 

@@ -43,7 +43,7 @@ def clib() -> ctypes.CDLL | None:
 class WindowReader(ctypes.Structure):
     """``window_reader`` of ``_pipeline.c``: one frame window's settings and scratch."""
 
-    _fields_ = [(n, ctypes.c_long) for n in ("h", "w", "r0", "c0")] + [
+    _fields_ = [(n, ctypes.c_long) for n in ("h", "w", "r0", "c0")] + [  # type: ignore[assignment]
         ("mask", ctypes.c_void_p), ("mask_stride", ctypes.c_long), ("blur_k", ctypes.c_long)] + [
         (n, ctypes.c_double) for n in ("canny_low", "canny_high", "cx", "cy", "px_per_m", "board_length_m",
                                        "inlier_px", "huber_px", "reps", "aeps")] + [

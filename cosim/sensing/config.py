@@ -127,8 +127,9 @@ class SensingConfig:
             return min(mode2_blind_length_m(tank, fill), longest)
         L = float(self.board_length)
         if L > longest:
-            raise ParameterError("sensing.board_length", L, f"<= {longest:.3f} m, the longest board that stays on "
-                                                            f"the surface at fill {fill:g} over +-{math.degrees(g.range_rad):.0f} deg")
+            raise ParameterError("sensing.board_length", L,
+                                 f"<= {longest:.3f} m, the longest board that stays on the surface at fill "
+                                 f"{fill:g} over +-{math.degrees(g.range_rad):.0f} deg")
         return L
 
     def context(self, tank: EllipticalTank, fill: float) -> SensorContext:

@@ -6,8 +6,9 @@ centreline (y = 0) carries two floats. The LOWER float rides the free surface at
 carries the board's centre hinge, so the board lies along the surface. A hinge on the -y
 (right) half of the board at distance ``r_m`` from the centre, i.e. at ``-r (cos, sin)(theta)``
 from the lower float, and a rocker arm of length ``l_m`` connect the board to the UPPER float,
-a distance ``x`` above the lower one (a positive angle lowers the hinge and shortens x). The triangle (lower float, board hinge,
-upper float) has sides r, l, x and its angle at the lower float is ``pi/2 + theta_surf``:
+a distance ``x`` above the lower one (a positive angle lowers the hinge and shortens x). The
+triangle (lower float, board hinge, upper float) has sides r, l, x and its angle at the lower
+float is ``pi/2 + theta_surf``:
 
     l^2 = r^2 + x^2 + 2 r x sin(theta_surf)                        (law of cosines)
     theta_surf = acos((r^2 + x^2 - l^2) / (2 r x)) - pi/2          (seed eq. 16)

@@ -56,7 +56,6 @@ from cosim.sensing.floatboard import fit_board_line
 from cosim.sensing.render import ImageGeometry
 from cosim.tank import EllipticalTank
 
-
 BLUR_SIZES_PX = (1, 3, 5, 7)
 """Gaussian kernel sizes of the pipeline: those whose OpenCV kernels are exact binary
 fractions, which the compiled path reproduces bit for bit."""

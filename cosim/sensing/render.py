@@ -22,12 +22,13 @@ Also here: storing frames in the run's HDF5 file and writing an animation of a r
 from __future__ import annotations
 
 # OpenCV is imported inside the functions that draw: reading a scenario must not load it.
-
 import ctypes
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -165,7 +166,7 @@ class Renderer(Stateful):
         self._ramp_c = np.ascontiguousarray(self._y_px / -max(g.cx, 1.0))  # -1 (left) .. 1 (right)
         self._ramp_r = np.ascontiguousarray(self._z_px / -max(g.cy, 1.0))  # -1 (top) .. 1 (bottom)
         self._noise: np.ndarray | None = None
-        self._noise_drawn_from: dict | None = None  # the generator's state when the bank was drawn
+        self._noise_drawn_from: Mapping[str, Any] | None = None  # the generator's state when the bank was drawn
         if self._lib is not None:
             h, w = g.height_px, g.width_px
             self._cov = np.zeros((h, w), np.float32)
@@ -366,7 +367,7 @@ def animate(frames: np.ndarray, fps: float, out_path: str | Path) -> Path:
     out.parent.mkdir(parents=True, exist_ok=True)
     _, h, w = frames.shape
     if out.suffix.lower() != ".gif":
-        writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), float(fps), (w, h), True)
+        writer = cv2.VideoWriter(str(out), cv2.VideoWriter_fourcc(*"mp4v"), float(fps), (w, h), True)  # type: ignore[attr-defined]  # cv2 stubs lack it
         try:
             ok = writer.isOpened()
             if ok:

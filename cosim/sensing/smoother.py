@@ -41,7 +41,8 @@ def check_poles(poles_radps: tuple[complex, complex]) -> np.ndarray:
         raise ParameterError("smoother.poles_radps", poles_radps, "two finite poles [rad/s]")
     if np.any(p.real >= 0.0) or np.any(p.real < -1000.0):
         raise ParameterError("smoother.poles_radps", poles_radps, "-1000 <= Re(p) < 0 [rad/s] (stable)")
-    if abs(p[0].imag + p[1].imag) > 1e-9 * max(1.0, abs(p[0])) or (p[0].imag != 0 and abs(p[0].real - p[1].real) > 1e-9):
+    conjugate = abs(p[0].imag + p[1].imag) <= 1e-9 * max(1.0, abs(p[0]))
+    if not conjugate or (p[0].imag != 0 and abs(p[0].real - p[1].real) > 1e-9):
         raise ParameterError("smoother.poles_radps", poles_radps, "real poles or a complex-conjugate pair")
     return p
 
@@ -95,6 +96,7 @@ class LuenbergerSmoother(Stateful):
             self.x = self.Ad @ self.x + self.Bd * y_rad
         else:
             self.x = self.Ap @ self.x
+        assert self.x is not None
         return float(self.x[0]), float(self.x[1])
 
     def predict(self) -> tuple[float, float]:

@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from functools import lru_cache
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -223,7 +223,7 @@ class SurfaceTrack:
         ends = np.cumsum(arrays["surface/lengths"].astype(int))
         pts = arrays["surface/points"]
         self.t = [float(v) for v in arrays["surface/t_s"]]
-        self.pts = [pts[a:b].copy() for a, b in zip(np.concatenate([[0], ends[:-1]]), ends)]
+        self.pts = [pts[a:b].copy() for a, b in zip(np.concatenate([[0], ends[:-1]]), ends, strict=True)]
 
 
 # --- construction from pendulum / quasi-static models -------------------------------------
@@ -243,8 +243,9 @@ def _mode2(tank: EllipticalTank, fill: float, n: int) -> tuple[np.ndarray, float
 
 
 def _mode2_moment_kgm(model: SloshModel, x: np.ndarray) -> float:
-    """Lateral mass moment [kg m] of the model's second-mode content at state ``x``."""
-    p = model.params
+    """Lateral mass moment [kg m] of the model's second-mode content at state ``x`` (a DMTP or
+    TPSP pendulum model)."""
+    p: Any = model.params  # type: ignore[attr-defined]  # a PendulumModel's (the caller checked the kind)
     if model.kind == "tpsp":
         return p.m2_kg * p.L2_m * math.sin(float(x[1]))
     (v0, v1), (w0, w1) = _dmtp_mode2(p.m1_kg, p.m2_kg, p.ap_m, p.bp_m, p.r_m, model.tank.g_mps2)
@@ -274,7 +275,7 @@ def _mode_shapes(tank: EllipticalTank, fill: float, n_modes: int, n: int) -> np.
     res = modes(tank, fill, n_modes)
     s = np.linspace(-1.0, 1.0, n)
     out = np.empty((n_modes, n))
-    for k, (m, c) in enumerate(zip(res.modes, mode_angle_coefficients(res))):
+    for k, (m, c) in enumerate(zip(res.modes, mode_angle_coefficients(res), strict=True)):
         y = np.asarray(m.surface_y_m, float)
         out[k] = c * np.interp(s * 0.5 * (y[-1] - y[0]), y, np.asarray(m.surface_shape, float))
     out.setflags(write=False)

@@ -8,6 +8,7 @@ stopped with the old service: re-running them silently could repeat a crash of t
 
 from __future__ import annotations
 
+import builtins
 import datetime as _dt
 import json
 import sqlite3
@@ -87,7 +88,7 @@ class JobStore:
         rows = self.db.execute(q, ((state,) if state else ()) + (limit,)).fetchall()
         return [JobInfo(**{k: r[k] for k in _INFO_FIELDS}) for r in rows]
 
-    def queued(self) -> list[sqlite3.Row]:
+    def queued(self) -> builtins.list[sqlite3.Row]:
         return self.db.execute("SELECT * FROM jobs WHERE state = 'queued' ORDER BY seq").fetchall()
 
     def update(self, job_id: str, **fields: Any) -> None:
@@ -100,7 +101,7 @@ class JobStore:
         r = self.row(job_id)
         return json.loads(r["metrics_json"]) if r is not None and r["metrics_json"] else None
 
-    def recover(self) -> list[str]:
+    def recover(self) -> builtins.list[str]:
         """Apply the restart policy; returns the ids of the jobs marked failed."""
         ids = [r["id"] for r in self.db.execute("SELECT id FROM jobs WHERE state = 'running'").fetchall()]
         for job_id in ids:

@@ -23,11 +23,11 @@ from __future__ import annotations
 import hmac
 import json
 import math
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Final, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
-PROTOCOL_VERSION = 1
+PROTOCOL_VERSION: Final = 1
 MAX_MESSAGE_BYTES = 1 << 20
 """Largest accepted request frame [bytes] (1 MiB); larger ones get an error reply."""
 
@@ -87,7 +87,7 @@ class Result(_JobRef):
 
 
 Request = Annotated[Union[Ping, Submit, ListJobs, Status, Cancel, Result], Field(discriminator="type")]
-_REQUEST = TypeAdapter(Request)
+_REQUEST: TypeAdapter[Any] = TypeAdapter(Request)
 
 
 class JobInfo(BaseModel):
@@ -148,7 +148,8 @@ def decode_request(frame: bytes, max_bytes: int = MAX_MESSAGE_BYTES, token: str 
             raise ProtocolError("unauthorized", "missing or wrong token (the service's token file, "
                                                 "or SLOSH_COSIM_TOKEN)")
     if "v" not in data:
-        raise ProtocolError("bad-version", f"field v (protocol version) missing; this service speaks v{PROTOCOL_VERSION}")
+        raise ProtocolError("bad-version",
+                            f"field v (protocol version) missing; this service speaks v{PROTOCOL_VERSION}")
     if data["v"] != PROTOCOL_VERSION:
         raise ProtocolError("bad-version",
                             f"unsupported protocol version v={data['v']!r}; this service speaks v{PROTOCOL_VERSION}")

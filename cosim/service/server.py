@@ -49,8 +49,22 @@ import zmq
 from cosim.record import write_atomic
 from cosim.service import DEFAULT_PORT
 from cosim.service.jobs import JobStore, utc_now
-from cosim.service.protocol import (MAX_MESSAGE_BYTES, Cancel, JobInfo, ListJobs, Ping, ProgressEvent, ProtocolError,
-                                    Result, Status, Submit, decode_request, encode, error_reply, ok_reply)
+from cosim.service.protocol import (
+    MAX_MESSAGE_BYTES,
+    Cancel,
+    JobInfo,
+    ListJobs,
+    Ping,
+    ProgressEvent,
+    ProtocolError,
+    Result,
+    Status,
+    Submit,
+    decode_request,
+    encode,
+    error_reply,
+    ok_reply,
+)
 
 """Default command port; events are published on the next port."""
 
@@ -190,12 +204,12 @@ class Service:
         if ":" in self.cfg.host:
             self.pub.setsockopt(zmq.IPV6, 1)
         self.router.bind(f"tcp://{host}:{self.cfg.port if self.cfg.port else '*'}")
-        self.endpoint = self.router.getsockopt(zmq.LAST_ENDPOINT).decode()
+        self.endpoint = self.router.getsockopt_string(zmq.LAST_ENDPOINT)
         pub_port = self.cfg.pub_port
         if pub_port is None:
             pub_port = self.cfg.port + 1 if self.cfg.port else 0
         self.pub.bind(f"tcp://{host}:{pub_port if pub_port else '*'}")
-        self.events_endpoint = self.pub.getsockopt(zmq.LAST_ENDPOINT).decode()
+        self.events_endpoint = self.pub.getsockopt_string(zmq.LAST_ENDPOINT)
         write_atomic(self.dir / "service.json", json.dumps({
             "v": 1, "endpoint": self.endpoint, "events": self.events_endpoint, "pid": os.getpid(),
             "host": socket.gethostname(), "started_utc": utc_now(), "token_required": True,
@@ -344,8 +358,7 @@ class Service:
             except ScenarioError as exc:
                 raise ProtocolError("bad-scenario", "; ".join(f"line {ln}: {loc}: {msg.split(': ', 1)[0]}"
                                                               for ln, loc, msg in exc.problems)) from None
-        sdir = str(sdir)
-        job = self.store.add(req.name or sc.name, text, sdir, self.runs, sc.stop_time_s, req.plot)
+        job = self.store.add(req.name or sc.name, text, str(sdir), self.runs, sc.stop_time_s, req.plot)
         self._publish(job.id, "state", "queued")
         return ok_reply(job=job.model_dump(mode="json"))
 
@@ -429,10 +442,10 @@ class Service:
             r.conn.close()
         self.store.update(job_id, **fields)
         self.running.pop(job_id, None)
-        self._publish(job_id, "state", state, r, message)  # type: ignore[arg-type]
+        self._publish(job_id, "state", state, r, message)
 
     def _publish(self, job_id: str, kind: str, state: str, r: _Running | None = None, message: str = "") -> None:
-        ev = ProgressEvent(type=kind, job_id=job_id, state=state, message=message,  # type: ignore[arg-type]
+        ev = ProgressEvent(type=kind, job_id=job_id, state=state, message=message,
                            t_s=r.t_s if r else 0.0, stop_time_s=r.stop_time_s if r else 0.0,
                            rate=r.rate if r else None, eta_s=r.eta_s if r else None)
         try:
@@ -461,7 +474,7 @@ def service_token(directory: Path) -> str:
                                      f"chmod 600 it or delete it for a new one") from None
         token = path.read_text().strip()
         if len(token) < 16:
-            raise ServiceConfigError(f"{path}: the token must be at least 16 characters")
+            raise ServiceConfigError(f"{path}: the token must be at least 16 characters") from None
         return token
     token = secrets.token_urlsafe(32)
     with os.fdopen(fd, "w") as f:

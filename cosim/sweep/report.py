@@ -58,7 +58,7 @@ def plot_sweep(rows: list[dict[str, Any]], sw: SweepFile, path: Path) -> Path:
     numeric_x = all(not math.isnan(_num(r.get(x))) for r in ok) if ok else True
     xs_cat = sorted({str(r.get(x)) for r in ok})
     fig, axs = plt.subplots(len(metrics), 1, figsize=(7, 2.6 * len(metrics)), squeeze=False)
-    for ax, m in zip(axs[:, 0], metrics):
+    for ax, m in zip(axs[:, 0], metrics, strict=True):
         groups: dict[str, list[dict[str, Any]]] = {}
         for r in ok:
             groups.setdefault(", ".join(f"{h}={r.get(h)}" for h in hues) or "all", []).append(r)

@@ -194,7 +194,7 @@ def run_sweep(path: str | Path, out_dir: str | Path | None = None, scheduler: st
         else:
             todo.append(c)
     bar: Callable[[int, int], None] | None
-    bar = ProgressBar(sw.name, len(todo)) if progress is True else (progress or None)  # type: ignore[assignment]
+    bar = ProgressBar(sw.name, len(todo)) if progress is True else (progress or None)
     n_failed = 0
     if bar and todo:
         bar(0, 0)

@@ -202,7 +202,7 @@ def expand_sweep(path: str | Path) -> tuple[SweepFile, list[Case], Path]:
         raise SweepError(str(p), [f"base: {base} is not a scenario mapping"])
     if sw.axes is not None:
         vals = sw.axis_values()
-        combos = [dict(zip(vals, c)) for c in itertools.product(*vals.values())]
+        combos = [dict(zip(vals, c, strict=True)) for c in itertools.product(*vals.values())]
     else:
         combos = [dict(c) for c in sw.cases or []]
     problems: list[str] = []
@@ -225,7 +225,8 @@ def expand_sweep(path: str | Path) -> tuple[SweepFile, list[Case], Path]:
         text = dump_scenario(sc)
         h = content_hash(text)
         if h in seen:
-            problems.append(f"case {i} ({label}): same resolved scenario as case {seen[h]} (an override had no effect?)")
+            problems.append(f"case {i} ({label}): same resolved scenario as case {seen[h]} "
+                            "(an override had no effect?)")
             continue
         seen[h] = i
         cases.append(Case(i, ov, text, h, sc.stop_time_s, label))

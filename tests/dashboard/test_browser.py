@@ -56,7 +56,8 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
     (root / "scenarios" / "sweeps").mkdir(parents=True)
     shutil.copy(REPO / "scenarios" / "smoke.yaml", root / "scenarios" / "smoke.yaml")
     shutil.copy(REPO / "scenarios" / "sweeps" / "smoke_sweep.yaml", root / "scenarios" / "sweeps" / "smoke_sweep.yaml")
-    sweep = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep", str(root / "scenarios" / "sweeps" / "smoke_sweep.yaml"),
+    sweep = subprocess.run([sys.executable, "-m", "cosim.cli", "sweep",
+                            str(root / "scenarios" / "sweeps" / "smoke_sweep.yaml"),
                             "--out", str(root / "sweeps" / "smoke_sweep"), "--workers", "1"],
                            cwd=root, capture_output=True, text=True, timeout=300)
     assert sweep.returncode == 0, sweep.stderr
@@ -107,7 +108,8 @@ def _upload(pg, tmp_path: Path, name: str, text: str) -> None:  # type: ignore[n
 
 def _job_of(pg, name: str) -> str:  # type: ignore[no-untyped-def]
     ok = pg.locator("#submit-ok")
-    _until(lambda: ok.is_visible() and f"submitted {name} as job" in (ok.text_content() or ""), what=f"{name} submitted")
+    _until(lambda: ok.is_visible() and f"submitted {name} as job" in (ok.text_content() or ""),
+           what=f"{name} submitted")
     return (ok.text_content() or "").rsplit(" ", 1)[1]
 
 

@@ -54,7 +54,8 @@ def test_a_malformed_upload_gets_the_file_line_and_field(served: Served) -> None
     assert "Traceback" not in r["message"]
     status, r = served.json("/api/submit", {"yaml": "a: [unclosed\n", "filename": "x.yaml"})
     assert status == 400 and r["problems"][0]["file"] == "x.yaml"
-    status, _, body = served.request("/api/submit", b"scenario=smoke", {"Content-Type": "application/x-www-form-urlencoded"})
+    status, _, body = served.request("/api/submit", b"scenario=smoke",
+                                     {"Content-Type": "application/x-www-form-urlencoded"})
     assert status == 400 and b"send JSON" in body  # a cross-site form cannot post here
     status, r = served.json("/api/submit", {"scenario": "../../etc/passwd"})
     assert status == 400 and "not one of the offered" in r["message"]

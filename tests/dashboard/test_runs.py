@@ -35,7 +35,7 @@ def test_decimation_keeps_every_extreme_of_every_signal() -> None:
     assert 54_321 in idx
     edges = np.linspace(0, n, (2000 // 7) + 1).astype(int)
     for row in x:  # in every bucket the kept samples span the bucket's range
-        for a, b in zip(edges[:-1], edges[1:]):
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
             seg, kept = row[a:b], row[idx[(idx >= a) & (idx < b)]]
             assert np.nanmax(kept) == np.nanmax(seg) and np.nanmin(kept) == np.nanmin(seg)
     assert np.array_equal(decimate(x[:, :500], 2000), np.arange(500))  # few enough: all
@@ -106,7 +106,8 @@ def test_animation_shows_the_recorded_free_surface(tmp_path) -> None:
     text = (REPO / "scenarios" / "smoke.yaml").read_text() + "\noutputs:\n  surface_rate_Hz: 50\n"
     if "\noutputs:" in (REPO / "scenarios" / "smoke.yaml").read_text():
         pytest.skip("smoke.yaml has its own outputs section")
-    run_loaded(parse_scenario(text, "smoke+surface"), text, REPO / "scenarios", RunOptions(out_dir=tmp_path, plot=False))
+    run_loaded(parse_scenario(text, "smoke+surface"), text, REPO / "scenarios",
+               RunOptions(out_dir=tmp_path, plot=False))
     a = RunDir(tmp_path).animation()
     assert len(a["surface"]) == len(a["t"]) == 151
     tank = EllipticalTank(a_m=1.24, b_m=0.9)

@@ -14,11 +14,11 @@ import pytest
 from cosim.cli import main as cli_main
 from cosim.dataset.store import load_dataset
 from cosim.errormap import load_fitted
+from cosim.errors import ParameterError
 from cosim.fitting.ga import loss_of
 from cosim.fitting.space import FIT_KINDS
 from cosim.pendulum.defaults import default_params, linear_frequencies_Hz, modes
 from cosim.pendulum.family import coordinates, params_at
-from cosim.errors import ParameterError
 from cosim.pendulum.params_file import ParamsFileError, read_params_file
 from cosim.tank import EllipticalTank
 from tests.conftest import REPO
@@ -154,7 +154,8 @@ def test_shipped_family_holds_on_held_out_cfd_fills(kind: str) -> None:
     assert held.fills == HELD_OUT and held.meta["status"] == "complete"
     for fill in HELD_OUT:
         lo, hi = max(f for f in FITTED if f < fill), min(f for f in FITTED if f > fill)
-        E_in = 0.5 * (_mean_E(kind, load_fitted(FITS, kind, lo), no1, lo) + _mean_E(kind, load_fitted(FITS, kind, hi), no1, hi))
+        E_in = 0.5 * (_mean_E(kind, load_fitted(FITS, kind, lo), no1, lo) +
+                      _mean_E(kind, load_fitted(FITS, kind, hi), no1, hi))
         E_family = _mean_E(kind, load_fitted(FITS, kind, fill), held, fill)
         assert E_family <= 1.2 * E_in, (kind, fill, E_family, E_in)
         assert E_family < _mean_E(kind, default_params(kind, TANK, fill), held, fill), (kind, fill)

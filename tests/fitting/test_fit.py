@@ -132,7 +132,8 @@ def test_cli_fit_writes_parameter_files_a_scenario_can_use(truth_dataset: Datase
     fl = adapters.create("tp", options={"params_file": str(out / "tp" / "fill_50.yaml")}, base_dir=tmp_path)
     rep0 = fl.start(FluidInit(truth_dataset.tank, 0.5, 0.0, 0.01))
     assert rep0.loads_end[1] < 0
-    assert fl.model.params.ap_m == pytest.approx(yaml.safe_load((out / "tp" / "fill_50.yaml").read_text())["params"]["ap_m"])
+    assert fl.model.params.ap_m == pytest.approx(
+        yaml.safe_load((out / "tp" / "fill_50.yaml").read_text())["params"]["ap_m"])
     # bad input: unknown model, fill not in the dataset
     assert main(["fit", str(truth_dataset.path), "--model", "xyz", "--out", str(out), "--quiet"]) == 2
     assert main(["fit", str(truth_dataset.path), "--fills", "0.3", "--out", str(out), "--quiet"]) == 2

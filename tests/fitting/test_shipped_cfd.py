@@ -129,7 +129,8 @@ def test_weighing_the_datasets_alike_improves_the_steps_and_keeps_resonance(no1:
     from cosim.truth import read_truth
 
     def fitted(name: str):  # type: ignore[no-untyped-def]
-        return params_from_dict("dmtp", read_params_file(DATA / "fits" / name / "dmtp" / "fill_50.yaml", "x", "dmtp", 0.5))
+        return params_from_dict("dmtp", read_params_file(DATA / "fits" / name / "dmtp" / "fill_50.yaml",
+                                                         "x", "dmtp", 0.5))
 
     def mean_E(params, cases) -> float:  # type: ignore[no-untyped-def]
         _, per = loss_of("dmtp", params, no1.tank, 0.5, cases)
@@ -168,7 +169,7 @@ def test_the_modal_liquid_holds_at_every_fill_without_fitting(no1: Dataset) -> N
         for fill in ds.fills:
             cases = ds.select(fill, "step")
 
-            def mean_E(model) -> float:  # type: ignore[no-untyped-def]
+            def mean_E(model, cases=cases) -> float:  # type: ignore[no-untyped-def]
                 return float(np.mean([math.sqrt(case_loss_of(model, c).sum()) for c in cases]))
 
             tilted = mean_E(ModalSloshModel(ds.tank, fill, ModalOptions(2, 0.02, 1.0, "tilted-cg", "tilted")))

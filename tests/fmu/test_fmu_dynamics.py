@@ -6,7 +6,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import reference_vehicle as ref
 from fmu_harness import Truck, lane_change, start_values
 

@@ -6,7 +6,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-
 from fmu_harness import Truck, lane_change
 
 OUTS = ["front_axle_x_m", "front_axle_y_m", "tractor_yaw_rad", "trailer_yaw_rad", "articulation_rad",

@@ -6,7 +6,6 @@ from typing import Callable
 
 import numpy as np
 import pytest
-
 from fmu_harness import Truck, lane_change
 
 libcosim = pytest.importorskip("libcosimpy.CosimExecution")

@@ -5,7 +5,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 import reference_vehicle as ref
 from fmu_harness import Truck, lane_change, start_values
 
@@ -69,9 +68,11 @@ def test_mirrored_steering_gives_mirrored_outputs(truck_fmu: Path) -> None:
                               lambda s, sign=sign: {"steering_wheel_angle_rad": sign * lane_change(s, 1.5)}))
     assert np.max(np.abs(runs[0]["trailer_roll_rad"])) > 0.005  # the manoeuvre does something
     for name in odd:
-        np.testing.assert_allclose(runs[0][name], -runs[1][name], rtol=0, atol=1e-12 * (1 + np.max(np.abs(runs[0][name]))))
+        np.testing.assert_allclose(runs[0][name], -runs[1][name], rtol=0,
+                                   atol=1e-12 * (1 + np.max(np.abs(runs[0][name]))))
     for name in even:
-        np.testing.assert_allclose(runs[0][name], runs[1][name], rtol=0, atol=1e-12 * (1 + np.max(np.abs(runs[0][name]))))
+        np.testing.assert_allclose(runs[0][name], runs[1][name], rtol=0,
+                                   atol=1e-12 * (1 + np.max(np.abs(runs[0][name]))))
 
 
 def test_liquid_weight_input_acts_like_the_rigid_payload(truck_fmu: Path) -> None:
@@ -140,8 +141,8 @@ def test_payload_loads_fed_back_as_liquid_loads_give_the_same_steady_turn(truck_
     with Truck(truck_fmu, payload) as t:
         a = t.run(40.0, 0.05, names + ["payload_Fx_N", "payload_Fy_N", "payload_Fz_N", "payload_Mx_Nm"],
                   lambda s: steer)
-    loads = {"liquid_Fx_N": a["payload_Fx_N"][-1], "liquid_Fy_N": a["payload_Fy_N"][-1], "liquid_Fz_N": a["payload_Fz_N"][-1],
-             "liquid_Mx_Nm": a["payload_Mx_Nm"][-1]}
+    loads = {"liquid_Fx_N": a["payload_Fx_N"][-1], "liquid_Fy_N": a["payload_Fy_N"][-1],
+             "liquid_Fz_N": a["payload_Fz_N"][-1], "liquid_Mx_Nm": a["payload_Mx_Nm"][-1]}
     assert loads["liquid_Fz_N"] == pytest.approx(-LIQUID_50 * G, rel=0.01)
     assert loads["liquid_Fy_N"] < 0  # left turn: the payload pushes the tank outward (to the right)
     with Truck(truck_fmu, {}) as t:

@@ -10,13 +10,13 @@ import pytest
 from cosim.errors import ParameterError
 from cosim.observers import ObserverInputs, available, create, create_all
 from cosim.observers.base import SensorGate
-from cosim.observers.ukf import CholeskyError, cholesky_upper, sigma_points
 from cosim.observers.imu import ImuConditioner, ImuOptions, imu_of_kinematics
 from cosim.observers.metrics import (
     running_mean_abs_error,
     time_averaged_error,
     with_ratios,
 )
+from cosim.observers.ukf import CholeskyError, cholesky_upper, sigma_points
 from cosim.tank import EllipticalTank
 
 TANK = EllipticalTank()
@@ -118,7 +118,10 @@ def test_imu_roll_angle_integrates_the_rate() -> None:
 
 def test_sensor_gate_holds_off_after_a_flag() -> None:
     gate = SensorGate(0.5)
-    inp = lambda t, ok: ObserverInputs(t, 0.01, 0.0, 0.0, 0.1, ok)
+
+    def inp(t: float, ok: bool) -> ObserverInputs:
+        return ObserverInputs(t, 0.01, 0.0, 0.0, 0.1, ok)
+
     assert gate.reading(inp(0.0, True)) == 0.1
     assert gate.reading(inp(0.1, False)) is None
     assert gate.reading(inp(0.5, True)) is None

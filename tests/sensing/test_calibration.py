@@ -11,9 +11,9 @@ from cosim.errors import ParameterError
 from cosim.pendulum import make_model
 from cosim.sensing import (
     SensingConfig,
-    least_squares_K,
     calibrate_K_from_model,
     free_sloshing_run,
+    least_squares_K,
     rms_error_rad,
 )
 

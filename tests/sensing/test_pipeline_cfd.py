@@ -24,7 +24,7 @@ DATA = Path(__file__).resolve().parents[1] / "data"
 def _polylines(fill: float) -> list[SurfacePolyline]:
     with np.load(DATA / f"cfd_surfaces_f{round(100 * fill):02d}.npz") as d:
         y, z, start = d["y_m"].astype(float), d["z_m"].astype(float), d["start"]
-    return [SurfacePolyline(y[i:j], z[i:j]) for i, j in zip(start[:-1], start[1:])]
+    return [SurfacePolyline(y[i:j], z[i:j]) for i, j in zip(start[:-1], start[1:], strict=True)]
 
 
 def _errors_deg(tank, fill: float, noise_sigma: float) -> np.ndarray:
