@@ -144,8 +144,20 @@ class Coordinator:
         return params
 
     def setup(self) -> None:
+        """Build every stage before t = 0: the vehicle FMU, the fluid backend (started), the
+        driver and manoeuvre, the observation chain and the recorder (its first row)."""
         if self._phase != "created":
             raise CoordinatorError("coordinator: setup() called twice")
+        self._setup_vehicle()
+        self._setup_fluid()
+        self._setup_driver()
+        self._setup_recording()
+        self._phase = "running"
+        self._record(0.0)
+
+    def _setup_vehicle(self) -> None:
+        """The FMU instantiated with the scenario's parameters, its roles bound, the outputs the
+        coordinator reads selected."""
         sc = self.sc
         if sc.vehicle.fmu == "builtin":
             self.fmu_path = builtin_fmu_path()
@@ -168,6 +180,11 @@ class Coordinator:
         self._d_rollcentre = float(self.vehicle.get("tank_centre_height_m") -
                                    self.vehicle.get("trailer_roll_centre_height_m"))
 
+    def _setup_fluid(self) -> None:
+        """The fluid backend created and started at the FMU's initial kinematics; the first
+        loads (and the first recorded free surface)."""
+        sc = self.sc
+        assert self.vehicle is not None
         self.fluid = adapters.create(sc.fluid.backend, options=sc.fluid.options(), base_dir=self.dir)
         if self.mode == "implicit" and "checkpoint" not in self.fluid.capabilities:
             raise CoordinatorError(f"coupling.mode implicit: backend {sc.fluid.backend!r} cannot checkpoint")
@@ -180,7 +197,18 @@ class Coordinator:
         self.reply = reply
         self.F = self._full_loads(reply.loads_end, self.y)
         self.F_applied = self._applied(self.F, self.y)
+        if sc.outputs.surface_rate_Hz:
+            if "surface" not in self.fluid.capabilities:
+                raise CoordinatorError(f"outputs.surface_rate_Hz: fluid backend {sc.fluid.backend!r} "
+                                       "gives no free surface")
+            self.surface_every = sc.steps_in(1.0 / sc.outputs.surface_rate_Hz, "outputs.surface_rate_Hz")
+            self.surfaces = SurfaceTrack(self.tank, self.fill)
+            self.surfaces.add(0.0, self.fluid.surface())
 
+    def _setup_driver(self) -> None:
+        """The manoeuvre (its path or steering law, gates) and the preview driver."""
+        sc = self.sc
+        assert self.vehicle is not None
         self.man: Manoeuvre = build_manoeuvre(sc.manoeuvre)
         if any(e.do == "start_manoeuvre" for e in sc.events):
             self.man.started_at_s = None
@@ -200,20 +228,16 @@ class Coordinator:
         self.path_error = 0.0
         self.y_ref = 0.0
 
-        if sc.outputs.surface_rate_Hz:
-            if "surface" not in self.fluid.capabilities:
-                raise CoordinatorError(f"outputs.surface_rate_Hz: fluid backend {sc.fluid.backend!r} "
-                                       "gives no free surface")
-            self.surface_every = sc.steps_in(1.0 / sc.outputs.surface_rate_Hz, "outputs.surface_rate_Hz")
-            self.surfaces = SurfaceTrack(self.tank, self.fill)
-            self.surfaces.add(0.0, self.fluid.surface())
+    def _setup_recording(self) -> None:
+        """The observation chain (sensing and observers) at t = 0 and the recorder of every
+        signal."""
+        sc = self.sc
+        assert self.fluid is not None
         self.chain = ObservationChain(sc, self.tank, self.fill, self.fluid, self.dir)
         self.chain.update(0.0, 0, self._named_outputs())
         self.recorder = Recorder(self._signal_infos() + self.chain.signals())
         self._recording = True
         self.rec_every = sc.steps_in(1.0 / sc.outputs.rate_Hz, "outputs.rate_Hz")
-        self._phase = "running"
-        self._record(0.0)
 
     def _roles(self, fmu: FmuInterface) -> RoleMap:
         """The vehicle roles bound to the scenario's FMU (its model description, already read;

@@ -295,8 +295,9 @@ def parse_dataset_spec(text: str, file: str = "<string>") -> DatasetSpec:
     if isinstance(fluid, dict):
         problems += _backend_problems({"backend": "openfoam", **fluid}, lines)
     if spec is not None and spec.surface_rate_Hz:
-        ratio = spec.rate_Hz / spec.surface_rate_Hz
-        if abs(ratio - round(ratio)) > 1e-9:
+        from cosim.stages import whole_steps
+
+        if whole_steps(1.0 / spec.rate_Hz, 1.0 / spec.surface_rate_Hz) is None:
             problems.append((lines.get(("surface_rate_Hz",)), "surface_rate_Hz",
                              f"{spec.surface_rate_Hz:g} Hz must divide rate_Hz {spec.rate_Hz:g} Hz "
                              "a whole number of times"))
