@@ -37,7 +37,7 @@ from cosim.observation import ObservationChain
 from cosim.record import Recorder, SignalInfo
 from cosim.scenario import Scenario
 from cosim.sensing.surface import SurfaceTrack
-from cosim.signals import COORDINATOR_SIGNALS
+from cosim.signals import COORDINATOR_SIGNALS, in_table_order
 from cosim.stages import FluidAdapter, FluidInit, FluidReply
 from cosim.state import from_disk, to_disk
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
@@ -423,13 +423,20 @@ class Coordinator:
 
     def _row(self, t: float) -> np.ndarray:
         assert self.vehicle is not None
-        lift = float(self.vehicle.get("wheel_lift")) if self._has_lift else math.nan
-        F = self.F
-        d_rc = self._d_rollcentre
-        extra = [lift, self.steer, self.man.speed_mps(t - (self.man.started_at_s or 0.0)),
-                 self.path_error, self.y_ref, F[0], F[1], F[2], F[3], F[3] - d_rc * F[1],
-                 *self.F_applied, self.reply.surface_angle_rad, float(self.state.implicit_iterations)]
-        return np.concatenate([[t], self.y, extra, self.reply.state, self.chain.row(self.reply.state, self.u)])
+        F, Fa = self.F, self.F_applied
+        values = {
+            "wheel_lift": float(self.vehicle.get("wheel_lift")) if self._has_lift else math.nan,
+            "steering_wheel_angle_rad": self.steer,
+            "target_speed_mps": self.man.speed_mps(t - (self.man.started_at_s or 0.0)),
+            "path_error_m": self.path_error, "path_y_ref_m": self.y_ref,
+            "liquid_Fx_N": F[0], "liquid_Fy_N": F[1], "liquid_Fz_N": F[2], "liquid_Mx_Nm": F[3],
+            "liquid_Mx_rollcentre_Nm": F[3] - self._d_rollcentre * F[1],
+            "coupling_Fx_N": Fa[0], "coupling_Fy_N": Fa[1], "coupling_Fz_N": Fa[2], "coupling_Mx_Nm": Fa[3],
+            "fluid_surface_angle_rad": self.reply.surface_angle_rad,
+            "implicit_iterations": float(self.state.implicit_iterations),
+        }
+        own = in_table_order(COORDINATOR_SIGNALS, values, "coordinator")
+        return np.concatenate([[t], self.y, own, self.reply.state, self.chain.row(self.reply.state, self.u)])
 
     def _record(self, t: float) -> None:
         self.recorder.append(self._row(t))

@@ -26,7 +26,7 @@ from cosim.pendulum.fusion import AngleFusion
 from cosim.record import SignalInfo
 from cosim.scenario import ObserverSpec, Scenario
 from cosim.sensing.stage import SensingStage, SensorReading
-from cosim.signals import OBSERVER_SIGNALS, SENSOR_SIGNALS, TRUTH_SIGNALS
+from cosim.signals import OBSERVER_SIGNALS, SENSOR_SIGNALS, TRUTH_SIGNALS, in_table_order
 from cosim.stages import FluidAdapter, truth_model_of
 from cosim.state import State
 from cosim.tank import EllipticalTank
@@ -225,12 +225,19 @@ class ObservationChain:
             if r is None:
                 out += [math.nan] * len(SENSOR_SIGNALS)
             else:
-                out += [r.theta_surf_true_rad, r.theta_surf_measured_rad, r.theta_surf_smoothed_rad,
-                        r.theta_surf_rate_radps, r.mean_height_m, float(r.quality_ok), float(r.saturated)]
+                out += in_table_order(SENSOR_SIGNALS, {
+                    "sensor_theta_true_rad": r.theta_surf_true_rad,
+                    "sensor_theta_measured_rad": r.theta_surf_measured_rad,
+                    "sensor_theta_smoothed_rad": r.theta_surf_smoothed_rad,
+                    "sensor_theta_rate_radps": r.theta_surf_rate_radps, "sensor_mean_height_m": r.mean_height_m,
+                    "sensor_quality_ok": float(r.quality_ok), "sensor_saturated": float(r.saturated)}, "sensing")
         if self.observers:
             th, dth = self.truth_theta_sp(fluid_state)
             floor = self.sp_loads.loads(th, dth, u)[2] if math.isfinite(th) else math.nan
-            out += [th, floor]
+            out += in_table_order(TRUTH_SIGNALS, {"truth_theta_sp_rad": th, "truth_sp_formula_Mx_Nm": floor},
+                                  "observers' truth")
             for label in self.observers:
-                out += list(self.estimates[label])
+                theta, fy, fz, mx = self.estimates[label]
+                out += in_table_order(OBSERVER_SIGNALS, {"theta_sp_rad": theta, "Fy_N": fy, "Fz_N": fz, "Mx_Nm": mx},
+                                      f"observer {label}")
         return out

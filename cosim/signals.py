@@ -9,6 +9,7 @@ The coordinator and the observation chain build their recorded signals from the 
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -61,6 +62,20 @@ OBSERVER_SIGNALS: tuple[tuple[str, str, str], ...] = (
     ("Mx_Nm", "N m", "Mx about the tank centre"),
 )
 """Per observer label: ``obs_<label>_<name>``."""
+
+def in_table_order(table: tuple[tuple[str, str, str], ...], values: Mapping[str, float], where: str) -> list[float]:
+    """``values`` (by signal name) in the order of ``table``'s signals, so that a stage names what
+    it records instead of keeping a second list in step with the table; a name missing or
+    extra is an error naming ``where``."""
+    try:
+        out = [values[n] for n, _, _ in table]
+    except KeyError as exc:
+        raise ValueError(f"{where}: no value for signal {exc.args[0]!r}") from None
+    if len(values) != len(out):
+        extra = sorted(set(values) - {n for n, _, _ in table})
+        raise ValueError(f"{where}: values for signals not in its table: {extra}")
+    return out
+
 
 RUN_METRICS = (
     "simulated_time_s", "peak_ay_tractor_mps2", "peak_ay_trailer_mps2", "peak_ay_tank_mps2", "rearward_amplification",
