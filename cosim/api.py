@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from cosim import checkpoint
-from cosim.coordinator import Coordinator, RunOutputs
+from cosim.coordinator import Coordinator, FluidFactory, RunOutputs
 from cosim.errors import ParameterError, ScenarioError
 from cosim.metrics import (
     SATURATION_WARN,
@@ -52,6 +52,8 @@ class RunOptions:
         resume: continue the run in ``out_dir`` from its ``checkpoint.npz``.
         overwrite: replace the results of an earlier run in ``out_dir`` (otherwise a directory
             that holds one is refused: two runs' files must never mix).
+        fluid_factory: builds the fluid backend instead of the registry
+            (:data:`cosim.coordinator.FluidFactory`; for embedding code and tests).
     """
 
     out_dir: Path | None = None
@@ -59,6 +61,7 @@ class RunOptions:
     progress: Callable[[float, float, float], None] | None = None
     resume: bool = False
     overwrite: bool = False
+    fluid_factory: FluidFactory | None = None
 
 
 @dataclass
@@ -276,7 +279,7 @@ def _run_in(sc: Scenario, text: str, resolved: str, scenario_dir: Path, options:
         if options.progress is not None:
             options.progress(t, stop, time.perf_counter() - t0)
 
-    coord = Coordinator(sc, scenario_dir, progress, run_dir=run_dir)
+    coord = Coordinator(sc, scenario_dir, progress, run_dir=run_dir, fluid_factory=options.fluid_factory)
     status, message = "complete", ""
     try:
         coord.setup()

@@ -55,6 +55,11 @@ _OPS: dict[str, Callable[[float, float], bool]] = {">": operator.gt, ">=": opera
                                                     "<=": operator.le, "==": operator.eq, "!=": operator.ne}
 
 
+FluidFactory = Callable[..., FluidAdapter]
+"""Builds the fluid backend: ``factory(backend_name, options=dict, base_dir=Path)`` (default
+:func:`adapters.create`, the registry)."""
+
+
 class CoordinatorError(SloshCosimError):
     """A stage failed during the run; the message starts with the stage, step and time."""
 
@@ -102,11 +107,15 @@ class Coordinator:
         scenario_dir: folder of the scenario file (relative paths resolve against it).
         progress: called as ``progress(t_s, stop_time_s)`` after each recorded step.
         run_dir: the run directory (backends keep their logs in ``run_dir/fluid``).
+        fluid_factory: builds the fluid backend the scenario names (default: the registry's
+            :func:`adapters.create`; embedding code and tests pass their own).
     """
 
     def __init__(self, scenario: Scenario, scenario_dir: Path | None = None,
-                 progress: Callable[[float, float], None] | None = None, run_dir: Path | None = None) -> None:
+                 progress: Callable[[float, float], None] | None = None, run_dir: Path | None = None,
+                 fluid_factory: FluidFactory | None = None) -> None:
         self.sc = scenario
+        self._create_fluid: FluidFactory = fluid_factory or adapters.create
         self.dir = Path(scenario_dir or Path.cwd())
         self.run_dir = run_dir
         self.progress = progress
@@ -185,7 +194,7 @@ class Coordinator:
         loads (and the first recorded free surface)."""
         sc = self.sc
         assert self.vehicle is not None
-        self.fluid = adapters.create(sc.fluid.backend, options=sc.fluid.options(), base_dir=self.dir)
+        self.fluid = self._create_fluid(sc.fluid.backend, options=sc.fluid.options(), base_dir=self.dir)
         if self.mode == "implicit" and "checkpoint" not in self.fluid.capabilities:
             raise CoordinatorError(f"coupling.mode implicit: backend {sc.fluid.backend!r} cannot checkpoint")
         self.every = sc.coupling.fluid_every
@@ -453,13 +462,14 @@ class Coordinator:
                   "reply_loads_end": self.reply.loads_end, "reply_loads_mean": self.reply.loads_mean,
                   "reply_state": self.reply.state}
         arrays.update({f"fluid_{k}": np.asarray(v) for k, v in self.fluid.checkpoint().items()})
-        meta = {"k": self.state.k, "reply_surface_angle_rad": self.reply.surface_angle_rad,
-                "driver_delta": self.driver.delta, "manoeuvre_started_at_s": self.man.started_at_s,
-                "manoeuvre_anchor_x_m": self.man.anchor_x_m, "fired": sorted(self._fired),
-                "gates_done": sorted(self._gates_done), "steer": self.steer, "path_error": self.path_error,
-                "y_ref": self.y_ref, "implicit_iterations": self.state.implicit_iterations,
-                "events": [e.__dict__ for e in self.state.events],
-                "n_rows": len(self.recorder.rows)}  # rows are append-only: a count is enough
+        meta: dict[str, object] = {
+            "k": self.state.k, "reply_surface_angle_rad": self.reply.surface_angle_rad,
+            "driver_delta": self.driver.delta, "manoeuvre_started_at_s": self.man.started_at_s,
+            "manoeuvre_anchor_x_m": self.man.anchor_x_m, "fired": sorted(self._fired),
+            "gates_done": sorted(self._gates_done), "steer": self.steer, "path_error": self.path_error,
+            "y_ref": self.y_ref, "implicit_iterations": self.state.implicit_iterations,
+            "events": [e.__dict__ for e in self.state.events],
+            "n_rows": len(self.recorder.rows)}  # rows are append-only: a count is enough
         if self.surfaces is not None:
             meta["n_surfaces"] = len(self.surfaces.t)  # append-only, like the rows
         if self.chain.active:

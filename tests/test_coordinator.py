@@ -12,9 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-import adapters
-from adapters.registry import register
-from adapters.surrogate import SurrogateFluid, SurrogateOptions
+from adapters.surrogate import SurrogateFluid
 from cosim.api import RunOptions, run_loaded, run_scenario
 from cosim.cli import main as main_cli
 from cosim.coordinator import Coordinator, CoordinatorError
@@ -222,14 +220,14 @@ class _FailingFluid(SurrogateFluid):
         return super().step(k, t_s, dt_s, u0, u1)
 
 
-if "test-failing" not in adapters.available():
-    register("test-failing", "fails at t = 0.5 s (tests only)", SurrogateOptions)(
-        lambda options=None, base_dir=None: _FailingFluid("dmtp", options, base_dir))
-
-
 def test_failing_component_marks_the_run_failed_with_stage_step_and_time(tmp_path: Path) -> None:
-    text = step_text("added-mass", backend="test-failing")
-    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False))
+    text = step_text("added-mass", backend="dmtp")
+
+    def failing(name: str, options: dict | None = None, base_dir: Path | None = None) -> _FailingFluid:
+        return _FailingFluid(name, options, base_dir)
+
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False,
+                                                                      fluid_factory=failing))
     assert res.status == "failed"
     assert "fluid dmtp: step 50 (t=0.5000 s): solver diverged" in res.message
     info = json.loads((tmp_path / "run" / "run.json").read_text())
