@@ -21,6 +21,7 @@ The longitudinal liquid load is rigid (baffled tank): ``Fx = -m a_x`` at the tan
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import operator
 from collections.abc import Callable
@@ -97,6 +98,10 @@ class RunOutputs:
     """Simulated time [s] at which the manoeuvre's path started (None: no path, or never started)."""
     checkpointable: bool
     """Whether a snapshot captures the whole run (every stage can save its state)."""
+
+
+_LOOP_STATE = ("y", "u", "u_window", "F", "F_applied", "steer", "path_error", "y_ref")
+"""The coordinator's own loop variables a checkpoint carries as they are (arrays, floats)."""
 
 
 class Coordinator:
@@ -457,19 +462,21 @@ class Coordinator:
         """Everything needed to continue from the end of the last completed step:
         (arrays for ``np.savez``, JSON-able metadata). Call between steps only."""
         assert self.vehicle is not None and self.fluid is not None
-        arrays = {"fmu_state": np.frombuffer(self.vehicle.serialize_state(), dtype=np.uint8).copy(),
-                  "y": self.y, "u": self.u, "u_window": self.u_window, "F": self.F, "F_applied": self.F_applied,
-                  "reply_loads_end": self.reply.loads_end, "reply_loads_mean": self.reply.loads_mean,
-                  "reply_state": self.reply.state}
+        arrays = {"fmu_state": np.frombuffer(self.vehicle.serialize_state(), dtype=np.uint8).copy()}
         arrays.update({f"fluid_{k}": np.asarray(v) for k, v in self.fluid.checkpoint().items()})
+        loop = {n: getattr(self, n) for n in _LOOP_STATE}
+        # the reply's diagnostics describe the last step, they are no state
+        loop["reply"] = {f.name: getattr(self.reply, f.name) for f in dataclasses.fields(FluidReply)
+                         if f.name != "diagnostics"}
+        loop["driver"] = self.driver.state()
         meta: dict[str, object] = {
-            "k": self.state.k, "reply_surface_angle_rad": self.reply.surface_angle_rad,
-            "driver_delta": self.driver.delta, "manoeuvre_started_at_s": self.man.started_at_s,
+            "k": self.state.k, "manoeuvre_started_at_s": self.man.started_at_s,
             "manoeuvre_anchor_x_m": self.man.anchor_x_m, "fired": sorted(self._fired),
-            "gates_done": sorted(self._gates_done), "steer": self.steer, "path_error": self.path_error,
-            "y_ref": self.y_ref, "implicit_iterations": self.state.implicit_iterations,
-            "events": [e.__dict__ for e in self.state.events],
+            "gates_done": sorted(self._gates_done), "implicit_iterations": self.state.implicit_iterations,
+            "events": [dataclasses.asdict(e) for e in self.state.events],
             "n_rows": len(self.recorder.rows)}  # rows are append-only: a count is enough
+        meta["loop"], loop_arrays = to_disk(loop, "loop/")
+        arrays.update(loop_arrays)
         if self.surfaces is not None:
             meta["n_surfaces"] = len(self.surfaces.t)  # append-only, like the rows
         if self.chain.active:
@@ -499,17 +506,19 @@ class Coordinator:
             raise CoordinatorError("coordinator: restore_snapshot() needs setup() first")
         self.vehicle.restore_serialized(arrays["fmu_state"].tobytes())
         self.fluid.restore({k[len("fluid_"):]: v for k, v in arrays.items() if k.startswith("fluid_")})
-        self.y, self.u, self.u_window = arrays["y"].copy(), arrays["u"].copy(), arrays["u_window"].copy()
-        self.F, self.F_applied = arrays["F"].copy(), arrays["F_applied"].copy()
-        self.reply = FluidReply(arrays["reply_loads_end"].copy(), arrays["reply_loads_mean"].copy(),
-                                float(meta["reply_surface_angle_rad"]), arrays["reply_state"].copy())
-        self.driver.delta = float(meta["driver_delta"])
+        if "loop" not in meta:
+            raise CoordinatorError("checkpoint: written by an earlier version of slosh-cosim (no loop state); "
+                                   "run the scenario again with --overwrite")
+        loop = from_disk(meta["loop"], arrays)
+        for name in _LOOP_STATE:
+            setattr(self, name, loop[name])
+        self.reply = FluidReply(**loop["reply"])
+        self.driver.set_state(loop["driver"])
         started = meta["manoeuvre_started_at_s"]
         if started is not None and self.man.started_at_s is None:
             self.man.start(float(started), float(meta["manoeuvre_anchor_x_m"]))
         self._fired = set(meta["fired"])
         self._gates_done = set(meta["gates_done"])
-        self.steer, self.path_error, self.y_ref = float(meta["steer"]), float(meta["path_error"]), float(meta["y_ref"])
         self.state.k = int(meta["k"])
         self.resumed_from_s = self.state.k * self.h
         self.state.implicit_iterations = int(meta["implicit_iterations"])

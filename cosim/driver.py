@@ -22,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from cosim.state import Stateful
+
 PATH_STEP_M = 0.25
 
 
@@ -158,11 +160,13 @@ class DriverParams:
     max_road_wheel_rate_radps: float | None = None
 
 
-class PreviewDriver:
+class PreviewDriver(Stateful):
     """Closed-loop steering towards a :class:`Path` (road-wheel angle, radians, left positive).
 
     Inputs: front-axle centre (x, y) [m], tractor heading yaw [rad], speed [m/s], step dt [s].
     """
+
+    STATE = ("delta",)
 
     def __init__(self, params: DriverParams) -> None:
         self.p = params
