@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from cosim.errors import SloshCosimError
 from cosim.metrics import SATURATION_WARN
 from cosim.signals import BASELINES
 from cosim.truth import Truth
@@ -55,6 +56,11 @@ def default_roll_centre_depth_m() -> float:
     centre, roll_centre = start["tank_centre_height_m"], start["trailer_roll_centre_height_m"]
     assert centre is not None and roll_centre is not None  # parameters of the builtin FMU
     return float(centre) - float(roll_centre)
+
+
+class ObserveError(SloshCosimError):
+    """Observer or sensing settings of a replay that a run would refuse (the message names the
+    field and the allowed values)."""
 
 
 @dataclass
@@ -179,7 +185,7 @@ def _replay_scenario(truth: Truth, opt: ObserveOptions) -> Scenario:
     from pydantic import ValidationError
 
     from cosim.errors import ParameterError
-    from cosim.scenario import Scenario
+    from cosim.scenario import Scenario, validation_messages
 
     tank, rate, srate = truth.tank, truth.rate_Hz, truth.surface_rate_Hz
     if "rate_Hz" in opt.sensing:
@@ -199,8 +205,7 @@ def _replay_scenario(truth: Truth, opt: ObserveOptions) -> Scenario:
             "observer": {"rate_Hz": rate, "imu_noise_variance": opt.imu_noise_variance,
                          "model_params": opt.model_params, "run": opt.observers}})
     except ValidationError as exc:
-        e = exc.errors()[0]
-        raise ParameterError(".".join(str(x) for x in e["loc"]), e.get("input"), e["msg"]) from None
+        raise ObserveError("observer / sensing settings: " + "; ".join(validation_messages(exc))) from None
 
 
 def _observer_errors(truth: Truth, est: dict[str, np.ndarray], failures: dict[str, str], used: dict[str, float],

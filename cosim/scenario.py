@@ -544,8 +544,8 @@ def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple 
         if err["type"] == "value_error":  # a validator's own message: it names the field itself
             msg = msg.removeprefix("Value error, ")
             named = _named_field(msg) if not path else None
-            if named is not None and named[0] in lines:
-                line, shown = lines[named[0]], [str(p) for p in named[0]]
+            if named is not None:  # at its line when the file has it (a default field has none)
+                line, shown = lines.get(named[0]), [str(p) for p in named[0]]
                 msg = msg[len(named[1]):].lstrip(": ")
         if err["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
             allowed = _allowed_keys(loc, root)
@@ -562,6 +562,12 @@ def _problems_from(exc: ValidationError, lines: dict[tuple, int], prefix: tuple 
         merged[key] = len(out)
         out.append((line, key[1], msg))
     return out
+
+
+def validation_messages(exc: ValidationError, root: Any = None) -> list[str]:
+    """``field: reason`` of each problem of a document validated outside a file (no lines),
+    e.g. a scenario built in code; ``root`` as for the file's checks."""
+    return [msg if field == "(top level)" else f"{field}: {msg}" for _, field, msg in _problems_from(exc, {}, (), root)]
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -107,7 +107,16 @@ def test_observe_cli_writes_its_inputs(tmp_path: Path) -> None:
     doc = json.loads((out / "observe.json").read_text())
     assert doc["inputs"]["model_params_files"]["dmtp"].endswith("fill_50.yaml")
     assert "versions" in doc and (out / "observe.png").is_file()
-    assert main(["observe", str(TRUTH / "f50_slc.h5"), "--observers", "no-such-observer", "--out", str(out)]) == 2
+
+
+def test_bad_observer_or_sensing_settings_name_the_field(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    truth = str(TRUTH / "f50_slc.h5")
+    assert main(["observe", truth, "--observers", "no-such-observer", "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "observer.run.0.name: got 'no-such-observer'; allowed: ['modal-kf'" in err and "Traceback" not in err
+    assert main(["observe", truth, "--board-length", "-3", "--out", str(tmp_path / "o")]) == 2
+    assert "sensing.board_length: got -3.0; allowed: 0 < board_length <= 20 [m]" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()
 
 
 def test_modelled_smoother_at_the_sensor_rate() -> None:
