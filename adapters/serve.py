@@ -190,18 +190,35 @@ def serve(server: FluidServer, transport: Any, idle_timeout_s: float = 0.0, pare
         transport.close()
 
 
+def _argument_problem(a: argparse.Namespace) -> str | None:
+    """What is wrong with the ``fluid-serve`` arguments (None: nothing): the transport's own
+    argument, a backend that is registered and not itself external."""
+    if a.transport == "files" and not a.exchange_dir:
+        return "--transport files needs --exchange-dir"
+    if a.transport != "files" and not a.endpoint:
+        return "--transport zmq needs --endpoint"
+    if a.backend is not None:
+        from adapters.registry import available
+
+        names = sorted(n for n in available() if not n.startswith("external-"))
+        if a.backend not in names:
+            return f"--backend: got {a.backend!r}; allowed: {', '.join(names)}"
+    return None
+
+
 def run(a: argparse.Namespace) -> int:
-    """Serve according to parsed ``fluid-serve`` arguments; returns the exit code."""
+    """Serve according to parsed ``fluid-serve`` arguments; returns the exit code (2: bad
+    arguments, said on stderr)."""
+    problem = _argument_problem(a)
+    if problem:
+        print(f"fluid-serve: {problem}", file=sys.stderr)
+        return 2
     if a.transport == "files":
-        if not a.exchange_dir:
-            raise SystemExit("fluid-serve: --transport files needs --exchange-dir")
         from adapters.transport_files import FileServer
 
         transport: Any = FileServer(Path(a.exchange_dir), a.run_id, _log)
         where = f"exchange directory {a.exchange_dir}"
     else:
-        if not a.endpoint:
-            raise SystemExit("fluid-serve: --transport zmq needs --endpoint")
         from adapters.transport_zmq import ZmqServer
 
         transport = ZmqServer(a.endpoint, bind=not a.connect)

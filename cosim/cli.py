@@ -249,7 +249,8 @@ def _cmd_animate(a: argparse.Namespace) -> int:
     run = Path(a.run_dir)
     h5 = run / "timeseries.h5"
     if not h5.exists():
-        raise FileNotFoundError(h5)
+        print(f"{h5}: no such file (animate reads a run directory's timeseries.h5)", file=sys.stderr)
+        return EXIT_BAD_INPUT
     with h5py.File(h5, "r") as f:
         if "frames" not in f:
             print(f"{h5}: no frames stored; run with sensing: {{use_images: true, store_frames: true}}",

@@ -206,3 +206,19 @@ def test_cli_fluid_serve_is_registered() -> None:
     a = build_parser().parse_args(["fluid-serve", "--backend", "dmtp", "--transport", "zmq", "--endpoint",
                                    "tcp://127.0.0.1:5555"])
     assert a.backend == "dmtp" and a.transport == "zmq"
+
+
+@pytest.mark.parametrize("argv,text", [
+    (["--backend", "nope", "--transport", "zmq", "--endpoint", "tcp://127.0.0.1:5599"],
+     "--backend: got 'nope'; allowed: dmtp, "),
+    (["--backend", "external-zmq", "--transport", "zmq", "--endpoint", "tcp://127.0.0.1:5599"],
+     "--backend: got 'external-zmq'"),
+    (["--backend", "dmtp", "--transport", "files"], "--transport files needs --exchange-dir"),
+])
+def test_fluid_serve_refuses_bad_arguments_before_serving(argv: list[str], text: str,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    from cosim.cli import main
+
+    assert main(["fluid-serve", *argv]) == 2
+    assert text in capsys.readouterr().err
+
