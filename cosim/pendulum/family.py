@@ -257,9 +257,10 @@ def _inside_the_tank(kind: str, x: dict[str, float], x_near: dict[str, float], t
     bottom, a trammel taller than the tank: fits that sit on such a bound, as fits on sines do,
     can have interpolated coordinates a little past it between them), the member nearest to it
     on the way to the nearest fit's coordinates ``x_near`` that does (bisection on the blend),
-    with a warning naming how far it had to go."""
-    def member(s: float) -> PendulumParams | None:
-        xs = {n: (1.0 - s) * x[n] + s * x_near[n] for n in x}
+    or, where not even those fit at this fill, on the way to the linear-theory defaults'
+    coordinates (which always fit), with a warning naming how far it had to go."""
+    def member(target: dict[str, float], s: float) -> PendulumParams | None:
+        xs = {n: (1.0 - s) * x[n] + s * target[n] for n in x}
         try:
             p = params_at(kind, xs, tank, fill, start)
             p.kernel_vector(tank, fill)
@@ -267,21 +268,28 @@ def _inside_the_tank(kind: str, x: dict[str, float], x_near: dict[str, float], t
             return None
         return p
 
-    p = member(0.0)
+    p = member(x, 0.0)
     if p is not None:
         return p
-    best = member(1.0)
-    if best is None:  # not even the nearest fit's coordinates fit here
+    target, what = x_near, "the nearest fit's coordinates"
+    best = member(target, 1.0)
+    if best is None:  # not even the nearest fit's coordinates fit at this fill
+        from cosim.pendulum.defaults import default_params
+
+        defaults = coordinates(default_params(kind, tank, fill), tank, fill)
+        target, what = {n: defaults.get(n, 0.0) for n in x}, "the linear-theory defaults' coordinates"
+        best = member(target, 1.0)
+    if best is None:
         params_at(kind, x, tank, fill, start).kernel_vector(tank, fill)  # raises, naming the bound
         raise ParameterError(f"{where} (fill)", fill, "a family member that fits the tank")
     lo, hi = 0.0, 1.0
     for _ in range(BLEND_STEPS):
         mid = 0.5 * (lo + hi)
-        found = member(mid)
+        found = member(target, mid)
         if found is not None:
             hi, best = mid, found
         else:
             lo = mid
     warnings.warn(f"{where}: the {kind} family at fill {fill:g} would not fit the tank; held inside it, "
-                  f"{100 * hi:.1f} % of the way to the nearest fit's coordinates", stacklevel=3)
+                  f"{100 * hi:.3g} % of the way to {what}", stacklevel=3)
     return best
