@@ -37,7 +37,7 @@ from adapters import protocol as P
 from adapters.registry import register
 from adapters.solver_process import die_with_parent
 from cosim.errors import SloshCosimError
-from cosim.stages import FluidInit, FluidReply
+from cosim.stages import RESUMABLE, Capability, FluidInit, FluidReply
 
 REPO = Path(__file__).resolve().parents[1]
 LOG_NAME = "solver.log"
@@ -290,14 +290,14 @@ class ExternalFluid:
         try:
             msg = P.Step(**self._next(), k=int(k), t_s=float(t_s), dt_s=float(dt_s),
                          u0=P.Kinematics.from_array(u0), u1=P.Kinematics.from_array(u1),
-                         want_surface=self.options.surface_with_step and "surface" in self.capabilities)
+                         want_surface=self.options.surface_with_step and Capability.SURFACE in self.capabilities)
         except (P.ProtocolError, ValueError) as exc:
             raise self._fail(self._where(), f"bad step request: {exc}") from None
         return self._reply(self._request(msg))
 
     def surface(self) -> Any:
         """The free surface after the last step (a cosim.sensing.surface description)."""
-        if "surface" not in self.capabilities:
+        if Capability.SURFACE not in self.capabilities:
             raise self._fail(self._where(), f"backend {self.served!r} gives no free surface (no 'surface' capability)")
         if self._surface is None:
             if self._surface_msg is None:
@@ -309,9 +309,10 @@ class ExternalFluid:
         return self._surface
 
     def checkpoint(self) -> dict[str, np.ndarray]:
-        """The solver's state as arrays; {} when it cannot checkpoint (then restore fails)."""
-        if "checkpoint" not in self.capabilities:
-            return {}
+        """The solver's state as arrays (it must announce ``checkpoint`` or ``restart``)."""
+        if not RESUMABLE & self.capabilities:
+            raise self._fail(self._where(), f"backend {self.served!r} cannot checkpoint "
+                                            "(no 'checkpoint' or 'restart' capability)")
         r = self._request(P.Checkpoint(**self._next()))
         try:
             return P.token_from_msg(r.token)
@@ -320,8 +321,9 @@ class ExternalFluid:
 
     def restore(self, token: dict[str, np.ndarray]) -> None:
         """Roll the solver back to a :meth:`checkpoint`."""
-        if "checkpoint" not in self.capabilities:
-            raise self._fail(self._where(), f"backend {self.served!r} cannot restore (no 'checkpoint' capability)")
+        if not RESUMABLE & self.capabilities:
+            raise self._fail(self._where(), f"backend {self.served!r} cannot restore "
+                                            "(no 'checkpoint' or 'restart' capability)")
         self._request(P.Restore(**self._next(), token=P.token_to_msg(token)))
         self._surface = self._surface_msg = None
 

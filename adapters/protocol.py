@@ -28,6 +28,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
 from cosim.errors import SloshCosimError
+from cosim.stages import Capability
 
 PROTOCOL_NAME: Final = "slosh-cosim-fluid"
 PROTOCOL_VERSION: Final = 1
@@ -38,9 +39,10 @@ UNITS = {"length": "m", "time": "s", "force": "N", "moment": "N m", "angle": "ra
          "acceleration": "m/s^2"}
 FRAME = ("tank axes: origin at the tank centre, y left, z up, rolled with the trailer body (ISO 8855); "
          "loads of the liquid on the tank, Mx about the tank centre, Fz includes the weight")
-CAPABILITIES = ("checkpoint", "surface")
-"""Capabilities a server may announce: ``checkpoint`` (checkpoint / restore requests) and
-``surface`` (free-surface descriptions)."""
+CAPABILITIES = tuple(c.value for c in Capability)
+"""Capabilities a server may announce (:class:`cosim.stages.Capability`): ``checkpoint`` and
+``restart`` (checkpoint / restore requests: at any step, or at the backend's restart times),
+``surface`` (free-surface descriptions); any other is garbage."""
 
 
 class ProtocolError(SloshCosimError):
@@ -188,7 +190,7 @@ class Hello(_Message):
 class HelloReply(_Message):
     type: Literal["hello_ok"] = "hello_ok"
     backend: str = Field(max_length=200)
-    capabilities: list[str] = Field(max_length=32)
+    capabilities: list[Literal["checkpoint", "restart", "surface"]] = Field(max_length=32)
     units: dict[str, str] = Field(default_factory=lambda: dict(UNITS))
     frame: str = FRAME
     pid: int | None = Field(None, description="server process id (dead-peer detection on the same host)")

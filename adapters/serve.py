@@ -26,7 +26,7 @@ import numpy as np
 
 from adapters import protocol as P
 from adapters.serve_args import add_arguments
-from cosim.stages import FluidAdapter, FluidInit, FluidReply, truth_model_of
+from cosim.stages import RESUMABLE, Capability, FluidAdapter, FluidInit, FluidReply, truth_model_of
 from cosim.tank import EllipticalTank
 
 
@@ -117,13 +117,13 @@ class FluidServer:
             reply = self.adapter.step(req.k, req.t_s, req.dt_s, req.u0.to_array(), req.u1.to_array())
             return P.StepReply(**base, k=req.k, **self._result(reply, req.want_surface))
         if isinstance(req, P.SurfaceRequest):
-            self._need("surface")
+            self._need(Capability.SURFACE)
             return P.SurfaceReply(**base, surface=P.surface_to_msg(self.adapter.surface()))
         if isinstance(req, P.Checkpoint):
-            self._need("checkpoint")
+            self._need_resumable()
             return P.CheckpointReply(**base, token=P.token_to_msg(self.adapter.checkpoint()))
         if isinstance(req, P.Restore):
-            self._need("checkpoint")
+            self._need_resumable()
             self.adapter.restore(P.token_from_msg(req.token))
             return P.RestoreReply(**base)
         raise P.ProtocolError(f"unhandled request {req.type!r}")  # pragma: no cover
@@ -133,6 +133,11 @@ class FluidServer:
         if cap not in self.adapter.capabilities:
             raise P.ProtocolError(f"backend {self.backend!r} has no {cap!r} capability")
 
+    def _need_resumable(self) -> None:
+        assert self.adapter is not None
+        if not RESUMABLE & self.adapter.capabilities:
+            raise P.ProtocolError(f"backend {self.backend!r} can neither checkpoint nor restart")
+
     def _result(self, r: FluidReply, want_surface: bool) -> dict[str, Any]:
         assert self.adapter is not None
         out: dict[str, Any] = {
@@ -140,7 +145,7 @@ class FluidServer:
             "surface_angle_rad": float(r.surface_angle_rad),
             "state": [float(v) for v in np.asarray(r.state, float).reshape(-1)],
             "diagnostics": {str(k): float(v) for k, v in (r.diagnostics or {}).items()}}
-        if want_surface and "surface" in self.adapter.capabilities:
+        if want_surface and Capability.SURFACE in self.adapter.capabilities:
             out["surface"] = P.surface_to_msg(self.adapter.surface())
         return out
 

@@ -21,7 +21,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
 from adapters.registry import register
-from cosim.stages import FluidInit, FluidReply, whole_steps
+from cosim.stages import Capability, FluidInit, FluidReply, whole_steps
 from cosim.tank import EllipticalTank
 
 if TYPE_CHECKING:
@@ -54,7 +54,7 @@ class SurrogateOptions(BaseModel):
 class SurrogateFluid:
     """A :class:`cosim.stages.FluidAdapter` over a :class:`SloshModel` in this process."""
 
-    capabilities = frozenset({"checkpoint", "surface"})
+    capabilities: frozenset[str] = frozenset({Capability.CHECKPOINT, Capability.SURFACE})
 
     def __init__(self, kind: str, options: dict[str, Any] | None = None, base_dir: Path | None = None) -> None:
         self.name = kind

@@ -432,8 +432,12 @@ def _resume_hint(coord: Coordinator, out: RunOutputs | None, run_dir: Path, sour
         return (f"slosh-cosim run --resume {shlex.quote(str(run_dir))}  "
                 f"(continues from the checkpoint at t = {k_ck * coord.h:.3f} s)")
     checkpoint.remove(run_dir)  # a rows file without its snapshot
-    why = ("an observer without state()/set_state() cannot be checkpointed"
-           if out is not None and not out.checkpointable else "no checkpoint yet")
+    if not coord.fluid_resumable and coord.fluid is not None:
+        why = f"fluid backend {coord.fluid.name!r} can neither checkpoint nor restart"
+    elif out is not None and not out.checkpointable:
+        why = "an observer without state()/set_state() cannot be checkpointed"
+    else:
+        why = "no checkpoint yet"
     return (f"slosh-cosim run {shlex.quote(source)} --out {shlex.quote(str(run_dir))} --overwrite  "
             f"({why}: starts again from t = 0)")
 

@@ -39,7 +39,7 @@ from cosim.record import Recorder, SignalInfo
 from cosim.scenario import Scenario
 from cosim.sensing.surface import SurfaceTrack
 from cosim.signals import COORDINATOR_SIGNALS, in_table_order
-from cosim.stages import FluidAdapter, FluidInit, FluidReply
+from cosim.stages import RESUMABLE, Capability, FluidAdapter, FluidInit, FluidReply
 from cosim.state import from_disk, to_disk
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
 from cosim.vehicle_map import FmuInterface, RoleMap, resolve
@@ -200,7 +200,7 @@ class Coordinator:
         sc = self.sc
         assert self.vehicle is not None
         self.fluid = self._create_fluid(sc.fluid.backend, options=sc.fluid.options(), base_dir=self.dir)
-        if self.mode == "implicit" and "checkpoint" not in self.fluid.capabilities:
+        if self.mode == "implicit" and Capability.CHECKPOINT not in self.fluid.capabilities:
             raise CoordinatorError(f"coupling.mode implicit: backend {sc.fluid.backend!r} cannot checkpoint")
         self.every = sc.coupling.fluid_every
         work = self.run_dir / "fluid" if self.run_dir is not None else None
@@ -212,7 +212,7 @@ class Coordinator:
         self.F = self._full_loads(reply.loads_end, self.y)
         self.F_applied = self._applied(self.F, self.y)
         if sc.outputs.surface_rate_Hz:
-            if "surface" not in self.fluid.capabilities:
+            if Capability.SURFACE not in self.fluid.capabilities:
                 raise CoordinatorError(f"outputs.surface_rate_Hz: fluid backend {sc.fluid.backend!r} "
                                        "gives no free surface")
             self.surface_every = sc.steps_in(1.0 / sc.outputs.surface_rate_Hz, "outputs.surface_rate_Hz")
@@ -496,8 +496,14 @@ class Coordinator:
 
     @property
     def checkpointable(self) -> bool:
-        """Whether :meth:`snapshot` captures the whole run (every stage can save its state)."""
-        return not self.chain.active or self.chain.checkpointable
+        """Whether :meth:`snapshot` captures the whole run (the fluid backend can checkpoint or
+        restart, every sensing / observer stage can save its state)."""
+        return self.fluid_resumable and (not self.chain.active or self.chain.checkpointable)
+
+    @property
+    def fluid_resumable(self) -> bool:
+        """Whether the fluid backend can continue a run from a checkpoint."""
+        return self.fluid is not None and bool(RESUMABLE & self.fluid.capabilities)
 
     def restore_snapshot(self, arrays: dict[str, np.ndarray], meta: dict) -> None:  # type: ignore[type-arg]
         """Continue from a :meth:`snapshot` (after :meth:`setup` of the same scenario)."""

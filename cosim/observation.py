@@ -27,7 +27,7 @@ from cosim.record import SignalInfo
 from cosim.scenario import ObserverSpec, Scenario
 from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.signals import OBSERVER_SIGNALS, SENSOR_SIGNALS, TRUTH_SIGNALS, in_table_order
-from cosim.stages import FluidAdapter, truth_model_of
+from cosim.stages import Capability, FluidAdapter, truth_model_of
 from cosim.state import State
 from cosim.tank import EllipticalTank
 
@@ -74,7 +74,7 @@ class ObservationChain:
         self.frames: list[np.ndarray] = []
         self.frame_times: list[float] = []
         if sc.sensing is not None:
-            if "surface" not in fluid.capabilities:
+            if Capability.SURFACE not in fluid.capabilities:
                 raise SloshCosimError(f"sensing: fluid backend {fluid.name!r} gives no free surface")
             self.sensing = SensingStage(sc.sensing, tank, fill)
             self.sense_every = _steps(sc, 1.0 / sc.sensing.rate_Hz, "sensing.rate_Hz")

@@ -39,6 +39,7 @@ import numpy as np
 from cosim.errors import SloshCosimError
 from cosim.metrics import SATURATION_WARN
 from cosim.signals import BASELINES
+from cosim.stages import Capability
 from cosim.truth import Truth
 
 if TYPE_CHECKING:
@@ -103,7 +104,7 @@ class _TruthSurfaces:
     """The truth's free surface as the fluid the observation chain reads (it only reads)."""
 
     name = "truth"
-    capabilities = frozenset({"surface"})
+    capabilities: frozenset[str] = frozenset({Capability.SURFACE})
 
     def __init__(self, truth: Truth) -> None:
         t0 = float(truth.t_s[0])

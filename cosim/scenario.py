@@ -694,7 +694,7 @@ def _fluid_problems(sc: Scenario, lines: dict[tuple, int]) -> list[Problem]:
     """Backend options that must agree with the step or the tank, and capabilities the scenario
     needs of the backend (a free surface, checkpoints)."""
     from adapters.registry import capabilities, options_model
-    from cosim.stages import ScenarioCheckedOptions
+    from cosim.stages import Capability, ScenarioCheckedOptions
 
     out: list[Problem] = []
     options = options_model(sc.fluid.backend).model_validate(sc.fluid.model_extra or {})
@@ -703,10 +703,11 @@ def _fluid_problems(sc: Scenario, lines: dict[tuple, int]) -> list[Problem]:
             out.append((lines.get(("fluid", name), lines.get(("fluid",))), f"fluid.{name}", reason))
     caps = capabilities(sc.fluid.backend)
     if caps is not None:
-        needs = [(sc.sensing is not None, ("sensing",), "sensing", "surface", "a free surface for the float board"),
+        needs = [(sc.sensing is not None, ("sensing",), "sensing", Capability.SURFACE,
+                  "a free surface for the float board"),
                  (bool(sc.outputs.surface_rate_Hz), ("outputs", "surface_rate_Hz"), "outputs.surface_rate_Hz",
-                  "surface", "a free surface to record"),
-                 (sc.coupling.mode == "implicit", ("coupling", "mode"), "coupling.mode", "checkpoint",
+                  Capability.SURFACE, "a free surface to record"),
+                 (sc.coupling.mode == "implicit", ("coupling", "mode"), "coupling.mode", Capability.CHECKPOINT,
                   "checkpoint / restore for the implicit iteration")]
         for wanted, key, field, cap, what in needs:
             if wanted and cap not in caps:

@@ -5,14 +5,16 @@ only the coordinator sets inputs and steps.
 
 Fluid adapter call order (checked by each adapter): ``start(init)`` -> ``step(request)`` * ->
 ``close()``; ``checkpoint()`` / ``restore(token)`` between steps where ``capabilities``
-includes ``"checkpoint"`` (needed by implicit coupling and by resumable runs). A checkpoint
-token is a dict of numpy arrays, so the coordinator can also save it to disk.
+includes :attr:`Capability.CHECKPOINT` (any step: needed by implicit coupling) or
+:attr:`Capability.RESTART` (a run on disk resumes from it). A checkpoint token is a dict of
+numpy arrays, so the coordinator can also save it to disk.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import StrEnum
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
@@ -22,6 +24,23 @@ from cosim.tank import EllipticalTank
 
 KINEMATICS_NAMES = ("ay_mps2", "az_mps2", "roll_rad", "roll_rate_radps", "roll_acc_radps2")
 """Tank-centre kinematics u handed to fluid backends (see README, Conventions)."""
+
+
+class Capability(StrEnum):
+    """What a fluid backend can do besides stepping (``FluidAdapter.capabilities``; members
+    are their own names as strings, so a backend may also list plain strings)."""
+
+    SURFACE = "surface"
+    """``surface()`` gives the free surface (the float board reads it; runs can record it)."""
+    CHECKPOINT = "checkpoint"
+    """``checkpoint()`` / ``restore()`` at any step (the implicit iteration rolls back with it)."""
+    RESTART = "restart"
+    """``checkpoint()`` says where the backend's own restart data are and ``restore()`` continues
+    from them (at its write times: a run on disk resumes, no implicit coupling)."""
+
+
+RESUMABLE = frozenset({Capability.CHECKPOINT, Capability.RESTART})
+"""Either capability lets a run on disk continue from its checkpoint."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +87,7 @@ class FluidAdapter(Protocol):
 
     name: str
     capabilities: frozenset[str]
+    """:class:`Capability` members (or their names)."""
     state_names: tuple[str, ...]
 
     def start(self, init: FluidInit) -> FluidReply:
@@ -80,12 +100,18 @@ class FluidAdapter(Protocol):
 
     def surface(self) -> Any:
         """Free-surface description for the sensing chain (a ``cosim.sensing.surface``
-        SurfaceLine / SurfacePolyline / SurfaceField); only where ``capabilities`` has ``"surface"``."""
+        SurfaceLine / SurfacePolyline / SurfaceField); only where ``capabilities`` has
+        :attr:`Capability.SURFACE`."""
         ...
 
-    def checkpoint(self) -> dict[str, np.ndarray]: ...
+    def checkpoint(self) -> dict[str, np.ndarray]:
+        """The state to continue from, as arrays (only where ``capabilities`` has
+        :attr:`Capability.CHECKPOINT` or :attr:`Capability.RESTART`)."""
+        ...
 
-    def restore(self, token: dict[str, np.ndarray]) -> None: ...
+    def restore(self, token: dict[str, np.ndarray]) -> None:
+        """Continue from what :meth:`checkpoint` returned (between steps)."""
+        ...
 
     def close(self) -> None: ...
 

@@ -165,6 +165,27 @@ class _Forgetful:
         return self.inner.update(inp)
 
 
+def test_a_run_whose_fluid_can_neither_checkpoint_nor_restart_says_it_restarts(tmp_path: Path) -> None:
+    """No checkpoint is written for a backend without the capability (a checkpoint that cannot
+    be restored would only fail at --resume); the run says why it starts again from t = 0."""
+    from adapters.surrogate import SurrogateFluid
+    from cosim.stages import Capability
+
+    class Forgetful(SurrogateFluid):
+        capabilities: frozenset[str] = frozenset({Capability.SURFACE})
+
+    def factory(name: str, options: dict | None = None, base_dir: Path | None = None) -> SurrogateFluid:
+        return Forgetful(name, options, base_dir)
+
+    text = STEP.replace("store_frames: true", "store_frames: false")
+    res = run_loaded(parse_scenario(text), text, tmp_path, RunOptions(out_dir=tmp_path / "run", plot=False,
+                                                                      progress=_interrupt_at(1.27),
+                                                                      fluid_factory=factory))
+    assert res.status == "incomplete" and res.resume is not None
+    assert "fluid backend 'dmtp' can neither checkpoint nor restart: starts again from t = 0" in res.resume
+    assert not any((tmp_path / "run" / n).exists() for n in checkpoint.FILES)
+
+
 def test_a_run_with_an_observer_that_cannot_save_its_state_says_it_restarts(tmp_path: Path) -> None:
     if "test-forgetful" not in _REGISTRY:
         register("test-forgetful")(_Forgetful)

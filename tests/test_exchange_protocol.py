@@ -88,6 +88,9 @@ def test_clear_errors_for_bad_messages() -> None:
             P.decode(data, "request")
     with pytest.raises(P.ProtocolError, match="type"):
         P.decode(good, "reply")  # a request is not a reply
+    hello = json.loads(P.encode(P.HelloReply(run_id="run-1", seq=0, backend="dmtp", capabilities=["surface"])))
+    with pytest.raises(P.ProtocolError, match="capabilities"):  # only the capabilities cosim.stages names
+        P.decode(json.dumps({**hello, "capabilities": ["surface", "teleport"]}).encode(), "reply")
 
 
 @settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])

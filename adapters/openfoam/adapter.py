@@ -41,7 +41,7 @@ from adapters.openfoam import case as C
 from adapters.solver_process import die_with_parent
 from cosim.errors import SloshCosimError
 from cosim.sensing.surface import SurfaceLine, SurfacePolyline
-from cosim.stages import FluidInit, FluidReply, whole_steps
+from cosim.stages import Capability, FluidInit, FluidReply, whole_steps
 from cosim.tank import EllipticalTank
 
 BACKEND = "openfoam"
@@ -139,7 +139,7 @@ class OpenFOAMFluid:
     """A :class:`cosim.stages.FluidAdapter` driving one interFoam process (1 or N MPI ranks)."""
 
     name = BACKEND
-    capabilities = frozenset({"surface", "restart"})
+    capabilities: frozenset[str] = frozenset({Capability.SURFACE, Capability.RESTART})
     state_names: tuple[str, ...] = ()  # the CFD state lives in the case folder
 
     def __init__(self, options: dict[str, Any] | None = None, base_dir: Path | None = None) -> None:
