@@ -115,9 +115,9 @@ def main() -> None:
     t_dmtp = loop_time("dmtp")
     t_floor = loop_time("bench-noop")
     t_bare = bare_fmpy(sc.n_steps, sc.coupling.macro_step_s)
-    t_geo = loop_time("dmtp", sensing=SensingConfig(rate_Hz=100.0))
+    t_geo = loop_time("dmtp", sensing=SensingConfig(rate_Hz=100.0, use_images=False))
     t_img = loop_time("dmtp", repeats=1, sensing=SensingConfig(rate_Hz=100.0, use_images=True))
-    t_obs = loop_time("dmtp", repeats=1, sensing=SensingConfig(rate_Hz=100.0), observers=True)
+    t_obs = loop_time("dmtp", repeats=1, sensing=SensingConfig(rate_Hz=100.0, use_images=False), observers=True)
     print(f"CDLC {sim:.0f} s simulated, macro step {sc.coupling.macro_step_s * 1e3:.0f} ms ({sc.n_steps} steps)")
     print(f"{'loop':52s} {'wall [s]':>9s} {'real-time factor':>17s}")
     for name, t in (("coordinator + DMTP", t_dmtp), ("coordinator + no-op fluid (floor)", t_floor),

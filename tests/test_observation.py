@@ -93,7 +93,7 @@ def test_image_sensing_stores_frames_and_animates(tmp_path: Path) -> None:
     ("observer: {rate_Hz: 30, run: [{name: open-loop-sp}]}", "observer.rate_Hz: 30.0 must divide"),
     ("sensing: {rate_Hz: 0}", "rate_Hz"),
     ("sensing: {board_range_rad: 2}", "range_rad"),
-    ("sensing: {store_frames: true}", "store_frames needs use_images"),
+    ("sensing: {use_images: false, store_frames: true}", "store_frames needs use_images"),
 ])
 def test_bad_sensing_and_observer_sections(text: str, fragment: str) -> None:
     with pytest.raises(ScenarioError) as err:

@@ -26,11 +26,11 @@ class SensingConfig:
 
     Attributes:
         rate_Hz: sensor (frame) rate [Hz], <= meter_rate_Hz.
-        use_images: True: render each surface and run the image pipeline (seed section 6.2,
-            ~0.3 ms per sample); False (default): the ideal board reading of the surface goes
-            straight to the float board (~0.05 ms). The default keeps a 100 Hz chain within
-            half of a ~1 s CDLC run; the image path agrees with it to ~0.02 deg RMS on clean
-            surfaces and adds the image effects (noise, splash / broken-surface rejection).
+        use_images: True (default): render each surface and run the image pipeline (seed
+            section 6.2, the mission's chain: ~0.12 ms per sample); False: the ideal board
+            reading of the surface goes straight to the float board (~0.01-0.05 ms). The image
+            path agrees with it to ~0.02 deg RMS on clean surfaces and adds the image effects
+            (noise, splash / broken-surface rejection).
         store_frames: return each rendered frame in ``SensorReading.frame`` (needs use_images).
         width_px, height_px: image resolution [px].
         noise_sigma, gain_sigma, offset_sigma, gradient: camera / lighting noise
@@ -54,7 +54,7 @@ class SensingConfig:
     """
 
     rate_Hz: float = 100.0
-    use_images: bool = False
+    use_images: bool = True
     store_frames: bool = False
     width_px: int = 160
     height_px: int = 120

@@ -89,7 +89,7 @@ def test_clock_contract(tank, rng):
                                           ("store_frames", True)])
 def test_bad_config_names_the_field(field, value):
     with pytest.raises(ParameterError, match=field.split("_")[0]):
-        SensingConfig(**{field: value})
+        SensingConfig(**{field: value, **({"use_images": False} if field == "store_frames" else {})})
 
 
 def test_chain_error_over_a_sine_run(tank, rng):
