@@ -116,6 +116,54 @@ class Coordinator:
             :func:`adapters.create`; embedding code and tests pass their own).
     """
 
+    # --- set by setup() (each group by one step of it); read by step(), snapshot(), outputs()
+    # _setup_vehicle
+    out_names: list[str]
+    """The FMU outputs the run records, in the order of :attr:`y`."""
+    steering_ratio: float
+    """Steering-wheel angle over road-wheel angle [-] (the FMU's parameter)."""
+    _out_units: dict[str, tuple[str, str]]
+    _oi: dict[str, int]
+    _kin: list[int]
+    _pay: list[int]
+    _ax: int
+    _has_lift: bool
+    _d_rollcentre: float
+    # _setup_fluid
+    every: int
+    """Macro steps per fluid step (``coupling.fluid_every``)."""
+    y: np.ndarray
+    """The FMU outputs after the last step (:attr:`out_names`; SI)."""
+    u: np.ndarray
+    """Tank-centre kinematics (Y'', Z'' [m/s^2], roll [rad], rate [rad/s], acceleration [rad/s^2])."""
+    u_window: np.ndarray
+    """The kinematics at the start of the current fluid step (multirate coupling)."""
+    reply: FluidReply
+    """The fluid backend's last reply."""
+    F: np.ndarray
+    """Liquid loads on the tank (Fx, Fy, Fz [N], Mx [N m] about the tank centre, tank axes)."""
+    F_applied: np.ndarray
+    """The loads given to the FMU (F less the rigid payload the FMU models itself, added-mass)."""
+    # _setup_driver
+    man: Manoeuvre
+    straight: RefPath
+    """The straight path the driver follows until the manoeuvre starts."""
+    driver: PreviewDriver
+    steer: float
+    """Steering-wheel angle command [rad]."""
+    path_error: float
+    """Lateral distance of the front axle from the reference path [m], + left."""
+    y_ref: float
+    """Reference path Y at the front axle [m]."""
+    _gate_names: list[str]
+    _gates_done: set[int]
+    _fired: set[int]
+    # _setup_recording
+    chain: ObservationChain
+    recorder: Recorder
+    rec_every: int
+    """Macro steps per recorded row (``outputs.rate_Hz``)."""
+
     def __init__(self, scenario: Scenario, scenario_dir: Path | None = None,
                  progress: Callable[[float, float], None] | None = None, run_dir: Path | None = None,
                  fluid_factory: FluidFactory | None = None) -> None:
@@ -223,12 +271,12 @@ class Coordinator:
         """The manoeuvre (its path or steering law, gates) and the preview driver."""
         sc = self.sc
         assert self.vehicle is not None
-        self.man: Manoeuvre = build_manoeuvre(sc.manoeuvre)
+        self.man = build_manoeuvre(sc.manoeuvre)
         if any(e.do == "start_manoeuvre" for e in sc.events):
             self.man.started_at_s = None
         self.man.gates = [(g.x_m, g.y_min_m, g.y_max_m) for g in sc.gates]
         self._gate_names = [g.name or f"gate{i + 1}" for i, g in enumerate(sc.gates)]
-        self._gates_done: set[int] = set()
+        self._gates_done = set()
         self.straight = RefPath(np.array(STRAIGHT_PATH_X_M), np.array([float(self.y[self._oi["front_axle_y_m"]])] * 2))
         d = sc.driver
         wb = float(self.vehicle.get("axle2_x_m") + self.vehicle.get("axle3_x_m")) / 2.0
@@ -237,7 +285,7 @@ class Coordinator:
         self.driver = PreviewDriver(DriverParams(d.preview_time_s, d.min_preview_m, wb, d.gain, d.lag_s,
                                                  d.feedforward_time_s, d.understeer_gain_s2pm,
                                                  max_road_wheel_rate_radps=rate))
-        self._fired: set[int] = set()
+        self._fired = set()
         self.steer = 0.0
         self.path_error = 0.0
         self.y_ref = 0.0
