@@ -138,8 +138,9 @@ def fusion_comparison_metrics(sig: dict[str, np.ndarray], dmtp: object, tank: ob
     """Seed Fig. 12: the DMTP truth's angles fused to one SP angle by each method (cg, conv21,
     conv22), put through the SP force formula and compared with the DMTP's own loads:
     time-averaged errors of Fy, Fz, Mx per method (``fusion_<method>_<load>_error_<unit>``)."""
-    from cosim.observers.base import SPLoads, fuse_many, fused_rates_many
+    from cosim.observers.dmtp_angles import fuse_many, fused_rates_many
     from cosim.observers.metrics import time_averaged_error
+    from cosim.observers.sp_loads import SPLoads
     from cosim.pendulum.fusion import FUSION_METHODS, AngleFusion
 
     needed = ("fluid_theta1_rad", "fluid_theta2_rad", "fluid_theta1_rate_radps", "fluid_theta2_rate_radps")

@@ -21,7 +21,8 @@ import numpy as np
 
 from cosim.errors import SloshCosimError
 from cosim.observers import ObserverInputs, create_all
-from cosim.observers.base import SPLoads, fused_rate
+from cosim.observers.dmtp_angles import fused_rate
+from cosim.observers.sp_loads import SPLoads
 from cosim.pendulum.fusion import AngleFusion
 from cosim.record import SignalInfo
 from cosim.scenario import ObserverSpec, Scenario

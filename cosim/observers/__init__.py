@@ -2,11 +2,17 @@
 the liquid loads from the trailer IMU and the float-board sensor.
 
 - :mod:`.base`: the :class:`Observer` protocol, :class:`ObserverInputs`, :class:`Estimate`,
-  the registry (:func:`register`, :func:`create`, :func:`available`), shared pieces.
+  the registry (:func:`register`, :func:`create`, :func:`available`) and options.
+- :mod:`.sp_loads`: the linearised SP's force formula (angle -> loads).
+- :mod:`.dmtp_angles`: the fused SP angle of DMTP states, the surface angle, eq. (17)'s K.
+- :mod:`.readings`: the step check and which float-board reading an observer takes.
+- :mod:`.noise`: process noise of the filters.
 - :mod:`.imu`: IMU signal conditioning (noisy a_y, roll rate -> model inputs u).
 - :mod:`.openloop`: ``open-loop-sp``, ``open-loop-dmtp``.
 - :mod:`.ukf_paper`: ``ukf-dmtp-paper`` (the seed's eqs. 17-51).
 - :mod:`.ukf_full`: ``ukf-dmtp-full`` (UKF on the full DMTP state).
+- :mod:`.modal_kf`: ``open-loop-modal``, ``modal-kf`` (the liquid's first lateral modes).
+- :mod:`.ukf`: the small batched UKF the DMTP observers run on.
 - :mod:`.metrics`: time-averaged errors (seed Fig. 16g).
 - :mod:`.harness`: offline evaluation (truth model + synthetic measurements -> observers).
 """

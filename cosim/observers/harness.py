@@ -35,19 +35,15 @@ from typing import Any
 import numpy as np
 import scipy.signal
 
-from cosim.observers.base import (
-    ObserverInputs,
-    SPLoads,
-    create,
-    fused_rate,
-    model_params_for,
-)
+from cosim.observers.base import ObserverInputs, create, model_params_for
+from cosim.observers.dmtp_angles import fused_rate
 from cosim.observers.imu import imu_of_kinematics
 from cosim.observers.metrics import (
     observer_metrics,
     running_mean_abs_error,
     with_ratios,
 )
+from cosim.observers.sp_loads import SPLoads
 from cosim.pendulum import (
     FUSION_METHODS,
     AngleFusion,

@@ -62,16 +62,11 @@ import numpy as np
 
 from cosim.errors import check_range
 from cosim.modal_model import ModalLiquid, ModalOptions
-from cosim.observers.base import (
-    Estimate,
-    ObserverInputs,
-    checked_dt,
-    parse_options,
-    register,
-    white_accel_Q,
-)
+from cosim.observers.base import Estimate, ObserverInputs, parse_options, register
 from cosim.observers.compiled import clib, dp
 from cosim.observers.imu import ImuOptions, InputTrack
+from cosim.observers.noise import white_accel_Q
+from cosim.observers.readings import checked_dt
 from cosim.sensing.board_modes import board_slopes
 from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.stages import SensorContext

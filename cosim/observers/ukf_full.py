@@ -56,24 +56,12 @@ from typing import Any
 import numpy as np
 
 from cosim.errors import check_range
-from cosim.observers.base import (
-    READINGS,
-    Estimate,
-    ObserverInputs,
-    SensorGate,
-    SPLoads,
-    check_K,
-    checked_dt,
-    fuse_many,
-    fused_rate,
-    model_params_for,
-    parse_options,
-    register,
-    resolve_K,
-    surface_angle_many,
-    white_accel_Q,
-)
+from cosim.observers.base import Estimate, ObserverInputs, model_params_for, parse_options, register
+from cosim.observers.dmtp_angles import check_K, fuse_many, fused_rate, resolve_K, surface_angle_many
 from cosim.observers.imu import ImuOptions, InputTrack
+from cosim.observers.noise import white_accel_Q
+from cosim.observers.readings import READINGS, SensorGate, checked_dt
+from cosim.observers.sp_loads import SPLoads
 from cosim.observers.ukf import UKF, sigma_points
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
 from cosim.sensing.smoother import LuenbergerSmoother

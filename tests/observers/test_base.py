@@ -9,13 +9,13 @@ import pytest
 
 from cosim.errors import ParameterError
 from cosim.observers import ObserverInputs, available, create, create_all
-from cosim.observers.base import SensorGate
 from cosim.observers.imu import ImuConditioner, ImuOptions, imu_of_kinematics
 from cosim.observers.metrics import (
     running_mean_abs_error,
     time_averaged_error,
     with_ratios,
 )
+from cosim.observers.readings import SensorGate
 from cosim.observers.ukf import CholeskyError, cholesky_upper, sigma_points
 from cosim.tank import EllipticalTank
 

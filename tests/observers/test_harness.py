@@ -10,7 +10,8 @@ import numpy as np
 import pytest
 
 from cosim.observers import harness as H
-from cosim.observers.base import calibrate_K, model_params_for
+from cosim.observers.base import model_params_for
+from cosim.observers.dmtp_angles import calibrate_K
 from cosim.pendulum import AngleFusion, make_model
 from cosim.pendulum.defaults import linear_frequencies_Hz
 from cosim.tank import EllipticalTank
