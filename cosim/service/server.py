@@ -34,6 +34,7 @@ import ipaddress
 import json
 import multiprocessing as mp
 import os
+import pickle
 import signal
 import socket
 import sys
@@ -65,6 +66,7 @@ from cosim.service.protocol import (
     error_reply,
     ok_reply,
 )
+from cosim.service.worker import Done, Progress
 
 """Default command port; events are published on the next port."""
 
@@ -151,7 +153,7 @@ class _Running:
     t_s: float = 0.0
     stop_time_s: float = 0.0
     wall_s: float = 0.0
-    done: dict[str, Any] | None = None
+    done: Done | None = None
     cancelled: bool = False
     last_db_write: float = field(default_factory=time.monotonic)
 
@@ -392,17 +394,16 @@ class Service:
             self._publish(row["id"], "state", "running")
 
     def _drain(self, job_id: str, r: _Running) -> None:
+        """Take the worker's messages (:class:`cosim.service.worker.Progress`, ``Done``)."""
         try:
             while r.conn.poll(0):
                 msg = r.conn.recv()
-                if not isinstance(msg, dict):
-                    continue
-                if msg.get("kind") == "progress":
-                    r.t_s, r.stop_time_s, r.wall_s = float(msg["t_s"]), float(msg["stop_time_s"]), float(msg["wall_s"])
+                if isinstance(msg, Progress):
+                    r.t_s, r.stop_time_s, r.wall_s = msg.t_s, msg.stop_time_s, msg.wall_s
                     self._publish(job_id, "progress", "running", r)
-                elif msg.get("kind") == "done":
+                elif isinstance(msg, Done):
                     r.done = msg
-        except (EOFError, OSError, ValueError, TypeError, KeyError):
+        except (EOFError, OSError, pickle.UnpicklingError):
             pass  # a dead worker's half message: its exit code tells the rest
 
     def _reap(self) -> None:
@@ -411,8 +412,7 @@ class Service:
             self._drain(job_id, r)
             if r.done is not None and not r.cancelled:  # the result is in: finish now, let the process exit
                 self.exiting.append(r.proc)
-                self._finish(job_id, str(r.done.get("status", "failed")), str(r.done.get("message", "")),
-                             r.done.get("metrics"), r)
+                self._finish(job_id, r.done.status, r.done.message, r.done.metrics, r)
                 continue
             if r.proc.is_alive():
                 if time.monotonic() - r.last_db_write > 2.0:
@@ -425,8 +425,7 @@ class Service:
             if r.cancelled:
                 self._finish(job_id, "cancelled", "cancelled by request (worker terminated)", None, r)
             elif r.done is not None:
-                self._finish(job_id, str(r.done.get("status", "failed")), str(r.done.get("message", "")),
-                             r.done.get("metrics"), r)
+                self._finish(job_id, r.done.status, r.done.message, r.done.metrics, r)
             elif code is not None and code < 0:
                 self._finish(job_id, "failed", f"worker process died (signal {-code})", None, r)
             else:

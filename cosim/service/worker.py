@@ -1,11 +1,11 @@
 """One job in one spawned process: parse, run into the job's run directory, report back.
 
 The worker talks to the service through its own one-way :func:`multiprocessing.Pipe` (a
-killed worker can only break its own pipe, never a lock shared with other workers) with plain
-dicts of JSON types:
+killed worker can only break its own pipe, never a lock shared with other workers) with two
+message types:
 
-- ``{"kind": "progress", "t_s", "stop_time_s", "wall_s"}`` at most every ``PROGRESS_EVERY_S``;
-- ``{"kind": "done", "status", "message", "metrics"}`` once at the end.
+- :class:`Progress` at most every ``PROGRESS_EVERY_S``;
+- :class:`Done` once at the end (metrics of JSON types only).
 
 The service watches the process's exit code: a worker that dies without ``done`` fails its job
 ("worker process died (signal 9)"). A worker whose service went away stops itself.
@@ -17,12 +17,32 @@ import math
 import os
 import signal
 import sys
+from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
 
 PROGRESS_EVERY_S = 0.2
 """Smallest wall-clock interval between two progress messages [s]."""
+
+
+@dataclass(frozen=True)
+class Progress:
+    """How far the job's run is: simulated time [s] of ``stop_time_s`` after ``wall_s`` [s]."""
+
+    t_s: float
+    stop_time_s: float
+    wall_s: float
+
+
+@dataclass(frozen=True)
+class Done:
+    """The job's end: run status (``complete``, ``incomplete``, ``failed``), message, metrics
+    (JSON types; ``expectations`` among them)."""
+
+    status: str
+    message: str
+    metrics: dict[str, Any] = field(default_factory=dict)
 
 
 def _plain(metrics: dict[str, Any]) -> dict[str, Any]:
@@ -54,7 +74,7 @@ def run_job(scenario_yaml: str, scenario_dir: str, run_dir: str, conn: Connectio
             os._exit(3)
         if wall - last[0] >= PROGRESS_EVERY_S or t >= stop:
             last[0] = wall
-            conn.send({"kind": "progress", "t_s": float(t), "stop_time_s": float(stop), "wall_s": float(wall)})
+            conn.send(Progress(float(t), float(stop), float(wall)))
 
     try:
         sc = parse_scenario(scenario_yaml, "<job>")
@@ -62,10 +82,9 @@ def run_job(scenario_yaml: str, scenario_dir: str, run_dir: str, conn: Connectio
                                                                           progress=progress, overwrite=True),
                          source="<service job>")
         expectations = [{"metric": n, "passed": ok, "message": m} for n, ok, m in res.expectations]
-        conn.send({"kind": "done", "status": res.status, "message": res.message,
-                   "metrics": {**_plain(res.metrics), "expectations": expectations}})
+        conn.send(Done(res.status, res.message, {**_plain(res.metrics), "expectations": expectations}))
     except BaseException as exc:  # noqa: BLE001 - everything is reported to the service
-        conn.send({"kind": "done", "status": "failed", "message": f"{type(exc).__name__}: {exc}", "metrics": {}})
+        conn.send(Done("failed", f"{type(exc).__name__}: {exc}"))
     conn.close()
     sys.stdout.flush()
     sys.stderr.flush()

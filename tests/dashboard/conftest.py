@@ -13,7 +13,7 @@ import time
 import urllib.request
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import pytest
@@ -39,6 +39,8 @@ class Served:
     token: str
     jobs_root: Path = REPO
     proc: subprocess.Popen | None = None
+    pub_port: int = field(default_factory=free_port)
+    """Its own free port (port + 1 may be another process's)."""
 
     @property
     def url(self) -> str:
@@ -48,7 +50,7 @@ class Served:
         (self.directory / "service.json").unlink(missing_ok=True)
         self.proc = subprocess.Popen(
             [sys.executable, "-m", "cosim.cli", "serve", "--dir", str(self.directory), "--port", str(self.port),
-             "--pub-port", str(self.port + 1), "--http", f"127.0.0.1:{self.http_port}", "--workers", "2", "--jobs-root",
+             "--pub-port", str(self.pub_port), "--http", f"127.0.0.1:{self.http_port}", "--workers", "2", "--jobs-root",
              str(self.jobs_root), *AS_ROOT], cwd=REPO, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
         deadline = time.monotonic() + 30
         while True:
