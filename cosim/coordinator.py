@@ -97,7 +97,7 @@ class RunOutputs:
     path_start_s: float | None
     """Simulated time [s] at which the manoeuvre's path started (None: no path, or never started)."""
     checkpointable: bool
-    """Whether a snapshot captures the whole run (every stage can save its state)."""
+    """Whether a snapshot captures the whole run (:attr:`Coordinator.checkpointable`)."""
 
 
 _LOOP_STATE = ("y", "u", "u_window", "F", "F_applied", "steer", "path_error", "y_ref")
