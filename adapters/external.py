@@ -310,9 +310,7 @@ class ExternalFluid:
 
     def checkpoint(self) -> dict[str, np.ndarray]:
         """The solver's state as arrays (it must announce ``checkpoint`` or ``restart``)."""
-        if not RESUMABLE & self.capabilities:
-            raise self._fail(self._where(), f"backend {self.served!r} cannot checkpoint "
-                                            "(no 'checkpoint' or 'restart' capability)")
+        self._need_resumable("checkpoint")
         r = self._request(P.Checkpoint(**self._next()))
         try:
             return P.token_from_msg(r.token)
@@ -321,11 +319,14 @@ class ExternalFluid:
 
     def restore(self, token: dict[str, np.ndarray]) -> None:
         """Roll the solver back to a :meth:`checkpoint`."""
-        if not RESUMABLE & self.capabilities:
-            raise self._fail(self._where(), f"backend {self.served!r} cannot restore "
-                                            "(no 'checkpoint' or 'restart' capability)")
+        self._need_resumable("restore")
         self._request(P.Restore(**self._next(), token=P.token_to_msg(token)))
         self._surface = self._surface_msg = None
+
+    def _need_resumable(self, what: str) -> None:
+        if not RESUMABLE & self.capabilities:
+            raise self._fail(self._where(), f"backend {self.served!r} cannot {what} "
+                                            "(no 'checkpoint' or 'restart' capability)")
 
     def close(self) -> None:
         """Stop the solver (stop request, then terminate / kill a launched process); idempotent."""

@@ -88,7 +88,7 @@ class FluidServer:
             name = self.backend or req.backend
             if self.backend is not None and req.backend != self.backend:
                 raise P.ProtocolError(f"hello asks for backend {req.backend!r}; this server serves {self.backend!r}")
-            if name.startswith("external"):
+            if not servable(name):
                 raise P.ProtocolError(f"backend {name!r}: an external backend cannot be served again")
             self.run_id = req.run_id
             self.adapter = self._create(name, req.options, Path(req.base_dir) if req.base_dir else None)
@@ -195,6 +195,12 @@ def serve(server: FluidServer, transport: Any, idle_timeout_s: float = 0.0, pare
         transport.close()
 
 
+def servable(backend: str) -> bool:
+    """Whether ``backend`` can be served: any registered one but the external backends (a
+    server of a server)."""
+    return not backend.startswith("external")
+
+
 def _argument_problem(a: argparse.Namespace) -> str | None:
     """What is wrong with the ``fluid-serve`` arguments (None: nothing): the transport's own
     argument, a backend that is registered and not itself external."""
@@ -205,7 +211,7 @@ def _argument_problem(a: argparse.Namespace) -> str | None:
     if a.backend is not None:
         from adapters.registry import available
 
-        names = sorted(n for n in available() if not n.startswith("external-"))
+        names = sorted(n for n in available() if servable(n))
         if a.backend not in names:
             return f"--backend: got {a.backend!r}; allowed: {', '.join(names)}"
     return None

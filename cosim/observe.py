@@ -187,12 +187,11 @@ def _replay_scenario(truth: Truth, opt: ObserveOptions) -> Scenario:
 
     from cosim.errors import ParameterError
     from cosim.scenario import Scenario, validation_messages
+    from cosim.stages import whole_steps
 
     tank, rate, srate = truth.tank, truth.rate_Hz, truth.surface_rate_Hz
     if "rate_Hz" in opt.sensing:
         raise ParameterError("sensing.rate_Hz", opt.sensing["rate_Hz"], "not given: the truth's surface rate is used")
-    from cosim.stages import whole_steps
-
     on_grid = np.allclose(truth.surface_t_s * srate, np.round(truth.surface_t_s * srate))
     if whole_steps(1.0 / rate, 1.0 / srate) is None or not on_grid:
         raise ParameterError("truth surface/t_s", srate, f"surfaces on a grid that divides the sample rate {rate:g} Hz")
