@@ -6,14 +6,16 @@ Measured in one run, best of ``--repeats``, on a cached build (the FMU and the k
 built once before timing):
 
 - process start to exit of ``slosh-cosim run scenarios/cdlc_70kmh.yaml --no-plot``: as shipped
-  (rendered images into the float board, six observers), with ``sensing.use_images: false``
+  (rendered images into the float board, six observers, on a second core where there is one),
+  with ``--observers-inline`` (all in one process), with ``sensing.use_images: false``
   (the ideal board reading), and the loop only (no sensing, no observers); with each run's own
   ``wall_time_s`` and ``real_time_factor`` from metrics.json (setup included);
 - a bare fmpy loop of the same FMU over the same 2500 steps (the floor);
 - ``slosh-cosim --help``, ``slosh-cosim validate`` and ``python -c "import numpy"``;
-- each stage's share of the main command's run (in process, a wall clock around each stage's
-  method): vehicle FMU, fluid, driver, sensing (model surface, render, pipeline), each
-  observer, recording; and start-up + finish (process time minus the run's own).
+- each stage's share of the main command's run (in process with the observers inline, a wall
+  clock around each stage's method): vehicle FMU, fluid, driver, sensing (model surface,
+  render, pipeline), each observer, recording; and start-up + finish (process time minus the
+  run's own).
 
 Targets (issue "25x faster than real time"): real_time_factor >= 25 with images on, its run
 <= 2x the loop-only run, the whole process <= 2 s; --help and validate <= 0.5 s.
@@ -60,14 +62,14 @@ def _process(args: list[str], repeats: int) -> float:
     return best
 
 
-def _run(scenario: Path, out: Path, repeats: int) -> tuple[float, float, float]:
+def _run(scenario: Path, out: Path, repeats: int, *extra: str) -> tuple[float, float, float]:
     """(process wall [s], run wall_time_s [s], real_time_factor) of the best process run."""
     best = (float("inf"), 0.0, 0.0)
     for i in range(repeats):
-        d = out / f"{scenario.stem}-{i}"
+        d = out / f"{scenario.stem}{''.join(extra)}-{i}"
         t0 = time.perf_counter()
-        subprocess.run(["slosh-cosim", "run", str(scenario), "--out", str(d), "--no-plot", "--quiet"], check=False,
-                       stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
+        subprocess.run(["slosh-cosim", "run", str(scenario), "--out", str(d), "--no-plot", "--quiet", *extra],
+                       check=False, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=ENV)
         wall = time.perf_counter() - t0
         m = json.loads((d / "metrics.json").read_text())
         if wall < best[0]:
@@ -92,9 +94,10 @@ OBSERVERS = (("cosim.observers.openloop", "OpenLoopSP"), ("cosim.observers.openl
 
 
 def stage_shares(scenario: Path, out: Path) -> list[tuple[str, float, float]]:
-    """(stage, seconds, share of the run) of one in-process run, timed by wrapping each
-    stage's method with a wall clock (nested stages overlap: "observers (all)" includes the
-    sensing stage it calls; each observer's row is its own update)."""
+    """(stage, seconds, share of the run) of one in-process run with the observers inline (in
+    their own process their time would not show here), timed by wrapping each stage's method
+    with a wall clock (nested stages overlap: "the chain" includes the sensing stage it calls;
+    each observer's row is its own update)."""
     import functools
     import importlib
 
@@ -121,7 +124,7 @@ def stage_shares(scenario: Path, out: Path) -> list[tuple[str, float, float]]:
     for module, cls in OBSERVERS:
         wrap(f"  observer {cls}", module, cls, "update")
     t0 = time.perf_counter()
-    res = run_scenario(scenario, RunOptions(out_dir=out / "timed", plot=False))
+    res = run_scenario(scenario, RunOptions(out_dir=out / "timed", plot=False, inline_observers=True))
     total = time.perf_counter() - t0
     rows = [(k, v, v / res.wall_time_s) for k, v in spent.items()]
     return rows + [("run (wall_time_s)", res.wall_time_s, 1.0), ("run_scenario call (incl. writing results)", total,
@@ -142,6 +145,7 @@ def main() -> None:
         if "PYTHONDONTWRITEBYTECODE" in os.environ:
             print("(PYTHONDONTWRITEBYTECODE is set here: the timed commands run without it, bytecode cached)")
         rows = [("main command (as shipped, images on)", *_run(MAIN, tmp, a.repeats)),
+                ("main command, --observers-inline", *_run(MAIN, tmp, a.repeats, "--observers-inline")),
                 ("main command, images off", *_run(no_images, tmp, a.repeats)),
                 ("loop only (no sensing, no observers)", *_run(loop, tmp, a.repeats))]
         bare = bare_fmpy(2500, 0.01, a.repeats)
@@ -149,8 +153,9 @@ def main() -> None:
         for name, wall, run, rtf in rows:
             print(f"{name:40s} {wall:10.2f} {run:8.2f} {rtf:12.1f}")
         print(f"{'bare fmpy loop, 2500 steps':40s} {'':>10s} {bare:8.2f} {25.0 / bare:12.1f}")
-        print(f"ratios: images-on run / loop-only run = {rows[0][2] / rows[2][2]:.2f} (target <= 2); "
-              f"loop-only run / bare fmpy = {rows[2][2] / bare:.2f}")
+        print(f"ratios: images-on run / loop-only run = {rows[0][2] / rows[3][2]:.2f} (target <= 2); "
+              f"observers inline / in their process = {rows[1][2] / rows[0][2]:.2f}; "
+              f"loop-only run / bare fmpy = {rows[3][2] / bare:.2f}")
         helps = _process(["slosh-cosim", "--help"], a.repeats)
         val = _process(["slosh-cosim", "validate", str(MAIN)], a.repeats)
         npy = _process([sys.executable, "-c", "import numpy"], a.repeats)

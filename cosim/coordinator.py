@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 import adapters
+from cosim import observer_process
 from cosim.driver import DriverParams, Manoeuvre, PreviewDriver, build_manoeuvre
 from cosim.driver import Path as RefPath
 from cosim.errors import SloshCosimError
@@ -166,8 +167,11 @@ class Coordinator:
 
     def __init__(self, scenario: Scenario, scenario_dir: Path | None = None,
                  progress: Callable[[float, float], None] | None = None, run_dir: Path | None = None,
-                 fluid_factory: FluidFactory | None = None) -> None:
+                 fluid_factory: FluidFactory | None = None, inline_observers: bool = False) -> None:
         self.sc = scenario
+        self.inline_observers = inline_observers
+        """Keep the observers in this process even where a second core could take them
+        (:meth:`run`)."""
         self._create_fluid: FluidFactory = fluid_factory or adapters.create
         self.dir = Path(scenario_dir or Path.cwd())
         self.run_dir = run_dir
@@ -502,6 +506,7 @@ class Coordinator:
 
     def _record(self, t: float) -> None:
         self.recorder.append(self._row(t))
+        self.chain.recorded(len(self.recorder.rows) - 1, self.recorder)
         if self.progress is not None:
             self.progress(t, self.sc.stop_time_s)
 
@@ -600,6 +605,8 @@ class Coordinator:
         every = self.sc.steps_in(self.sc.outputs.checkpoint_every_s, "outputs.checkpoint_every_s", minimum=0)
         if on_checkpoint is None or not self.checkpointable:
             every = 0
+        if self.observers_in_parallel():
+            self.chain.start_process()
         while self.state.k < n and self.state.stopped_by is None:
             self.step()
             if every and self.state.k % every == 0 and self.state.k < n:
@@ -611,13 +618,26 @@ class Coordinator:
                     every = 0
         return self.state
 
+    def observers_in_parallel(self) -> bool:
+        """Whether :meth:`run` steps the observers in a second process
+        (:mod:`cosim.observer_process`: same results, the loop does not wait for them): where
+        the machine allows it, unless ``inline_observers`` or an event reads an observer's
+        signal (events are checked every step, before the observers' values come back)."""
+        return (bool(self.chain.observers) and not self.inline_observers and observer_process.available()
+                and not any(e.when.signal.startswith("obs_") for e in self.sc.events))
+
     def close(self) -> None:
-        """Release the FMU and the fluid backend (always safe to call)."""
+        """Release the observers' process, the FMU and the fluid backend (always safe to call;
+        the observers' last values are in the recorder afterwards)."""
         try:
-            if self.fluid is not None:
-                self.fluid.close()
+            if self._recording:
+                self.chain.close()
         finally:
-            if self.vehicle is not None:
-                self.vehicle.close()
-            self._phase = "closed"
+            try:
+                if self.fluid is not None:
+                    self.fluid.close()
+            finally:
+                if self.vehicle is not None:
+                    self.vehicle.close()
+                self._phase = "closed"
 

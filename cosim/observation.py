@@ -3,7 +3,14 @@ stages that only read (vehicle outputs, the fluid's free surface) and never set 
 
 Call order: ``ObservationChain(scenario, tank, fill, fluid)`` -> ``update(t_s, k, outputs)``
 after every macro step (each stage acts on its own multiple of the macro step) ->
-``row()`` for the recorder. Noise comes from one generator seeded by ``scenario.seed``.
+``row()`` for the recorder (then ``recorded(i, recorder)``) -> ``close()``. Noise comes from one
+generator seeded by ``scenario.seed``.
+
+After ``start_process()`` the observers run in a second process
+(:mod:`cosim.observer_process`): a row then carries NaN in its observer columns until their
+values arrive, and the chain writes them into the recorded row (``recorded``); ``state()``
+and ``close()`` wait for everything submitted, so a checkpoint and the finished recording
+hold every value.
 
 IMU model (seed section 6.3): the trailer's lateral specific force at the tank and its roll
 rate, each with white noise of variance ``observer.imu_noise_variance`` (seed: 0.001).
@@ -20,11 +27,12 @@ from typing import Any
 import numpy as np
 
 from cosim.errors import SloshCosimError
+from cosim.observer_process import ObserverProcess, Values, step_observers
 from cosim.observers import ObserverInputs, create_all
 from cosim.observers.dmtp_angles import fused_rate
 from cosim.observers.sp_loads import SPLoads
 from cosim.pendulum.fusion import AngleFusion
-from cosim.record import SignalInfo
+from cosim.record import Recorder, SignalInfo
 from cosim.scenario import ObserverSpec, Scenario
 from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.signals import OBSERVER_SIGNALS, SENSOR_SIGNALS, TRUTH_SIGNALS, in_table_order
@@ -105,6 +113,15 @@ class ObservationChain:
                 self.truth_fusion = AngleFusion.for_dmtp(pend.params, obs.truth_fusion)
             self.sp_loads = SPLoads(tank, fill)
         self._last_obs_t: float | None = None
+        self.n_updates = 0
+        """Observer updates handed over so far."""
+        self._applied = 0
+        """Observer updates whose values have arrived (all of them when the observers run inline)."""
+        self._process: ObserverProcess | None = None
+        self._pending: dict[int, list[int]] = {}
+        """Observer update -> recorded rows waiting for its values."""
+        self._recorder: Recorder | None = None
+        self._columns: list[int] = []
 
     @property
     def active(self) -> bool:
@@ -117,15 +134,55 @@ class ObservationChain:
         return all(callable(getattr(ob, "state", None)) and callable(getattr(ob, "set_state", None))
                    for ob in self.observers.values())
 
+    def start_process(self) -> None:
+        """Run the observers in a second process from now on (:mod:`cosim.observer_process`;
+        it starts as a copy of them as they are: call it after any :meth:`set_state`)."""
+        if self.observers and self._process is None:
+            self._process = ObserverProcess(self.observers, self._apply, self._failed)
+
+    def close(self) -> None:
+        """Wait for the observers' last values and end their process (if they have one)."""
+        if self._process is not None:
+            self._process.close()
+            self._process = None
+
+    def _apply(self, values: list[Values]) -> None:
+        """The values of the next observer update: the latest estimates, the readings used, and
+        the recorded rows that waited for them."""
+        for label, v in zip(self.observers, values, strict=True):
+            self.estimates[label] = v[:4]
+            self.readings_used[label] += v[4]
+        rows = self._pending.pop(self._applied, None)
+        if rows and self._recorder is not None:
+            flat = [x for v in values for x in v[:4]]
+            for i in rows:
+                self._recorder.rows[i][self._columns] = flat
+        self._applied += 1
+
+    def _failed(self, label: str, t_s: float, error: str) -> None:
+        self.failures[label] = (t_s, error)
+
+    def recorded(self, index: int, recorder: Recorder) -> None:
+        """Row ``index`` of ``recorder`` is :meth:`row`'s: if it waits for observer values
+        (observers in their process), they are written into it when they arrive."""
+        if self._applied < self.n_updates:
+            if self._recorder is None:
+                self._recorder = recorder
+                self._columns = [recorder.index[f"obs_{label}_{n}"] for label in self.observers
+                                 for n, _, _ in OBSERVER_SIGNALS]
+            self._pending.setdefault(self.n_updates - 1, []).append(index)
+
     def state(self) -> State:
         """Everything the chain carries from one step to the next (see :mod:`cosim.state`)."""
+        observers = (self._process.states() if self._process is not None
+                     else {label: ob.state() for label, ob in self.observers.items()})
         return {
             "rng": self.rng.bit_generator.state,
             "sensing": self.sensing.state() if self.sensing is not None else None,
             "reading": dataclasses.asdict(self.reading) if self.reading is not None else None,
             # the frames themselves go to the checkpoint's append-only file (cosim.checkpoint)
             "n_frames": len(self.frames), "frame_times": list(self.frame_times),
-            "observers": {label: ob.state() for label, ob in self.observers.items()},
+            "observers": observers,
             "estimates": {k: list(v) for k, v in self.estimates.items()},
             "failures": {k: list(v) for k, v in self.failures.items()},
             "sensor_samples": self.sensor_samples, "readings_used": dict(self.readings_used),
@@ -135,6 +192,8 @@ class ObservationChain:
     def set_state(self, s: State, frames: np.ndarray | None = None) -> None:
         """Continue from :meth:`state` of a chain built from the same scenario; ``frames``:
         the stored frames (n, h, w) the checkpoint kept (at least ``n_frames`` of them)."""
+        if self._process is not None:
+            raise SloshCosimError("checkpoint: the observers run in their process already (set_state comes first)")
         if sorted(s["observers"]) != sorted(self.observers):
             raise SloshCosimError(f"checkpoint: observers {sorted(s['observers'])}, "
                                   f"this run's {sorted(self.observers)}")
@@ -190,18 +249,11 @@ class ObservationChain:
                 imu_roll_rate_radps=float(y["trailer_roll_rate_radps"]) + self.imu_sigma * self.rng.standard_normal(),
                 theta_surf_rad=theta, sensor_ok=ok, theta_surf_raw_rad=raw)
             self.sensor_samples += int(theta is not None)
-            for label, ob in self.observers.items():
-                if label in self.failures:
-                    continue
-                try:
-                    est = ob.update(inp)
-                except Exception as exc:  # noqa: BLE001 - one diverging observer must not end the run
-                    first = str(exc).splitlines()[0] if str(exc) else ""
-                    self.failures[label] = (t_s, f"{type(exc).__name__}: {first[:300]}")
-                    self.estimates[label] = (math.nan,) * 4
-                    continue
-                self.estimates[label] = (est.theta_sp_rad, *est.loads)
-                self.readings_used[label] += est.extra.get("sensor_used", 0.0)
+            self.n_updates += 1
+            if self._process is not None:
+                self._process.submit(inp)
+            else:
+                self._apply(step_observers(self.observers, inp, self.failures))
             self._last_obs_t = t_s
 
     def observed_fractions(self) -> dict[str, float]:
@@ -237,8 +289,9 @@ class ObservationChain:
             floor = self.sp_loads.loads(th, dth, u)[2] if math.isfinite(th) else math.nan
             out += in_table_order(TRUTH_SIGNALS, {"truth_theta_sp_rad": th, "truth_sp_formula_Mx_Nm": floor},
                                   "observers' truth")
+            waiting = self._applied < self.n_updates  # the observers' process has not answered yet
             for label in self.observers:
-                theta, fy, fz, mx = self.estimates[label]
+                theta, fy, fz, mx = (math.nan,) * 4 if waiting else self.estimates[label]
                 out += in_table_order(OBSERVER_SIGNALS, {"theta_sp_rad": theta, "Fy_N": fy, "Fz_N": fz, "Mx_Nm": mx},
                                       f"observer {label}")
         return out
