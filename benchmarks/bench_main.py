@@ -6,8 +6,9 @@ Measured in one run, best of ``--repeats``, on a cached build (the FMU and the k
 built once before timing):
 
 - process start to exit of ``slosh-cosim run scenarios/cdlc_70kmh.yaml --no-plot``: as shipped
-  (rendered images into the float board, six observers, on a second core where there is one),
-  with ``--observers-inline`` (all in one process), with ``sensing.use_images: false``
+  (rendered images into the float board, six observers; sensing and observers on a second
+  core where there is one),
+  with ``--one-process`` (all in one process), with ``sensing.use_images: false``
   (the ideal board reading), and the loop only (no sensing, no observers); with each run's own
   ``wall_time_s`` and ``real_time_factor`` from metrics.json (setup included);
 - a bare fmpy loop of the same FMU over the same 2500 steps (the floor);
@@ -94,8 +95,8 @@ OBSERVERS = (("cosim.observers.openloop", "OpenLoopSP"), ("cosim.observers.openl
 
 
 def stage_shares(scenario: Path, out: Path) -> list[tuple[str, float, float]]:
-    """(stage, seconds, share of the run) of one in-process run with the observers inline (in
-    their own process their time would not show here), timed by wrapping each stage's method
+    """(stage, seconds, share of the run) of one run in one process (``--one-process``: in
+    the chain's own process its stages' time would not show here), timed by wrapping each stage's method
     with a wall clock (nested stages overlap: "the chain" includes the sensing stage it calls;
     each observer's row is its own update)."""
     import functools
@@ -124,7 +125,7 @@ def stage_shares(scenario: Path, out: Path) -> list[tuple[str, float, float]]:
     for module, cls in OBSERVERS:
         wrap(f"  observer {cls}", module, cls, "update")
     t0 = time.perf_counter()
-    res = run_scenario(scenario, RunOptions(out_dir=out / "timed", plot=False, inline_observers=True))
+    res = run_scenario(scenario, RunOptions(out_dir=out / "timed", plot=False, one_process=True))
     total = time.perf_counter() - t0
     rows = [(k, v, v / res.wall_time_s) for k, v in spent.items()]
     return rows + [("run (wall_time_s)", res.wall_time_s, 1.0), ("run_scenario call (incl. writing results)", total,
@@ -145,7 +146,7 @@ def main() -> None:
         if "PYTHONDONTWRITEBYTECODE" in os.environ:
             print("(PYTHONDONTWRITEBYTECODE is set here: the timed commands run without it, bytecode cached)")
         rows = [("main command (as shipped, images on)", *_run(MAIN, tmp, a.repeats)),
-                ("main command, --observers-inline", *_run(MAIN, tmp, a.repeats, "--observers-inline")),
+                ("main command, --one-process", *_run(MAIN, tmp, a.repeats, "--one-process")),
                 ("main command, images off", *_run(no_images, tmp, a.repeats)),
                 ("loop only (no sensing, no observers)", *_run(loop, tmp, a.repeats))]
         bare = bare_fmpy(2500, 0.01, a.repeats)
@@ -154,7 +155,7 @@ def main() -> None:
             print(f"{name:40s} {wall:10.2f} {run:8.2f} {rtf:12.1f}")
         print(f"{'bare fmpy loop, 2500 steps':40s} {'':>10s} {bare:8.2f} {25.0 / bare:12.1f}")
         print(f"ratios: images-on run / loop-only run = {rows[0][2] / rows[3][2]:.2f} (target <= 2); "
-              f"observers inline / in their process = {rows[1][2] / rows[0][2]:.2f}; "
+              f"one process / chain on the second core = {rows[1][2] / rows[0][2]:.2f}; "
               f"loop-only run / bare fmpy = {rows[3][2] / bare:.2f}")
         helps = _process(["slosh-cosim", "--help"], a.repeats)
         val = _process(["slosh-cosim", "validate", str(MAIN)], a.repeats)

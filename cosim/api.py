@@ -54,9 +54,9 @@ class RunOptions:
             that holds one is refused: two runs' files must never mix).
         fluid_factory: builds the fluid backend instead of the registry
             (:data:`cosim.coordinator.FluidFactory`; for embedding code and tests).
-        inline_observers: step the observers in this process even where a second core could
-            take them (:meth:`cosim.coordinator.Coordinator.observers_in_parallel`; the same
-            results either way).
+        one_process: step the observation chain (sensing and observers) in this process even
+            where a second core could take it
+            (:meth:`cosim.coordinator.Coordinator.chain_in_parallel`; the same results either way).
     """
 
     out_dir: Path | None = None
@@ -65,7 +65,7 @@ class RunOptions:
     resume: bool = False
     overwrite: bool = False
     fluid_factory: FluidFactory | None = None
-    inline_observers: bool = False
+    one_process: bool = False
 
 
 @dataclass
@@ -284,7 +284,7 @@ def _run_in(sc: Scenario, text: str, resolved: str, scenario_dir: Path, options:
             options.progress(t, stop, time.perf_counter() - t0)
 
     coord = Coordinator(sc, scenario_dir, progress, run_dir=run_dir, fluid_factory=options.fluid_factory,
-                        inline_observers=options.inline_observers)
+                        one_process=options.one_process)
     status, message = "complete", ""
     try:
         coord.setup()

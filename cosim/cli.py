@@ -69,7 +69,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
         sc = load_scenario(a.scenario)
     opts = RunOptions(out_dir=Path(a.out) if a.out else None, plot=not a.no_plot,
                       progress=None if a.quiet else _Progress(sc.name), overwrite=a.overwrite,
-                      inline_observers=a.observers_inline)
+                      one_process=a.one_process)
     res = resume_run(a.resume, opts) if a.resume else run_scenario(a.scenario, opts, loaded=sc)
     if not a.quiet and sys.stderr.isatty():
         sys.stderr.write("\n")
@@ -319,9 +319,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--overwrite", action="store_true", help="replace an earlier run's results in --out (refused "
                                                             "otherwise: two runs' files never mix)")
     r.add_argument("--junit", help="write a JUnit XML report of the scenario's expectations")
-    r.add_argument("--observers-inline", action="store_true",
-                   help="step the observers in the loop's own process (by default a second core takes them "
-                        "where there is one: same results)")
+    r.add_argument("--one-process", action="store_true",
+                   help="step the sensing and the observers in the loop's own process (by default a second "
+                        "core takes them where there is one: same results)")
     r.set_defaults(fn=_cmd_run)
     v = sub.add_parser("validate", help="check scenario files")
     v.add_argument("scenarios", nargs="+")

@@ -31,7 +31,7 @@ from pathlib import Path
 import numpy as np
 
 import adapters
-from cosim import observer_process
+from cosim import stage_process
 from cosim.driver import DriverParams, Manoeuvre, PreviewDriver, build_manoeuvre
 from cosim.driver import Path as RefPath
 from cosim.errors import SloshCosimError
@@ -167,11 +167,11 @@ class Coordinator:
 
     def __init__(self, scenario: Scenario, scenario_dir: Path | None = None,
                  progress: Callable[[float, float], None] | None = None, run_dir: Path | None = None,
-                 fluid_factory: FluidFactory | None = None, inline_observers: bool = False) -> None:
+                 fluid_factory: FluidFactory | None = None, one_process: bool = False) -> None:
         self.sc = scenario
-        self.inline_observers = inline_observers
-        """Keep the observers in this process even where a second core could take them
-        (:meth:`run`)."""
+        self.one_process = one_process
+        """Keep the observation chain in this process even where a second core could take it
+        (:meth:`chain_in_parallel`)."""
         self._create_fluid: FluidFactory = fluid_factory or adapters.create
         self.dir = Path(scenario_dir or Path.cwd())
         self.run_dir = run_dir
@@ -605,7 +605,7 @@ class Coordinator:
         every = self.sc.steps_in(self.sc.outputs.checkpoint_every_s, "outputs.checkpoint_every_s", minimum=0)
         if on_checkpoint is None or not self.checkpointable:
             every = 0
-        if self.observers_in_parallel():
+        if self.chain_in_parallel():
             self.chain.start_process()
         while self.state.k < n and self.state.stopped_by is None:
             self.step()
@@ -618,17 +618,18 @@ class Coordinator:
                     every = 0
         return self.state
 
-    def observers_in_parallel(self) -> bool:
-        """Whether :meth:`run` steps the observers in a second process
-        (:mod:`cosim.observer_process`: same results, the loop does not wait for them): where
-        the machine allows it, unless ``inline_observers`` or an event reads an observer's
-        signal (events are checked every step, before the observers' values come back)."""
-        return (bool(self.chain.observers) and not self.inline_observers and observer_process.available()
-                and not any(e.when.signal.startswith("obs_") for e in self.sc.events))
+    def chain_in_parallel(self) -> bool:
+        """Whether :meth:`run` steps the observation chain (sensing and observers) in a second
+        process (:mod:`cosim.stage_process`: same results, the loop does not wait for them):
+        where the machine allows it, unless ``one_process`` or an event reads a sensor or
+        observer signal (events are checked every step, before the chain's results come back)."""
+        deferred = ("sensor_", "obs_")
+        return (self.chain.active and not self.one_process and stage_process.available()
+                and not any(e.when.signal.startswith(deferred) for e in self.sc.events))
 
     def close(self) -> None:
-        """Release the observers' process, the FMU and the fluid backend (always safe to call;
-        the observers' last values are in the recorder afterwards)."""
+        """Release the observation chain's process, the FMU and the fluid backend (always safe to
+        call; the chain's last values are in the recorder afterwards)."""
         try:
             if self._recording:
                 self.chain.close()

@@ -6,11 +6,12 @@ after every macro step (each stage acts on its own multiple of the macro step) -
 ``row()`` for the recorder (then ``recorded(i, recorder)``) -> ``close()``. Noise comes from one
 generator seeded by ``scenario.seed``.
 
-After ``start_process()`` the observers run in a second process
-(:mod:`cosim.observer_process`): a row then carries NaN in its observer columns until their
-values arrive, and the chain writes them into the recorded row (``recorded``); ``state()``
-and ``close()`` wait for everything submitted, so a checkpoint and the finished recording
-hold every value.
+After ``start_process()`` the chain's work (sensing and observers) runs in a second process
+(:mod:`cosim.stage_process`): ``update`` hands each step's work over (the free surface and the
+two vehicle outputs it reads) and returns; a row then carries NaN in its sensor and observer
+columns until their values arrive, and the chain writes them into the recorded row
+(``recorded``); ``state()`` and ``close()`` wait for everything handed over, so a checkpoint
+and the finished recording hold every value.
 
 IMU model (seed section 6.3): the trailer's lateral specific force at the tank and its roll
 rate, each with white noise of variance ``observer.imu_noise_variance`` (seed: 0.001).
@@ -27,8 +28,8 @@ from typing import Any
 import numpy as np
 
 from cosim.errors import SloshCosimError
-from cosim.observer_process import ObserverProcess, Values, step_observers
 from cosim.observers import ObserverInputs, create_all
+from cosim.observers.base import Observer
 from cosim.observers.dmtp_angles import fused_rate
 from cosim.observers.sp_loads import SPLoads
 from cosim.pendulum.fusion import AngleFusion
@@ -36,6 +37,7 @@ from cosim.record import Recorder, SignalInfo
 from cosim.scenario import ObserverSpec, Scenario
 from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.signals import OBSERVER_SIGNALS, SENSOR_SIGNALS, TRUTH_SIGNALS, in_table_order
+from cosim.stage_process import StageProcess
 from cosim.stages import Capability, FluidAdapter, truth_model_of
 from cosim.state import State
 from cosim.tank import EllipticalTank
@@ -68,6 +70,57 @@ def read_params_files(files: Mapping[str, str], fill: float, base_dir: Path) -> 
         values = read_params_file((base_dir / name).resolve(), f"observer.model_params_files.{kind}", kind, fill)
         out[kind] = {k: v for k, v in values.items() if v is not None}
     return out
+
+
+Values = tuple[float, float, float, float, float]
+"""One observer's values of one update: SP angle [rad], Fy [N], Fz [N], Mx [N m], reading used (0/1)."""
+FAILED: Values = (math.nan, math.nan, math.nan, math.nan, 0.0)
+
+
+def step_observers(observers: dict[str, Observer], inp: ObserverInputs,
+                   failures: dict[str, tuple[float, str]]) -> list[Values]:
+    """One update of every observer that has not failed, in order; an observer that raises is
+    entered in ``failures`` (label -> (t [s], first line of the error)) and gives NaN from then
+    on (one diverging observer must not end the run)."""
+    out: list[Values] = []
+    for label, ob in observers.items():
+        if label in failures:
+            out.append(FAILED)
+            continue
+        try:
+            est = ob.update(inp)
+        except Exception as exc:  # noqa: BLE001 - one diverging observer must not end the run
+            first = str(exc).splitlines()[0] if str(exc) else ""
+            failures[label] = (inp.t_s, f"{type(exc).__name__}: {first[:300]}")
+            out.append(FAILED)
+            continue
+        out.append((est.theta_sp_rad, *est.loads, est.extra.get("sensor_used", 0.0)))
+    return out
+
+
+@dataclasses.dataclass(frozen=True)
+class _Work:
+    """What one macro step gives the chain: the free surface when the sensor is due, the
+    vehicle's lateral specific force at the tank [m/s^2] and trailer roll rate [rad/s] when
+    the observers are (NaN otherwise)."""
+
+    t_s: float
+    surface: Any
+    ay_mps2: float
+    roll_rate_radps: float
+    sense: bool
+    observe: bool
+
+
+@dataclasses.dataclass(frozen=True)
+class _Result:
+    """What the chain's work of one step gives the recording: the sensor's reading, each
+    observer's values, the observers that failed in it."""
+
+    t_s: float
+    reading: SensorReading | None
+    values: list[Values] | None
+    failures: dict[str, tuple[float, str]]
 
 
 class ObservationChain:
@@ -113,13 +166,13 @@ class ObservationChain:
                 self.truth_fusion = AngleFusion.for_dmtp(pend.params, obs.truth_fusion)
             self.sp_loads = SPLoads(tank, fill)
         self._last_obs_t: float | None = None
-        self.n_updates = 0
-        """Observer updates handed over so far."""
+        self.n_items = 0
+        """Steps whose work was handed over so far."""
         self._applied = 0
-        """Observer updates whose values have arrived (all of them when the observers run inline)."""
-        self._process: ObserverProcess | None = None
+        """Steps whose results have arrived (all of them when the chain runs inline)."""
+        self._process: StageProcess | None = None
         self._pending: dict[int, list[int]] = {}
-        """Observer update -> recorded rows waiting for its values."""
+        """Step's work -> recorded rows waiting for its results."""
         self._recorder: Recorder | None = None
         self._columns: list[int] = []
 
@@ -135,65 +188,95 @@ class ObservationChain:
                    for ob in self.observers.values())
 
     def start_process(self) -> None:
-        """Run the observers in a second process from now on (:mod:`cosim.observer_process`;
-        it starts as a copy of them as they are: call it after any :meth:`set_state`)."""
-        if self.observers and self._process is None:
-            self._process = ObserverProcess(self.observers, self._apply, self._failed)
+        """Run the chain's work in a second process from now on (:mod:`cosim.stage_process`;
+        it starts as a copy of the chain as it is: call it after any :meth:`set_state`)."""
+        if self.active and self._process is None:
+            self._process = StageProcess(self._work, self._stage_state, self._apply)
 
     def close(self) -> None:
-        """Wait for the observers' last values and end their process (if they have one)."""
+        """Wait for the last results and end the chain's process (if it has one)."""
         if self._process is not None:
             self._process.close()
             self._process = None
 
-    def _apply(self, values: list[Values]) -> None:
-        """The values of the next observer update: the latest estimates, the readings used, and
-        the recorded rows that waited for them."""
-        for label, v in zip(self.observers, values, strict=True):
-            self.estimates[label] = v[:4]
-            self.readings_used[label] += v[4]
-        rows = self._pending.pop(self._applied, None)
-        if rows and self._recorder is not None:
-            flat = [x for v in values for x in v[:4]]
-            for i in rows:
-                self._recorder.rows[i][self._columns] = flat
-        self._applied += 1
+    def _work(self, w: _Work) -> _Result:
+        """Step the stages due (sensing, observers) on one step's inputs: the part that runs in
+        the chain's process. Changes only the stages (sensor, noise generator, observers)."""
+        reading = self.sensing.update(w.t_s, w.surface, self.rng) if w.sense and self.sensing is not None else None
+        if not w.observe:
+            return _Result(w.t_s, reading, None, {})
+        r = reading
+        ok = bool(r is not None and r.quality_ok and not r.saturated)
+        dt = 0.0 if self._last_obs_t is None else w.t_s - self._last_obs_t
+        inp = ObserverInputs(
+            t_s=w.t_s, dt_s=dt,
+            imu_ay_mps2=w.ay_mps2 + self.imu_sigma * self.rng.standard_normal(),
+            imu_roll_rate_radps=w.roll_rate_radps + self.imu_sigma * self.rng.standard_normal(),
+            theta_surf_rad=r.theta_surf_smoothed_rad if r is not None else None, sensor_ok=ok,
+            theta_surf_raw_rad=r.theta_surf_measured_rad if r is not None else None)
+        before = len(self.failures)
+        values = step_observers(self.observers, inp, self.failures)
+        self._last_obs_t = w.t_s
+        failed = dict(list(self.failures.items())[before:]) if len(self.failures) > before else {}
+        return _Result(w.t_s, reading, values, failed)
 
-    def _failed(self, label: str, t_s: float, error: str) -> None:
-        self.failures[label] = (t_s, error)
+    def _apply(self, res: _Result) -> None:
+        """One step's results into the recording's view: the latest reading and estimates, the
+        stored frames, the counts, and the recorded rows that waited for them."""
+        if res.reading is not None:
+            self.reading = res.reading
+            if res.reading.frame is not None:
+                self.frames.append(res.reading.frame)
+                self.frame_times.append(res.t_s)
+        if res.values is not None:
+            self.sensor_samples += int(res.reading is not None)
+            for label, v in zip(self.observers, res.values, strict=True):
+                self.estimates[label] = v[:4]
+                self.readings_used[label] += v[4]
+            self.failures.update(res.failures)
+        rows = self._pending.pop(self._applied, None)
+        self._applied += 1
+        if rows and self._recorder is not None:
+            values = self._deferred_values()
+            for i in rows:
+                self._recorder.rows[i][self._columns] = values
 
     def recorded(self, index: int, recorder: Recorder) -> None:
-        """Row ``index`` of ``recorder`` is :meth:`row`'s: if it waits for observer values
-        (observers in their process), they are written into it when they arrive."""
-        if self._applied < self.n_updates:
+        """Row ``index`` of ``recorder`` is :meth:`row`'s: if it waits for the chain's results
+        (the chain in its process), they are written into it when they arrive."""
+        if self._applied < self.n_items:
             if self._recorder is None:
                 self._recorder = recorder
-                self._columns = [recorder.index[f"obs_{label}_{n}"] for label in self.observers
-                                 for n, _, _ in OBSERVER_SIGNALS]
-            self._pending.setdefault(self.n_updates - 1, []).append(index)
+                names = [n for n, _, _ in SENSOR_SIGNALS] if self.sensing is not None else []
+                names += [f"obs_{label}_{n}" for label in self.observers for n, _, _ in OBSERVER_SIGNALS]
+                self._columns = [recorder.index[n] for n in names]
+            self._pending.setdefault(self.n_items - 1, []).append(index)
+
+    def _stage_state(self) -> State:
+        """The state of the stages :meth:`_work` steps (where it runs)."""
+        return {"rng": self.rng.bit_generator.state,
+                "sensing": self.sensing.state() if self.sensing is not None else None,
+                "observers": {label: ob.state() for label, ob in self.observers.items()},
+                "last_obs_t": self._last_obs_t}
 
     def state(self) -> State:
         """Everything the chain carries from one step to the next (see :mod:`cosim.state`)."""
-        observers = (self._process.states() if self._process is not None
-                     else {label: ob.state() for label, ob in self.observers.items()})
+        stages = self._process.state() if self._process is not None else self._stage_state()
         return {
-            "rng": self.rng.bit_generator.state,
-            "sensing": self.sensing.state() if self.sensing is not None else None,
+            **stages,
             "reading": dataclasses.asdict(self.reading) if self.reading is not None else None,
             # the frames themselves go to the checkpoint's append-only file (cosim.checkpoint)
             "n_frames": len(self.frames), "frame_times": list(self.frame_times),
-            "observers": observers,
             "estimates": {k: list(v) for k, v in self.estimates.items()},
             "failures": {k: list(v) for k, v in self.failures.items()},
             "sensor_samples": self.sensor_samples, "readings_used": dict(self.readings_used),
-            "last_obs_t": self._last_obs_t,
         }
 
     def set_state(self, s: State, frames: np.ndarray | None = None) -> None:
         """Continue from :meth:`state` of a chain built from the same scenario; ``frames``:
         the stored frames (n, h, w) the checkpoint kept (at least ``n_frames`` of them)."""
         if self._process is not None:
-            raise SloshCosimError("checkpoint: the observers run in their process already (set_state comes first)")
+            raise SloshCosimError("checkpoint: the chain runs in its process already (set_state comes first)")
         if sorted(s["observers"]) != sorted(self.observers):
             raise SloshCosimError(f"checkpoint: observers {sorted(s['observers'])}, "
                                   f"this run's {sorted(self.observers)}")
@@ -229,32 +312,20 @@ class ObservationChain:
         return out
 
     def update(self, t_s: float, k: int, y: Mapping[str, float]) -> None:
-        """Run the stages due at macro step ``k`` (time ``t_s``), reading vehicle outputs ``y``."""
-        fresh = False
-        if self.sensing is not None and k % self.sense_every == 0:
-            self.reading = self.sensing.update(t_s, self.fluid.surface(), self.rng)
-            fresh = True
-            if self.reading.frame is not None:
-                self.frames.append(self.reading.frame)
-                self.frame_times.append(t_s)
-        if self.observers and k % self.obs_every == 0:
-            r = self.reading
-            theta = r.theta_surf_smoothed_rad if (r is not None and fresh) else None
-            raw = r.theta_surf_measured_rad if (r is not None and fresh) else None
-            ok = bool(r is not None and fresh and r.quality_ok and not r.saturated)
-            dt = 0.0 if self._last_obs_t is None else t_s - self._last_obs_t
-            inp = ObserverInputs(
-                t_s=t_s, dt_s=dt,
-                imu_ay_mps2=float(y["tank_specific_force_y_mps2"]) + self.imu_sigma * self.rng.standard_normal(),
-                imu_roll_rate_radps=float(y["trailer_roll_rate_radps"]) + self.imu_sigma * self.rng.standard_normal(),
-                theta_surf_rad=theta, sensor_ok=ok, theta_surf_raw_rad=raw)
-            self.sensor_samples += int(theta is not None)
-            self.n_updates += 1
-            if self._process is not None:
-                self._process.submit(inp)
-            else:
-                self._apply(step_observers(self.observers, inp, self.failures))
-            self._last_obs_t = t_s
+        """Run the stages due at macro step ``k`` (time ``t_s``), reading vehicle outputs ``y``
+        (in the chain's process, if it has one: the results come later)."""
+        sense = self.sensing is not None and k % self.sense_every == 0
+        observe = bool(self.observers) and k % self.obs_every == 0
+        if not (sense or observe):
+            return
+        w = _Work(t_s, self.fluid.surface() if sense else None,
+                  float(y["tank_specific_force_y_mps2"]) if observe else math.nan,
+                  float(y["trailer_roll_rate_radps"]) if observe else math.nan, sense, observe)
+        self.n_items += 1
+        if self._process is not None:
+            self._process.submit(w)
+        else:
+            self._apply(self._work(w))
 
     def observed_fractions(self) -> dict[str, float]:
         """Per observer label: the fraction of the sensor's readings it used (0 for open loop)."""
@@ -272,26 +343,37 @@ class ObservationChain:
         return math.nan, math.nan
 
     def row(self, fluid_state: np.ndarray, u: np.ndarray) -> list[float]:
+        """This step's values of :meth:`signals` (the sensor's and observers' NaN while the
+        chain's process has not answered: :meth:`recorded`)."""
+        waiting = self._applied < self.n_items
+        sensor = self._sensor_values(waiting) if self.sensing is not None else []
+        if not self.observers:
+            return sensor
+        th, dth = self.truth_theta_sp(fluid_state)
+        floor = self.sp_loads.loads(th, dth, u)[2] if math.isfinite(th) else math.nan
+        return (sensor + in_table_order(TRUTH_SIGNALS, {"truth_theta_sp_rad": th, "truth_sp_formula_Mx_Nm": floor},
+                                        "observers' truth")
+                + self._observer_values(waiting))
+
+    def _deferred_values(self) -> list[float]:
+        """The sensor's and the observers' values as of the latest result, in the order of
+        :attr:`_columns`."""
+        return (self._sensor_values(False) if self.sensing is not None else []) + self._observer_values(False)
+
+    def _sensor_values(self, waiting: bool) -> list[float]:
+        r = self.reading
+        if r is None or waiting:
+            return [math.nan] * len(SENSOR_SIGNALS)
+        return in_table_order(SENSOR_SIGNALS, {
+            "sensor_theta_true_rad": r.theta_surf_true_rad, "sensor_theta_measured_rad": r.theta_surf_measured_rad,
+            "sensor_theta_smoothed_rad": r.theta_surf_smoothed_rad, "sensor_theta_rate_radps": r.theta_surf_rate_radps,
+            "sensor_mean_height_m": r.mean_height_m, "sensor_quality_ok": float(r.quality_ok),
+            "sensor_saturated": float(r.saturated)}, "sensing")
+
+    def _observer_values(self, waiting: bool) -> list[float]:
         out: list[float] = []
-        if self.sensing is not None:
-            r = self.reading
-            if r is None:
-                out += [math.nan] * len(SENSOR_SIGNALS)
-            else:
-                out += in_table_order(SENSOR_SIGNALS, {
-                    "sensor_theta_true_rad": r.theta_surf_true_rad,
-                    "sensor_theta_measured_rad": r.theta_surf_measured_rad,
-                    "sensor_theta_smoothed_rad": r.theta_surf_smoothed_rad,
-                    "sensor_theta_rate_radps": r.theta_surf_rate_radps, "sensor_mean_height_m": r.mean_height_m,
-                    "sensor_quality_ok": float(r.quality_ok), "sensor_saturated": float(r.saturated)}, "sensing")
-        if self.observers:
-            th, dth = self.truth_theta_sp(fluid_state)
-            floor = self.sp_loads.loads(th, dth, u)[2] if math.isfinite(th) else math.nan
-            out += in_table_order(TRUTH_SIGNALS, {"truth_theta_sp_rad": th, "truth_sp_formula_Mx_Nm": floor},
-                                  "observers' truth")
-            waiting = self._applied < self.n_updates  # the observers' process has not answered yet
-            for label in self.observers:
-                theta, fy, fz, mx = (math.nan,) * 4 if waiting else self.estimates[label]
-                out += in_table_order(OBSERVER_SIGNALS, {"theta_sp_rad": theta, "Fy_N": fy, "Fz_N": fz, "Mx_Nm": mx},
-                                      f"observer {label}")
+        for label in self.observers:
+            theta, fy, fz, mx = (math.nan,) * 4 if waiting else self.estimates[label]
+            out += in_table_order(OBSERVER_SIGNALS, {"theta_sp_rad": theta, "Fy_N": fy, "Fz_N": fz, "Mx_Nm": mx},
+                                  f"observer {label}")
         return out

@@ -106,6 +106,11 @@ class SurfacePolyline:
         object.__setattr__(out, "z_m", z_m)
         return out
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # the points as raw bytes: a fifth of the cost of pickling the arrays (the
+        # observation chain's process gets one surface per sensor sample)
+        return _polyline_from_bytes, (self.y_m.tobytes(), self.z_m.tobytes())
+
     def z_at(self, y_m: np.ndarray) -> np.ndarray:
         y = np.asarray(y_m, dtype=float)
         z = np.interp(y, self.y_m, self.z_m)
@@ -117,6 +122,11 @@ class SurfacePolyline:
             s1 = (self.z_m[-1] - self.z_m[-2]) / (self.y_m[-1] - self.y_m[-2])
             z[hi] = self.z_m[-1] + s1 * (y[hi] - self.y_m[-1])
         return z
+
+
+def _polyline_from_bytes(y: bytes, z: bytes) -> SurfacePolyline:
+    """A pickled :class:`SurfacePolyline` back (it was checked when it was made)."""
+    return SurfacePolyline.checked(np.frombuffer(y, float).copy(), np.frombuffer(z, float).copy())
 
 
 @dataclass(frozen=True)
