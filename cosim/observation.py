@@ -72,6 +72,11 @@ def read_params_files(files: Mapping[str, str], fill: float, base_dir: Path) -> 
     return out
 
 
+ESTIMATE_ORDER: tuple[int, ...] = tuple(int(i) for i in in_table_order(
+    OBSERVER_SIGNALS, {"theta_sp_rad": 0, "Fy_N": 1, "Fz_N": 2, "Mx_Nm": 3}, "observer estimates"))
+"""Where each of an observer's signals is in its estimate (SP angle, Fy, Fz, Mx): the table's
+order, checked once."""
+
 Values = tuple[float, float, float, float, float]
 """One observer's values of one update: SP angle [rad], Fy [N], Fz [N], Mx [N m], reading used (0/1)."""
 FAILED: Values = (math.nan, math.nan, math.nan, math.nan, 0.0)
@@ -106,6 +111,8 @@ class _Work:
 
     t_s: float
     surface: Any
+    ideal: tuple[float, float] | None
+    """The ideal board reading of ``surface`` (:meth:`cosim.sensing.stage.SensingStage.ideal`)."""
     ay_mps2: float
     roll_rate_radps: float
     sense: bool
@@ -202,7 +209,8 @@ class ObservationChain:
     def _work(self, w: _Work) -> _Result:
         """Step the stages due (sensing, observers) on one step's inputs: the part that runs in
         the chain's process. Changes only the stages (sensor, noise generator, observers)."""
-        reading = self.sensing.update(w.t_s, w.surface, self.rng) if w.sense and self.sensing is not None else None
+        reading = (self.sensing.update(w.t_s, w.surface, self.rng, w.ideal) if w.sense and self.sensing is not None
+                   else None)
         if not w.observe:
             return _Result(w.t_s, reading, None, {})
         r = reading
@@ -318,8 +326,12 @@ class ObservationChain:
         observe = bool(self.observers) and k % self.obs_every == 0
         if not (sense or observe):
             return
-        w = _Work(t_s, self.fluid.surface() if sense else None,
-                  float(y["tank_specific_force_y_mps2"]) if observe else math.nan,
+        surface = ideal = None
+        if sense and self.sensing is not None:
+            surface = self.fluid.surface()
+            # the ideal reading is a pure function of the surface: the loop's process has the time
+            ideal = self.sensing.ideal(surface)
+        w = _Work(t_s, surface, ideal, float(y["tank_specific_force_y_mps2"]) if observe else math.nan,
                   float(y["trailer_roll_rate_radps"]) if observe else math.nan, sense, observe)
         self.n_items += 1
         if self._process is not None:
@@ -371,9 +383,7 @@ class ObservationChain:
             "sensor_saturated": float(r.saturated)}, "sensing")
 
     def _observer_values(self, waiting: bool) -> list[float]:
-        out: list[float] = []
-        for label in self.observers:
-            theta, fy, fz, mx = (math.nan,) * 4 if waiting else self.estimates[label]
-            out += in_table_order(OBSERVER_SIGNALS, {"theta_sp_rad": theta, "Fy_N": fy, "Fz_N": fz, "Mx_Nm": mx},
-                                  f"observer {label}")
-        return out
+        if waiting:
+            return [math.nan] * (len(OBSERVER_SIGNALS) * len(self.observers))
+        est = self.estimates
+        return [est[label][i] for label in self.observers for i in ESTIMATE_ORDER]

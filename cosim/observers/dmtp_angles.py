@@ -28,7 +28,7 @@ def fused_rates_many(fusion: AngleFusion, X: np.ndarray) -> np.ndarray:
 
 def fused_rate(fusion: AngleFusion, x: np.ndarray, eps_s: float = 1e-6) -> float:
     """Time derivative [rad/s] of the fused angle along the DMTP state ``x`` (angles, rates)."""
-    th1, th2, w1, w2 = (float(v) for v in x[:4])
+    th1, th2, w1, w2 = x[:4].tolist() if isinstance(x, np.ndarray) else (float(v) for v in x[:4])
     if fusion.method != "cg":
         return fusion.k_conv * w1 + (1.0 - fusion.k_conv) * w2
     up = fusion.fuse(th1 + eps_s * w1, th2 + eps_s * w2)

@@ -168,6 +168,7 @@ class ModalKF(Stateful):
         self.k = board_slopes(tank, fill, sensor.board_length_m, n)
         self.k_rest = 1.0 - float(self.k.sum())
         self.h = np.concatenate([self.k, np.zeros(n)])  # board reading per state
+        self._extra_keys = ([f"theta{j + 1}_rad" for j in range(n)] + [f"theta{j + 1}_rate_radps" for j in range(n)])
         self.track = InputTrack(imu, tank.g_mps2)
         self.smoothed = self.opt.reading == "smoothed"
         self.nx = 2 * n
@@ -333,12 +334,11 @@ class ModalKF(Stateful):
         return self._estimate((fy, fz, mx))
 
     def _estimate(self, loads: tuple[float, float, float]) -> Estimate:
-        n, x = self.opt.n_modes, self.x[:self.nx]
-        extra: dict[str, float] = {f"theta{j + 1}_rad": float(x[j]) for j in range(n)}
-        extra.update({f"theta{j + 1}_rate_radps": float(x[n + j]) for j in range(n)})
-        extra.update({"theta_rate_radps": float(x[n]), "P": float(self.P[0, 0]), "innovation_rad": self.innovation,
-                      "sensor_used": 1.0 if self.observed else 0.0})
-        return Estimate(float(x[0]), loads, extra)
+        x = self.x[:self.nx].tolist()
+        extra: dict[str, float] = dict(zip(self._extra_keys, x, strict=True))
+        extra.update({"theta_rate_radps": x[self.opt.n_modes], "P": float(self.P[0, 0]),
+                      "innovation_rad": self.innovation, "sensor_used": 1.0 if self.observed else 0.0})
+        return Estimate(x[0], loads, extra)
 
     def update(self, inp: ObserverInputs) -> Estimate:
         y = self._reading(inp)

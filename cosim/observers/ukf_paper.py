@@ -138,7 +138,7 @@ class PaperUKF(Stateful):
         self._stepper = model.stepper(n=2 * self.N + 1)
         self.ukf = UKF(self.points, self._fx_batch, self._hx)
         self._R0 = np.zeros((1, 1))
-        self._Q = np.diag([0.0, self.opt.R])  # prior of the n slot (43)
+        self.ukf.Q = np.diag([0.0, self.opt.R])  # prior of the n slot (43), the same at every update
         self.reset()
 
     def reset(self) -> None:
@@ -169,9 +169,9 @@ class PaperUKF(Stateful):
         if self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s):
             dt = checked_dt(inp, f"observer.{self.name}")
             ukf = self.ukf
-            ukf.x = np.array([self.theta, 0.0])               # (34)
-            ukf.P = np.diag([self.P, self.opt.Q])
-            ukf.Q = self._Q
+            x, P = ukf.x, ukf.P                               # (34), in the filter's own buffers
+            x[0], x[1] = self.theta, 0.0
+            P[0, 0], P[0, 1], P[1, 0], P[1, 1] = self.P, 0.0, 0.0, self.opt.Q
             ukf.predict(dt)                                   # (35)-(41)
             Xm = self.ukf.Wm @ self._stepper.x                # nominal DMTP: mean of the sigma states
             if y is None:

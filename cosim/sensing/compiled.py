@@ -30,7 +30,7 @@ def clib() -> ctypes.CDLL | None:
     if lib is None:
         return None
     L, D, P = ctypes.c_long, ctypes.c_double, ctypes.c_void_p
-    lib.board_fit.argtypes = [L, f64p, f64p, D, u8p, f64p]
+    lib.board_fit.argtypes = [L, P, P, D, P, P]  # addresses as plain integers
     lib.board_fit.restype = None
     lib.guide_line.argtypes = [L, f32p, f32p, D, D, D, f64p, f64p]
     lib.guide_line.restype = ctypes.c_int

@@ -41,7 +41,7 @@ from functools import lru_cache
 import numpy as np
 
 from cosim.errors import ParameterError, check_range
-from cosim.sensing.compiled import clib, f64p, u8p
+from cosim.sensing.compiled import clib
 from cosim.tank import EllipticalTank
 
 
@@ -169,9 +169,9 @@ def fit_board_line(y_m: np.ndarray, z_m: np.ndarray, board_length_m: float, nati
     if lib is not None:
         y, z = np.ascontiguousarray(y_m, dtype=np.float64), np.ascontiguousarray(z_m, dtype=np.float64)
         work, out = np.empty(y.size, np.uint8), np.empty(3)
-        lib.board_fit(y.size, y.ctypes.data_as(f64p), z.ctypes.data_as(f64p), float(board_length_m),
-                      work.ctypes.data_as(u8p), out.ctypes.data_as(f64p))
-        return float(out[0]), float(out[1]), int(out[2])
+        lib.board_fit(y.size, y.ctypes.data, z.ctypes.data, float(board_length_m), work.ctypes.data, out.ctypes.data)
+        theta, z0, used = out.tolist()
+        return theta, z0, int(used)
     y, z = np.asarray(y_m, float), np.asarray(z_m, float)
     ok = np.isfinite(y) & np.isfinite(z)
     y, z = y[ok], z[ok]

@@ -108,14 +108,21 @@ class SensingStage(Stateful):
         self._k = k
         return skipped
 
-    def update(self, t_s: float, surface: SurfaceDescription, rng: np.random.Generator | None = None
-               ) -> SensorReading:
+    def ideal(self, surface: SurfaceDescription) -> tuple[float, float]:
+        """What a perfect board reads on ``surface`` (:func:`ideal_board_reading`): a pure
+        function of the surface, so whoever holds it can compute it."""
+        return ideal_board_reading(surface, self.tank, self.board_length_m)
+
+    def update(self, t_s: float, surface: SurfaceDescription, rng: np.random.Generator | None = None,
+               ideal: tuple[float, float] | None = None) -> SensorReading:
         """Sense ``surface`` at ``t_s`` [s]. ``rng`` is needed for image noise and the
-        ``uniform`` meter error model."""
+        ``uniform`` meter error model; ``ideal``: :meth:`ideal` of this surface if the caller
+        has it already (the observation chain computes it in the loop's process, beside the
+        chain's own)."""
         for _ in range(self._advance_clock(t_s)):
             self.smoother.predict()
         L = self.board_length_m
-        theta_true, z_true = ideal_board_reading(surface, self.tank, L)
+        theta_true, z_true = self.ideal(surface) if ideal is None else ideal
         frame, flags, quality_ok = None, [], True
         if self.renderer is not None and self.pipeline is not None:
             # only the part of the frame the pipeline reads, unless the whole frame is kept

@@ -339,11 +339,11 @@ def surface_from_model(model: SloshModel, x: np.ndarray, u: np.ndarray, n_points
     # a surface within a degree of vertical (the vehicle rolling over) is drawn at that limit:
     # the board is long saturated by then, and a z(y) surface must exist for the renderer
     theta = min(max(theta, -MAX_SURFACE_ANGLE_RAD), MAX_SURFACE_ANGLE_RAD)
-    line = SurfaceLine.level(tank, fill, theta)
-    if getattr(model, "kind", "") == "modal":
-        return _modal_surface(model, x, theta, line, n_points)
-    if getattr(model, "kind", "") not in ("dmtp", "tpsp"):
-        return line
+    kind = getattr(model, "kind", "")
+    if kind == "modal":
+        return _modal_surface(model, x, theta, SurfaceLine.level(tank, fill, theta), n_points)
+    if kind not in ("dmtp", "tpsp"):
+        return SurfaceLine.level(tank, fill, theta)
     shape, moment_m2 = _mode2(tank, fill, n_points)
     x = np.asarray(x, float)
     s2 = _mode2_moment_kgm(model, x) - _mode2_moment_kgm(model, model.static_state(u))
@@ -356,6 +356,6 @@ def surface_from_model(model: SloshModel, x: np.ndarray, u: np.ndarray, n_points
     c, sn = math.cos(theta), math.sin(theta)
     y = cy + s * half * c - eta * sn
     z = cz + s * half * sn + eta * c
-    if not np.all(y[1:] > y[:-1]):  # wave too steep to be a graph z(y): keep the plane
-        return line
+    if not (y[1:] > y[:-1]).all():  # wave too steep to be a graph z(y): keep the plane
+        return SurfaceLine.level(tank, fill, theta)
     return SurfacePolyline.checked(y, z)
