@@ -49,7 +49,7 @@ class RunOptions:
         out_dir: run directory; default ``runs/<name>-<UTC time>`` under the working directory.
         plot: write the PNG plots at the end.
         progress: called as ``progress(t_s, stop_time_s, wall_s)``; None for silence.
-        resume: continue the run in ``out_dir`` from its ``checkpoint.npz``.
+        resume: continue the run in ``out_dir`` from its ``checkpoint.snap``.
         overwrite: replace the results of an earlier run in ``out_dir`` (otherwise a directory
             that holds one is refused: two runs' files must never mix).
         fluid_factory: builds the fluid backend instead of the registry

@@ -2,9 +2,10 @@
 
 Two files in the run directory:
 
-    checkpoint.npz    the coordinator's latest snapshot (arrays, and its metadata as the JSON
-                      string ``meta_json``), replaced atomically: a run killed while writing it
-                      keeps the previous one
+    checkpoint.snap   the coordinator's latest snapshot: ``SLOSHCK1``, the length of a JSON
+                      header (8 bytes, little-endian) holding the metadata and where each array
+                      lies (name, dtype, shape, offset, bytes), then the arrays' bytes; replaced
+                      atomically: a run killed while writing it keeps the previous one
     checkpoint.rows   the recorded rows as raw float64, appended at each checkpoint (the
                       snapshot says how many rows are its own: anything past them is ignored)
     checkpoint.frames the stored sensor frames (``sensing.store_frames``) as raw uint8, appended
@@ -15,7 +16,7 @@ Two files in the run directory:
 Rows, frames and surfaces go to their own append-only files because they grow with the run:
 rewriting them all at each checkpoint would cost O(n^2) over a long run (frames: megabytes
 each time). All of them are removed when the run
-completes. Loading needs no pickle (``allow_pickle=False``).
+completes. Loading needs no pickle: only numbers and fixed-width text are read back.
 """
 
 from __future__ import annotations
@@ -35,7 +36,10 @@ from cosim.record import Recorder
 if TYPE_CHECKING:
     from cosim.sensing.surface import SurfaceTrack
 
-CHECKPOINT = "checkpoint.npz"
+CHECKPOINT = "checkpoint.snap"
+MAGIC = b"SLOSHCK1"
+_KINDS = "biufcUS"
+"""dtype kinds a snapshot's arrays may have: numbers and fixed-width text, never objects."""
 ROWS = "checkpoint.rows"
 FRAMES = "checkpoint.frames"
 SURFACES = "checkpoint.surfaces"
@@ -104,10 +108,45 @@ class CheckpointWriter:
         arrays, meta = snap
         for stream in self.streams:
             stream.append(meta)
-        tmp = self.run_dir / f".{CHECKPOINT}.tmp.npz"
+        tmp = self.run_dir / f".{CHECKPOINT}.tmp"
         meta = {**meta, "n_cols": self.n_cols, "scenario_sha256": self.scenario_sha256}
-        np.savez(tmp, **arrays, meta_json=np.array(json.dumps(meta)))  # type: ignore[arg-type]  # numpy's stub
+        tmp.write_bytes(encode(arrays, meta))
         os.replace(tmp, self.run_dir / CHECKPOINT)
+
+
+def encode(arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> bytes:
+    """A snapshot file's bytes (module docstring): one header, one buffer (np.savez took ~10x
+    longer on the ~50 small arrays of a run's snapshot)."""
+    index, parts, offset = [], [], 0
+    for name, a in arrays.items():
+        a = np.ascontiguousarray(a)
+        if a.dtype.kind not in _KINDS:
+            raise TypeError(f"checkpoint: array {name!r} has dtype {a.dtype} (numbers and text only)")
+        b = a.tobytes()
+        index.append([name, a.dtype.str, list(a.shape), offset, len(b)])
+        parts.append(b)
+        offset += len(b)
+    head = json.dumps({"meta": meta, "arrays": index}).encode()
+    return b"".join([MAGIC, len(head).to_bytes(8, "little"), head, *parts])
+
+
+def decode(data: bytes) -> Snapshot:
+    """(arrays, metadata) of a snapshot file's bytes; ValueError when it is not one."""
+    if data[:len(MAGIC)] != MAGIC:
+        raise ValueError("not a slosh-cosim snapshot")
+    n = int.from_bytes(data[len(MAGIC):len(MAGIC) + 8], "little")
+    start = len(MAGIC) + 8 + n
+    if len(data) < start:
+        raise ValueError("truncated header")
+    head = json.loads(data[len(MAGIC) + 8:start])
+    arrays = {}
+    for name, dtype, shape, offset, size in head["arrays"]:
+        dt = np.dtype(dtype)
+        if dt.kind not in _KINDS or start + offset + size > len(data):
+            raise ValueError(f"array {name!r}: dtype {dtype} or extent past the end")
+        count = size // dt.itemsize
+        arrays[name] = np.frombuffer(data, dt, count, start + offset).reshape(shape).copy()
+    return arrays, head["meta"]
 
 
 def scenario_hash(resolved_scenario: str) -> str:
@@ -123,9 +162,7 @@ def load(run_dir: Path, scenario: str | None = None) -> Snapshot:
         raise ParameterError("--resume", str(run_dir), f"a run directory with a {CHECKPOINT} (this run saved none: "
                                                        "run its scenario again)")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in z.files}
-        meta = json.loads(str(arrays.pop("meta_json")))
+        arrays, meta = decode(path.read_bytes())
         n, n_cols = int(meta["n_rows"]), int(meta["n_cols"])
         flat = np.fromfile(run_dir / ROWS, dtype="<f8", count=n * n_cols)
         if flat.size != n * n_cols:
@@ -172,8 +209,11 @@ def saved_step(run_dir: Path) -> int | None:
     """Macro step k of the run directory's checkpoint, None when there is none or it is
     unusable (unreadable, or its rows file shorter than it says). Reads only the metadata."""
     try:
-        with np.load(run_dir / CHECKPOINT, allow_pickle=False) as z:
-            meta = json.loads(str(z["meta_json"]))
+        with open(run_dir / CHECKPOINT, "rb") as f:
+            head = f.read(len(MAGIC) + 8)
+            if head[:len(MAGIC)] != MAGIC:
+                return None
+            meta = json.loads(f.read(int.from_bytes(head[len(MAGIC):], "little")))["meta"]
         if (run_dir / ROWS).stat().st_size < int(meta["n_rows"]) * int(meta["n_cols"]) * 8:
             return None
         return int(meta["k"])

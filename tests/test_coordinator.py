@@ -210,7 +210,7 @@ def test_resumed_run_equals_the_uninterrupted_run_bit_for_bit(tmp_path: Path) ->
     for k in b:
         np.testing.assert_array_equal(a[k], b[k], err_msg=k)
     assert json.loads((out / "events.json").read_text()) == json.loads((full / "events.json").read_text())
-    assert not (out / "checkpoint.npz").exists()  # a completed run drops its checkpoint
+    assert not (out / "checkpoint.snap").exists()  # a completed run drops its checkpoint
 
 
 class _FailingFluid(SurrogateFluid):

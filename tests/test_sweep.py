@@ -99,12 +99,12 @@ def test_an_interrupted_case_continues_from_its_checkpoint(tmp_path: Path) -> No
 
     first = run_loaded(parse_scenario(case.text), case.text, scenario_dir,
                        RunOptions(out_dir=out / case.hash, plot=False, progress=cut))
-    assert first.status == "incomplete" and (out / case.hash / "checkpoint.npz").exists()
+    assert first.status == "incomplete" and (out / case.hash / "checkpoint.snap").exists()
     res = run_sweep(p, out, n_workers=1, progress=False, plot=False)
     assert res.rows[0]["status"] == "complete"
     ref = run_loaded(parse_scenario(case.text), case.text, scenario_dir,
                      RunOptions(out_dir=tmp_path / "ref", plot=False))
     assert res.rows[0]["peak_LTR_trailer"] == ref.metrics["peak_LTR_trailer"]
     run = json.loads((out / case.hash / "run.json").read_text())
-    assert run["status"] == "complete" and not (out / case.hash / "checkpoint.npz").exists()
+    assert run["status"] == "complete" and not (out / case.hash / "checkpoint.snap").exists()
     assert run["resumed_from_s"] == pytest.approx(2.0)  # the last checkpoint (every 1 s) before the cut

@@ -93,7 +93,7 @@ def test_submit_watch_and_read_the_run(served: Served) -> None:
     assert status == 200 and len(d["t"]) == len(d["theta_rad"]) == len(d["offset_m"]) > 100
     status, headers, body = served.request(f"/api/runs/{ref}/files/timeseries.csv")
     assert status == 200 and "attachment" in headers["content-disposition"] and body.startswith(b"time_s")
-    for bad in (f"/api/runs/{ref}/files/checkpoint.npz", f"/api/runs/{ref}/files/..%2F..%2Ftoken",
+    for bad in (f"/api/runs/{ref}/files/checkpoint.snap", f"/api/runs/{ref}/files/..%2F..%2Ftoken",
                 "/api/runs/job~..%2F..%2Fetc", "/api/runs/job~nosuchjob", "/api/runs/sweep~x~y"):
         status, _, body = served.request(bad)
         assert status in (400, 404), bad

@@ -78,7 +78,7 @@ def test_only_result_files_are_served(smoke_run: RunDir) -> None:
     assert summary["status"] == "complete" and summary["expectations"] and summary["tank"]["fill"] == 0.5
     assert any(s["name"] == "liquid_Mx_Nm" and s["unit"] == "N m" for s in summary["signals"])
     assert smoke_run.file_path("metrics.json").is_file()
-    for bad in ("../token", "checkpoint.npz", "/etc/passwd", "timeseries.h5/../../x"):
+    for bad in ("../token", "checkpoint.snap", "/etc/passwd", "timeseries.h5/../../x"):
         with pytest.raises(RunDataError):
             smoke_run.file_path(bad)
 
