@@ -263,3 +263,75 @@ void modal_kf_step(long nm, const double *c, const double *bob_z, const double *
     out[3] = L[1];
     out[4] = L[2];
 }
+
+/* ---- ukf-dmtp-paper: one whole update (cosim/observers/ukf_paper.py holds the algorithm,
+ * eqs. 29-51, and its Python twin; convex fusions only) ------------------------------------ */
+
+/* the pendulum kernels' batched step and eval (cosim/pendulum/_kernels.c), passed in by address */
+typedef void (*kernel_step_fn)(long n, const double *p, long ps, double *x, const double *u0, const double *u1,
+                               long us, double dt, long nsub, double *loads, long ls);
+typedef void (*kernel_eval_fn)(long n, const double *p, long ps, const double *x, const double *u, long us,
+                               double *qdd, double *loads);
+
+enum { PAPER_C_K, PAPER_C_SPREAD, PAPER_C_Q, PAPER_C_KBOARD, PAPER_C_DT, PAPER_C_NSUB, PAPER_C_N };
+
+/* c: fusion proportion k (eq. 21/22), N + kappa, Q, K of eq. (17), dt, nsub. W: the 5 sigma
+ * weights. stepped: 0 at the first sample (no prediction). y: the board reading or NaN.
+ * state = (theta, P, innovation), xn = the nominal DMTP state (4), X = the 5 sigma DMTP states
+ * (5 x 4), and the filter's buffers (x, P, Q, sigma points, propagated points, redrawn points,
+ * innovation, its covariance, the gain) are updated in place. out = (fused rate, Fy, Fz, Mx)
+ * of the SP force formula at (theta, rate) with inputs u1. Returns 0, or 10 / 20 / 30 plus the
+ * failing step's status (1 not positive definite, 2 non-finite) for eqs. 35 / 40 / 47. */
+int paper_ukf_step(const double *c, const double *W, kernel_step_fn dmtp_step, const double *p_dmtp,
+                   kernel_eval_fn lsp_eval, const double *p_lsp, const double *u0, const double *u1, int stepped,
+                   double y, double *state, double *xn, double *X, double *ux, double *uP, const double *uQ,
+                   double *sig, double *sf, double *sigmas_f, double *yv, double *Sz, double *Kg, double *out) {
+    const double k = c[PAPER_C_K], w1 = k, w2 = 1.0 - k, den = w1 * w1 + w2 * w2;
+    if (stepped) {
+        int r;
+        ux[0] = state[0];                                           /* (34) */
+        ux[1] = 0.0;
+        uP[0] = state[1];
+        uP[1] = uP[2] = 0.0;
+        uP[3] = c[PAPER_C_Q];
+        if ((r = ukf_sigma(2, c[PAPER_C_SPREAD], ux, uP, sig))) return 10 + r;  /* (35)-(36) */
+        const double base = w1 * xn[0] + w2 * xn[1];
+        for (long p = 0; p < 5; p++) {                              /* g1 (29) of theta + w */
+            const double lam = ((sig[2 * p] + sig[2 * p + 1]) - base) / den;
+            X[4 * p] = xn[0] + lam * w1;
+            X[4 * p + 1] = xn[1] + lam * w2;
+            X[4 * p + 2] = xn[2];
+            X[4 * p + 3] = xn[3];
+        }
+        dmtp_step(5, p_dmtp, 0, X, u0, u1, 0, c[PAPER_C_DT], (long)c[PAPER_C_NSUB], NULL, 3);  /* (31) */
+        for (long p = 0; p < 5; p++) {                              /* g2 (30) */
+            sf[2 * p] = k * X[4 * p] + (1.0 - k) * X[4 * p + 1];
+            sf[2 * p + 1] = 0.0;
+        }
+        if ((r = ukf_predict_finish(2, c[PAPER_C_SPREAD], W, sf, uQ, ux, uP, sigmas_f))) return 20 + r;  /* (39)-(40) */
+        double xm[4];                                               /* the sigma DMTP states' mean */
+        for (long j = 0; j < 4; j++) {
+            double s = 0.0;
+            for (long p = 0; p < 5; p++) s += W[p] * X[4 * p + j];
+            xm[j] = s;
+        }
+        state[2] = 0.0;
+        if (!isnan(y)) {                                            /* (42)-(51), y = theta / K + n */
+            double H[5], R = 0.0;
+            for (long p = 0; p < 5; p++) H[p] = sigmas_f[2 * p] / c[PAPER_C_KBOARD] + sigmas_f[2 * p + 1];
+            if ((r = ukf_update(2, 1, W, sigmas_f, H, &y, &R, ux, uP, yv, Sz, Kg))) return 30 + r;
+            state[2] = yv[0];
+        }
+        state[0] = ux[0];
+        state[1] = uP[0];
+        const double lam = (state[0] - (w1 * xm[0] + w2 * xm[1])) / den;  /* g1 onto the posterior */
+        xn[0] = xm[0] + lam * w1;
+        xn[1] = xm[1] + lam * w2;
+        xn[2] = xm[2];
+        xn[3] = xm[3];
+    }
+    double xs[2] = {state[0], k * xn[2] + (1.0 - k) * xn[3]}, qdd[1];
+    lsp_eval(1, p_lsp, 0, xs, u1, 0, qdd, out + 1);                 /* the SP force formula */
+    out[0] = xs[1];
+    return 0;
+}

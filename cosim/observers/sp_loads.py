@@ -28,11 +28,12 @@ class SPLoads:
         model = make_model("linear-sp", tank, fill, params)
         assert isinstance(model, PendulumModel)
         self.model = model
-        self._st = model.stepper()
+        self.stepper = model.stepper()
+        """The one-instance stepper the loads are evaluated with (its kernel and parameters)."""
 
     def loads(self, theta_rad: float, theta_rate_radps: float, u: np.ndarray) -> tuple[float, float, float]:
-        self._st.x[0, 0], self._st.x[0, 1] = theta_rad, theta_rate_radps
-        fy, fz, mx = self._st.step(u, u, 0.0, 1, with_loads=True)[0]
+        self.stepper.x[0, 0], self.stepper.x[0, 1] = theta_rad, theta_rate_radps
+        fy, fz, mx = self.stepper.step(u, u, 0.0, 1, with_loads=True)[0]
         return float(fy), float(fz), float(mx)
 
     def loads_many(self, theta_rad: np.ndarray, theta_rate_radps: np.ndarray, U: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ covariance (not the propagated ones). Covariances are symmetrised after every st
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -128,6 +129,13 @@ class UKF(Stateful):
             self._finish_args = (n, c, ptr["Wm"], ptr["_sf"], ptr["_Q"], ptr["_x"], ptr["_P"], ptr["sigmas_f"])
             self._update_args = (n, dim_z, ptr["Wm"], ptr["sigmas_f"], ptr["_h"], ptr["_z"], ptr["_R"], ptr["_x"],
                                  ptr["_P"], ptr["y"], ptr["S"], ptr["K"])
+
+    def buffer_pointers(self) -> tuple[Any, ...]:
+        """Pointers to the compiled path's buffers, for a compiled caller that runs whole
+        updates itself (``paper_ukf_step``): x, P, Q, sigma points, propagated points, redrawn
+        points, innovation, its covariance, the gain."""
+        return tuple(getattr(self, k).ctypes.data_as(dp) for k in ("_x", "_P", "_Q", "_sig", "_sf", "sigmas_f",
+                                                                     "y", "S", "K"))
 
     # the state and covariances live in buffers the compiled path points at: assignments copy
     @property

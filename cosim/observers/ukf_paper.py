@@ -47,6 +47,8 @@ Options (:class:`PaperUKFOptions`): ``Q`` [rad^2 per update], ``R`` [rad^2], ``k
 
 from __future__ import annotations
 
+import ctypes
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -54,6 +56,7 @@ import numpy as np
 
 from cosim.errors import check_range
 from cosim.observers.base import Estimate, ObserverInputs, model_params_for, parse_options, register
+from cosim.observers.compiled import clib, dp
 from cosim.observers.dmtp_angles import check_K, fuse_many, fused_rate, resolve_K
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.observers.readings import READINGS, SensorGate, checked_dt
@@ -121,6 +124,7 @@ class PaperUKF(Stateful):
     N = 2  # joint dimension of [theta, w] and [theta, n]
     OPTIONS = PaperUKFOptions
     STATE = ("track", "gate", "ukf", "theta", "P", "x", "innovation")
+    BUFFERS = ("x",)  # the compiled step's nominal DMTP state
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
                  sensor: SensorContext) -> None:
@@ -139,14 +143,35 @@ class PaperUKF(Stateful):
         self.ukf = UKF(self.points, self._fx_batch, self._hx)
         self._R0 = np.zeros((1, 1))
         self.ukf.Q = np.diag([0.0, self.opt.R])  # prior of the n slot (43), the same at every update
+        self.x = np.zeros(4)
+        self._compiled = self._compiled_step()
         self.reset()
+
+    def _compiled_step(self) -> tuple[Any, ...] | None:
+        """The arguments of ``paper_ukf_step`` (``_filters.c``: one call per update) when the
+        filter, both kernels and the fusion allow it (convex fusions, compiled kernels), else
+        None (the Python update below, its reference: tested to 1e-12)."""
+        lib, ukf, st, sp = clib(), self.ukf, self._stepper, self.sp.stepper
+        if lib is None or not (ukf.native and st.kernels.native and sp.kernels.native) or self.fusion.method == "cg":
+            return None
+        self._c = np.array([self.fusion.k_conv, self.N + self.opt.kappa, self.opt.Q, self.K, 0.0, self.opt.nsub])
+        self._state, self._out = np.zeros(3), np.zeros(4)
+        self._u0, self._u1 = np.zeros(5), np.zeros(5)
+        ptr = {k: v.ctypes.data_as(dp) for k, v in (("c", self._c), ("state", self._state), ("out", self._out),
+                                                     ("u0", self._u0), ("u1", self._u1))}
+        addr = ctypes.cast
+        head = (ptr["c"], ukf.Wm.ctypes.data_as(dp), addr(st.kernels._c_step, ctypes.c_void_p).value,
+                st.p.ctypes.data_as(dp), addr(sp.kernels._c_eval, ctypes.c_void_p).value, sp.p.ctypes.data_as(dp),
+                ptr["u0"], ptr["u1"])
+        tail = (ptr["state"], self.x.ctypes.data_as(dp), st.x.ctypes.data_as(dp), *ukf.buffer_pointers(), ptr["out"])
+        return lib.paper_ukf_step, head, tail
 
     def reset(self) -> None:
         self.track.reset()
         self.gate.reset()
         self.theta = 0.0          # posterior theta_hat [rad]
         self.P = self.opt.P0      # posterior variance [rad^2]
-        self.x = self.model.rest_state()  # nominal DMTP state (theta10, theta20, rates)
+        self.x[...] = self.model.rest_state()  # nominal DMTP state (theta10, theta20, rates)
         self.innovation = 0.0
 
     # --- the process model (32), batched over the sigma points -----------------------------
@@ -166,6 +191,8 @@ class PaperUKF(Stateful):
 
     def update(self, inp: ObserverInputs) -> Estimate:
         y = self.gate.reading(inp)
+        if self._compiled is not None:
+            return self._update_compiled(inp, y)
         if self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s):
             dt = checked_dt(inp, f"observer.{self.name}")
             ukf = self.ukf
@@ -181,11 +208,40 @@ class PaperUKF(Stateful):
                 self.innovation = float(ukf.y[0])
             self.theta = float(ukf.x[0])
             self.P = float(ukf.P[0, 0])
-            self.x = Xm.copy()
+            self.x[...] = Xm
             self.x[0], self.x[1] = self.fusion.decompose(self.theta, float(Xm[0]), float(Xm[1]))  # g1
         dth = fused_rate(self.fusion, self.x)
-        loads = self.sp.loads(self.theta, dth, self.track.u)
-        extra = {"theta1_rad": float(self.x[0]), "theta2_rad": float(self.x[1]), "theta_rate_radps": dth,
-                 "P": self.P, "innovation_rad": self.innovation, "K": self.K,
-                 "sensor_used": 0.0 if y is None else 1.0}
+        return self._estimate(dth, self.sp.loads(self.theta, dth, self.track.u), y is not None)
+
+    def _update_compiled(self, inp: ObserverInputs, y: float | None) -> Estimate:
+        """:meth:`update` as one call of ``paper_ukf_step`` (``_filters.c``)."""
+        stepped = self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s)
+        track = self.track
+        if stepped:
+            self._c[4] = checked_dt(inp, f"observer.{self.name}")
+            self._u0[...] = track.u_prev
+        self._u1[...] = track.u
+        self._state[...] = (self.theta, self.P, self.innovation)
+        fn, head, tail = self._compiled  # type: ignore[misc]
+        status = fn(*head, int(stepped), math.nan if y is None else y, *tail)
+        if status:
+            self._raise(status)
+        self.theta, self.P, self.innovation = self._state.tolist()
+        dth, fy, fz, mx = self._out.tolist()
+        return self._estimate(dth, (fy, fz, mx), y is not None)
+
+    def _raise(self, status: int) -> None:
+        """The error the Python update would raise at the failing step (``paper_ukf_step``'s
+        status: 10 / 20 / 30 + the step's own)."""
+        ukf = self.ukf
+        scaled = lambda: (self.points.n + self.points.kappa) * ukf.P  # noqa: E731
+        what = {1: ("eq. 35, prior", scaled), 2: ("eq. 40, predicted covariance", scaled),
+                3: ("eq. 47, innovation covariance", lambda: ukf.S)}[status // 10]
+        ukf._check(status % 10, *what)
+        raise ArithmeticError(f"{self.name}: paper_ukf_step status {status}")
+
+    def _estimate(self, dth: float, loads: tuple[float, float, float], used: bool) -> Estimate:
+        x0, x1 = self.x[:2].tolist()
+        extra = {"theta1_rad": x0, "theta2_rad": x1, "theta_rate_radps": dth, "P": self.P,
+                 "innovation_rad": self.innovation, "K": self.K, "sensor_used": 1.0 if used else 0.0}
         return Estimate(self.theta, loads, extra)
