@@ -335,3 +335,42 @@ int paper_ukf_step(const double *c, const double *W, kernel_step_fn dmtp_step, c
     out[0] = xs[1];
     return 0;
 }
+
+/* ---- ukf-dmtp-full: one whole update for the raw board reading through the fusion map
+ * (cosim/observers/ukf_full.py holds the algorithm and its Python twin; convex fusions) ---- */
+
+enum { FULL_C_K, FULL_C_SPREAD, FULL_C_KBOARD, FULL_C_DT, FULL_C_NSUB, FULL_C_R, FULL_C_N };
+
+/* c: fusion proportion k, N + kappa, K of eq. (17), dt, nsub, R. X: the 9 sigma DMTP states
+ * (the stepper's buffer); the filter's buffers (x, P, Q, sigma points, propagated points,
+ * redrawn points, innovation, its covariance, the gain) are updated in place. out =
+ * (innovation, fused angle, fused rate, its variance, Fy, Fz, Mx of the SP force formula at
+ * them with inputs u1). Returns 0, or 10 / 20 / 30 plus the failing step's status. */
+int full_ukf_step(const double *c, const double *W, kernel_step_fn dmtp_step, const double *p_dmtp,
+                  kernel_eval_fn lsp_eval, const double *p_lsp, const double *u0, const double *u1, int stepped,
+                  double y, double *X, double *ux, double *uP, const double *uQ, double *sig, double *sf,
+                  double *sigmas_f, double *yv, double *Sz, double *Kg, double *out) {
+    const double k = c[FULL_C_K];
+    if (stepped) {
+        int r;
+        if ((r = ukf_sigma(4, c[FULL_C_SPREAD], ux, uP, sig))) return 10 + r;
+        memcpy(X, sig, 9 * 4 * sizeof(double));
+        dmtp_step(9, p_dmtp, 0, X, u0, u1, 0, c[FULL_C_DT], (long)c[FULL_C_NSUB], NULL, 3);
+        memcpy(sf, X, 9 * 4 * sizeof(double));
+        if ((r = ukf_predict_finish(4, c[FULL_C_SPREAD], W, sf, uQ, ux, uP, sigmas_f))) return 20 + r;
+        out[0] = 0.0;
+        if (!isnan(y)) {
+            double H[9], R = c[FULL_C_R];
+            for (long p = 0; p < 9; p++)
+                H[p] = (k * sigmas_f[4 * p] + (1.0 - k) * sigmas_f[4 * p + 1]) / c[FULL_C_KBOARD];  /* (30), (17) */
+            if ((r = ukf_update(4, 1, W, sigmas_f, H, &y, &R, ux, uP, yv, Sz, Kg))) return 30 + r;
+            out[0] = yv[0];
+        }
+    }
+    double xs[2] = {k * ux[0] + (1.0 - k) * ux[1], k * ux[2] + (1.0 - k) * ux[3]}, qdd[1];
+    out[1] = xs[0];
+    out[2] = xs[1];
+    out[3] = k * k * uP[0] + 2 * k * (1 - k) * uP[1] + pow(1 - k, 2) * uP[5];
+    lsp_eval(1, p_lsp, 0, xs, u1, 0, qdd, out + 4);
+    return 0;
+}

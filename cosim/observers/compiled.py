@@ -40,4 +40,6 @@ def clib() -> ctypes.CDLL | None:
     P = ctypes.c_void_p  # the kernels' functions by address
     lib.paper_ukf_step.argtypes = [dp, dp, P, dp, P, dp, dp, dp, ctypes.c_int, D, *([dp] * 13)]
     lib.paper_ukf_step.restype = ctypes.c_int
+    lib.full_ukf_step.argtypes = [dp, dp, P, dp, P, dp, dp, dp, ctypes.c_int, D, *([dp] * 11)]
+    lib.full_ukf_step.restype = ctypes.c_int
     return lib

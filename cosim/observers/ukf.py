@@ -137,6 +137,16 @@ class UKF(Stateful):
         return tuple(getattr(self, k).ctypes.data_as(dp) for k in ("_x", "_P", "_Q", "_sig", "_sf", "sigmas_f",
                                                                      "y", "S", "K"))
 
+    def raise_status(self, status: int) -> None:
+        """Raise what :meth:`predict` / :meth:`update` raise for the status of a compiled whole
+        update (``paper_ukf_step``, ``full_ukf_step``: 10 / 20 / 30 for eqs. 35 / 40 / 47, plus
+        the step's own status)."""
+        scaled = lambda: (self.points.n + self.points.kappa) * self._P  # noqa: E731
+        what, matrix = {1: ("eq. 35, prior", scaled), 2: ("eq. 40, predicted covariance", scaled),
+                        3: ("eq. 47, innovation covariance", lambda: self.S)}[status // 10]
+        self._check(status % 10, what, matrix)
+        raise CholeskyError(f"UKF {what}: compiled step status {status}")
+
     # the state and covariances live in buffers the compiled path points at: assignments copy
     @property
     def x(self) -> np.ndarray:

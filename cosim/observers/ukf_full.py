@@ -50,6 +50,8 @@ flagged readings are withheld from its smoother (passed as NaN = missing).
 
 from __future__ import annotations
 
+import ctypes
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -57,6 +59,7 @@ import numpy as np
 
 from cosim.errors import check_range
 from cosim.observers.base import Estimate, ObserverInputs, model_params_for, parse_options, register
+from cosim.observers.compiled import clib, dp
 from cosim.observers.dmtp_angles import check_K, fuse_many, fused_rate, resolve_K, surface_angle_many
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.observers.noise import white_accel_Q
@@ -198,7 +201,48 @@ class FullUKF(Stateful):
         self._stepper = model.stepper(n=2 * n + 1)
         self.ukf = UKF(self.points, self._fx_batch, self._hx)
         self._Q_dt: tuple[int, str | None, np.ndarray] = (-1, None, np.zeros((n, n)))
+        self._compiled = self._compiled_step()
         self.reset()
+
+    def _compiled_step(self) -> tuple[Any, ...] | None:
+        """The arguments of ``full_ukf_step`` (``_filters.c``: one call per update) for the
+        default filter (the DMTP, the raw reading through a convex fusion, no smoother, compiled
+        kernels), else None (the Python update below, its reference: tested to 1e-9)."""
+        lib, ukf, st, sp = clib(), self.ukf, self._stepper, self.sp.stepper
+        if (lib is None or not (ukf.native and st.kernels.native and sp.kernels.native) or self.smoother
+                or self.fusion is None or self.fusion.method == "cg" or self.opt.measurement != "fusion"):
+            return None
+        self._c = np.array([self.fusion.k_conv, ukf.x.size + self.opt.kappa, self.K, 0.0, self.opt.nsub, self.R])
+        self._out, self._u0, self._u1 = np.zeros(7), np.zeros(5), np.zeros(5)
+        addr = ctypes.cast
+        head = (self._c.ctypes.data_as(dp), ukf.Wm.ctypes.data_as(dp), addr(st.kernels._c_step, ctypes.c_void_p).value,
+                st.p.ctypes.data_as(dp), addr(sp.kernels._c_eval, ctypes.c_void_p).value, sp.p.ctypes.data_as(dp),
+                self._u0.ctypes.data_as(dp), self._u1.ctypes.data_as(dp))
+        tail = (st.x.ctypes.data_as(dp), *ukf.buffer_pointers(), self._out.ctypes.data_as(dp))
+        return lib.full_ukf_step, head, tail
+
+    def _update_compiled(self, inp: ObserverInputs, y: float | None) -> Estimate:
+        """:meth:`update` as one call of ``full_ukf_step`` (``_filters.c``)."""
+        track = self.track
+        stepped = track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s)
+        if stepped:
+            dt = checked_dt(inp, f"observer.{self.name}")
+            self._c[3] = dt
+            self.ukf.Q = self._Q(dt)
+            self._u0[...] = track.u_prev
+        self._u1[...] = track.u
+        fn, head, tail = self._compiled  # type: ignore[misc]
+        status = fn(*head, int(stepped), math.nan if y is None else y, *tail)
+        if status:
+            self.ukf.raise_status(status)
+        innovation, th, dth, p_th, fy, fz, mx = self._out.tolist()
+        if stepped:
+            self.innovation = innovation
+        x0, x1, x2, x3 = self.ukf.x.tolist()
+        extra = {"theta1_rad": x0, "theta2_rad": x1, "theta1_rate_radps": x2, "theta2_rate_radps": x3,
+                 "theta_rate_radps": dth, "P": p_th, "innovation_rad": self.innovation, "K": self.K,
+                 "sensor_used": 0.0 if y is None else 1.0}
+        return Estimate(th, (fy, fz, mx), extra)
 
     def reset(self) -> None:
         self.track.reset()
@@ -261,6 +305,8 @@ class FullUKF(Stateful):
 
     def update(self, inp: ObserverInputs) -> Estimate:
         y = self.gate.reading(inp)
+        if self._compiled is not None:
+            return self._update_compiled(inp, y)
         ukf = self.ukf
         stepped = self.track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s)
         if self.smoother:

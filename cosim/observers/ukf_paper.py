@@ -225,20 +225,10 @@ class PaperUKF(Stateful):
         fn, head, tail = self._compiled  # type: ignore[misc]
         status = fn(*head, int(stepped), math.nan if y is None else y, *tail)
         if status:
-            self._raise(status)
+            self.ukf.raise_status(status)
         self.theta, self.P, self.innovation = self._state.tolist()
         dth, fy, fz, mx = self._out.tolist()
         return self._estimate(dth, (fy, fz, mx), y is not None)
-
-    def _raise(self, status: int) -> None:
-        """The error the Python update would raise at the failing step (``paper_ukf_step``'s
-        status: 10 / 20 / 30 + the step's own)."""
-        ukf = self.ukf
-        scaled = lambda: (self.points.n + self.points.kappa) * ukf.P  # noqa: E731
-        what = {1: ("eq. 35, prior", scaled), 2: ("eq. 40, predicted covariance", scaled),
-                3: ("eq. 47, innovation covariance", lambda: ukf.S)}[status // 10]
-        ukf._check(status % 10, *what)
-        raise ArithmeticError(f"{self.name}: paper_ukf_step status {status}")
 
     def _estimate(self, dth: float, loads: tuple[float, float, float], used: bool) -> Estimate:
         x0, x1 = self.x[:2].tolist()
