@@ -24,7 +24,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -44,6 +44,26 @@ from cosim.stages import RESUMABLE, Capability, FluidAdapter, FluidInit, FluidRe
 from cosim.state import from_disk, to_disk
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
 from cosim.vehicle_map import FmuInterface, RoleMap, resolve
+
+
+class _OutputsView(Mapping[str, float]):
+    """The vehicle's latest outputs by name, read from the output array when asked (the stages
+    read two of some forty)."""
+
+    __slots__ = ("_y", "_index")
+
+    def __init__(self, y: np.ndarray, index: dict[str, int]) -> None:
+        self._y, self._index = y, index
+
+    def __getitem__(self, name: str) -> float:
+        return float(self._y[self._index[name]])
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._index)
+
+    def __len__(self) -> int:
+        return len(self._index)
+
 
 VEHICLE_INPUTS = ("steering_wheel_angle_rad", "target_speed_mps", "liquid_Fx_N", "liquid_Fy_N", "liquid_Fz_N",
                   "liquid_Mx_Nm")
@@ -391,7 +411,7 @@ class Coordinator:
         self.vehicle.set_inputs([steer, speed, *F])
         self.vehicle.step(t, self.h)
         self.y = self.vehicle.outputs()
-        if not np.all(np.isfinite(self.y)):
+        if not np.isfinite(self.y).all():
             bad = [n for n, v in zip(self.out_names, self.y, strict=True) if not math.isfinite(v)][:5]
             raise CoordinatorError(f"vehicle: step {self.state.k} (t={t + self.h:.4f} s): non-finite outputs {bad}")
         self.u = self.y[self._kin].copy()
@@ -404,7 +424,7 @@ class Coordinator:
             raise
         except Exception as exc:
             raise CoordinatorError(f"fluid {self.fluid.name}: step {k} (t={t:.4f} s): {exc}") from exc
-        if not np.all(np.isfinite(self.reply.loads_end)):
+        if not np.isfinite(self.reply.loads_end).all():
             raise CoordinatorError(f"fluid {self.fluid.name}: step {k} (t={t:.4f} s): non-finite loads "
                                    f"{self.reply.loads_end.tolist()} (the coupling may be unstable: try "
                                    "coupling.mode added-mass or a smaller macro_step_s)")
@@ -449,9 +469,9 @@ class Coordinator:
         self.F_applied = out
 
     # --- events, gates, recording ----------------------------------------------------------
-    def _named_outputs(self) -> dict[str, float]:
+    def _named_outputs(self) -> Mapping[str, float]:
         """Vehicle outputs by name (read-only view for the sensing and observer stages)."""
-        return dict(zip(self.out_names, self.y.tolist(), strict=True))
+        return _OutputsView(self.y, self._oi)
 
     def current_values(self) -> dict[str, float]:
         """Latest value of every signal, by name (read-only view for events and stages)."""

@@ -185,7 +185,8 @@ class PreviewDriver(Stateful):
         ex, ey = path.X[j] - x, path.Y[j] - y
         e_p = -ex * math.sin(yaw) + ey * math.cos(yaw)  # path offset at the preview point, tractor frame
         # feedback on the curvature error only: the path's own bend over the preview is fed forward
-        bend = float(np.mean(path.curvature[i:j + 1]))
+        window = path.curvature[i:j + 1]
+        bend = float(window.sum()) / window.size  # np.mean's own sum and division, without its overhead
         fb = p.gain * math.atan(p.wheelbase_m * (2.0 * e_p / (ex * ex + ey * ey + 1e-9) - bend))
         target = max(-p.max_road_wheel_rad, min(p.max_road_wheel_rad, ff + fb))
         a = dt / (p.lag_s + dt) if p.lag_s > 0 else 1.0

@@ -386,7 +386,7 @@ class Service:
             reader, writer = self.mp.Pipe(duplex=False)
             proc = self.mp.Process(target=run_job, name=f"slosh-job-{row['id']}", daemon=True,
                                    args=(row["scenario_yaml"], row["scenario_dir"], row["run_dir"], writer,
-                                         bool(row["plot"])))
+                                         bool(row["plot"]), self.cfg.max_workers > 1))
             proc.start()
             writer.close()
             self.running[row["id"]] = _Running(proc, reader, time.monotonic(), stop_time_s=row["stop_time_s"])

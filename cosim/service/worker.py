@@ -60,8 +60,10 @@ def _plain(metrics: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def run_job(scenario_yaml: str, scenario_dir: str, run_dir: str, conn: Connection, plot: bool = True) -> None:
-    """Entry point of the worker process (``multiprocessing`` spawn target)."""
+def run_job(scenario_yaml: str, scenario_dir: str, run_dir: str, conn: Connection, plot: bool = True,
+            one_process: bool = False) -> None:
+    """Entry point of the worker process (``multiprocessing`` spawn target); ``one_process``:
+    keep the run's observation chain in this process (jobs run side by side)."""
     parent = os.getppid()
     signal.signal(signal.SIGTERM, lambda *_: os._exit(128 + signal.SIGTERM))  # cancel: stop now
     from cosim.api import RunOptions, run_loaded
@@ -79,7 +81,8 @@ def run_job(scenario_yaml: str, scenario_dir: str, run_dir: str, conn: Connectio
     try:
         sc = parse_scenario(scenario_yaml, "<job>")
         res = run_loaded(sc, scenario_yaml, Path(scenario_dir), RunOptions(out_dir=Path(run_dir), plot=plot,
-                                                                          progress=progress, overwrite=True),
+                                                                          progress=progress, overwrite=True,
+                                                                          one_process=one_process),
                          source="<service job>")
         expectations = [{"metric": n, "passed": ok, "message": m} for n, ok, m in res.expectations]
         conn.send(Done(res.status, res.message, {**_plain(res.metrics), "expectations": expectations}))

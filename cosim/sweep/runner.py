@@ -54,8 +54,11 @@ def row_from_run_dir(case: Case, run_dir: Path) -> dict[str, Any]:
                 float(info.get("wall_time_s", 0.0)), ran=False)
 
 
-def run_case(case: Case, scenario_dir: str, run_dir: str, plot: bool = False) -> dict[str, Any]:
-    """Run one case into ``run_dir`` (on a Dask worker); never raises for a failing case."""
+def run_case(case: Case, scenario_dir: str, run_dir: str, plot: bool = False, one_process: bool = False
+             ) -> dict[str, Any]:
+    """Run one case into ``run_dir`` (on a Dask worker); never raises for a failing case.
+    ``one_process``: keep its observation chain in the case's process (cases already run side
+    by side: a second process per case would only take turns with the other cases)."""
     t0 = time.perf_counter()
     try:
         from cosim.api import RunOptions, run_loaded
@@ -74,12 +77,14 @@ def run_case(case: Case, scenario_dir: str, run_dir: str, plot: bool = False) ->
         resume = (d / checkpoint.CHECKPOINT).exists()
         try:
             res = run_loaded(sc, case.text, Path(scenario_dir), RunOptions(out_dir=d, plot=plot, resume=resume,
-                                                                           overwrite=not resume),
+                                                                           overwrite=not resume,
+                                                                           one_process=one_process),
                              source=f"sweep case {case.index}")
         except ParameterError:
             if not resume:
                 raise
-            res = run_loaded(sc, case.text, Path(scenario_dir), RunOptions(out_dir=d, plot=plot, overwrite=True),
+            res = run_loaded(sc, case.text, Path(scenario_dir), RunOptions(out_dir=d, plot=plot, overwrite=True,
+                                                                           one_process=one_process),
                              source=f"sweep case {case.index}")  # a damaged checkpoint: from t = 0
         return _row(case, res.status, res.message, res.metrics, time.perf_counter() - t0, ran=True)
     except Exception as exc:  # noqa: BLE001 - one bad case must not stop the sweep
@@ -198,9 +203,10 @@ def run_sweep(path: str | Path, out_dir: str | Path | None = None, scheduler: st
     n_failed = 0
     if bar and todo:
         bar(0, 0)
-    for job, row, exc in run_parallel(run_case, [(c, str(scenario_dir), str((out / c.hash).resolve()), case_plots)
-                                               for c in todo], [f"slosh-case-{c.hash}" for c in todo],
-                                    scheduler, n_workers):
+    side_by_side = scheduler is not None or (n_workers > 1 and len(todo) > 1)
+    for job, row, exc in run_parallel(run_case, [(c, str(scenario_dir), str((out / c.hash).resolve()), case_plots,
+                                                  side_by_side) for c in todo],
+                                    [f"slosh-case-{c.hash}" for c in todo], scheduler, n_workers):
         c = job[0]
         if exc is not None:
             row = _row(c, "failed", f"{type(exc).__name__}: {exc}", {}, 0.0, ran=True)
