@@ -287,6 +287,48 @@ void board_fit(long n, const double *y, const double *z, double board_length_m, 
     out[2] = (double)used;
 }
 
+/* z of the polyline (yp, zp: m >= 2 points, yp increasing) at the n points ys, as
+ * SurfacePolyline.z_at does it: np.interp inside (its formula and cases exactly), the end
+ * segments extended outside. */
+static void polyline_at(long m, const double *yp, const double *zp, long n, const double *ys, double *z) {
+    const double s0 = (zp[1] - zp[0]) / (yp[1] - yp[0]), s1 = (zp[m - 1] - zp[m - 2]) / (yp[m - 1] - yp[m - 2]);
+    long j = 0;
+    for (long i = 0; i < n; i++) {
+        const double x = ys[i];
+        if (isnan(x)) {
+            z[i] = x;
+        } else if (x < yp[0]) {
+            z[i] = zp[0] + s0 * (x - yp[0]);
+        } else if (x > yp[m - 1]) {
+            z[i] = zp[m - 1] + s1 * (x - yp[m - 1]);
+        } else if (x == yp[m - 1]) {
+            z[i] = zp[m - 1];
+        } else {
+            if (x < yp[j]) j = 0;  /* the points need not be sorted: start again */
+            while (j < m - 2 && yp[j + 1] <= x) j++;
+            if (yp[j] == x) {
+                z[i] = zp[j];
+            } else {
+                const double slope = (zp[j + 1] - zp[j]) / (yp[j + 1] - yp[j]);
+                double v = slope * (x - yp[j]) + zp[j];
+                if (isnan(v)) {
+                    v = slope * (x - yp[j + 1]) + zp[j + 1];
+                    if (isnan(v) && zp[j] == zp[j + 1]) v = zp[j];
+                }
+                z[i] = v;
+            }
+        }
+    }
+}
+
+/* The ideal board reading of a polyline surface (floatboard.ideal_board_reading): the surface
+ * at the n board-span points ys, then board_fit. z, work: n-sized scratch. */
+void ideal_polyline(long m, const double *yp, const double *zp, long n, const double *ys, double board_length_m,
+                    double *z, unsigned char *work, double *out) {
+    polyline_at(m, yp, zp, n, ys, z);
+    board_fit(n, ys, z, board_length_m, work, out);
+}
+
 /* Steps 4-5 and the quality measures for the n edge points (Y, Z, col) under the board and
  * the robust guide line (angle tg [rad], Z at Y = 0 zg [px]). Per column the surface is the
  * point nearest the guide and the points within inlier_px of it; their mean height is the

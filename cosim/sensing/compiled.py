@@ -32,6 +32,8 @@ def clib() -> ctypes.CDLL | None:
     L, D, P = ctypes.c_long, ctypes.c_double, ctypes.c_void_p
     lib.board_fit.argtypes = [L, P, P, D, P, P]  # addresses as plain integers
     lib.board_fit.restype = None
+    lib.ideal_polyline.argtypes = [L, P, P, L, P, D, P, P, P]
+    lib.ideal_polyline.restype = None
     lib.guide_line.argtypes = [L, f32p, f32p, D, D, D, f64p, f64p]
     lib.guide_line.restype = ctypes.c_int
     # addresses as plain integers: a frame's call converts four arguments, not twenty

@@ -195,19 +195,29 @@ def _tls(y: np.ndarray, z: np.ndarray) -> tuple[float, float]:
     return theta, zm - math.tan(theta) * ym
 
 
-def ideal_board_reading(surface, tank: EllipticalTank, board_length_m: float, n: int = 241
-                        ) -> tuple[float, float]:
+def ideal_board_reading(surface, tank: EllipticalTank, board_length_m: float, n: int = 241,
+                        native: bool = True) -> tuple[float, float]:
     """What a perfect board reads on ``surface``: (theta_surf [rad], surface z at the rod [m]).
 
     Straight surfaces are exact; others are sampled at ``n`` points over the board span.
+    ``native``: a polyline's sampling and fit in one compiled call (``_pipeline.c``, the same
+    numbers as the NumPy path: tested) when available.
     """
-    from cosim.sensing.surface import SurfaceLine
+    from cosim.sensing.surface import SurfaceLine, SurfacePolyline
 
     if isinstance(surface, SurfaceLine):
         return surface.theta_rad, surface.offset_m / math.cos(surface.theta_rad)
     y = _board_span(float(board_length_m), n)
+    lib = clib() if native else None
+    if lib is not None and isinstance(surface, SurfacePolyline):  # z_at and the fit in one compiled call
+        yp, zp = np.ascontiguousarray(surface.y_m, np.float64), np.ascontiguousarray(surface.z_m, np.float64)
+        z, work, out = np.empty(n), np.empty(n, np.uint8), np.empty(3)
+        lib.ideal_polyline(yp.size, yp.ctypes.data, zp.ctypes.data, n, y.ctypes.data, float(board_length_m),
+                           z.ctypes.data, work.ctypes.data, out.ctypes.data)
+        theta, z0, _ = out.tolist()
+        return theta, z0
     z = surface.z_at(y)
-    theta, z0, _ = fit_board_line(y, z, board_length_m)
+    theta, z0, _ = fit_board_line(y, z, board_length_m, native)
     return theta, z0
 
 

@@ -117,3 +117,30 @@ def test_meter_config_errors():
         LevelMeter(rate_Hz=5000.0)
     with pytest.raises(ParameterError, match="meter.error_model"):
         LevelMeter(error_model="gauss")
+
+
+def test_the_compiled_ideal_reading_of_a_polyline_equals_sampling_and_fitting_bit_for_bit():
+    """ideal_board_reading's one compiled call (the polyline at the board span, then the fit)
+    against SurfacePolyline.z_at + fit_board_line on random polylines: wider and narrower than
+    the span (extrapolated ends), nodes on span points, a missing point."""
+    from cosim.sensing.compiled import clib
+    from cosim.sensing.floatboard import _board_span, fit_board_line, ideal_board_reading
+    from cosim.sensing.surface import SurfacePolyline
+
+    if clib() is None:
+        pytest.skip("no C compiler: the compiled path is unavailable")
+    rng = np.random.default_rng(0)
+    for trial in range(400):
+        m = int(rng.integers(2, 200))
+        y = np.unique([np.sort(rng.uniform(-1.3, 1.3, m)), np.linspace(-0.8, 0.8, m),
+                       np.linspace(-0.744, 0.744, m), np.sort(rng.uniform(-0.9, 0.2, m))][trial % 4])
+        if y.size < 2:
+            continue
+        z = 0.2 * np.sin(3 * y + rng.uniform()) + rng.normal(0, 0.01, y.size)
+        if trial % 7 == 0:
+            z[rng.integers(0, y.size)] = np.nan
+        s, L = SurfacePolyline.checked(y, z), float(rng.choice([1.488, 1.2, 0.5]))
+        span = _board_span(L, 241)
+        want = fit_board_line(span, s.z_at(span), L)[:2]
+        got = ideal_board_reading(s, SMALL_TANK, L)
+        assert [repr(v) for v in got] == [repr(float(v)) for v in want], trial
