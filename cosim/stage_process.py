@@ -17,10 +17,11 @@ Protocol: frames ``<cI`` (kind, payload length) + payload, in order both ways.
 Pickle is safe here: both ends are one program, parent and its own forked child, over pipes no
 one else holds. Nothing can block for good: the parent writes without blocking and, when the
 pipe to the child is full, reads results meanwhile (the child only ever blocks writing a
-result, which the parent then reads); it reads at the latest when :attr:`StageProcess.backlog`
-items are in flight, by :meth:`StageProcess.wait`, :meth:`StageProcess.state` and
+result, which the parent then reads); it reads at the latest when :data:`BACKLOG` items
+are in flight, by :meth:`StageProcess.wait`, :meth:`StageProcess.state` and
 :meth:`StageProcess.close`. The child ignores SIGINT and SIGTERM (the parent decides when a run
-ends, and checkpoints first) and gets SIGKILL when the parent dies (Linux).
+ends, and checkpoints first), gets SIGKILL when the parent dies (Linux), and keeps none of the
+parent's other file descriptors.
 """
 
 from __future__ import annotations
@@ -199,6 +200,22 @@ class StageProcess:
                               "--one-process keeps it in the loop's own process)")
 
 
+def _close_inherited(keep: set[int]) -> None:
+    """Close every file descriptor the fork copied but the child does not use (a fluid
+    solver's pipes, sockets, the run's files), so that the parent's closing them means what it
+    says (a solver sees its end of file, a peer its connection close)."""
+    try:
+        fds = [int(n) for n in os.listdir("/proc/self/fd")]
+    except OSError:
+        return
+    for fd in fds:
+        if fd not in keep:
+            try:
+                os.close(fd)
+            except OSError:  # the directory listing's own descriptor, already gone
+                pass
+
+
 def _child(work: Callable[[Any], Any], state: Callable[[], Any], rfd: int, wfd: int, parent: int) -> None:
     """The child's loop (never returns: ``os._exit``, so that none of the parent's clean-up runs twice)."""
     code = 0
@@ -208,6 +225,7 @@ def _child(work: Callable[[Any], Any], state: Callable[[], Any], rfd: int, wfd: 
         die_with_parent()
         if os.getppid() != parent:  # the parent died before the signal was set
             os._exit(1)
+        _close_inherited(keep={0, 1, 2, rfd, wfd})
         while (got := _read_frame(rfd)) is not None:
             kind, payload = got
             if kind == b"W":

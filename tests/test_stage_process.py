@@ -196,3 +196,22 @@ def test_observer_failures_and_values_in_one_loop() -> None:
     assert all(math.isfinite(v[0][3]) for v in out)
     assert all(math.isfinite(v[1][3]) for v in out[:100]) and all(math.isnan(v[1][3]) and v[1][4] == 0.0
                                                                   for v in out[100:])
+
+
+def test_the_chain_process_keeps_none_of_the_parents_other_descriptors() -> None:
+    """A pipe the parent holds (a fluid solver's stdin, say) sees its end of file when the
+    parent closes it, although the chain's process was forked while it was open."""
+    import select
+
+    r, w = os.pipe()
+    counter = _Counter()
+    proc = StageProcess(counter.work, counter.state, lambda _: None)
+    try:
+        proc.submit(1.0)
+        proc.wait()
+        os.close(w)
+        ready, _, _ = select.select([r], [], [], 5.0)
+        assert ready and os.read(r, 1) == b""  # end of file: no one else holds the write end
+    finally:
+        proc.close()
+        os.close(r)
