@@ -119,7 +119,7 @@ def encode(arrays: dict[str, np.ndarray], meta: dict[str, Any]) -> bytes:
     longer on the ~50 small arrays of a run's snapshot)."""
     index, parts, offset = [], [], 0
     for name, a in arrays.items():
-        a = np.ascontiguousarray(a)
+        a = np.asarray(a)  # (not ascontiguousarray: it makes a 0-d array 1-d; tobytes is C order anyway)
         if a.dtype.kind not in _KINDS:
             raise TypeError(f"checkpoint: array {name!r} has dtype {a.dtype} (numbers and text only)")
         b = a.tobytes()
@@ -145,7 +145,7 @@ def decode(data: bytes) -> Snapshot:
         if dt.kind not in _KINDS or start + offset + size > len(data):
             raise ValueError(f"array {name!r}: dtype {dtype} or extent past the end")
         count = size // dt.itemsize
-        arrays[name] = np.frombuffer(data, dt, count, start + offset).reshape(shape).copy()
+        arrays[name] = np.frombuffer(data, dt, count, start + offset).reshape(tuple(shape)).copy()
     return arrays, head["meta"]
 
 

@@ -330,3 +330,22 @@ def test_a_resume_refuses_parameter_files_changed_since_the_run_started(
     _same_runs(tmp_path / "full", cut)
     # other commands that read a run directory read its scenario copy without its files
     assert main(["spectrum", str(cut), "--out", str(tmp_path / "spectrum")]) == 0
+
+
+def test_a_snapshot_file_gives_back_every_array_as_it_was() -> None:
+    """checkpoint.encode / decode: shapes (0-d, empty, 2-D), dtypes (floats, integers, booleans,
+    bytes of an FMU state, text such as a CFD case folder) and the metadata, exactly; objects
+    are refused, and so is a file that is not a snapshot."""
+    arrays = {"t": np.array(1.25), "k": np.array(100), "loads": np.arange(3.0), "case_dir": np.array("/tmp/case"),
+              "empty": np.zeros(0), "grid": np.zeros((2, 0)), "fmu_state": np.frombuffer(b"\x00\xff\x10", np.uint8),
+              "flags": np.array([True, False]), "m": np.arange(6, dtype=np.int32).reshape(2, 3)}
+    back, meta = checkpoint.decode(checkpoint.encode(arrays, {"k": 7, "events": [{"t": 0.5}]}))
+    assert meta == {"k": 7, "events": [{"t": 0.5}]} and back.keys() == arrays.keys()
+    for name, a in arrays.items():
+        assert back[name].shape == a.shape and back[name].dtype == a.dtype, name
+        np.testing.assert_array_equal(back[name], a, err_msg=name)
+    assert float(back["t"]) == 1.25 and str(back["case_dir"]) == "/tmp/case"
+    with pytest.raises(TypeError, match="numbers and text only"):
+        checkpoint.encode({"bad": np.array([object()])}, {})
+    with pytest.raises(ValueError, match="not a slosh-cosim snapshot"):
+        checkpoint.decode(b"PK\x03\x04 an npz")

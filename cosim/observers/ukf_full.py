@@ -46,6 +46,10 @@ Kalman filter (tested).
 Flagged or missing sensor samples: prediction only (and, with the smoother model, the
 smoother states follow the chain's model propagation). Assumption about the sensing chain:
 flagged readings are withheld from its smoother (passed as NaN = missing).
+
+The default filter (the DMTP, the raw reading through a convex fusion) runs each update as one
+compiled call (``full_ukf_step`` in ``_filters.c``, the DMTP kernel passed by address); the
+Python update below is its reference (tested to 1e-9) and runs every other configuration.
 """
 
 from __future__ import annotations

@@ -26,6 +26,10 @@ The filter's two-element state is exactly the joint variable: its second slot is
 the prediction and n during the correction (its prior variance is set to R by the "process
 noise" ``Q = diag(0, R)`` of the filter).
 
+With a convex fusion and the compiled kernels an update is one compiled call
+(``paper_ukf_step`` in ``_filters.c``, the DMTP and linear-SP kernels passed by address); the
+Python update is its reference (tested to 1e-9; in the CDLC they agree to ~5e-16).
+
 The nominal DMTP after each step: the alpha-weighted mean of the 5 propagated DMTP sigma
 states, with its angles projected (g1) onto the posterior theta. Flagged or missing sensor
 samples: prediction only; and (our addition, not in the seed) readings within
