@@ -11,8 +11,8 @@ numbers, so the results are identical to running the stage inline (tested).
 Protocol: frames ``<cI`` (kind, payload length) + payload, in order both ways.
 
 - to the child: ``W`` one work item (pickle), ``Q`` send the stage's state, ``E`` finish;
-- to the parent: ``R`` one item's result (pickle), ``S`` the state (pickle), ``X`` the child
-  itself failed (its traceback).
+- to the parent: ``R`` one item's result (pickle), ``S`` the state (pickle), ``X`` the work
+  raised (pickle: its type and message, and the traceback), after which the child ends.
 
 Pickle is safe here: both ends are one program, parent and its own forked child, over pipes no
 one else holds. Nothing can block for good: the parent writes without blocking and, when the
@@ -180,7 +180,10 @@ class StageProcess:
             self.received += 1
             self.on_result(pickle.loads(payload))
         elif kind == b"X":
-            raise SloshCosimError(f"the observation chain's process failed:\n{payload.decode(errors='replace')}")
+            what, trace = pickle.loads(payload)
+            err = SloshCosimError(f"{what} (in the observation chain's process)")
+            err.add_note(f"the chain process's traceback:\n{trace}")
+            raise err
         return kind, payload
 
     def _reap(self, block: bool) -> str:
@@ -234,10 +237,11 @@ def _child(work: Callable[[Any], Any], state: Callable[[], Any], rfd: int, wfd: 
                 _write_all(wfd, _frame(b"S", pickle.dumps(state(), pickle.HIGHEST_PROTOCOL)))
             else:
                 break
-    except BaseException:  # noqa: BLE001 - report anything to the parent, then end
+    except BaseException as exc:  # noqa: BLE001 - report anything to the parent, then end
         code = 1
+        first = str(exc).splitlines()[0] if str(exc) else ""
         try:
-            _write_all(wfd, _frame(b"X", traceback.format_exc().encode()))
+            _write_all(wfd, _frame(b"X", pickle.dumps((f"{type(exc).__name__}: {first}", traceback.format_exc()))))
         except OSError:
             pass
     os._exit(code)

@@ -215,3 +215,27 @@ def test_the_chain_process_keeps_none_of_the_parents_other_descriptors() -> None
     finally:
         proc.close()
         os.close(r)
+
+
+def test_an_error_in_the_chain_process_fails_the_run_with_its_own_message() -> None:
+    """What the stage raised, with its type and message first (as in one process) and the
+    child's traceback as a note; the child is gone afterwards."""
+    from cosim.errors import SloshCosimError
+
+    def work(x: float) -> float:
+        if x > 2:
+            raise ValueError(f"sensing stage at t={x}: off the grid\nsecond line")
+        return x
+
+    proc = StageProcess(work, lambda: None, lambda _: None)
+    try:
+        with pytest.raises(SloshCosimError) as info:
+            for k in range(5):
+                proc.submit(float(k))
+            proc.wait()
+        assert str(info.value) == ("ValueError: sensing stage at t=3.0: off the grid "
+                                   "(in the observation chain's process)")
+        assert "Traceback" in "".join(info.value.__notes__)
+    finally:
+        proc.close()
+    assert proc.pid is None
