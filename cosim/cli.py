@@ -310,6 +310,14 @@ def _cmd_fluid_serve(a: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="slosh-cosim", description="Vehicle-fluid co-simulation of tank trucks")
     sub = p.add_subparsers(dest="command", required=True)
+    _add_run_commands(sub)
+    _add_service_commands(sub)
+    _add_observe_command(sub)
+    return p
+
+
+def _add_run_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """run, validate, schema, list, export, fmu build, animate, plot."""
     r = sub.add_parser("run", help="run a scenario into a run directory")
     r.add_argument("scenario", nargs="?")
     r.add_argument("--out", help="run directory (default runs/<name>-<time>)")
@@ -352,6 +360,10 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("plot", help="write the plots and report.html of a run directory")
     pl.add_argument("run_dir")
     pl.set_defaults(fn=_cmd_plot)
+
+
+def _add_service_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """serve, submit, status, cancel, jobs, sweep, fluid-serve, and the dataset and fitting commands."""
     from cosim.service.commands import add_connection_args, add_serve_args
     from cosim.sweep.commands import add_sweep_args
 
@@ -395,6 +407,9 @@ def build_parser() -> argparse.ArgumentParser:
     from cosim.fitting.commands import add_arguments as _dataset_arguments
 
     _dataset_arguments(sub)
+
+
+def _add_observe_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     ob = sub.add_parser("observe", help="score observers against a truth file (CFD loads and free surfaces)")
     ob.add_argument("truth", help="truth file (cosim/truth.py layout) or a dataset file with --case")
     ob.add_argument("--case", help="case of a dataset file")
@@ -413,7 +428,6 @@ def build_parser() -> argparse.ArgumentParser:
     ob.add_argument("--no-plot", action="store_true")
     ob.add_argument("--quiet", action="store_true")
     ob.set_defaults(fn=_cmd_observe)
-    return p
 
 
 def _cmd_observe(a: argparse.Namespace) -> int:
