@@ -10,8 +10,9 @@ numbers, so the results are identical to running the stage inline (tested).
 
 Protocol: frames ``<cI`` (kind, payload length) + payload, in order both ways.
 
-- to the child: ``W`` one work item (pickle), ``Q`` send the stage's state, ``E`` finish;
-- to the parent: ``R`` one item's result (pickle), ``S`` the state (pickle), ``X`` the work
+- to the child: ``W`` up to :data:`BATCH` work items (a pickled list), ``Q`` send the stage's
+  state, ``E`` finish;
+- to the parent: ``R`` those items' results (a pickled list), ``S`` the state (pickle), ``X`` the work
   raised (pickle: its type and message, and the traceback), after which the child ends.
 
 Pickle is safe here: both ends are one program, parent and its own forked child, over pipes no
@@ -45,6 +46,9 @@ PIPE_BYTES = 1 << 20
 """Buffer asked for each pipe (Linux allows up to 1 MiB unprivileged; the kernel may give less)."""
 BACKLOG = 256
 """Work items in flight at most: how far the loop may run ahead of the stage."""
+BATCH = 8
+"""Work items sent (and their results returned) together: one pickle and one write for eight
+steps instead of each (the loop's side is the longer one)."""
 
 
 def available() -> bool:
@@ -107,6 +111,8 @@ class StageProcess:
                  on_result: Callable[[Any], None]) -> None:
         self.on_result = on_result
         self.submitted = self.received = 0
+        self._batch: list[Any] = []
+        """Items submitted but not sent yet (at most :data:`BATCH`)."""
         self._closed = False
         to_child, self._to_child = _pipe()
         self._from_child, from_child = _pipe()
@@ -123,17 +129,22 @@ class StageProcess:
 
     def submit(self, item: Any) -> None:
         while self.submitted - self.received >= BACKLOG:
+            self._flush()
             self._receive()
-        self._send(_frame(b"W", pickle.dumps(item, pickle.HIGHEST_PROTOCOL)))
+        self._batch.append(item)
         self.submitted += 1
+        if len(self._batch) >= BATCH:
+            self._flush()
 
     def wait(self) -> None:
         """Read the results of everything submitted."""
+        self._flush()
         while self.received < self.submitted:
             self._receive()
 
     def state(self) -> Any:
         """The stage's state after every submitted item (the child's ``state()``)."""
+        self._flush()
         self._send(_frame(b"Q"))
         while True:
             kind, payload = self._receive()
@@ -148,6 +159,7 @@ class StageProcess:
         self._closed = True
         try:
             if self.pid is not None:
+                self._flush()
                 self._send(_frame(b"E"))
                 self.wait()
         except (OSError, SloshCosimError):
@@ -156,6 +168,12 @@ class StageProcess:
             os.close(self._to_child)
             os.close(self._from_child)
             self._reap(block=True)
+
+    def _flush(self) -> None:
+        """Send the items of the batch so far (one frame)."""
+        if self._batch:
+            batch, self._batch = self._batch, []
+            self._send(_frame(b"W", pickle.dumps(batch, pickle.HIGHEST_PROTOCOL)))
 
     def _send(self, data: bytes) -> None:
         """Write ``data`` to the child; while its pipe is full, read results (so that a child
@@ -177,8 +195,9 @@ class StageProcess:
             self._died()
         kind, payload = got  # type: ignore[misc]  # _died raised
         if kind == b"R":
-            self.received += 1
-            self.on_result(pickle.loads(payload))
+            for result in pickle.loads(payload):
+                self.received += 1
+                self.on_result(result)
         elif kind == b"X":
             what, trace = pickle.loads(payload)
             err = SloshCosimError(f"{what} (in the observation chain's process)")
@@ -232,7 +251,8 @@ def _child(work: Callable[[Any], Any], state: Callable[[], Any], rfd: int, wfd: 
         while (got := _read_frame(rfd)) is not None:
             kind, payload = got
             if kind == b"W":
-                _write_all(wfd, _frame(b"R", pickle.dumps(work(pickle.loads(payload)), pickle.HIGHEST_PROTOCOL)))
+                results = [work(item) for item in pickle.loads(payload)]
+                _write_all(wfd, _frame(b"R", pickle.dumps(results, pickle.HIGHEST_PROTOCOL)))
             elif kind == b"Q":
                 _write_all(wfd, _frame(b"S", pickle.dumps(state(), pickle.HIGHEST_PROTOCOL)))
             else:
