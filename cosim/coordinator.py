@@ -32,6 +32,7 @@ import numpy as np
 
 import adapters
 from cosim import stage_process
+from cosim.checkpoint import Snapshot
 from cosim.driver import DriverParams, Manoeuvre, PreviewDriver, build_manoeuvre
 from cosim.driver import Path as RefPath
 from cosim.errors import SloshCosimError
@@ -41,7 +42,7 @@ from cosim.scenario import Scenario
 from cosim.sensing.surface import SurfaceTrack
 from cosim.signals import COORDINATOR_SIGNALS, in_table_order
 from cosim.stages import RESUMABLE, Capability, FluidAdapter, FluidInit, FluidReply
-from cosim.state import from_disk, to_disk
+from cosim.state import State, from_disk, to_disk
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
 from cosim.vehicle_map import FmuInterface, RoleMap, resolve
 
@@ -531,9 +532,25 @@ class Coordinator:
             self.progress(t, self.sc.stop_time_s)
 
     # --- checkpoints -----------------------------------------------------------------------
-    def snapshot(self) -> tuple[dict[str, np.ndarray], dict[str, object]]:
+    def snapshot(self) -> Snapshot:
         """Everything needed to continue from the end of the last completed step:
-        (arrays for ``np.savez``, JSON-able metadata). Call between steps only."""
+        (arrays, JSON-able metadata: :mod:`cosim.checkpoint`). Call between steps only."""
+        own = self._own_snapshot()
+        return self._with_chain(own, self.chain.state()) if self.chain.active else own
+
+    def _with_chain(self, own: Snapshot, chain_state: State) -> Snapshot:
+        """``own`` (:meth:`_own_snapshot` of a step) with the observation chain's state of the
+        same step."""
+        arrays, meta = own
+        meta = dict(meta)
+        meta["chain"], chain_arrays = to_disk(chain_state, "chain/")
+        meta["n_frames"] = int(chain_state["n_frames"])  # append-only, like the rows
+        if self.chain.frames:
+            meta["frame_shape"] = list(self.chain.frames[0].shape)
+        return {**arrays, **{k: np.array(v, copy=True) for k, v in chain_arrays.items()}}, meta
+
+    def _own_snapshot(self) -> Snapshot:
+        """:meth:`snapshot` without the observation chain's part."""
         assert self.vehicle is not None and self.fluid is not None
         arrays = {"fmu_state": np.frombuffer(self.vehicle.serialize_state(), dtype=np.uint8).copy()}
         arrays.update({f"fluid_{k}": np.asarray(v) for k, v in self.fluid.checkpoint().items()})
@@ -552,12 +569,6 @@ class Coordinator:
         arrays.update(loop_arrays)
         if self.surfaces is not None:
             meta["n_surfaces"] = len(self.surfaces.t)  # append-only, like the rows
-        if self.chain.active:
-            meta["chain"], chain_arrays = to_disk(self.chain.state(), "chain/")
-            arrays.update(chain_arrays)
-            meta["n_frames"] = len(self.chain.frames)  # append-only, like the rows
-            if self.chain.frames:
-                meta["frame_shape"] = list(self.chain.frames[0].shape)
         return {k: np.array(v, copy=True) for k, v in arrays.items()}, meta
 
     def outputs(self) -> RunOutputs | None:
@@ -611,13 +622,14 @@ class Coordinator:
             self.chain.set_state(from_disk(meta["chain"], arrays), arrays.get("frames"))
 
     # --- run -------------------------------------------------------------------------------
-    def run(self, on_checkpoint: Callable[[tuple[dict[str, np.ndarray], dict[str, object]]], None] | None = None
-            ) -> RunState:
+    def run(self, on_checkpoint: Callable[[Snapshot], None] | None = None) -> RunState:
         """Step to the stop time or until a stop event; returns the final state.
 
         Every ``outputs.checkpoint_every_s`` of simulated time (when the run is
         :attr:`checkpointable`) hands a :meth:`snapshot` to ``on_checkpoint`` (the run
-        directory keeps it on disk, so that an interrupted, failed or killed run resumes).
+        directory keeps it on disk, so that an interrupted, failed or killed run resumes). With
+        the chain in its own process the loop does not wait for the chain's state: the snapshot
+        of that step is handed over a few steps later, when the state has come.
         """
         if self._phase == "created":
             self.setup()
@@ -627,15 +639,25 @@ class Coordinator:
             every = 0
         if self.chain_in_parallel():
             self.chain.start_process()
+        pending: tuple[int, Snapshot] | None = None  # (step, own snapshot) waiting for the chain's state
         while self.state.k < n and self.state.stopped_by is None:
             self.step()
-            if every and self.state.k % every == 0 and self.state.k < n:
-                try:
-                    on_checkpoint(self.snapshot())  # type: ignore[misc]
-                except (OSError, TypeError, ValueError) as exc:  # a full disk, a stage state that cannot be stored
-                    # the run itself is fine: go on without checkpoints, and say so at the end
-                    self.state.checkpoint_error = f"t = {self.state.k * self.h:.3f} s: {type(exc).__name__}: {exc}"
-                    every = 0
+            if every and self.state.k % every == 0 and self.state.k < n and pending is None:
+                pending = (self.state.k, self._own_snapshot())
+                if self.chain.active:
+                    self.chain.request_state()
+            if pending is not None:
+                chain_state = self.chain.requested_state() if self.chain.active else {}
+                if chain_state is not None:
+                    k, own = pending
+                    pending = None
+                    try:
+                        on_checkpoint(self._with_chain(own, chain_state) if self.chain.active  # type: ignore[misc]
+                                      else own)
+                    except (OSError, TypeError, ValueError) as exc:  # a full disk, a state that cannot be stored
+                        # the run itself is fine: go on without checkpoints, and say so at the end
+                        self.state.checkpoint_error = f"t = {k * self.h:.3f} s: {type(exc).__name__}: {exc}"
+                        every = 0
         return self.state
 
     def chain_in_parallel(self) -> bool:

@@ -182,6 +182,8 @@ class ObservationChain:
         """Step's work -> recorded rows waiting for its results."""
         self._recorder: Recorder | None = None
         self._columns: list[int] = []
+        self._requested: State | None = None
+        """The state :meth:`request_state` asked for, once it is here."""
 
     @property
     def active(self) -> bool:
@@ -198,7 +200,7 @@ class ObservationChain:
         """Run the chain's work in a second process from now on (:mod:`cosim.stage_process`;
         it starts as a copy of the chain as it is: call it after any :meth:`set_state`)."""
         if self.active and self._process is None:
-            self._process = StageProcess(self._work, self._stage_state, self._apply)
+            self._process = StageProcess(self._work, self._stage_state, self._apply, self._state_arrived)
 
     def close(self) -> None:
         """Wait for the last results and end the chain's process (if it has one)."""
@@ -270,8 +272,32 @@ class ObservationChain:
     def state(self) -> State:
         """Everything the chain carries from one step to the next (see :mod:`cosim.state`)."""
         stages = self._process.state() if self._process is not None else self._stage_state()
+        return {**stages, **self._bookkeeping()}
+
+    def request_state(self) -> None:
+        """Ask for :meth:`state` as of now without waiting for the chain's process:
+        :meth:`requested_state` gives it once it is here (at once in one process)."""
+        self._requested = None
+        if self._process is None:
+            self._requested = self.state()
+        else:
+            self._process.request_state()
+
+    def requested_state(self) -> State | None:
+        """The state asked for by :meth:`request_state` if it has arrived (then forgotten)."""
+        if self._requested is None and self._process is not None:
+            self._process.poll()
+        got, self._requested = self._requested, None
+        return got
+
+    def _state_arrived(self, stages: State) -> None:
+        # the results of every step before the request came first, none after it yet: the
+        # recording's view is the one of the step the state was asked at
+        self._requested = {**stages, **self._bookkeeping()}
+
+    def _bookkeeping(self) -> State:
+        """The recording's view of the chain (the part of :meth:`state` this process keeps)."""
         return {
-            **stages,
             "reading": dataclasses.asdict(self.reading) if self.reading is not None else None,
             # the frames themselves go to the checkpoint's append-only file (cosim.checkpoint)
             "n_frames": len(self.frames), "frame_times": list(self.frame_times),

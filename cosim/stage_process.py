@@ -108,8 +108,10 @@ class StageProcess:
     """
 
     def __init__(self, work: Callable[[Any], Any], state: Callable[[], Any],
-                 on_result: Callable[[Any], None]) -> None:
-        self.on_result = on_result
+                 on_result: Callable[[Any], None], on_state: Callable[[Any], None] | None = None) -> None:
+        self.on_result, self.on_state = on_result, on_state
+        self._asked = 0
+        """States asked for with :meth:`request_state` and not arrived yet."""
         self.submitted = self.received = 0
         self._batch: list[Any] = []
         """Items submitted but not sent yet (at most :data:`BATCH`)."""
@@ -150,6 +152,18 @@ class StageProcess:
             kind, payload = self._receive()
             if kind == b"S":
                 return pickle.loads(payload)
+
+    def request_state(self) -> None:
+        """Ask for the stage's state after every submitted item without waiting for it: it goes
+        to ``on_state`` when it arrives (read by :meth:`poll` or any later read)."""
+        self._flush()
+        self._send(_frame(b"Q"))
+        self._asked += 1
+
+    def poll(self) -> None:
+        """Read whatever the child has sent so far, without waiting for more."""
+        while select.select([self._from_child], [], [], 0.0)[0]:
+            self._receive()
 
     def close(self) -> None:
         """Read what is still to come, end the child and reap it (safe to call twice; after a
@@ -198,6 +212,11 @@ class StageProcess:
             for result in pickle.loads(payload):
                 self.received += 1
                 self.on_result(result)
+        elif kind == b"S" and self._asked:  # the answer to request_state, not to state()
+            self._asked -= 1
+            if self.on_state is not None:
+                self.on_state(pickle.loads(payload))
+            return b"s", payload
         elif kind == b"X":
             what, trace = pickle.loads(payload)
             err = SloshCosimError(f"{what} (in the observation chain's process)")
