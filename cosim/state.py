@@ -8,7 +8,7 @@ and scratch buffers stay out: they are rebuilt by the constructor or recomputed 
 compiled code points at, so they are written in place instead of rebound.
 
 :func:`to_disk` / :func:`from_disk` split a State into a JSON tree (numbers, strings, None,
-lists, dicts; floats round-trip exactly through ``repr``) and arrays for ``np.savez``, so no
+lists, dicts; floats round-trip exactly through ``repr``) and arrays (:mod:`cosim.checkpoint` stores them), so no
 checkpoint needs pickle to load.
 """
 
