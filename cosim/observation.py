@@ -11,7 +11,8 @@ After ``start_process()`` the chain's work (sensing and observers) runs in a sec
 two vehicle outputs it reads) and returns; a row then carries NaN in its sensor and observer
 columns until their values arrive, and the chain writes them into the recorded row
 (``recorded``); ``state()`` and ``close()`` wait for everything handed over, so a checkpoint
-and the finished recording hold every value.
+and the finished recording hold every value (``request_state()`` asks for the state without
+waiting: ``requested_state()`` has it once it has come).
 
 IMU model (seed section 6.3): the trailer's lateral specific force at the tank and its roll
 rate, each with white noise of variance ``observer.imu_noise_variance`` (seed: 0.001).

@@ -11,9 +11,10 @@ numbers, so the results are identical to running the stage inline (tested).
 Protocol: frames ``<cI`` (kind, payload length) + payload, in order both ways.
 
 - to the child: ``W`` up to :data:`BATCH` work items (a pickled list), ``Q`` send the stage's
-  state, ``E`` finish;
-- to the parent: ``R`` those items' results (a pickled list), ``S`` the state (pickle), ``X`` the work
-  raised (pickle: its type and message, and the traceback), after which the child ends.
+  state after every item before it (the parent waits for it, :meth:`StageProcess.state`, or
+  goes on and takes it when it comes, :meth:`StageProcess.request_state`), ``E`` finish;
+- to the parent: ``R`` those items' results (a pickled list), ``S`` the state (pickle), ``X``
+  the work raised (pickle: its type and message, and the traceback), after which the child ends.
 
 Pickle is safe here: both ends are one program, parent and its own forked child, over pipes no
 one else holds. Nothing can block for good: the parent writes without blocking and, when the
