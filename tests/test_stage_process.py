@@ -10,6 +10,7 @@ import json
 import math
 import os
 import signal
+import time
 from pathlib import Path
 from typing import Any
 
@@ -239,3 +240,25 @@ def test_an_error_in_the_chain_process_fails_the_run_with_its_own_message() -> N
     finally:
         proc.close()
     assert proc.pid is None
+
+
+def test_a_state_asked_for_without_waiting_is_the_state_at_the_request() -> None:
+    """request_state between items: the loop goes on submitting; the state that arrives (by
+    poll) is the one after the items before the request, and every result before it was read
+    first; a state() after it still gets its own answer."""
+    counter, got, states = _Counter(), [], []
+    proc = StageProcess(counter.work, counter.state, got.append, states.append)
+    try:
+        for k in range(13):
+            proc.submit(float(k))
+        proc.request_state()
+        for k in range(13, 40):
+            proc.submit(float(k))
+        deadline = time.monotonic() + 10
+        while not states:
+            proc.poll()
+            assert time.monotonic() < deadline
+        assert states == [sum(range(13))] and len(got) >= 13
+        assert proc.state() == sum(range(40)) and len(got) == 40 and states == [sum(range(13))]
+    finally:
+        proc.close()
