@@ -46,6 +46,10 @@ from cosim.state import State, from_disk, to_disk
 from cosim.vehicle import VehicleFMU, builtin_fmu_path
 from cosim.vehicle_map import FmuInterface, RoleMap, resolve
 
+CHECKPOINT_LAG_STEPS = 25
+"""Macro steps a checkpoint may wait for the observation chain's state before the loop waits
+for it (:meth:`Coordinator.run`)."""
+
 
 class _OutputsView(Mapping[str, float]):
     """The vehicle's latest outputs by name, read from the output array when asked (the stages
@@ -639,25 +643,30 @@ class Coordinator:
             every = 0
         if self.chain_in_parallel():
             self.chain.start_process()
-        pending: tuple[int, Snapshot] | None = None  # (step, own snapshot) waiting for the chain's state
+        # (step, its own snapshot) waiting for the chain's state of that step, at most
+        # CHECKPOINT_LAG_STEPS: then the loop waits for it (a checkpoint is never much older
+        # than it says, however far the chain lags on a busy machine)
+        pending: tuple[int, Snapshot] | None = None
         while self.state.k < n and self.state.stopped_by is None:
             self.step()
-            if every and self.state.k % every == 0 and self.state.k < n and pending is None:
-                pending = (self.state.k, self._own_snapshot())
-                if self.chain.active:
-                    self.chain.request_state()
-            if pending is not None:
-                chain_state = self.chain.requested_state() if self.chain.active else {}
-                if chain_state is not None:
+            k = self.state.k
+            try:  # a full disk, a stage state that cannot be stored: the run itself is fine
+                if every and k % every == 0 and k < n and pending is None:
+                    pending = (k, self._own_snapshot())
+                    if self.chain.active:
+                        self.chain.request_state()
+                chain_state = None
+                if pending is not None:
+                    late = k - pending[0] >= CHECKPOINT_LAG_STEPS
+                    chain_state = self.chain.requested_state(wait=late) if self.chain.active else {}
+                if pending is not None and chain_state is not None:
                     k, own = pending
                     pending = None
-                    try:
-                        on_checkpoint(self._with_chain(own, chain_state) if self.chain.active  # type: ignore[misc]
-                                      else own)
-                    except (OSError, TypeError, ValueError) as exc:  # a full disk, a state that cannot be stored
-                        # the run itself is fine: go on without checkpoints, and say so at the end
-                        self.state.checkpoint_error = f"t = {k * self.h:.3f} s: {type(exc).__name__}: {exc}"
-                        every = 0
+                    on_checkpoint(self._with_chain(own, chain_state) if self.chain.active else own)  # type: ignore[misc]
+            except (OSError, TypeError, ValueError) as exc:
+                # go on without checkpoints, and say so at the end
+                self.state.checkpoint_error = f"t = {k * self.h:.3f} s: {type(exc).__name__}: {exc}"
+                every, pending = 0, None
         return self.state
 
     def chain_in_parallel(self) -> bool:

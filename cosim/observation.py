@@ -284,10 +284,11 @@ class ObservationChain:
         else:
             self._process.request_state()
 
-    def requested_state(self) -> State | None:
-        """The state asked for by :meth:`request_state` if it has arrived (then forgotten)."""
+    def requested_state(self, wait: bool = False) -> State | None:
+        """The state asked for by :meth:`request_state` if it has arrived (``wait``: wait for
+        it), then forgotten."""
         if self._requested is None and self._process is not None:
-            self._process.poll()
+            self._process.poll(wait)
         got, self._requested = self._requested, None
         return got
 

@@ -161,8 +161,13 @@ class StageProcess:
         self._send(_frame(b"Q"))
         self._asked += 1
 
-    def poll(self) -> None:
-        """Read whatever the child has sent so far, without waiting for more."""
+    def poll(self, wait: bool = False) -> None:
+        """Read whatever the child has sent so far, without waiting for more (``wait``: until
+        every state asked for with :meth:`request_state` has come)."""
+        if wait:
+            self._flush()
+            while self._asked:
+                self._receive()
         while select.select([self._from_child], [], [], 0.0)[0]:
             self._receive()
 

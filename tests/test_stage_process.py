@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from cosim import stage_process
+from cosim import checkpoint, stage_process
 from cosim.api import RunOptions, run_loaded
 from cosim.cli import main
 from cosim.coordinator import Coordinator
@@ -118,7 +118,10 @@ def test_a_killed_chain_process_fails_the_run_clearly_and_the_run_resumes(
     run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "full", plot=False, one_process=True))
 
     def kill_at(t: float, stop: float, wall: float) -> None:
-        if t >= 1.27 and starts.made and starts.made[-1].pid is not None:
+        # once a checkpoint is on disk (the chain may lag the loop on a busy machine, and its
+        # checkpoints with it), and before the end
+        on_disk = checkpoint.saved_step(tmp_path / "cut")
+        if t < 1.9 and on_disk is not None and starts.made and starts.made[-1].pid is not None:
             os.kill(starts.made[-1].pid, signal.SIGKILL)  # type: ignore[arg-type]
 
     cut = run_loaded(sc, STEP, tmp_path, RunOptions(out_dir=tmp_path / "cut", plot=False, progress=kill_at))
@@ -260,5 +263,9 @@ def test_a_state_asked_for_without_waiting_is_the_state_at_the_request() -> None
             assert time.monotonic() < deadline
         assert states == [sum(range(13))] and len(got) >= 13
         assert proc.state() == sum(range(40)) and len(got) == 40 and states == [sum(range(13))]
+        proc.submit(100.0)
+        proc.request_state()
+        proc.poll(wait=True)  # a checkpoint that has waited long enough: the loop waits for it
+        assert states == [sum(range(13)), sum(range(40)) + 100.0]
     finally:
         proc.close()
