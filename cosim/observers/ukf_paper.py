@@ -154,7 +154,7 @@ class PaperUKF(Stateful):
     def _compiled_step(self) -> tuple[Any, ...] | None:
         """The arguments of ``paper_ukf_step`` (``_filters.c``: one call per update) when the
         filter, both kernels and the fusion allow it (convex fusions, compiled kernels), else
-        None (the Python update below, its reference: tested to 1e-12)."""
+        None (the Python update below, its reference: tested to 1e-9)."""
         lib, ukf, st, sp = clib(), self.ukf, self._stepper, self.sp.stepper
         if lib is None or not (ukf.native and st.kernels.native and sp.kernels.native) or self.fusion.method == "cg":
             return None
