@@ -200,8 +200,9 @@ def ideal_board_reading(surface, tank: EllipticalTank, board_length_m: float, n:
     """What a perfect board reads on ``surface``: (theta_surf [rad], surface z at the rod [m]).
 
     Straight surfaces are exact; others are sampled at ``n`` points over the board span.
-    ``native``: a polyline's sampling and fit in one compiled call (``_pipeline.c``, the same
-    numbers as the NumPy path: tested) when available.
+    ``native``: a polyline's sampling and the compiled fit in one call (``ideal_polyline`` in
+    ``_pipeline.c``: bit for bit ``z_at`` and :func:`fit_board_line`, tested) when available;
+    False: ``z_at`` and the NumPy fit.
     """
     from cosim.sensing.surface import SurfaceLine, SurfacePolyline
 
