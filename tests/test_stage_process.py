@@ -28,7 +28,7 @@ from cosim.record import read_timeseries
 from cosim.scenario import parse_scenario
 from cosim.stage_process import BACKLOG, StageProcess
 from cosim.tank import EllipticalTank
-from tests.test_checkpoint import STEP, _inputs, _same_runs
+from tests.test_checkpoint import STEP, _Forgetful, _inputs, _same_runs
 
 pytestmark = pytest.mark.skipif(not stage_process.available(),
                                 reason="the chain's own process needs Linux and two cores for this process")
@@ -73,14 +73,9 @@ def test_the_chain_in_its_process_gives_the_one_process_run_bit_for_bit(tmp_path
         np.testing.assert_array_equal(f["frames/frames"][()], g["frames/frames"][()])
 
 
-class _Diverging:
-    """open-loop-sp that raises from t = 1 s on, like a UKF losing positive definiteness."""
-
-    def __init__(self, **kw: Any) -> None:
-        self.inner = create("open-loop-sp", tank=kw["tank"], fill=kw["fill"])
-
-    def reset(self) -> None:
-        self.inner.reset()
+class _Diverging(_Forgetful):
+    """open-loop-sp that raises from t = 1 s on, like a UKF losing positive definiteness (and,
+    unlike the forgetful one, can be checkpointed)."""
 
     def update(self, inp: ObserverInputs):  # type: ignore[no-untyped-def]
         if inp.t_s >= 1.0:

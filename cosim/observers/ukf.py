@@ -14,14 +14,18 @@ covariance (not the propagated ones). Covariances are symmetrised after every st
 
 from __future__ import annotations
 
+import ctypes
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from cosim.errors import ParameterError
 from cosim.observers.compiled import MAX_MEASUREMENT, MAX_STATE, clib, dp
 from cosim.state import Stateful
+
+if TYPE_CHECKING:
+    from cosim.pendulum.kernels import Stepper
 
 
 class CholeskyError(ArithmeticError):
@@ -136,6 +140,17 @@ class UKF(Stateful):
         points, innovation, its covariance, the gain."""
         return tuple(getattr(self, k).ctypes.data_as(dp) for k in ("_x", "_P", "_Q", "_sig", "_sf", "sigmas_f",
                                                                      "y", "S", "K"))
+
+    def model_pointers(self, model: Stepper, loads: Stepper) -> tuple[Any, ...] | None:
+        """What a compiled whole update (``paper_ukf_step``, ``full_ukf_step``) needs besides
+        :meth:`buffer_pointers`: the sigma weights, ``model``'s kernel step and parameters, the
+        ``loads`` stepper's kernel eval and parameters (kernels by address); None unless this
+        filter and both kernels are compiled."""
+        if not (self.native and model.kernels.native and loads.kernels.native):
+            return None
+        step = ctypes.cast(model.kernels._c_step, ctypes.c_void_p).value
+        evaluate = ctypes.cast(loads.kernels._c_eval, ctypes.c_void_p).value
+        return (self.Wm.ctypes.data_as(dp), step, model.p.ctypes.data_as(dp), evaluate, loads.p.ctypes.data_as(dp))
 
     def raise_status(self, status: int) -> None:
         """Raise what :meth:`predict` / :meth:`update` raise for the status of a compiled whole

@@ -54,7 +54,6 @@ Python update below is its reference (tested to 1e-9) and runs every other confi
 
 from __future__ import annotations
 
-import ctypes
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -212,16 +211,14 @@ class FullUKF(Stateful):
         """The arguments of ``full_ukf_step`` (``_filters.c``: one call per update) for the
         default filter (the DMTP, the raw reading through a convex fusion, no smoother, compiled
         kernels), else None (the Python update below, its reference: tested to 1e-9)."""
-        lib, ukf, st, sp = clib(), self.ukf, self._stepper, self.sp.stepper
-        if (lib is None or not (ukf.native and st.kernels.native and sp.kernels.native) or self.smoother
-                or self.fusion is None or self.fusion.method == "cg" or self.opt.measurement != "fusion"):
+        lib, ukf, st = clib(), self.ukf, self._stepper
+        models = ukf.model_pointers(st, self.sp.stepper)
+        if (lib is None or models is None or self.smoother or self.fusion is None or self.fusion.method == "cg"
+                or self.opt.measurement != "fusion"):
             return None
         self._c = np.array([self.fusion.k_conv, ukf.x.size + self.opt.kappa, self.K, 0.0, self.opt.nsub, self.R])
         self._out, self._u0, self._u1 = np.zeros(7), np.zeros(5), np.zeros(5)
-        addr = ctypes.cast
-        head = (self._c.ctypes.data_as(dp), ukf.Wm.ctypes.data_as(dp), addr(st.kernels._c_step, ctypes.c_void_p).value,
-                st.p.ctypes.data_as(dp), addr(sp.kernels._c_eval, ctypes.c_void_p).value, sp.p.ctypes.data_as(dp),
-                self._u0.ctypes.data_as(dp), self._u1.ctypes.data_as(dp))
+        head = (self._c.ctypes.data_as(dp), *models, self._u0.ctypes.data_as(dp), self._u1.ctypes.data_as(dp))
         tail = (st.x.ctypes.data_as(dp), *ukf.buffer_pointers(), self._out.ctypes.data_as(dp))
         return lib.full_ukf_step, head, tail
 

@@ -51,7 +51,6 @@ Options (:class:`PaperUKFOptions`): ``Q`` [rad^2 per update], ``R`` [rad^2], ``k
 
 from __future__ import annotations
 
-import ctypes
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -155,18 +154,16 @@ class PaperUKF(Stateful):
         """The arguments of ``paper_ukf_step`` (``_filters.c``: one call per update) when the
         filter, both kernels and the fusion allow it (convex fusions, compiled kernels), else
         None (the Python update below, its reference: tested to 1e-9)."""
-        lib, ukf, st, sp = clib(), self.ukf, self._stepper, self.sp.stepper
-        if lib is None or not (ukf.native and st.kernels.native and sp.kernels.native) or self.fusion.method == "cg":
+        lib, ukf, st = clib(), self.ukf, self._stepper
+        models = ukf.model_pointers(st, self.sp.stepper)
+        if lib is None or models is None or self.fusion.method == "cg":
             return None
         self._c = np.array([self.fusion.k_conv, self.N + self.opt.kappa, self.opt.Q, self.K, 0.0, self.opt.nsub])
         self._state, self._out = np.zeros(3), np.zeros(4)
         self._u0, self._u1 = np.zeros(5), np.zeros(5)
         ptr = {k: v.ctypes.data_as(dp) for k, v in (("c", self._c), ("state", self._state), ("out", self._out),
                                                      ("u0", self._u0), ("u1", self._u1))}
-        addr = ctypes.cast
-        head = (ptr["c"], ukf.Wm.ctypes.data_as(dp), addr(st.kernels._c_step, ctypes.c_void_p).value,
-                st.p.ctypes.data_as(dp), addr(sp.kernels._c_eval, ctypes.c_void_p).value, sp.p.ctypes.data_as(dp),
-                ptr["u0"], ptr["u1"])
+        head = (ptr["c"], *models, ptr["u0"], ptr["u1"])
         tail = (ptr["state"], self.x.ctypes.data_as(dp), st.x.ctypes.data_as(dp), *ukf.buffer_pointers(), ptr["out"])
         return lib.paper_ukf_step, head, tail
 
