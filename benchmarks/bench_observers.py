@@ -6,7 +6,8 @@ Each observer gets the same stream of ObserverInputs (dt = 10 ms, noisy IMU-like
 sine float-board reading); the figure is the best of 3 timed runs of 2000 updates, in
 microseconds per update (IMU conditioning + model / sigma-point propagation + filter +
 SP force formula, or the modal loads). Target (issue "observer"): <= 200 us for the UKFs; the
-modal Kalman filter (linear, 4 states) should be far below them.
+modal Kalman filter (linear, 4 states) should be far below them. The last line is the part every
+observer's update shares: the IMU conditioning (InputTrack.advance, Python) that feeds the models.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import time
 import numpy as np
 
 from cosim.observers import ObserverInputs, create
+from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.tank import EllipticalTank
 
 CASES: list[tuple[str, str, dict]] = [
@@ -53,12 +55,25 @@ def cost_us(name: str, options: dict, stream: list[ObserverInputs], tank: Ellipt
     return best
 
 
+def conditioning_us(stream: list[ObserverInputs]) -> float:
+    """IMU conditioning alone per update (a_y Kalman filter on, as the modal observers have it)."""
+    best = float("inf")
+    for _ in range(3):
+        track = InputTrack(ImuOptions(use_roll_acc=False, ay_jerk_psd=30.0), 9.81)
+        t0 = time.perf_counter()
+        for inp in stream:
+            track.advance(inp.imu_ay_mps2, inp.imu_roll_rate_radps, inp.dt_s)
+        best = min(best, (time.perf_counter() - t0) / len(stream) * 1e6)
+    return best
+
+
 def main() -> None:
     tank = EllipticalTank()
     stream = inputs(2001)
     print(f"{'observer':40s} {'us/update':>10s}")
     for label, name, opts in CASES:
         print(f"{label:40s} {cost_us(name, opts, stream, tank):10.1f}")
+    print(f"{'(shared: IMU conditioning alone)':40s} {conditioning_us(stream):10.1f}")
 
 
 if __name__ == "__main__":

@@ -264,6 +264,19 @@ void modal_kf_step(long nm, const double *c, const double *bob_z, const double *
     out[4] = L[2];
 }
 
+/* modal_kf_step with its arguments packed: a[] the buffers' addresses (MODAL_A_* order), s[] the
+ * scalars (MODAL_S_*). One ctypes call of two arguments instead of eighteen: converting each
+ * argument cost more than the update's arithmetic. */
+enum { MODAL_A_C, MODAL_A_BOB_Z, MODAL_A_J, MODAL_A_PHI, MODAL_A_G0, MODAL_A_G1, MODAL_A_Q, MODAL_A_H, MODAL_A_U,
+       MODAL_A_X, MODAL_A_P, MODAL_A_EQ, MODAL_A_T, MODAL_A_OUT, MODAL_A_N };
+enum { MODAL_S_NM, MODAL_S_Y, MODAL_S_STOP, MODAL_S_STEPPED, MODAL_S_N };
+
+void modal_kf_packed(double *const *a, const double *s) {
+    modal_kf_step((long)s[MODAL_S_NM], a[MODAL_A_C], a[MODAL_A_BOB_Z], a[MODAL_A_J], a[MODAL_A_PHI], a[MODAL_A_G0],
+                  a[MODAL_A_G1], a[MODAL_A_Q], a[MODAL_A_H], a[MODAL_A_U], s[MODAL_S_Y], s[MODAL_S_STOP],
+                  (int)s[MODAL_S_STEPPED], a[MODAL_A_X], a[MODAL_A_P], a[MODAL_A_EQ], a[MODAL_A_T], a[MODAL_A_OUT]);
+}
+
 /* ---- ukf-dmtp-paper: one whole update (cosim/observers/ukf_paper.py holds the algorithm,
  * eqs. 29-51, and its Python twin; convex fusions only) ------------------------------------ */
 

@@ -37,6 +37,8 @@ def clib() -> ctypes.CDLL | None:
     lib.kf_predict.restype = lib.kf_correct.restype = None
     lib.modal_kf_step.argtypes = [L, dp, dp, dp, dp, dp, dp, dp, dp, dp, D, D, ctypes.c_int, dp, dp, dp, dp, dp]
     lib.modal_kf_step.restype = None
+    lib.modal_kf_packed.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+    lib.modal_kf_packed.restype = None
     P = ctypes.c_void_p  # the kernels' functions by address
     lib.paper_ukf_step.argtypes = [dp, dp, P, dp, P, dp, dp, dp, ctypes.c_int, D, *([dp] * 13)]
     lib.paper_ukf_step.restype = ctypes.c_int

@@ -29,9 +29,12 @@ mode (:func:`cosim.observers.base.white_accel_Q`): it stands for what the linear
 ``open-loop-modal`` is the same model without the sensor: the open-loop baseline of the same
 physics.
 
-With the raw reading, an update is one call of ``modal_kf_step`` (``_filters.c``: equilibrium,
-predict, correct or censor, loads), the Python update its reference (tested to 1e-9); about
-30 us against the UKFs' 80-110 (``benchmarks/bench_observers.py``).
+With the raw reading, an update is one call of ``modal_kf_packed`` (``_filters.c``: equilibrium,
+predict, correct or censor, loads; its arguments packed in two arrays, since converting 18
+ctypes arguments cost more than the arithmetic), the Python update its reference (tested to
+1e-9). About 13 us per update, like the compiled UKFs (``benchmarks/bench_observers.py``):
+what remains is the Python every observer's update shares (IMU conditioning ~2 us, the
+frequency key, the estimate's record), not the filter (~1 us in C).
 
 Frequencies (``frequency_law: tilted``, :mod:`cosim.modal_tilted`): linearised about the
 tilted quasi-static liquid, ``omega_n^2 = |f| lambda_n(alpha)``: every mode's frequency follows
@@ -63,7 +66,7 @@ import numpy as np
 from cosim.errors import check_range
 from cosim.modal_model import ModalLiquid, ModalOptions
 from cosim.observers.base import Estimate, ObserverInputs, parse_options, register
-from cosim.observers.compiled import clib, dp
+from cosim.observers.compiled import clib
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.observers.noise import white_accel_Q
 from cosim.observers.readings import checked_dt
@@ -153,8 +156,8 @@ class ModalKF(Stateful):
     uses_sensor = True
     OPTIONS = ModalKFOptions
     IMU_DEFAULTS = IMU_DEFAULTS
-    STATE = ("track", "x", "P", "innovation", "_sm_started", "observed", "_eq", "_eq_prev", "_th_qs")
-    BUFFERS = ("x", "P")  # the compiled steps' buffers (raw reading); plain arrays otherwise
+    STATE = ("track", "x", "P", "innovation", "_sm_started", "observed", "_eq", "_th_qs")
+    BUFFERS = ("x", "P", "_eq")  # the compiled update's buffers (raw reading); plain arrays otherwise
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
                  sensor: SensorContext) -> None:
@@ -168,7 +171,8 @@ class ModalKF(Stateful):
         self.k = board_slopes(tank, fill, sensor.board_length_m, n)
         self.k_rest = 1.0 - float(self.k.sum())
         self.h = np.concatenate([self.k, np.zeros(n)])  # board reading per state
-        self._extra_keys = ([f"theta{j + 1}_rad" for j in range(n)] + [f"theta{j + 1}_rate_radps" for j in range(n)])
+        self._extra_keys = ([f"theta{j + 1}_rad" for j in range(n)] + [f"theta{j + 1}_rate_radps" for j in range(n)]
+                            + ["theta_rate_radps", "P", "innovation_rad", "sensor_used"])
         self.track = InputTrack(imu, tank.g_mps2)
         self.smoothed = self.opt.reading == "smoothed"
         self.nx = 2 * n
@@ -176,25 +180,29 @@ class ModalKF(Stateful):
         self._sm = (LuenbergerSmoother(sensor.smoother_poles_radps, 1.0 / sensor.rate_Hz, sensor.smoother_omega_radps)
                     if self.smoothed else None)
         """The chain's smoother, at the sensor's rate (``reading: smoothed``)."""
-        # the raw-reading filter's steps run compiled (``_filters.c``) on buffers made once;
+        # the raw-reading filter's update runs compiled (``_filters.c``) on buffers made once;
         # the smoothed-reading filter (two more states, rarer) stays in NumPy
         self._lib = None if self.smoothed else clib()
         if self._lib is not None:
             liq = self.liquid
             self._xb, self._Pb = np.zeros(self.nx), np.zeros((self.nx, self.nx))
-            self._w0, self._w1 = np.zeros(n), np.zeros(n)
-            self._T, self._innov = np.zeros((self.nx, self.nx)), np.zeros(1)
+            self._eqb, self._T = np.zeros(n), np.zeros((self.nx, self.nx))
             self._h = np.ascontiguousarray(self.h)
-            # one call per update (``modal_kf_step``): constants in _filters.c's MODAL_C_* order
+            # constants in _filters.c's MODAL_C_* order
             self._c = np.array([liq.g, liq.qs.liquid_mass_kg, liq.qs.I0, tank.a_m, tank.b_m,
                                 centroid_distance(fill), liq.alpha1, float(liq.opt.mode1_moment == "tilted-cg"),
                                 self.k_rest, self.opt.R])
             self._bob_z, self._J = np.ascontiguousarray(liq.bob_z_m), np.ascontiguousarray(liq.J)
-            self._u, self._eqb, self._out = np.zeros(5), np.zeros(n), np.zeros(5)
-            self._ptr = {k: getattr(self, k).ctypes.data_as(dp) for k in ("_xb", "_Pb", "_w0", "_w1", "_T", "_innov",
-                                                                        "_h", "_c", "_bob_z", "_J", "_u", "_eqb",
-                                                                        "_out")}
-            self._disc_ptr: dict[tuple[int, tuple[int, int]], tuple[Any, ...]] = {}
+            self._u, self._out = np.zeros(5), np.zeros(5)
+            # one call of modal_kf_packed per update: the buffers' addresses (MODAL_A_* order; the
+            # step's matrices, slots 3-6, set per update) and the scalars (MODAL_S_*)
+            bufs = (self._c, self._bob_z, self._J, None, None, None, None, self._h, self._u, self._xb, self._Pb,
+                    self._eqb, self._T, self._out)
+            self._addr = np.array([0 if a is None else a.ctypes.data for a in bufs], dtype=np.uintp)
+            self._scalars = np.array([n, math.nan, 0.0, 0.0])
+            self._call = (self._lib.modal_kf_packed, self._addr.ctypes.data, self._scalars.ctypes.data)
+            self._disc_addr: dict[tuple[int, tuple[int, int]], tuple[tuple[np.ndarray, ...], np.ndarray]] = {}
+            self._step_key: tuple[int, tuple[int, int]] | None = None  # whose addresses are in _addr
         self.reset()
 
     def reset(self) -> None:
@@ -202,15 +210,15 @@ class ModalKF(Stateful):
         n = self.opt.n_modes
         self.x = np.zeros(self.nx + (2 if self.smoothed else 0))
         self.P = np.diag([self.opt.P0_angle] * n + [self.opt.P0_rate] * n + ([1e-6, 1e-6] if self.smoothed else []))
-        if self._lib is not None:  # the compiled steps work in place on these buffers
-            self._xb[...], self._Pb[...] = self.x, self.P
-            self.x, self.P = self._xb, self._Pb
         self.innovation = 0.0
         self._sm_started = False
         self.observed = False
-        # equilibrium angles of this / the previous update
+        # equilibrium angles of this / the previous update (the latter set before use, not state)
         self._eq: np.ndarray = np.zeros(self.opt.n_modes)
         self._eq_prev: np.ndarray | None = self._eq
+        if self._lib is not None:  # the compiled update works in place on these buffers
+            self._xb[...], self._Pb[...], self._eqb[...] = self.x, self.P, self._eq
+            self.x, self.P, self._eq = self._xb, self._Pb, self._eqb
         self._th_qs = 0.0  # quasi-static surface angle of this update [rad]
 
     # --- pieces -----------------------------------------------------------------------------
@@ -237,16 +245,16 @@ class ModalKF(Stateful):
         raw = float(inp.theta_surf_raw_rad)
         return math.copysign(stop, raw) if abs(raw) >= stop - math.radians(0.5) else None
 
-    def _compiled_step_matrices(self, dt: float, fkey: tuple[int, int]) -> tuple:
-        """Pointers to (Phi, G0, G1, Q) of the step ``dt`` [s] with the frequencies ``fkey``
-        (:meth:`cosim.modal_model.ModalLiquid.frequency_key`) for the compiled path (kept per
-        step in ns and key with their arrays)."""
-        key = (round(dt * 1e9), fkey)
-        if key not in self._disc_ptr:
+    def _step_addresses(self, key: tuple[int, tuple[int, int]]) -> np.ndarray:
+        """Addresses of (Phi, G0, G1, Q) of the step ``key[0]`` [ns] with the frequencies
+        ``key[1]`` (:meth:`cosim.modal_model.ModalLiquid.frequency_key`) for the compiled update
+        (kept per key with their arrays)."""
+        if key not in self._disc_addr:
+            dt, fkey = key[0] * 1e-9, key[1]
             mats = (*(np.ascontiguousarray(a) for a in self.liquid.discrete(dt, fkey)),
                     np.ascontiguousarray(self._process_noise(dt)))
-            self._disc_ptr[key] = (mats, tuple(a.ctypes.data_as(dp) for a in mats))
-        return self._disc_ptr[key][1]
+            self._disc_addr[key] = (mats, np.array([a.ctypes.data for a in mats], dtype=np.uintp))
+        return self._disc_addr[key][1]
 
     def _predict(self, dt: float, smoother_step: str | None, fkey: tuple[int, int]) -> None:
         """Model step from the previous update to this one (frequencies ``fkey``), and the
@@ -254,13 +262,6 @@ class ModalKF(Stateful):
         sample), ``propagated`` (a flagged sample: it only propagated its model) or None (no
         sensor sample now)."""
         nx, liq = self.nx, self.liquid
-        if self._lib is not None:
-            mats = self._compiled_step_matrices(dt, fkey)
-            p = self._ptr
-            self._w0[...], self._w1[...] = self._eq_prev, self._eq
-            self._lib.kf_predict(nx, self.opt.n_modes, *mats[:3], p["_w0"], p["_w1"], mats[3], p["_xb"], p["_Pb"],
-                                 p["_T"])
-            return
         Phi, G0, G1 = liq.discrete(dt, fkey)
         xm = Phi @ self.x[:nx] + G0 @ self._eq_prev + G1 @ self._eq
         Q = self._process_noise(dt)
@@ -300,11 +301,6 @@ class ModalKF(Stateful):
         else:
             H = self.h
             pred, R = float(H @ self.x) + self.k_rest * self._th_qs, self.opt.R
-            if self._lib is not None:
-                p = self._ptr
-                self._lib.kf_correct(self.nx, p["_h"], pred, R, float(y), p["_xb"], p["_Pb"], p["_innov"])
-                self.innovation = float(self._innov[0])
-                return
         PH = self.P @ H
         S = float(H @ PH) + R
         K = PH / S
@@ -317,28 +313,28 @@ class ModalKF(Stateful):
 
     # --- the update -------------------------------------------------------------------------
     def _update_compiled(self, inp: ObserverInputs, y: float | None, stepped: bool) -> Estimate:
-        """:meth:`update` (raw reading) as one call of ``modal_kf_step`` (``_filters.c``)."""
-        n, p = self.opt.n_modes, self._ptr
-        mats = (self._compiled_step_matrices(checked_dt(inp, f"observer.{self.name}"),
-                                             self.liquid.frequency_key(self.track.u)) if stepped else (None,) * 4)
+        """:meth:`update` (raw reading) as one call of ``modal_kf_packed`` (``_filters.c``)."""
+        if stepped:
+            key = (round(checked_dt(inp, f"observer.{self.name}") * 1e9), self.liquid.frequency_key(self.track.u))
+            if key != self._step_key:  # the matrices change with the key only (rarely between updates)
+                self._addr[3:7] = self._step_addresses(key)
+                self._step_key = key
         self._u[...] = self.track.u
-        self._eqb[...] = self._eq
+        sc = self._scalars
+        sc[1] = math.nan if y is None else y
         stop = self._stop(inp) if y is None else None
-        self._lib.modal_kf_step(n, p["_c"], p["_bob_z"], p["_J"], *mats, p["_h"], p["_u"],  # type: ignore[union-attr]
-                                math.nan if y is None else y, 0.0 if stop is None else stop, int(stepped),
-                                p["_xb"], p["_Pb"], p["_eqb"], p["_T"], p["_out"])
-        self._eq_prev, self._eq = (self._eq if stepped else None), self._eqb.copy()
-        th_qs, self.innovation, fy, fz, mx = (float(v) for v in self._out)
-        self._th_qs = th_qs
+        sc[2] = 0.0 if stop is None else stop
+        sc[3] = 1.0 if stepped else 0.0
+        fn, addr, scalars = self._call
+        fn(addr, scalars)
+        self._th_qs, self.innovation, fy, fz, mx = self._out.tolist()
         self.observed = y is not None
         return self._estimate((fy, fz, mx))
 
     def _estimate(self, loads: tuple[float, float, float]) -> Estimate:
         x = self.x[:self.nx].tolist()
-        extra: dict[str, float] = dict(zip(self._extra_keys, x, strict=True))
-        extra.update({"theta_rate_radps": x[self.opt.n_modes], "P": float(self.P[0, 0]),
-                      "innovation_rad": self.innovation, "sensor_used": 1.0 if self.observed else 0.0})
-        return Estimate(x[0], loads, extra)
+        values = x + [x[self.opt.n_modes], float(self.P[0, 0]), self.innovation, 1.0 if self.observed else 0.0]
+        return Estimate(x[0], loads, dict(zip(self._extra_keys, values, strict=True)))
 
     def update(self, inp: ObserverInputs) -> Estimate:
         y = self._reading(inp)

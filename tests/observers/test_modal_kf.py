@@ -86,8 +86,27 @@ def test_the_one_call_compiled_update_equals_the_python_update(name: str) -> Non
         a, b = fast.update(inp), ref.update(inp)
         got, want = np.array([a.theta_sp_rad, *a.loads]), np.array([b.theta_sp_rad, *b.loads])
         np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max(), err_msg=f"update {k}")
-        assert a.extra["innovation_rad"] == pytest.approx(b.extra["innovation_rad"], rel=1e-9, abs=1e-12)
+        assert a.extra.keys() == b.extra.keys()
+        for key in a.extra:
+            assert a.extra[key] == pytest.approx(b.extra[key], rel=1e-9, abs=1e-12), (k, key)
         assert fast.observed == ref.observed
+    sa, sb = fast.state(), ref.state()
+    assert sa.keys() == sb.keys()
+    for key in ("x", "P", "_eq"):
+        np.testing.assert_allclose(sa[key], sb[key], rtol=1e-9, atol=1e-12, err_msg=key)
+
+
+def test_a_compiled_filter_resumed_from_its_state_continues_exactly() -> None:
+    """The compiled update works in place on its buffers (state, covariance, equilibrium angles):
+    a filter given another's saved state continues bit for bit."""
+    stream = _inputs(400)
+    a, b = (create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR) for _ in range(2))
+    for inp in stream[:250]:
+        a.update(inp)
+    b.set_state(a.state())
+    for inp in stream[250:]:
+        ea, eb = a.update(inp), b.update(inp)
+        assert (ea.theta_sp_rad, ea.loads) == (eb.theta_sp_rad, eb.loads)
 
 
 def test_the_modelled_smoother_costs_nothing() -> None:
