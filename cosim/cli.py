@@ -442,15 +442,12 @@ def _cmd_observe(a: argparse.Namespace) -> int:
         return EXIT_BAD_INPUT
 
 
-def _observe(a: argparse.Namespace) -> int:
+def _observe_config(a: argparse.Namespace) -> tuple[dict, dict]:
+    """The ``--config`` file's (observer, sensing) sections, checked (empty without one)."""
     import yaml
 
-    from cosim.observation import read_params_files
-    from cosim.observe import DEFAULT_OBSERVERS, ObserveOptions, progress_bar, replay, write_outputs
-    from cosim.truth import read_truth
     from cosim.yamlio import load_yaml
 
-    truth = read_truth(a.truth, a.case)
     cfg: dict = {}
     if a.config:
         try:
@@ -466,6 +463,16 @@ def _observe(a: argparse.Namespace) -> int:
     if unknown:
         raise ParameterError(f"{a.config}: observer.{unknown[0]}", obs[unknown[0]],
                              "keys model_params, model_params_files, run, imu_noise_variance")
+    return obs, dict(cfg.get("sensing") or {})
+
+
+def _observe(a: argparse.Namespace) -> int:
+    from cosim.observation import read_params_files
+    from cosim.observe import DEFAULT_OBSERVERS, ObserveOptions, progress_bar, replay, write_outputs
+    from cosim.truth import read_truth
+
+    truth = read_truth(a.truth, a.case)
+    obs, sensing_cfg = _observe_config(a)
     run = obs.get("run") or [{"name": n} for n in (a.observers.split(",") if a.observers else DEFAULT_OBSERVERS)]
     files = dict(obs.get("model_params_files") or {})
     for item in a.params_file or []:
@@ -477,7 +484,7 @@ def _observe(a: argparse.Namespace) -> int:
     params = read_params_files(files, truth.fill, base)
     for kind, values in (obs.get("model_params") or {}).items():
         params[kind] = {**params.get(kind, {}), **values}
-    sensing = {"use_images": not a.ideal_board, **dict(cfg.get("sensing") or {})}
+    sensing = {"use_images": not a.ideal_board, **sensing_cfg}
     if a.board_length:
         named = a.board_length in ("pulley", "mode2-blind")
         sensing["board_length"] = a.board_length if named else float(a.board_length)
@@ -491,24 +498,28 @@ def _observe(a: argparse.Namespace) -> int:
               "seed": a.seed, "imu_noise_variance": opt.imu_noise_variance,
               "command": " ".join(sys.argv)}
     write_outputs(res, out, inputs, plot=not a.no_plot)
-    m = res.metrics["observers"]
+    _print_observe(res.metrics)
+    for w in res.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    print(f"-> {out}")
+    return EXIT_OK
+
+
+def _print_observe(metrics: dict) -> None:
+    """The replay's table: per observer its errors and ratios, then the sensing chain's figures."""
     print(f"{'observer':22s} {'Mx err':>9s} {'Mx rc err':>9s} {'Fy err':>9s} {'/ol-sp':>7s} {'/ol-dmtp':>8s} "
           f"{'/ol-modal':>9s} {'observed':>8s}")
-    for lab, v in m.items():
+    for lab, v in metrics["observers"].items():
         if "failed" in v:
             print(f"{lab:22s} failed: {v['failed']}")
             continue
         sp, dmtp, modal = (v.get(f"Mx_ratio_to_open-loop-{b}", float("nan")) for b in ("sp", "dmtp", "modal"))
         print(f"{lab:22s} {v['Mx_error_Nm']:9.0f} {v['Mx_rollcentre_error_Nm']:9.0f} {v['Fy_error_N']:9.0f} "
               f"{sp:7.3f} {dmtp:8.3f} {modal:9.3f} {v['observed_fraction']:8.2f}")
-    sen = res.metrics["sensing"]
+    sen = metrics["sensing"]
     print(f"sensing: board {sen['board_length_m']:.3f} m, saturated {100 * sen['saturated_fraction']:.1f} %, "
           f"rejected {100 * sen['rejected_fraction']:.1f} %, "
           f"board error vs ideal {sen['board_error_rms_deg']:.3f} deg RMS")
-    for w in res.warnings:
-        print(f"warning: {w}", file=sys.stderr)
-    print(f"-> {out}")
-    return EXIT_OK
 
 
 def main(argv: list[str] | None = None) -> int:
