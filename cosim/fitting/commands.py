@@ -57,6 +57,13 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     fm.add_argument("--model", help="comma-separated models (default: every kind fitted at two fills or more)")
     fm.add_argument("--dataset", help="the dataset the fits were made on: where neighbouring fits sit on different "
                                       "branches, refit locally from the neighbour (cosim/fitting/continuation.py)")
+    fm.add_argument("--joint", action="store_true",
+                    help="also refine the family jointly over the dataset's fills (coordinates as polynomials in "
+                         "fill, cosim/fitting/joint.py) -> <fits>/<kind>/family_joint.yaml; needs --dataset")
+    fm.add_argument("--degree", type=int, default=2, help="--joint: degree of the polynomials in fill")
+    fm.add_argument("--damping", default="linear", choices=("linear", "quadratic"),
+                    help="--joint: damping law (quadratic adds c + d |q'| per DOF to the refinement)")
+    fm.add_argument("--max-nfev", type=int, default=40, help="--joint: most loss evaluations of the refinement")
     fm.set_defaults(fn=cmd_family)
 
     e = sub.add_parser("errormap", help="normalised errors of fitted models over datasets' conditions (Fig. 8)")
@@ -173,17 +180,15 @@ def cmd_fit(a: argparse.Namespace) -> int:
     return 0
 
 
-def write_family(fits: Path, kind: str, dataset=None) -> tuple[Path, dict]:
+def write_family(fits: Path, kind: str, dataset=None, family_of: dict | None = None) -> tuple[Path, dict]:
     """(path, ``family:`` section) of ``<fits>/<kind>/family.yaml``, written from the per-fill
     fits ``<fits>/<kind>/fill_*.yaml``
     (:mod:`cosim.pendulum.family`); every fit must be of one tank. With ``dataset`` (the one
-    they were fitted to) the fits are first put on one branch (:mod:`cosim.fitting.continuation`)."""
-    import yaml
-
+    they were fitted to) the fits are first put on one branch (:mod:`cosim.fitting.continuation`).
+    ``family_of``, if given, receives the fits' case names per fill (``fills_cases``)."""
     from cosim.pendulum.family import build_family
     from cosim.pendulum.params import params_from_dict
     from cosim.pendulum.params_file import ParamsFileError, read_params_file
-    from cosim.record import write_atomic
     from cosim.tank import EllipticalTank
     from cosim.yamlio import load_yaml
 
@@ -222,12 +227,37 @@ def write_family(fits: Path, kind: str, dataset=None) -> tuple[Path, dict]:
     if continued is not None:
         family["continuation"] = {"dataset": str(dataset.path), "fills": [c.fill for c in continued if c.continued],
                                   "E_global": [c.E_global for c in continued], "E_used": [c.E_used for c in continued]}
-    out = fits / kind / "family.yaml"
-    head = (f"# {kind} family over fill {family['fills'][0]:g}-{family['fills'][-1]:g} from the fits in this folder, "
-            "by slosh-cosim family\n# use it at any fill in that range: fluid: {backend: "
+    if family_of is not None:
+        family_of.update(fills_cases=case_names)
+    return _write_family_file(fits / kind / "family.yaml", kind, family, "from the fits in this folder"), family
+
+
+def _write_family_file(out: Path, kind: str, family: dict, how: str) -> Path:
+    import yaml
+
+    from cosim.record import write_atomic
+
+    head = (f"# {kind} family over fill {family['fills'][0]:g}-{family['fills'][-1]:g} {how}, by slosh-cosim family\n"
+            "# use it at any fill in that range: fluid: {backend: "
             f"{kind}, params_file: <this file>}} or observer.model_params_files\n")
     write_atomic(out, (head + yaml.safe_dump({"kind": kind, "family": family}, sort_keys=False)).encode())
-    return out, family
+    return out
+
+
+def _joint_family(a: argparse.Namespace, fits: Path, kind: str, family: dict, ds, names: dict | None) -> None:
+    """``--joint``: refine ``family`` over the fills of ``ds`` and write ``family_joint.yaml``."""
+    from cosim.fitting.joint import refine_jointly
+
+    def progress(k: int) -> None:
+        print(f"\r{kind}: joint refinement, Jacobian {k}", end="", file=sys.stderr, flush=True)
+
+    r = refine_jointly(kind, family, ds, degree=a.degree, quadratic=a.damping == "quadratic", max_nfev=a.max_nfev,
+                       names=names, progress=progress)
+    print(file=sys.stderr)
+    path = _write_family_file(fits / kind / "family_joint.yaml", kind, r.family,
+                              f"refined jointly on {ds.path.name} (degree {a.degree}, {a.damping} damping)")
+    fmt = " ".join(f"{f:g}: {r.J_before[f]:.4g} -> {r.J_after[f]:.4g}" for f in r.J_before)
+    print(f"{kind}: {path} (J per fill {fmt}; {r.nfev} evaluations, {r.wall_s:.0f} s)")
 
 
 def cmd_family(a: argparse.Namespace) -> int:
@@ -235,6 +265,8 @@ def cmd_family(a: argparse.Namespace) -> int:
     from cosim.fitting.space import FIT_KINDS
 
     fits = Path(a.fits)
+    if a.joint and not a.dataset:
+        return _bad("family: --joint needs --dataset (the dataset the fits were made on: it refines on its cases)")
     kinds = [k.strip() for k in a.model.split(",")] if a.model else [
         k for k in FIT_KINDS if len(list((fits / k).glob("fill_*.yaml"))) >= 2]
     if not kinds:
@@ -248,13 +280,16 @@ def cmd_family(a: argparse.Namespace) -> int:
         for kind in kinds:
             if kind not in FIT_KINDS:
                 return _bad(f"family: --model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")
-            path, family = write_family(fits, kind, ds)
+            info: dict = {}
+            path, family = write_family(fits, kind, ds, info)
             cont = family.get("continuation")
             print(f"{kind}: {path}" + (f" (continued at fills {', '.join(f'{f:g}' for f in cont['fills'])})"
                                        if cont and cont["fills"] else ""))
             for jump in family["branch_jumps"]:
                 print(f"  warning: {kind} fits on different branches between fills {jump}: the family there "
                       "interpolates across them; check it on held-out data (slosh-cosim errormap)", file=sys.stderr)
+            if a.joint:
+                _joint_family(a, fits, kind, family, ds, info.get("fills_cases"))
     except (ValueError, DatasetError) as exc:  # ParameterError is a ValueError
         return _bad(f"family: {exc}")
     return 0
