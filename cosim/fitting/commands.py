@@ -258,6 +258,11 @@ def _joint_family(a: argparse.Namespace, fits: Path, kind: str, family: dict, ds
                               f"refined jointly on {ds.path.name} (degree {a.degree}, {a.damping} damping)")
     fmt = " ".join(f"{f:g}: {r.J_before[f]:.4g} -> {r.J_after[f]:.4g}" for f in r.J_before)
     print(f"{kind}: {path} (J per fill {fmt}; {r.nfev} evaluations, {r.wall_s:.0f} s)")
+    if r.worse:
+        before, after = sum(r.J_before.values()), sum(r.J_after.values())
+        print(f"  warning: {kind}: the joint family fits {ds.path.name} worse than the per-fill family (J summed over "
+              f"the fills {before:.4g} -> {after:.4g}; a degree-{a.degree} polynomial in fill does not hold what the "
+              "fits hold): keep family.yaml, or try another --degree", file=sys.stderr)
 
 
 def cmd_family(a: argparse.Namespace) -> int:

@@ -62,6 +62,13 @@ class JointResult:
     nfev: int
     wall_s: float
 
+    @property
+    def worse(self) -> bool:
+        """True when the refined family fits the fills worse than the one it started from (J
+        summed over the fills): the polynomials in fill cannot hold what the per-fill fits hold."""
+        before = sum(self.J_before.values())
+        return sum(self.J_after.values()) > before * (1.0 + 1e-9) + 1e-12  # not rounding: exact fits stay exact
+
 
 class _Problem:
     """The least-squares problem: coefficients (coordinates x degree + 1) -> residuals over every
@@ -175,7 +182,9 @@ def refine_jointly(kind: str, family: Mapping[str, Any], dataset: Dataset, *, de
                           rho_kgpm3=float(t.get("density_kgpm3", 1000.0)))
     t0 = time.perf_counter()
     prob = _Problem(kind, family, tank, cases_by_fill(dataset, fills, names), degree, quadratic, weights)
-    before = prob.J_per_fill([fam.family_params(kind, family, f, "family") for f in fills])
+    with warnings.catch_warnings():  # members of the given family held inside the tank: said when it was built
+        warnings.simplefilter("ignore")
+        before = prob.J_per_fill([fam.family_params(kind, family, f, "family") for f in fills])
     calls = [0]
 
     def jac(v: np.ndarray) -> np.ndarray:

@@ -154,3 +154,34 @@ def test_shipped_joint_family_holds_better_under_sines_it_never_saw(kind: str) -
             e_joint = _mean_E(kind, fam.family_params(kind, joint, f, "joint"), cases, f)
             e_plain = _mean_E(kind, fam.family_params(kind, plain, f, "plain"), cases, f)
             assert e_joint < e_plain, (f, e_joint, e_plain)
+
+
+def test_it_says_when_polynomials_in_fill_cannot_hold_the_fits() -> None:
+    """Per-fill SPs that are exact (J = 0) with a damping that jumps between the fills (1, 10,
+    1 % of critical): a constant over fill (degree 0) cannot follow it, and the result says so."""
+    truth = {0.3: _sp(0.3, 0.01, 0.0), 0.5: _sp(0.5, 0.10, 0.0), 0.7: _sp(0.7, 0.01, 0.0)}
+    ds = _synthetic(truth)
+    start = fam.build_family("sp", TANK, [(f, p, "exact") for f, p in truth.items()])
+    r = refine_jointly("sp", start, ds, degree=0, max_nfev=10)
+    assert max(r.J_before.values()) < 1e-12
+    assert r.worse
+    exact = refine_jointly("sp", start, ds, degree=2, max_nfev=10)
+    assert not exact.worse and sum(exact.J_after.values()) < 1e-10
+
+
+def test_shipped_sine_joint_dmtp_family_beats_the_sine_family_on_held_out_sines() -> None:
+    """data/fits/no2_sine/dmtp/family_joint.yaml (the sine-fitted DMTP family refined jointly on
+    No.2 with quadratic damping) on the held-out sines of data/no2_heldout.h5: below the sine
+    family's mean E at every held-out fill."""
+    fits = REPO / "data" / "fits" / "no2_sine" / "dmtp"
+    held = load_dataset(REPO / "data" / "no2_heldout.h5")
+    joint = load_yaml((fits / "family_joint.yaml").read_text())["family"]
+    plain = load_yaml((fits / "family.yaml").read_text())["family"]
+    assert joint["joint"]["damping"] == "quadratic" and joint["joint"]["cases"] == 150
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for f in held.fills:
+            cases = held.select(fill=f)
+            e_joint = _mean_E("dmtp", fam.family_params("dmtp", joint, f, "joint"), cases, f)
+            e_plain = _mean_E("dmtp", fam.family_params("dmtp", plain, f, "plain"), cases, f)
+            assert e_joint < e_plain, (f, e_joint, e_plain)
