@@ -180,12 +180,11 @@ def cmd_fit(a: argparse.Namespace) -> int:
     return 0
 
 
-def write_family(fits: Path, kind: str, dataset=None, family_of: dict | None = None) -> tuple[Path, dict]:
-    """(path, ``family:`` section) of ``<fits>/<kind>/family.yaml``, written from the per-fill
-    fits ``<fits>/<kind>/fill_*.yaml``
+def write_family(fits: Path, kind: str, dataset=None) -> tuple[Path, dict, dict[float, list[str]]]:
+    """(path, ``family:`` section, the fits' case names per fill) of ``<fits>/<kind>/family.yaml``,
+    written from the per-fill fits ``<fits>/<kind>/fill_*.yaml``
     (:mod:`cosim.pendulum.family`); every fit must be of one tank. With ``dataset`` (the one
-    they were fitted to) the fits are first put on one branch (:mod:`cosim.fitting.continuation`).
-    ``family_of``, if given, receives the fits' case names per fill (``fills_cases``)."""
+    they were fitted to) the fits are first put on one branch (:mod:`cosim.fitting.continuation`)."""
     from cosim.pendulum.family import build_family
     from cosim.pendulum.params import params_from_dict
     from cosim.pendulum.params_file import ParamsFileError, read_params_file
@@ -227,9 +226,8 @@ def write_family(fits: Path, kind: str, dataset=None, family_of: dict | None = N
     if continued is not None:
         family["continuation"] = {"dataset": str(dataset.path), "fills": [c.fill for c in continued if c.continued],
                                   "E_global": [c.E_global for c in continued], "E_used": [c.E_used for c in continued]}
-    if family_of is not None:
-        family_of.update(fills_cases=case_names)
-    return _write_family_file(fits / kind / "family.yaml", kind, family, "from the fits in this folder"), family
+    path = _write_family_file(fits / kind / "family.yaml", kind, family, "from the fits in this folder")
+    return path, family, case_names
 
 
 def _write_family_file(out: Path, kind: str, family: dict, how: str) -> Path:
@@ -285,8 +283,7 @@ def cmd_family(a: argparse.Namespace) -> int:
         for kind in kinds:
             if kind not in FIT_KINDS:
                 return _bad(f"family: --model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")
-            info: dict = {}
-            path, family = write_family(fits, kind, ds, info)
+            path, family, case_names = write_family(fits, kind, ds)
             cont = family.get("continuation")
             print(f"{kind}: {path}" + (f" (continued at fills {', '.join(f'{f:g}' for f in cont['fills'])})"
                                        if cont and cont["fills"] else ""))
@@ -294,7 +291,7 @@ def cmd_family(a: argparse.Namespace) -> int:
                 print(f"  warning: {kind} fits on different branches between fills {jump}: the family there "
                       "interpolates across them; check it on held-out data (slosh-cosim errormap)", file=sys.stderr)
             if a.joint:
-                _joint_family(a, fits, kind, family, ds, info.get("fills_cases"))
+                _joint_family(a, fits, kind, family, ds, case_names)
     except (ValueError, DatasetError) as exc:  # ParameterError is a ValueError
         return _bad(f"family: {exc}")
     return 0
