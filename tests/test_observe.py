@@ -131,3 +131,25 @@ def test_modelled_smoother_at_the_sensor_rate() -> None:
                ObserveOptions(observers=run, sensing={"use_images": False}, plot=False)).metrics["observers"]
     assert m["modal-smoothed"]["Mx_error_Nm"] == pytest.approx(m["modal-kf"]["Mx_error_Nm"], rel=0.01)
     assert m["full-smoothed"]["Mx_error_Nm"] == pytest.approx(m["ukf-dmtp-full"]["Mx_error_Nm"], rel=0.01)
+
+
+def test_the_headline_truth_on_a_finer_mesh() -> None:
+    """data/truth/10mm/f50_cdlc.h5: the same one-way CDLC on 10 mm cells (data/observer_truth_10mm.yaml).
+    The Mx content above the board's reach (1.3-3 Hz, bursts after the large swings) is physics,
+    not mesh noise: correlated with the 20 mm truth's (measured 0.91) and no weaker (RMS 356 vs
+    335 N m). Replayed itself, modal-kf keeps its place against open loop (measured 0.272 x
+    open-loop-sp, 416 N m; 0.283 and 392 at 20 mm)."""
+    import numpy as np
+    from scipy.signal import butter, sosfiltfilt
+
+    fine, coarse = read_truth(TRUTH / "10mm" / "f50_cdlc.h5"), read_truth(TRUTH / "f50_cdlc.h5")
+    assert fine.attrs["fill"] == coarse.attrs["fill"] and fine.t_s.size == coarse.t_s.size
+    # the same manoeuvre; the 20 mm truth's kinematics come from an earlier build of the vehicle
+    # model (0.6 % RMS apart in a_y), so part of the difference below is not the mesh's
+    assert np.sqrt(np.mean((fine.u[:, 0] - coarse.u[:, 0]) ** 2)) <= 0.01 * np.sqrt(np.mean(coarse.u[:, 0] ** 2))
+    sos = butter(4, [1.3, 3.0], "band", fs=fine.rate_Hz, output="sos")
+    hf_fine, hf_coarse = (sosfiltfilt(sos, t.loads[:, 2]) for t in (fine, coarse))
+    assert np.corrcoef(hf_fine, hf_coarse)[0, 1] >= 0.85
+    assert np.sqrt(np.mean(hf_fine**2)) >= 0.9 * np.sqrt(np.mean(hf_coarse**2))
+    res = replay(fine, ObserveOptions(observers=[{"name": "open-loop-sp"}, {"name": "modal-kf"}], plot=False))
+    assert res.metrics["observers"]["modal-kf"]["Mx_ratio_to_open-loop-sp"] <= 0.32
