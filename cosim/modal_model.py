@@ -168,9 +168,7 @@ class ModalLiquid:
         modes' effective-gravity factor, mode 1's tilt factor); (0, 0) for ``fixed``."""
         if self._tilt is None:
             return (0, 0)
-        ay, az, phi = u.tolist()[:3]  # one conversion: called every update
-        c, s = math.cos(phi), math.sin(phi)
-        fy, fz = ay * c + (az + self.g) * s, -ay * s + (az + self.g) * c  # specific_force
+        fy, fz = self.specific_force(u)
         gravity = math.sqrt(math.hypot(fy, fz) / self.g)
         tilt = math.sqrt(self._tilt(math.atan2(fy, fz)))
         return (round((gravity - 1.0) / FACTOR_STEP), round((tilt - 1.0) / FACTOR_STEP))

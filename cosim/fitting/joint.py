@@ -17,7 +17,8 @@ the polynomial's values at the fitted fills (PCHIP between them, as for every fa
 members there as its ``params``, and a ``joint`` record (degree, damping law, dataset, J per
 fill before and after, evaluations). Measured on dataset No.1 (README, Model families): with
 the same damping law it generalises to held-out fills as the per-fill family does; with
-quadratic damping it takes 10-20 % off E at every fitted and held-out fill.
+quadratic damping it takes 7-38 % off E at every fitted and held-out step fill, and 19-48 %
+off the held-out sines at 33-67 %.
 """
 
 from __future__ import annotations
