@@ -91,8 +91,7 @@ class _Problem:
         self.starts = [params_from_dict(kind, p, where="family.params.") for p in family.get("params") or []]
         g = tank.g_mps2
         self.batches = {f: CaseBatch.build(list(cases[f]), tank.liquid_mass_kg(f) * g, 2, weights) for f in self.fills}
-        self.sizes = {f: self.batches[f].residuals(kind, self._vector(fam.family_params(kind, family, f, "family"),
-                                                                       f)[None, :]).shape[1] for f in self.fills}
+        self.sizes = {f: b.ref.size for f, b in self.batches.items()}  # residuals per set: samples x cases x 3
 
     def coordinates(self, v: np.ndarray, i: int) -> dict[str, float]:
         """The coordinates at fitted fill number ``i`` for coefficients ``v``."""
@@ -107,14 +106,12 @@ class _Problem:
 
     def member(self, v: np.ndarray, i: int) -> PendulumParams:
         f = float(self.fills[i])
-        x_near = {n: self.near[n][i] for n in self.coordinates(v, i)}
+        x = self.coordinates(v, i)
+        x_near = {n: self.near[n][i] for n in x}
         start = self.starts[i] if self.kind == "dmtp" and len(self.starts) == self.fills.size else None
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return fam._inside_the_tank(self.kind, self.coordinates(v, i), x_near, self.tank, f, start, "joint")
-
-    def _vector(self, p: PendulumParams, fill: float) -> np.ndarray:
-        return p.kernel_vector(self.tank, fill)
+            return fam._inside_the_tank(self.kind, x, x_near, self.tank, f, start, "joint")
 
     def _vectors(self, V: list[np.ndarray], i: int) -> tuple[np.ndarray, np.ndarray]:
         """Kernel vectors of the coefficient sets ``V`` at fill ``i`` and which of them are valid."""
@@ -122,7 +119,7 @@ class _Problem:
         out, ok = [], []
         for v in V:
             try:
-                out.append(self._vector(self.member(v, i), f))
+                out.append(self.member(v, i).kernel_vector(self.tank, f))
                 ok.append(True)
             except (ParameterError, ValueError, np.linalg.LinAlgError):
                 ok.append(False)
@@ -149,7 +146,7 @@ class _Problem:
         return ((R[1:] - R[0]) / DIFF_STEP).T
 
     def J_per_fill(self, members: list[PendulumParams]) -> dict[float, float]:
-        return {float(f): float(self.batches[f].losses(self.kind, self._vector(p, float(f))[None, :])[0])
+        return {float(f): float(self.batches[f].losses(self.kind, p.kernel_vector(self.tank, float(f))[None, :])[0])
                 for f, p in zip(self.fills, members, strict=True)}
 
 

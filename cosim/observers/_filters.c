@@ -140,7 +140,7 @@ int ukf_update(long n, long m, const double *W, const double *S, const double *H
 
 /* Linear KF prediction with an input: x = Phi x + G0 w0 + G1 w1, P = Phi P Phi^T + Q
  * (x, P: n; w0, w1: m; Phi n x n, G0, G1 n x m, Q n x n). T: n x n scratch. */
-void kf_predict(long n, long m, const double *Phi, const double *G0, const double *G1, const double *w0,
+static void kf_predict(long n, long m, const double *Phi, const double *G0, const double *G1, const double *w0,
                 const double *w1, const double *Q, double *x, double *P, double *T) {
     double xn[UKF_MAX_N];
     if (n > UKF_MAX_N) return;
@@ -168,7 +168,7 @@ void kf_predict(long n, long m, const double *Phi, const double *G0, const doubl
 /* Linear KF correction by one scalar measurement y = h x + pred_offset + v, var(v) = R, in
  * Joseph form: K = P h / S, S = h P h + R, x += K (y - pred), P = P - K (Ph)^T - (Ph) K^T
  * + S K K^T, symmetrised. Returns the innovation y - pred through *innovation. */
-void kf_correct(long n, const double *h, double pred, double R, double y, double *x, double *P,
+static void kf_correct(long n, const double *h, double pred, double R, double y, double *x, double *P,
                 double *innovation) {
     double PH[UKF_MAX_N], K[UKF_MAX_N];
     if (n > UKF_MAX_N) return;
@@ -212,7 +212,7 @@ static double modal_cg_moment(const double *c, double theta, double fy, double f
     return c[MODAL_C_MASS] * (z * fy - y * fz);
 }
 
-void modal_kf_step(long nm, const double *c, const double *bob_z, const double *J, const double *Phi,
+static void modal_kf_step(long nm, const double *c, const double *bob_z, const double *J, const double *Phi,
                    const double *G0, const double *G1, const double *Q, const double *h, const double *u,
                    double y, double stop, int stepped, double *x, double *P, double *eq, double *T,
                    double *out) {

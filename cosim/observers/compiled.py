@@ -32,11 +32,6 @@ def clib() -> ctypes.CDLL | None:
     lib.ukf_update.argtypes = [L, L, dp, dp, dp, dp, dp, dp, dp, dp, dp, dp]
     for f in (lib.ukf_sigma, lib.ukf_predict_finish, lib.ukf_update):
         f.restype = ctypes.c_int
-    lib.kf_predict.argtypes = [L, L, dp, dp, dp, dp, dp, dp, dp, dp, dp]
-    lib.kf_correct.argtypes = [L, dp, D, D, D, dp, dp, dp]
-    lib.kf_predict.restype = lib.kf_correct.restype = None
-    lib.modal_kf_step.argtypes = [L, dp, dp, dp, dp, dp, dp, dp, dp, dp, D, D, ctypes.c_int, dp, dp, dp, dp, dp]
-    lib.modal_kf_step.restype = None
     lib.modal_kf_packed.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
     lib.modal_kf_packed.restype = None
     P = ctypes.c_void_p  # the kernels' functions by address

@@ -66,7 +66,7 @@ def test_equals_filterpy_kalman_filter(compiled: bool) -> None:
 
 @pytest.mark.parametrize("name", ["modal-kf", "open-loop-modal"])
 def test_the_one_call_compiled_update_equals_the_python_update(name: str) -> None:
-    """modal_kf_step (_filters.c: equilibrium, predict, correct or censor at the stop, loads
+    """modal_kf_packed (_filters.c: equilibrium, predict, correct or censor at the stop, loads
     with the tilted-c.g. moment) against ModalKF.update in Python, on a stream with clean,
     rejected and stop-saturated samples and roll: SP angle and loads to 1e-9 (relative)."""
     import dataclasses
