@@ -56,6 +56,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -64,6 +65,9 @@ from cosim.linalg import expm
 from cosim.modal import MAX_MODES
 from cosim.pendulum.models import QuasiStaticModel
 from cosim.tank import EllipticalTank
+
+if TYPE_CHECKING:  # imported where used (frequency_law: tilted only)
+    from cosim.modal_tilted import TiltFactor
 
 MODE1_MOMENTS = ("tilted-cg", "linear")
 FREQUENCY_LAWS = ("fixed", "tilted")
@@ -136,11 +140,12 @@ class ModalLiquid:
         self.J = self._load_matrix()
         """(3, 2N) loads per unit (theta - theta_eq, theta') of each mode (first order)."""
         self._disc: dict[tuple[int, tuple[int, int]], tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
-        self._tilt = None
+        self.tilt: TiltFactor | None = None
+        """Mode 1's tilted-surface factor (``frequency_law: tilted``), else None."""
         if self.opt.frequency_law == "tilted":
             from cosim.modal_tilted import TiltFactor
 
-            self._tilt = TiltFactor(tank.a_m, tank.b_m, tank.depth_from_fill(fill))
+            self.tilt = TiltFactor(tank.a_m, tank.b_m, tank.depth_from_fill(fill))
 
     # --- inputs -----------------------------------------------------------------------------
     def specific_force(self, u: np.ndarray) -> tuple[float, float]:
@@ -166,11 +171,12 @@ class ModalLiquid:
     def frequency_key(self, u: np.ndarray) -> tuple[int, int]:
         """The frequency factors under inputs ``u`` in steps of :data:`FACTOR_STEP`: (all
         modes' effective-gravity factor, mode 1's tilt factor); (0, 0) for ``fixed``."""
-        if self._tilt is None:
+        if self.tilt is None:
             return (0, 0)
         fy, fz = self.specific_force(u)
-        gravity = math.sqrt(math.hypot(fy, fz) / self.g)
-        tilt = math.sqrt(self._tilt(math.atan2(fy, fz)))
+        # sqrt(fy^2 + fz^2), not hypot: modal-kf's compiled twin (_filters.c) does the same arithmetic
+        gravity = math.sqrt(math.sqrt(fy * fy + fz * fz) / self.g)
+        tilt = math.sqrt(self.tilt(math.atan2(fy, fz)))
         return (round((gravity - 1.0) / FACTOR_STEP), round((tilt - 1.0) / FACTOR_STEP))
 
     def discrete(self, dt_s: float, key: tuple[int, int] = (0, 0)) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -157,6 +157,11 @@ class TiltFactor:
         self._step = self._max2 / self.N_FINE
         self._values = list(fine_tilt_table(a_m, b_m, depth_m))
 
+    def table(self) -> tuple[list[float], float, float]:
+        """(the factor at ``N_FINE + 1`` equal steps of alpha^2 from 0, the last alpha^2
+        [rad^2], the step [rad^2]): what a compiled twin of :meth:`__call__` reads."""
+        return self._values, self._max2, self._step
+
     def __call__(self, alpha_rad: float) -> float:
         x = min(alpha_rad * alpha_rad, self._max2) / self._step
         i = min(int(x), self.N_FINE - 1)

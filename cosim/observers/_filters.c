@@ -198,7 +198,7 @@ static void kf_correct(long n, const double *h, double pred, double R, double y,
  * x (2n), P (2n x 2n) updated in place; eq (n): in, the previous update's equilibrium angles,
  * out, this one's. out[0..4] = theta_qs, innovation, Fy, Fz, Mx. */
 enum { MODAL_C_G, MODAL_C_MASS, MODAL_C_I0, MODAL_C_A, MODAL_C_B, MODAL_C_D, MODAL_C_ALPHA1, MODAL_C_TILTED,
-       MODAL_C_KREST, MODAL_C_R, MODAL_C_N };
+       MODAL_C_KREST, MODAL_C_R, MODAL_C_FACTOR_STEP, MODAL_C_TILT_MAX2, MODAL_C_TILT_STEP, MODAL_C_TILT_N, MODAL_C_N };
 
 static void modal_cg(const double *c, double theta, double *ry, double *rz) {
     const double tc = atan2(sin(theta) / c[MODAL_C_B], cos(theta) / c[MODAL_C_A]);
@@ -262,19 +262,61 @@ static void modal_kf_step(long nm, const double *c, const double *bob_z, const d
     out[2] = L[0];
     out[3] = L[1];
     out[4] = L[2];
+    /* the estimate's extras (ModalKF._extra_keys order): x, mode 1's rate, P00, innovation, used */
+    memcpy(out + 5, x, (size_t)n * sizeof(double));
+    out[5 + n] = x[nm];
+    out[6 + n] = P[0];
+    out[7 + n] = innovation;
+    out[8 + n] = isnan(y) ? 0.0 : 1.0;
+}
+
+/* The key of the step matrices under the specific force (fy, fz) over a step dt [s]: (dt in ns,
+ * ModalLiquid.frequency_key) with the same arithmetic as cosim/modal_model.py, so that both
+ * paths pick the same matrices; tilt = TiltFactor's fine table (NULL: frequency_law fixed). */
+static void modal_key(const double *c, const double *tilt, double dt, double fy, double fz, double *key) {
+    key[0] = nearbyint(dt * 1e9);  /* Python's round(): ties to even, as nearbyint's default mode */
+    key[1] = key[2] = 0.0;
+    if (tilt == NULL) return;
+    const double gravity = sqrt(sqrt(fy * fy + fz * fz) / c[MODAL_C_G]), alpha = atan2(fy, fz);
+    const long n_fine = (long)c[MODAL_C_TILT_N];
+    double xt = alpha * alpha;
+    if (xt > c[MODAL_C_TILT_MAX2]) xt = c[MODAL_C_TILT_MAX2];
+    xt /= c[MODAL_C_TILT_STEP];
+    long i = (long)xt;
+    if (i > n_fine - 1) i = n_fine - 1;
+    const double factor = sqrt(tilt[i] + (xt - (double)i) * (tilt[i + 1] - tilt[i]));
+    key[1] = nearbyint((gravity - 1.0) / c[MODAL_C_FACTOR_STEP]);
+    key[2] = nearbyint((factor - 1.0) / c[MODAL_C_FACTOR_STEP]);
 }
 
 /* modal_kf_step with its arguments packed: a[] the buffers' addresses (MODAL_A_* order), s[] the
  * scalars (MODAL_S_*). One ctypes call of two arguments instead of eighteen: converting each
- * argument cost more than the update's arithmetic. */
+ * argument cost more than the update's arithmetic. A step needs the matrices (Phi, G0, G1, Q) of
+ * its key (modal_key); s[MODAL_S_KEY] holds the key of those in a[]. Returns 0 (updated), 1 (the
+ * matrices of another key are needed: written to s[MODAL_S_KEY], nothing else done; the caller
+ * puts them in a[] and calls again) or 2 (dt not finite and positive, nothing done). */
 enum { MODAL_A_C, MODAL_A_BOB_Z, MODAL_A_J, MODAL_A_PHI, MODAL_A_G0, MODAL_A_G1, MODAL_A_Q, MODAL_A_H, MODAL_A_U,
-       MODAL_A_X, MODAL_A_P, MODAL_A_EQ, MODAL_A_T, MODAL_A_OUT, MODAL_A_N };
-enum { MODAL_S_NM, MODAL_S_Y, MODAL_S_STOP, MODAL_S_STEPPED, MODAL_S_N };
+       MODAL_A_X, MODAL_A_P, MODAL_A_EQ, MODAL_A_T, MODAL_A_OUT, MODAL_A_TILT, MODAL_A_N };
+enum { MODAL_S_NM, MODAL_S_Y, MODAL_S_STOP, MODAL_S_STEPPED, MODAL_S_DT, MODAL_S_KEY, MODAL_S_N = MODAL_S_KEY + 3 };
 
-void modal_kf_packed(double *const *a, const double *s) {
+int modal_kf_packed(double *const *a, double *s) {
+    const int stepped = (int)s[MODAL_S_STEPPED];
+    if (stepped) {
+        const double dt = s[MODAL_S_DT], *u = a[MODAL_A_U], g = a[MODAL_A_C][MODAL_C_G];
+        if (!(dt > 0.0) || !isfinite(dt)) return 2;
+        const double cp = cos(u[2]), sp = sin(u[2]);
+        double key[3];
+        modal_key(a[MODAL_A_C], a[MODAL_A_TILT], dt, u[0] * cp + (u[1] + g) * sp, -u[0] * sp + (u[1] + g) * cp, key);
+        double *held = s + MODAL_S_KEY;
+        if (key[0] != held[0] || key[1] != held[1] || key[2] != held[2]) {
+            memcpy(held, key, sizeof key);
+            return 1;
+        }
+    }
     modal_kf_step((long)s[MODAL_S_NM], a[MODAL_A_C], a[MODAL_A_BOB_Z], a[MODAL_A_J], a[MODAL_A_PHI], a[MODAL_A_G0],
                   a[MODAL_A_G1], a[MODAL_A_Q], a[MODAL_A_H], a[MODAL_A_U], s[MODAL_S_Y], s[MODAL_S_STOP],
-                  (int)s[MODAL_S_STEPPED], a[MODAL_A_X], a[MODAL_A_P], a[MODAL_A_EQ], a[MODAL_A_T], a[MODAL_A_OUT]);
+                  stepped, a[MODAL_A_X], a[MODAL_A_P], a[MODAL_A_EQ], a[MODAL_A_T], a[MODAL_A_OUT]);
+    return 0;
 }
 
 /* ---- ukf-dmtp-paper: one whole update (cosim/observers/ukf_paper.py holds the algorithm,

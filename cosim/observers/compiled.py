@@ -33,7 +33,7 @@ def clib() -> ctypes.CDLL | None:
     for f in (lib.ukf_sigma, lib.ukf_predict_finish, lib.ukf_update):
         f.restype = ctypes.c_int
     lib.modal_kf_packed.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
-    lib.modal_kf_packed.restype = None
+    lib.modal_kf_packed.restype = ctypes.c_int
     P = ctypes.c_void_p  # the kernels' functions by address
     lib.paper_ukf_step.argtypes = [dp, dp, P, dp, P, dp, dp, dp, ctypes.c_int, D, *([dp] * 13)]
     lib.paper_ukf_step.restype = ctypes.c_int

@@ -64,7 +64,7 @@ from typing import Any
 import numpy as np
 
 from cosim.errors import check_range
-from cosim.modal_model import ModalLiquid, ModalOptions
+from cosim.modal_model import FACTOR_STEP, ModalLiquid, ModalOptions
 from cosim.observers.base import Estimate, ObserverInputs, parse_options, register
 from cosim.observers.compiled import clib
 from cosim.observers.imu import ImuOptions, InputTrack
@@ -188,21 +188,24 @@ class ModalKF(Stateful):
             self._xb, self._Pb = np.zeros(self.nx), np.zeros((self.nx, self.nx))
             self._eqb, self._T = np.zeros(n), np.zeros((self.nx, self.nx))
             self._h = np.ascontiguousarray(self.h)
-            # constants in _filters.c's MODAL_C_* order
+            # constants in _filters.c's MODAL_C_* order; mode 1's tilt factor as a table (fixed law: none)
+            tilt = liq.tilt.table() if liq.tilt is not None else ([], 0.0, 1.0)
+            self._tilt = np.array(tilt[0])
             self._c = np.array([liq.g, liq.qs.liquid_mass_kg, liq.qs.I0, tank.a_m, tank.b_m,
                                 centroid_distance(fill), liq.alpha1, float(liq.opt.mode1_moment == "tilted-cg"),
-                                self.k_rest, self.opt.R])
+                                self.k_rest, self.opt.R, FACTOR_STEP, tilt[1], tilt[2], max(len(tilt[0]) - 1, 0)])
             self._bob_z, self._J = np.ascontiguousarray(liq.bob_z_m), np.ascontiguousarray(liq.J)
-            self._u, self._out = np.zeros(5), np.zeros(5)
+            self._u = np.zeros(5)
+            self._out = np.zeros(5 + len(self._extra_keys))  # th_qs, innovation, Fy, Fz, Mx, the extras
             # one call of modal_kf_packed per update: the buffers' addresses (MODAL_A_* order; the
-            # step's matrices, slots 3-6, set per update) and the scalars (MODAL_S_*)
+            # step's matrices, slots 3-6, set when the call asks for another key) and the scalars
+            # (MODAL_S_*: modes, reading, stop, stepped, dt, key of the matrices in slots 3-6)
             bufs = (self._c, self._bob_z, self._J, None, None, None, None, self._h, self._u, self._xb, self._Pb,
-                    self._eqb, self._T, self._out)
+                    self._eqb, self._T, self._out, self._tilt if liq.tilt is not None else None)
             self._addr = np.array([0 if a is None else a.ctypes.data for a in bufs], dtype=np.uintp)
-            self._scalars = np.array([n, math.nan, 0.0, 0.0])
+            self._scalars = np.array([n, math.nan, 0.0, 0.0, 0.0, math.nan, math.nan, math.nan])
             self._call = (self._lib.modal_kf_packed, self._addr.ctypes.data, self._scalars.ctypes.data)
             self._disc_addr: dict[tuple[int, tuple[int, int]], tuple[tuple[np.ndarray, ...], np.ndarray]] = {}
-            self._step_key: tuple[int, tuple[int, int]] | None = None  # whose addresses are in _addr
         self.reset()
 
     def reset(self) -> None:
@@ -313,23 +316,28 @@ class ModalKF(Stateful):
 
     # --- the update -------------------------------------------------------------------------
     def _update_compiled(self, inp: ObserverInputs, y: float | None, stepped: bool) -> Estimate:
-        """:meth:`update` (raw reading) as one call of ``modal_kf_packed`` (``_filters.c``)."""
-        if stepped:
-            key = (round(checked_dt(inp, f"observer.{self.name}") * 1e9), self.liquid.frequency_key(self.track.u))
-            if key != self._step_key:  # the matrices change with the key only (rarely between updates)
-                self._addr[3:7] = self._step_addresses(key)
-                self._step_key = key
+        """:meth:`update` (raw reading) as one call of ``modal_kf_packed`` (``_filters.c``; a
+        second one when the step needs matrices of another key: rarely between updates)."""
         self._u[...] = self.track.u
         sc = self._scalars
         sc[1] = math.nan if y is None else y
         stop = self._stop(inp) if y is None else None
         sc[2] = 0.0 if stop is None else stop
         sc[3] = 1.0 if stepped else 0.0
+        sc[4] = inp.dt_s
         fn, addr, scalars = self._call
-        fn(addr, scalars)
-        self._th_qs, self.innovation, fy, fz, mx = self._out.tolist()
+        status = fn(addr, scalars)
+        if status == 1:  # the key of the step's matrices (in sc[5:8]) changed
+            ns, kg, kt = sc[5:8].tolist()
+            self._addr[3:7] = self._step_addresses((int(ns), (int(kg), int(kt))))
+            status = fn(addr, scalars)
+        if status:  # 2: a bad step, which checked_dt names
+            checked_dt(inp, f"observer.{self.name}")
+            raise RuntimeError(f"observer.{self.name}: modal_kf_packed returned {status} at t_s={inp.t_s:g}")
+        o = self._out.tolist()
+        self._th_qs, self.innovation = o[0], o[1]
         self.observed = y is not None
-        return self._estimate((fy, fz, mx))
+        return Estimate(o[5], (o[2], o[3], o[4]), dict(zip(self._extra_keys, o[5:], strict=True)))
 
     def _estimate(self, loads: tuple[float, float, float]) -> Estimate:
         x = self.x[:self.nx].tolist()

@@ -3,12 +3,14 @@ the smoother model, saturation handling and its open loop."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 from filterpy.kalman import KalmanFilter
 
+from cosim.errors import ParameterError
 from cosim.observers import ObserverInputs, create
 from cosim.observers.modal_kf import ModalKF
 from cosim.sensing.smoother import LuenbergerSmoother
@@ -69,8 +71,6 @@ def test_the_one_call_compiled_update_equals_the_python_update(name: str) -> Non
     """modal_kf_packed (_filters.c: equilibrium, predict, correct or censor at the stop, loads
     with the tilted-c.g. moment) against ModalKF.update in Python, on a stream with clean,
     rejected and stop-saturated samples and roll: SP angle and loads to 1e-9 (relative)."""
-    import dataclasses
-
     fast, ref = (create(name, tank=TANK, fill=FILL, sensor=SENSOR) for _ in range(2))
     if fast._lib is None:
         pytest.skip("no C compiler: the compiled update is unavailable")
@@ -94,6 +94,40 @@ def test_the_one_call_compiled_update_equals_the_python_update(name: str) -> Non
     assert sa.keys() == sb.keys()
     for key in ("x", "P", "_eq"):
         np.testing.assert_allclose(sa[key], sb[key], rtol=1e-9, atol=1e-12, err_msg=key)
+
+
+@pytest.mark.parametrize("law", ["tilted", "fixed"])
+def test_the_compiled_update_asks_for_the_matrices_python_would_pick(law: str) -> None:
+    """modal_kf_packed computes the step matrices' key itself (_filters.c modal_key): for
+    inputs from rest to past the tilt table's last angle and steps of 1-20 ms it asks for
+    exactly (step in ns, ModalLiquid.frequency_key) of the Python model, or matrices would
+    differ between the compiled and the Python path."""
+    ob = create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR, options={"frequency_law": law})
+    assert isinstance(ob, ModalKF)
+    if ob._lib is None:
+        pytest.skip("no C compiler: the compiled update is unavailable")
+    rng = np.random.default_rng(7)
+    fn, addr, scalars = ob._call
+    keys = set()
+    for _ in range(3000):
+        u = np.array([rng.uniform(-12.0, 12.0), rng.uniform(-3.0, 3.0), rng.uniform(-0.3, 0.3), 0.0, 0.0])
+        dt = float(rng.choice([0.001, 0.005, 0.01, 0.02])) * (1.0 + 1e-12 * rng.standard_normal())
+        ob._u[...] = u
+        ob._scalars[3:8] = (1.0, dt, math.nan, math.nan, math.nan)  # stepped, no matrices held
+        assert fn(addr, scalars) == 1
+        got = tuple(int(v) for v in ob._scalars[5:8])
+        want = (round(dt * 1e9), *ob.liquid.frequency_key(u))
+        assert got == want, (u, dt)
+        keys.add(got[1:])
+    assert (len(keys) > 100) == (law == "tilted")
+
+
+def test_a_bad_step_is_named_on_the_compiled_path() -> None:
+    ob = create("modal-kf", tank=TANK, fill=FILL, sensor=SENSOR)
+    stream = _inputs(3)
+    ob.update(stream[0])
+    with pytest.raises(ParameterError, match="dt_s"):
+        ob.update(dataclasses.replace(stream[1], dt_s=0.0))
 
 
 def test_a_compiled_filter_resumed_from_its_state_continues_exactly() -> None:
@@ -157,7 +191,6 @@ def test_a_reading_at_the_stop_is_a_bound() -> None:
 
 
 def test_options_are_checked() -> None:
-    from cosim.errors import ParameterError
 
     for bad in ({"reading": "filtered"}, {"q": [1.0, 2.0, 3.0]}, {"damping_ratio": -1}, {"saturation": "x"},
                 {"nope": 1}):
