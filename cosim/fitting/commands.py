@@ -12,6 +12,12 @@ from pathlib import Path
 
 
 def add_arguments(sub: argparse._SubParsersAction) -> None:
+    """The workflow's subcommands, one parser each."""
+    for add in (_add_dataset, _add_fit, _add_family, _add_errormap, _add_spectrum):
+        add(sub)
+
+
+def _add_dataset(sub: argparse._SubParsersAction) -> None:
     ds = sub.add_parser("dataset", help="excitation datasets of a fluid backend (CFD) for fitting")
     dss = ds.add_subparsers(dest="dataset_command", required=True)
     g = dss.add_parser("generate", help="run a dataset spec's cases (Dask, resumable) into one HDF5 file")
@@ -33,6 +39,8 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     x.add_argument("--case", action="append", help="only this case (repeatable)")
     x.set_defaults(fn=cmd_dataset_export)
 
+
+def _add_fit(sub: argparse._SubParsersAction) -> None:
     f = sub.add_parser("fit", help="fit pendulum models to datasets with a genetic algorithm (loss (15))")
     f.add_argument("datasets", nargs="+", help="dataset files of one tank, fitted together (e.g. steps and sines)")
     f.add_argument("--model", default="dmtp", help="sp, tp, dmtp, tpsp, comma-separated, or all")
@@ -51,6 +59,8 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--quiet", action="store_true")
     f.set_defaults(fn=cmd_fit)
 
+
+def _add_family(sub: argparse._SubParsersAction) -> None:
     fm = sub.add_parser("family", help="a fitted model family over fill from the per-fill fits of slosh-cosim fit "
                                        "(<fits>/<kind>/family.yaml, usable at any fill in the fitted range)")
     fm.add_argument("fits", help="output directory of slosh-cosim fit")
@@ -60,12 +70,19 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     fm.add_argument("--joint", action="store_true",
                     help="also refine the family jointly over the dataset's fills (coordinates as polynomials in "
                          "fill, cosim/fitting/joint.py) -> <fits>/<kind>/family_joint.yaml; needs --dataset")
+    fm.add_argument("--joint-on", nargs="+", metavar="DATASET",
+                    help="--joint on these datasets instead of --dataset (several of one tank, e.g. steps and sines, "
+                         "refined together on every case at the fitted fills; implies --joint)")
+    fm.add_argument("--weights", default="case", choices=("case", "dataset"),
+                    help="--joint: loss weights: every case alike, or every dataset alike (--joint-on A B)")
     fm.add_argument("--degree", type=int, default=2, help="--joint: degree of the polynomials in fill")
     fm.add_argument("--damping", default="linear", choices=("linear", "quadratic"),
                     help="--joint: damping law (quadratic adds c + d |q'| per DOF to the refinement)")
     fm.add_argument("--max-nfev", type=int, default=40, help="--joint: most loss evaluations of the refinement")
     fm.set_defaults(fn=cmd_family)
 
+
+def _add_errormap(sub: argparse._SubParsersAction) -> None:
     e = sub.add_parser("errormap", help="normalised errors of fitted models over datasets' conditions (Fig. 8)")
     e.add_argument("fits", help="output directory of slosh-cosim fit")
     e.add_argument("datasets", nargs="+", help="dataset files to evaluate on")
@@ -73,6 +90,8 @@ def add_arguments(sub: argparse._SubParsersAction) -> None:
     e.add_argument("--out", help="output directory (default <fits>/errormap)")
     e.set_defaults(fn=cmd_errormap)
 
+
+def _add_spectrum(sub: argparse._SubParsersAction) -> None:
     s = sub.add_parser("spectrum", help="FFT of the liquid loads of a run directory or dataset case (Fig. 2d)")
     s.add_argument("source", help="run directory or dataset file")
     s.add_argument("--case", action="append", help="dataset case name (repeatable; default: all)")
@@ -243,22 +262,24 @@ def _write_family_file(out: Path, kind: str, family: dict, how: str) -> Path:
 
 
 def _joint_family(a: argparse.Namespace, fits: Path, kind: str, family: dict, ds, names: dict | None) -> None:
-    """``--joint``: refine ``family`` over the fills of ``ds`` and write ``family_joint.yaml``."""
+    """``--joint``: refine ``family`` over the fills of ``ds`` (on the cases ``names`` per fill,
+    or on every case there) and write ``family_joint.yaml``."""
     from cosim.fitting.joint import refine_jointly
 
     def progress(k: int) -> None:
         print(f"\r{kind}: joint refinement, Jacobian {k}", end="", file=sys.stderr, flush=True)
 
     r = refine_jointly(kind, family, ds, degree=a.degree, quadratic=a.damping == "quadratic", max_nfev=a.max_nfev,
-                       names=names, progress=progress)
+                       names=names, weights=a.weights, progress=progress)
     print(file=sys.stderr)
+    on = " + ".join(Path(m["path"]).name for m in ds.meta["merged_from"]) if "merged_from" in ds.meta else ds.path.name
     path = _write_family_file(fits / kind / "family_joint.yaml", kind, r.family,
-                              f"refined jointly on {ds.path.name} (degree {a.degree}, {a.damping} damping)")
+                              f"refined jointly on {on} (degree {a.degree}, {a.damping} damping, {a.weights} weights)")
     fmt = " ".join(f"{f:g}: {r.J_before[f]:.4g} -> {r.J_after[f]:.4g}" for f in r.J_before)
     print(f"{kind}: {path} (J per fill {fmt}; {r.nfev} evaluations, {r.wall_s:.0f} s)")
     if r.worse:
         before, after = sum(r.J_before.values()), sum(r.J_after.values())
-        print(f"  warning: {kind}: the joint family fits {ds.path.name} worse than the per-fill family (J summed over "
+        print(f"  warning: {kind}: the joint family fits {on} worse than the per-fill family (J summed over "
               f"the fills {before:.4g} -> {after:.4g}; a degree-{a.degree} polynomial in fill does not hold what the "
               "fits hold): keep family.yaml, or try another --degree", file=sys.stderr)
 
@@ -268,18 +289,19 @@ def cmd_family(a: argparse.Namespace) -> int:
     from cosim.fitting.space import FIT_KINDS
 
     fits = Path(a.fits)
-    if a.joint and not a.dataset:
-        return _bad("family: --joint needs --dataset (the dataset the fits were made on: it refines on its cases)")
+    a.joint = a.joint or bool(a.joint_on)
+    if a.joint and not (a.dataset or a.joint_on):
+        return _bad("family: --joint needs --dataset (the dataset the fits were made on: it refines on its cases) "
+                    "or --joint-on DATASET...")
     kinds = [k.strip() for k in a.model.split(",")] if a.model else [
         k for k in FIT_KINDS if len(list((fits / k).glob("fill_*.yaml"))) >= 2]
     if not kinds:
         return _bad(f"family: {fits}: no kind fitted at two fills or more (<kind>/fill_*.yaml)")
     try:
-        ds = None
-        if a.dataset:
-            from cosim.dataset.store import load_dataset
+        from cosim.dataset.store import load_dataset, merge_datasets
 
-            ds = load_dataset(a.dataset)
+        ds = load_dataset(a.dataset) if a.dataset else None
+        joint_ds = merge_datasets([load_dataset(p) for p in a.joint_on]) if a.joint_on else ds
         for kind in kinds:
             if kind not in FIT_KINDS:
                 return _bad(f"family: --model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")
@@ -290,8 +312,8 @@ def cmd_family(a: argparse.Namespace) -> int:
             for jump in family["branch_jumps"]:
                 print(f"  warning: {kind} fits on different branches between fills {jump}: the family there "
                       "interpolates across them; check it on held-out data (slosh-cosim errormap)", file=sys.stderr)
-            if a.joint:
-                _joint_family(a, fits, kind, family, ds, case_names)
+            if a.joint:  # on the fits' own cases, or on every case of --joint-on at the fitted fills
+                _joint_family(a, fits, kind, family, joint_ds, None if a.joint_on else case_names)
     except (ValueError, DatasetError) as exc:  # ParameterError is a ValueError
         return _bad(f"family: {exc}")
     return 0

@@ -196,8 +196,10 @@ def refine_jointly(kind: str, family: Mapping[str, Any], dataset: Dataset, *, de
     sources = [f"joint, degree {degree}, from {s}" for s in family.get("sources") or [""] * len(fills)]
     out = fam.build_family(kind, tank, list(zip(fills, members, sources, strict=True)))
     after = prob.J_per_fill(members)
+    sets = dataset.meta.get("merged_from") or [{"path": str(dataset.path)}]  # several: merge_datasets
     out["joint"] = {"degree": degree, "damping": "quadratic" if quadratic else "linear", "weights": weights,
-                    "dataset": str(dataset.path), "cases": sum(len(b.cases) for b in prob.batches.values()),
+                    "dataset": " + ".join(m["path"] for m in sets),
+                    "cases": sum(len(b.cases) for b in prob.batches.values()),
                     "J_before": [before[f] for f in fills],
                     "J_after": [after[f] for f in fills], "nfev": int(res.nfev)}
     return JointResult(out, before, after, int(res.nfev), time.perf_counter() - t0)

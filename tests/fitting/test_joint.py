@@ -105,6 +105,28 @@ def test_the_cli_writes_a_family_the_reader_takes(tmp_path: Path, capsys: pytest
     assert 0.4 < values["L_m"] / read_params_file(path, "test", "sp", 0.5)["L_m"] < 1.6
 
 
+def test_the_cli_refines_on_several_datasets_weighed_alike(tmp_path: Path) -> None:
+    """``--joint-on A B --weights dataset``: the step fits refined on No.1's steps and No.2's sines
+    together (every case at the fitted fills, each dataset weighing alike), said in the file."""
+    import shutil
+
+    from cosim.cli import main
+
+    (tmp_path / "sp").mkdir()
+    for f in ("fill_40.yaml", "fill_50.yaml"):
+        shutil.copy(REPO / "data" / "fits" / "no1_step" / "sp" / f, tmp_path / "sp" / f)
+    on = [REPO / "data" / "no1_step.h5", REPO / "data" / "no2_sine.h5"]
+    assert main(["family", str(tmp_path), "--joint-on", *map(str, on), "--weights", "dataset", "--degree", "1",
+                 "--max-nfev", "3"]) == 0
+    path = tmp_path / "sp" / "family_joint.yaml"
+    joint = load_yaml(path.read_text())["family"]["joint"]
+    n_cases = sum(len(load_dataset(d).select(fill=f)) for d in on for f in (0.4, 0.5))
+    assert joint["weights"] == "dataset" and joint["cases"] == n_cases
+    assert "no1_step.h5 + no2_sine.h5" in path.read_text().splitlines()[0]
+    assert joint["dataset"] == " + ".join(map(str, on))
+    assert sum(joint["J_after"]) < sum(joint["J_before"])
+
+
 def _mean_E(kind: str, params, cases: list, fill: float) -> float:  # type: ignore[no-untyped-def]
     b = CaseBatch.build(cases, TANK.liquid_mass_kg(fill) * TANK.g_mps2, 2)
     return float(np.mean(np.sqrt(b.case_losses(kind, params.kernel_vector(TANK, fill)[None, :])[0].sum(axis=1))))
