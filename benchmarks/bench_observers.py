@@ -6,8 +6,10 @@ Each observer gets the same stream of ObserverInputs (dt = 10 ms, noisy IMU-like
 sine float-board reading); the figure is the best of 3 timed runs of 2000 updates, in
 microseconds per update (IMU conditioning + model / sigma-point propagation + filter +
 SP force formula, or the modal loads). Target (issue "observer"): <= 200 us for the UKFs; the
-modal Kalman filter (linear, 4 states) should be far below them. The last line is the part every
-observer's update shares: the IMU conditioning (InputTrack.advance, Python) that feeds the models.
+modal Kalman filter (linear, 4 states) should be far below them. The last lines: the part every
+observer's update shares, the IMU conditioning (InputTrack.advance, Python) that feeds the models,
+and the compiled call alone of the observers that make one (their filter's arithmetic; reached
+through the observers' private call tuples, as only a benchmark should).
 """
 
 from __future__ import annotations
@@ -67,6 +69,31 @@ def conditioning_us(stream: list[ObserverInputs]) -> float:
     return best
 
 
+def compiled_call_us(name: str, stream: list[ObserverInputs], tank: EllipticalTank) -> float | None:
+    """The observer's one compiled call per update alone (repeated on the state after 50
+    updates, a board reading given), or None when it makes none (no C compiler)."""
+    obs = create(name, tank=tank, fill=0.5, model_params=None, options={})
+    for inp in stream[:50]:
+        obs.update(inp)
+    if getattr(obs, "_call", None) is not None:  # modal-kf: (function, addresses, scalars)
+        fn, addr, scalars = obs._call
+        def call() -> object:
+            return fn(addr, scalars)
+    elif getattr(obs, "_compiled", None) is not None:  # the UKFs: (function, leading, trailing arguments)
+        fn, head, tail = obs._compiled
+        def call() -> object:
+            return fn(*head, 1, 0.01, *tail)
+    else:
+        return None
+    best = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for _ in range(2000):
+            call()
+        best = min(best, (time.perf_counter() - t0) / 2000 * 1e6)
+    return best
+
+
 def main() -> None:
     tank = EllipticalTank()
     stream = inputs(2001)
@@ -74,6 +101,10 @@ def main() -> None:
     for label, name, opts in CASES:
         print(f"{label:40s} {cost_us(name, opts, stream, tank):10.1f}")
     print(f"{'(shared: IMU conditioning alone)':40s} {conditioning_us(stream):10.1f}")
+    for name in ("ukf-dmtp-paper", "ukf-dmtp-full", "modal-kf"):
+        us = compiled_call_us(name, stream, tank)
+        if us is not None:
+            print(f"{'(' + name + ': its compiled call alone)':40s} {us:10.1f}")
 
 
 if __name__ == "__main__":
