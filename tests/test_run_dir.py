@@ -85,12 +85,13 @@ def test_ctrl_c_while_writing_results_finishes_them_first(tmp_path: Path, monkey
 
     monkeypatch.setattr(api, "write_json", write_json)
     out = tmp_path / "run"
+    before = signal.getsignal(signal.SIGINT)  # SIG_IGN in a shell's background job, else Python's
     with pytest.raises(KeyboardInterrupt, match="they are complete"):
         _run(out)
     assert sent == ["metrics.json"]
     info = json.loads((out / "run.json").read_text())
     assert info["status"] == "complete" and (out / "timeseries.h5").exists()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert signal.getsignal(signal.SIGINT) is before  # restored
 
 
 def test_the_parameter_files_a_run_read_are_kept_with_it(tmp_path: Path) -> None:
