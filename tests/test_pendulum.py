@@ -161,6 +161,55 @@ def test_quadratic_damping_decays_as_harmonic_balance_says(kind: str) -> None:
     assert y_arr[peaks[-1]] < 0.5 * amp0  # it did decay
 
 
+def _free_decay(m: PendulumModel, x0: np.ndarray, dt: float, n: int) -> np.ndarray:
+    st = m.stepper(x0)
+    out = [st.x[0].copy()]
+    for _ in range(n):
+        st.step(np.zeros(5), None, dt)
+        out.append(st.x[0].copy())
+    return np.array(out)
+
+
+@pytest.mark.parametrize("kind", ["sp", "tp"])
+def test_breaking_damping_removes_the_energy_it_says(kind: str) -> None:
+    """th'' = ... - (c + d |th'| + kb max(0, |th'| - wb)) th': the swing energy lost in a free
+    decay from 0.6 rad equals the integral of the damping's power M00 (c + d |w| + kb max(0,
+    |w| - wb)) w^2 (to 1e-4), and the breaking part takes energy only while |th'| > wb."""
+    brk = {"c1_1ps": 0.02, "d1_1prad": 0.3, "kb1_1prad": 2.0, "wb1_radps": 0.5}
+    p = (SPParams(m1_kg=5000.0, L_m=1.0, H_m=0.5, **brk) if kind == "sp" else
+         TPParams(m1_kg=5000.0, ap_m=0.6, bp_m=0.4, zc_m=0.0, **brk))
+    m = PendulumModel(kind, p, TANK, FILL)
+    x0 = m.rest_state()
+    x0[0] = 0.6
+    dt, n = 1e-3, 8000
+    X = _free_decay(m, x0, dt, n)
+    th, w = X[:, 0], X[:, 1]
+    # M00 of the swing angle: m1 L^2 (SP), m1 (ap^2 cos^2 + bp^2 sin^2) (trammel)
+    M00 = 5000.0 * (1.0 if kind == "sp" else 0.36 * np.cos(th) ** 2 + 0.16 * np.sin(th) ** 2)
+    power = M00 * (0.02 + 0.3 * np.abs(w) + 2.0 * np.maximum(0.0, np.abs(w) - 0.5)) * w * w
+    lost = m.energy(X[0]) - np.array([m.energy(x) for x in X])
+    dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * dt)])
+    assert lost[-1] > 0.5 * lost.max() > 0
+    np.testing.assert_allclose(lost, dissipated, atol=1e-4 * lost[-1])
+    assert np.abs(w).max() > 1.0 and np.abs(w[-500:]).max() < 0.5  # it broke, then rang below the onset
+    without = _free_decay(PendulumModel(kind, dataclasses.replace(p, kb1_1prad=0.0), TANK, FILL), x0, dt, n)
+    assert m.energy(X[-1]) < 0.8 * m.energy(without[-1])
+
+
+@pytest.mark.parametrize("kind", ["sp", "tp", "dmtp", "tpsp"])
+def test_below_its_onset_breaking_damping_changes_nothing(kind: str) -> None:
+    """A free swing whose rates stay below the onset wb: the same trajectory, bit for bit, as
+    without breaking damping (the term is exactly zero there)."""
+    p = default_params(kind, TANK, FILL)
+    brk = {"kb1_1prad": 5.0, "wb1_radps": 2.0} | ({"kb2_1prad": 5.0, "wb2_radps": 2.0} if hasattr(p, "c2_1ps") else {})
+    m0, m1 = PendulumModel(kind, p, TANK, FILL), PendulumModel(kind, dataclasses.replace(p, **brk), TANK, FILL)
+    x0 = m0.rest_state()
+    x0[0] = 0.1
+    a, b = _free_decay(m0, x0, 0.01, 600), _free_decay(m1, x0, 0.01, 600)
+    assert np.abs(a[:, m0.n_dof:]).max() < 2.0
+    assert np.array_equal(a, b)
+
+
 def _mode1_initial_state(m: PendulumModel, amp: float) -> np.ndarray:
     x = np.zeros(m.state_size)
     if m.kind == "dmtp":

@@ -10,6 +10,9 @@ import os
 import sys
 from pathlib import Path
 
+DAMPINGS = ("linear", "quadratic", "breaking")
+"""cosim.fitting.space.DAMPINGS, not imported from there: building the parser stays light."""
+
 
 def add_arguments(sub: argparse._SubParsersAction) -> None:
     """The workflow's subcommands, one parser each."""
@@ -46,8 +49,9 @@ def _add_fit(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--model", default="dmtp", help="sp, tp, dmtp, tpsp, comma-separated, or all")
     f.add_argument("--fills", help="comma-separated fills (default: all of the dataset's)")
     f.add_argument("--cases", default="step", choices=("step", "sine", "all"), help="which cases to fit on")
-    f.add_argument("--damping", default="linear", choices=("linear", "quadratic"),
-                   help="damping law per DOF: linear c, or c + d |q'| (grows with amplitude)")
+    f.add_argument("--damping", default="linear", choices=DAMPINGS,
+                   help="damping law per DOF: linear c; c + d |q'| (grows with amplitude); or also "
+                        "kb max(0, |q'| - wb) (breaking: sets in above an onset rate)")
     f.add_argument("--weights", default="case", choices=("case", "dataset"),
                    help="loss weights: every case alike, or every dataset alike (several datasets fitted together)")
     f.add_argument("--restarts", type=int, default=8)
@@ -76,8 +80,9 @@ def _add_family(sub: argparse._SubParsersAction) -> None:
     fm.add_argument("--weights", default="case", choices=("case", "dataset"),
                     help="--joint: loss weights: every case alike, or every dataset alike (--joint-on A B)")
     fm.add_argument("--degree", type=int, default=2, help="--joint: degree of the polynomials in fill")
-    fm.add_argument("--damping", default="linear", choices=("linear", "quadratic"),
-                    help="--joint: damping law (quadratic adds c + d |q'| per DOF to the refinement)")
+    fm.add_argument("--damping", default="linear", choices=DAMPINGS,
+                    help="--joint: the damping law refined (quadratic: also d of c + d |q'| per DOF; breaking: also "
+                         "kb, wb of kb max(0, |q'| - wb)); the others stay as the fits have them")
     fm.add_argument("--max-nfev", type=int, default=40, help="--joint: most loss evaluations of the refinement")
     fm.set_defaults(fn=cmd_family)
 
@@ -269,7 +274,7 @@ def _joint_family(a: argparse.Namespace, fits: Path, kind: str, family: dict, ds
     def progress(k: int) -> None:
         print(f"\r{kind}: joint refinement, Jacobian {k}", end="", file=sys.stderr, flush=True)
 
-    r = refine_jointly(kind, family, ds, degree=a.degree, quadratic=a.damping == "quadratic", max_nfev=a.max_nfev,
+    r = refine_jointly(kind, family, ds, degree=a.degree, damping=a.damping, max_nfev=a.max_nfev,
                        names=names, weights=a.weights, progress=progress)
     print(file=sys.stderr)
     on = " + ".join(Path(m["path"]).name for m in ds.meta["merged_from"]) if "merged_from" in ds.meta else ds.path.name

@@ -46,8 +46,9 @@ class GASettings:
     polish: bool = True
     nsub: int = 2
     damping: str = "linear"
-    """``linear`` (c per DOF) or ``quadratic`` (c + d |q'| per DOF: a damping that grows with
-    amplitude, :mod:`cosim.pendulum.params`)."""
+    """``linear`` (c per DOF), ``quadratic`` (c + d |q'| per DOF: a damping that grows with
+    amplitude) or ``breaking`` (and kb max(0, |q'| - wb) on top: one that sets in above an onset
+    rate), :mod:`cosim.pendulum.params`, :data:`cosim.fitting.space.DAMPINGS`."""
     weights: str = "case"
     """Case weights of the loss: ``case`` (all alike, the seed's) or ``dataset`` (each dataset
     fitted together weighs alike, :func:`cosim.fitting.loss.case_weights`)."""
@@ -97,7 +98,7 @@ def _one_restart(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseD
     """One DE restart (seed ``settings.seed + i``); ``report``: a line on stderr every tenth of
     the generations (restarts run in worker processes: a restart can take minutes)."""
     t0 = time.perf_counter()
-    space = search_space(kind, tank, fill, settings.damping == "quadratic")
+    space = search_space(kind, tank, fill, settings.damping)
     batch = CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, settings.nsub, settings.weights)
     obj = Objective(space, batch)
     x0 = space.coords(default_params(kind, tank, fill))
@@ -187,7 +188,7 @@ def fit_model(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData
     t0 = time.perf_counter()
     if any(abs(c.fill - fill) > 1e-9 for c in cases):
         raise ValueError(f"fit_model: every case must be at fill {fill}")
-    space = search_space(kind, tank, fill, settings.damping == "quadratic")
+    space = search_space(kind, tank, fill, settings.damping)
     runs: list[RestartResult] = []
     idx = list(range(settings.restarts))
     if workers > 1 and len(idx) > 1:

@@ -3,7 +3,9 @@ every fill's cases at once.
 
 A family built from per-fill fits (:mod:`cosim.pendulum.family`) interpolates coordinates that
 were each fitted alone. Here each normalised coordinate (``q_n``, ``r_n``, ``h_n``, ``shape``,
-``zeta_n`` and, with ``quadratic``, the quadratic dampings ``dq_n``) is a polynomial of degree
+``zeta_n`` and, by the damping law, the quadratic dampings ``dq_n`` (``quadratic``) and the
+breaking dampings ``kb_n``, ``ab_n`` (``breaking``); those not refined are held as the family
+has them) is a polynomial of degree
 ``degree`` in fill, started from the least-squares polynomial through the per-fill values and
 refined by trust-region least squares (:func:`scipy.optimize.least_squares`) on the loss (15)
 summed over the cases of every fitted fill: ``J = sum_fills sum_c J_c``. Dampings are held at
@@ -34,6 +36,7 @@ import numpy as np
 from cosim.dataset.store import CaseData, Dataset
 from cosim.errors import ParameterError
 from cosim.fitting.loss import PENALTY, CaseBatch
+from cosim.fitting.space import DAMPINGS
 from cosim.pendulum import family as fam
 from cosim.pendulum.params import PendulumParams, params_from_dict
 from cosim.tank import EllipticalTank
@@ -41,7 +44,7 @@ from cosim.tank import EllipticalTank
 DIFF_STEP = 1e-4
 """Forward-difference step of the Jacobian, absolute, in the polynomial coefficients (the
 coordinates are of order 0.1-10)."""
-NONNEGATIVE = ("zeta", "dq")
+NONNEGATIVE = ("zeta", "dq", "kb", "ab")
 """Coordinates that are dampings: held at zero or above."""
 
 
@@ -76,15 +79,17 @@ class _Problem:
     fill's cases."""
 
     def __init__(self, kind: str, family: Mapping[str, Any], tank: EllipticalTank,
-                 cases: Mapping[float, list[CaseData]], degree: int, quadratic: bool, weights: str = "case") -> None:
+                 cases: Mapping[float, list[CaseData]], degree: int, damping: str, weights: str = "case") -> None:
         self.kind, self.tank = kind, tank
         self.fills = np.array([float(f) for f in family["fills"]])
         coords = {n: [float(v) for v in vals] for n, vals in family["coordinates"].items()}
-        for n in fam.QUADRATIC[kind]:
-            coords.setdefault(n, [0.0] * self.fills.size)  # a linear-damping family
+        extra = fam.QUADRATIC[kind] + fam.BREAKING[kind]
+        for n in extra:
+            coords.setdefault(n, [0.0] * self.fills.size)  # a family without that damping
         self.near = coords
-        self.names = list(fam.COORDINATES[kind]) + (list(fam.QUADRATIC[kind]) if quadratic else [])
-        self.fixed = {n: coords[n] for n in fam.QUADRATIC[kind] if not quadratic}
+        refined = {"linear": (), "quadratic": fam.QUADRATIC[kind], "breaking": extra}[damping]
+        self.names = list(fam.COORDINATES[kind]) + list(refined)
+        self.fixed = {n: coords[n] for n in extra if n not in refined}
         self.centre = float(self.fills.mean())
         self.shape = (len(self.names), degree + 1)
         self.x0 = np.array([np.polyfit(self.fills - self.centre, coords[n], degree) for n in self.names]).ravel()
@@ -164,7 +169,7 @@ def cases_by_fill(dataset: Dataset, fills: list[float], names: Mapping[float, li
 
 
 def refine_jointly(kind: str, family: Mapping[str, Any], dataset: Dataset, *, degree: int = 2,
-                   quadratic: bool = False, max_nfev: int = 40, names: Mapping[float, list[str]] | None = None,
+                   damping: str = "linear", max_nfev: int = 40, names: Mapping[float, list[str]] | None = None,
                    weights: str = "case", progress: Callable[[int], None] | None = None) -> JointResult:
     """Refine the family section ``family`` (of per-fill fits of ``kind``) on ``dataset``'s
     cases at its fills (module docstring); ``names``: the cases per fill the fits used (default:
@@ -179,7 +184,9 @@ def refine_jointly(kind: str, family: Mapping[str, Any], dataset: Dataset, *, de
     tank = EllipticalTank(a_m=float(t["a_m"]), b_m=float(t["b_m"]), length_m=float(t["length_m"]),
                           rho_kgpm3=float(t.get("density_kgpm3", 1000.0)))
     t0 = time.perf_counter()
-    prob = _Problem(kind, family, tank, cases_by_fill(dataset, fills, names), degree, quadratic, weights)
+    if damping not in DAMPINGS:
+        raise ValueError(f"damping: got {damping!r}; allowed: {', '.join(DAMPINGS)}")
+    prob = _Problem(kind, family, tank, cases_by_fill(dataset, fills, names), degree, damping, weights)
     with warnings.catch_warnings():  # members of the given family held inside the tank: said when it was built
         warnings.simplefilter("ignore")
         before = prob.J_per_fill([fam.family_params(kind, family, f, "family") for f in fills])
@@ -197,7 +204,7 @@ def refine_jointly(kind: str, family: Mapping[str, Any], dataset: Dataset, *, de
     out = fam.build_family(kind, tank, list(zip(fills, members, sources, strict=True)))
     after = prob.J_per_fill(members)
     sets = dataset.meta.get("merged_from") or [{"path": str(dataset.path)}]  # several: merge_datasets
-    out["joint"] = {"degree": degree, "damping": "quadratic" if quadratic else "linear", "weights": weights,
+    out["joint"] = {"degree": degree, "damping": damping, "weights": weights,
                     "dataset": " + ".join(m["path"] for m in sets),
                     "cases": sum(len(b.cases) for b in prob.batches.values()),
                     "J_before": [before[f] for f in fills],

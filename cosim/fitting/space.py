@@ -12,8 +12,10 @@ way that keeps most of the box physically valid (tank semi-axes a, b; liquid mas
   parameter classes (an invalid point gets a penalty loss, see :mod:`cosim.fitting.loss`);
 - the DMTP rod as a share ``fr`` in [0.02, 1] of the room below the trammel's lowest point
   down to the lowest rest height the DMTP allows for m2 (b below the tank bottom);
-- dampings ``c`` [1/s] in [0, 1.5] (damping ratio up to ~0.25 at 0.5 Hz) and, with
-  ``quadratic``, ``d`` [1/rad] in [0, D_MAX_1PRAD] per DOF;
+- dampings ``c`` [1/s] in [0, 1.5] (damping ratio up to ~0.25 at 0.5 Hz) and, by the
+  damping law (:data:`DAMPINGS`), ``d`` [1/rad] in [0, D_MAX_1PRAD] per DOF (``quadratic``),
+  and also the breaking gain ``kb`` [1/rad] in [0, KB_MAX_1PRAD] and onset rate ``wb``
+  [rad/s] in WB_RANGE_RADPS per DOF (``breaking``);
 - every small-amplitude natural frequency of the model at most ``FREQ_CEILING`` times the
   liquid's third linear lateral mode (:func:`cosim.pendulum.defaults.modes`). Without it the
   DMTP fits to dataset No.1 turned into a 1 % mass on a tiny trammel carrying the rest on a
@@ -50,7 +52,15 @@ C_MAX_1PS = 1.5
 D_MAX_1PRAD = 3.0
 """Largest quadratic damping searched [1/rad]: a damping ratio (4 / 3 pi) d A of 0.2 at 0.16 rad
 (the CFD's grows by ~0.013 from 1 to 5 m/s^2 steps at 50 %: d ~ 0.1)."""
+KB_MAX_1PRAD = 5.0
+"""Largest breaking gain searched [1/rad] (the CDLC-relevant fits at 50 % take ~0.5-0.7)."""
+WB_RANGE_RADPS = (0.05, 4.0)
+"""Onset rates searched [rad/s]: a swing of 0.02-1.3 rad at 0.5 Hz (4 rad/s: off in practice)."""
 Q_MIN = 0.02
+DAMPINGS = ("linear", "quadratic", "breaking")
+"""Damping laws a fit searches (:mod:`cosim.pendulum.params`): ``c`` per DOF; ``c + d |q'|``;
+``c + d |q'| + kb max(0, |q'| - wb)``."""
+_EXTRA_DAMPINGS = ("d1_1prad", "d2_1prad", "kb1_1prad", "wb1_radps", "kb2_1prad", "wb2_radps")
 
 
 @dataclass(frozen=True)
@@ -92,7 +102,7 @@ class SearchSpace:
             p = TPSPParams(m1_kg=v["q"] * v["s"] * m, m2_kg=v["q"] * (1 - v["s"]) * m, ap_m=v["ap_m"],
                            bp_m=v["bp_m"], zc_m=v["sc"] * (b - v["bp_m"]), L2_m=L2, H2_m=v["zb2_m"] + L2,
                            c1_1ps=v["c1_1ps"], c2_1ps=v["c2_1ps"])
-        quad = {n: v[n] for n in ("d1_1prad", "d2_1prad") if n in v}
+        quad = {n: v[n] for n in _EXTRA_DAMPINGS if n in v}
         if quad:
             p = replace(p, **quad)  # type: ignore[arg-type]  # mypy cannot replace() on a union
         p.kernel_vector(self.tank, self.fill)  # full validation (geometry, fixed mass)
@@ -126,15 +136,17 @@ class SearchSpace:
             q = (p.m1_kg + p.m2_kg) / m
             v = {"q": q, "s": p.m1_kg / (q * m), "ap_m": p.ap_m, "bp_m": p.bp_m, "sc": p.zc_m / (b - p.bp_m),
                  "zb2_m": p.H2_m - p.L2_m, "L2_m": p.L2_m, "c1_1ps": p.c1_1ps, "c2_1ps": p.c2_1ps}
-        v.update({n: getattr(p, n) for n in ("d1_1prad", "d2_1prad") if hasattr(p, n)})
+        v.update({n: getattr(p, n) for n in _EXTRA_DAMPINGS if hasattr(p, n)})
         x = np.array([v[n] for n in self.names])
         lo, hi = np.array(self.bounds).T
         return np.clip(x, lo, hi)
 
 
-def search_space(kind: str, tank: EllipticalTank, fill: float, quadratic: bool = False) -> SearchSpace:
+def search_space(kind: str, tank: EllipticalTank, fill: float, damping: str = "linear") -> SearchSpace:
     """The search space of ``kind`` for ``tank`` at area ``fill`` (see the module doc);
-    ``quadratic``: the quadratic dampings ``d`` [1/rad] are searched too."""
+    ``damping``: the law (:data:`DAMPINGS`) whose parameters are searched besides ``c``."""
+    if damping not in DAMPINGS:
+        raise ValueError(f"--damping: got {damping!r}; allowed: {', '.join(DAMPINGS)}")
     a, b = tank.a_m, tank.b_m
     q = ("q", (Q_MIN, 1.0))
     s = ("s", (0.001, 0.999))
@@ -148,8 +160,12 @@ def search_space(kind: str, tank: EllipticalTank, fill: float, quadratic: bool =
     }
     if kind not in rows:
         raise ValueError(f"--model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")
-    if quadratic:
-        rows[kind] += [(f"d{i + 1}_1prad", (0.0, D_MAX_1PRAD)) for i in range(1 if kind in ("sp", "tp") else 2)]
+    dofs = range(1, 2 if kind in ("sp", "tp") else 3)
+    if damping != "linear":
+        rows[kind] += [(f"d{i}_1prad", (0.0, D_MAX_1PRAD)) for i in dofs]
+    if damping == "breaking":
+        rows[kind] += [row for i in dofs for row in ((f"kb{i}_1prad", (0.0, KB_MAX_1PRAD)),
+                                                    (f"wb{i}_radps", WB_RANGE_RADPS))]
     names, bounds = zip(*rows[kind], strict=True)
     f_max = FREQ_CEILING * modes(tank, fill, 3).modes[2].freq_Hz
     return SearchSpace(kind, tank, fill, tuple(names), tuple(bounds), f_max)

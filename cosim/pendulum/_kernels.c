@@ -67,8 +67,8 @@ void NAME##_energy_n(long n, const double *p, long ps, const double *x, double p
     for (long i = 0; i < n; ++i) out[i] = NAME##_energy(p + i * ps, x + i * (NX), phi);      \
 }
 
-/* ---- sp: 1 DOF, 9 parameters ---- */
-#define SP_NP 9
+/* ---- sp: 1 DOF, 11 parameters ---- */
+#define SP_NP 11
 #define SP_NX 2
 
 static void sp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -78,7 +78,9 @@ static void sp_accel(const double *p, const double *x, const double *u, double *
     const double H_m = p[5];
     const double c1_1ps = p[6];
     const double d1_1prad = p[7];
-    const double g_mps2 = p[8];
+    const double kb1_1prad = p[8];
+    const double wb1_radps = p[9];
+    const double g_mps2 = p[10];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ay = u[0];
@@ -95,7 +97,7 @@ static void sp_accel(const double *p, const double *x, const double *u, double *
     const double w6 = L_m*ddphi;
     const double M00 = (L_m*L_m)*m1_kg;
     const double f0 = -L_m*m1_kg*(-H_m*ddphi*w0 - H_m*(dphi*dphi)*w4 + ay*w0*w1 - ay*w2*w4 + az*w3 + az*w5 + g_mps2*w3 + g_mps2*w5 + (w0*w0)*w6 + (w4*w4)*w6);
-    qdd[0] = f0 / M00 - (c1_1ps + d1_1prad * fabs(dtheta1)) * dtheta1;
+    qdd[0] = f0 / M00 - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
 }
 
 static void sp_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)
@@ -106,7 +108,7 @@ static void sp_loads(const double *p, const double *x, const double *qdd, const 
     const double m1_kg = p[3];
     const double L_m = p[4];
     const double H_m = p[5];
-    const double g_mps2 = p[8];
+    const double g_mps2 = p[10];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ddtheta1 = qdd[0];
@@ -146,7 +148,7 @@ static double sp_energy(const double *p, const double *x, double phi)
     const double m1_kg = p[3];
     const double L_m = p[4];
     const double H_m = p[5];
-    const double g_mps2 = p[8];
+    const double g_mps2 = p[10];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double w0 = g_mps2*cos(phi);
@@ -160,8 +162,8 @@ static double sp_energy(const double *p, const double *x, double phi)
 
 DEFINE_KERNELS(sp, SP_NP, SP_NX)
 
-/* ---- tp: 1 DOF, 10 parameters ---- */
-#define TP_NP 10
+/* ---- tp: 1 DOF, 12 parameters ---- */
+#define TP_NP 12
 #define TP_NX 2
 
 static void tp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -172,7 +174,9 @@ static void tp_accel(const double *p, const double *x, const double *u, double *
     const double zc_m = p[6];
     const double c1_1ps = p[7];
     const double d1_1prad = p[8];
-    const double g_mps2 = p[9];
+    const double kb1_1prad = p[9];
+    const double wb1_radps = p[10];
+    const double g_mps2 = p[11];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ay = u[0];
@@ -200,7 +204,7 @@ static void tp_accel(const double *p, const double *x, const double *u, double *
     const double w17 = w0*w14;
     const double M00 = m1_kg*(w0*w2 + w3*w5);
     const double f0 = -m1_kg*(-ay*w10*w8 + ay*w6*w7 + az*w11 + az*w9 - ddphi*w7*zc_m + g_mps2*w11 + g_mps2*w9 - w10*w13*zc_m + w12*w2 + w12*w5 + w13*w15 - w13*w17 + w15*w16 - w16*w17);
-    qdd[0] = f0 / M00 - (c1_1ps + d1_1prad * fabs(dtheta1)) * dtheta1;
+    qdd[0] = f0 / M00 - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
 }
 
 static void tp_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)
@@ -212,7 +216,7 @@ static void tp_loads(const double *p, const double *x, const double *qdd, const 
     const double ap_m = p[4];
     const double bp_m = p[5];
     const double zc_m = p[6];
-    const double g_mps2 = p[9];
+    const double g_mps2 = p[11];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ddtheta1 = qdd[0];
@@ -252,7 +256,7 @@ static double tp_energy(const double *p, const double *x, double phi)
     const double ap_m = p[4];
     const double bp_m = p[5];
     const double zc_m = p[6];
-    const double g_mps2 = p[9];
+    const double g_mps2 = p[11];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double w0 = g_mps2*cos(phi);
@@ -266,8 +270,8 @@ static double tp_energy(const double *p, const double *x, double phi)
 
 DEFINE_KERNELS(tp, TP_NP, TP_NX)
 
-/* ---- dmtp: 2 DOF, 14 parameters ---- */
-#define DMTP_NP 14
+/* ---- dmtp: 2 DOF, 18 parameters ---- */
+#define DMTP_NP 18
 #define DMTP_NX 4
 
 static void dmtp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -282,7 +286,11 @@ static void dmtp_accel(const double *p, const double *x, const double *u, double
     const double c2_1ps = p[10];
     const double d1_1prad = p[11];
     const double d2_1prad = p[12];
-    const double g_mps2 = p[13];
+    const double kb1_1prad = p[13];
+    const double wb1_radps = p[14];
+    const double kb2_1prad = p[15];
+    const double wb2_radps = p[16];
+    const double g_mps2 = p[17];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -365,8 +373,8 @@ static void dmtp_accel(const double *p, const double *x, const double *u, double
     const double f0 = ap_m*ddphi*m1_kg*w8*zc_m + ap_m*ddphi*m2_kg*w8*zc_m + 2*ap_m*dphi*dtheta2*m2_kg*r_m*w15*w8 + 2*ap_m*dtheta1*dtheta2*m2_kg*r_m*w15*w8 + ap_m*m2_kg*r_m*w10*w40*w5 + ap_m*m2_kg*r_m*w10*w5*w53 + ap_m*m2_kg*r_m*w15*w40*w8 + ap_m*m2_kg*r_m*w15*w53*w8 + ap_m*m2_kg*r_m*w15*w61*w8 + ay*bp_m*m1_kg*w22*w5 + ay*bp_m*m2_kg*w22*w5 + ay*m2_kg*r_m*w15*w22 + bp_m*m1_kg*w40*w5*zc_m + bp_m*m2_kg*w40*w5*zc_m + ddphi*m2_kg*r_m*w10*zc_m - dphi*w63 - dtheta1*w63 + m1_kg*w0*w40*w5*w8 + m1_kg*w0*w5*w53*w8 - m1_kg*w21 - m1_kg*w24 - m1_kg*w25 + m2_kg*r_m*w15*w40*zc_m + m2_kg*w0*w40*w5*w8 + m2_kg*w0*w5*w53*w8 - m2_kg*w21 - m2_kg*w24 - m2_kg*w25 - w12*w44 - w13*w35 - w13*w37 - w13*w39 - w13*w41 - w13*w42 - w13*w43 - w13*w45 - w13*w59 - w13*w60 - w17*w44 - w26*w28 - w26*w30 - w28*w29 - w29*w30 - w32*w33 - w32*w6 - w33*w34 - w34*w6 - w46*w47 - w47*w48 - w49*w51 - w49*w52 - w49*w56 - w5*w56*w61 - w51*w54 - w52*w54 - w54*w56;
     const double f1 = -w13*(-ay*w15*w22 - ddphi*w10*zc_m + w15*w20*w65 + w35 + w37 + w39 + w41 + w42 + w43 + w45 + w46*w64 + w48*w64 - w49*w66 - w54*w66 - w57*zc_m + w59 + w60 - w62*w65);
     const double det = M00 * M11 - M01 * M01;
-    qdd[0] = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * fabs(dtheta1)) * dtheta1;
-    qdd[1] = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * fabs(dtheta2)) * dtheta2;
+    qdd[0] = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
+    qdd[1] = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * fabs(dtheta2) + kb2_1prad * fmax(0.0, fabs(dtheta2) - wb2_radps)) * dtheta2;
 }
 
 static void dmtp_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)
@@ -380,7 +388,7 @@ static void dmtp_loads(const double *p, const double *x, const double *qdd, cons
     const double bp_m = p[6];
     const double zc_m = p[7];
     const double r_m = p[8];
-    const double g_mps2 = p[13];
+    const double g_mps2 = p[17];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -442,7 +450,7 @@ static double dmtp_energy(const double *p, const double *x, double phi)
     const double bp_m = p[6];
     const double zc_m = p[7];
     const double r_m = p[8];
-    const double g_mps2 = p[13];
+    const double g_mps2 = p[17];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -487,8 +495,8 @@ static double dmtp_energy(const double *p, const double *x, double phi)
 
 DEFINE_KERNELS(dmtp, DMTP_NP, DMTP_NX)
 
-/* ---- tpsp: 2 DOF, 15 parameters ---- */
-#define TPSP_NP 15
+/* ---- tpsp: 2 DOF, 19 parameters ---- */
+#define TPSP_NP 19
 #define TPSP_NX 4
 
 static void tpsp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -504,7 +512,11 @@ static void tpsp_accel(const double *p, const double *x, const double *u, double
     const double c2_1ps = p[11];
     const double d1_1prad = p[12];
     const double d2_1prad = p[13];
-    const double g_mps2 = p[14];
+    const double kb1_1prad = p[14];
+    const double wb1_radps = p[15];
+    const double kb2_1prad = p[16];
+    const double wb2_radps = p[17];
+    const double g_mps2 = p[18];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -545,8 +557,8 @@ static void tpsp_accel(const double *p, const double *x, const double *u, double
     const double f0 = -m1_kg*(az*w10 + az*w12 - ddphi*w8*zc_m + g_mps2*w10 + g_mps2*w12 - w11*w14 - w11*w15*zc_m + w13*w2 + w13*w5 + w15*w17 - w15*w19 + w17*w18 - w18*w19 + w7*w8);
     const double f1 = -L2_m*m2_kg*(-H2_m*ddphi*w20 - H2_m*w15*w22 + az*w21 + az*w23 + g_mps2*w21 + g_mps2*w23 - w14*w22 + (w20*w20)*w24 + w20*w7 + (w22*w22)*w24);
     const double det = M00 * M11 - M01 * M01;
-    qdd[0] = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * fabs(dtheta1)) * dtheta1;
-    qdd[1] = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * fabs(dtheta2)) * dtheta2;
+    qdd[0] = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
+    qdd[1] = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * fabs(dtheta2) + kb2_1prad * fmax(0.0, fabs(dtheta2) - wb2_radps)) * dtheta2;
 }
 
 static void tpsp_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)
@@ -561,7 +573,7 @@ static void tpsp_loads(const double *p, const double *x, const double *qdd, cons
     const double zc_m = p[7];
     const double L2_m = p[8];
     const double H2_m = p[9];
-    const double g_mps2 = p[14];
+    const double g_mps2 = p[18];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -619,7 +631,7 @@ static double tpsp_energy(const double *p, const double *x, double phi)
     const double zc_m = p[7];
     const double L2_m = p[8];
     const double H2_m = p[9];
-    const double g_mps2 = p[14];
+    const double g_mps2 = p[18];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -641,8 +653,8 @@ static double tpsp_energy(const double *p, const double *x, double phi)
 
 DEFINE_KERNELS(tpsp, TPSP_NP, TPSP_NX)
 
-/* ---- lsp: 1 DOF, 9 parameters ---- */
-#define LSP_NP 9
+/* ---- lsp: 1 DOF, 11 parameters ---- */
+#define LSP_NP 11
 #define LSP_NX 2
 
 static void lsp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -651,7 +663,9 @@ static void lsp_accel(const double *p, const double *x, const double *u, double 
     const double H_m = p[5];
     const double c1_1ps = p[6];
     const double d1_1prad = p[7];
-    const double g_mps2 = p[8];
+    const double kb1_1prad = p[8];
+    const double wb1_radps = p[9];
+    const double g_mps2 = p[10];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ay = u[0];
@@ -659,7 +673,7 @@ static void lsp_accel(const double *p, const double *x, const double *u, double 
     const double ddphi = u[4];
     const double M00 = 1;
     const double f0 = -(ay - ddphi*(H_m - L_m) + g_mps2*phi + g_mps2*theta1)/L_m;
-    qdd[0] = f0 / M00 - (c1_1ps + d1_1prad * fabs(dtheta1)) * dtheta1;
+    qdd[0] = f0 / M00 - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
 }
 
 static void lsp_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)
@@ -670,7 +684,7 @@ static void lsp_loads(const double *p, const double *x, const double *qdd, const
     const double m1_kg = p[3];
     const double L_m = p[4];
     const double H_m = p[5];
-    const double g_mps2 = p[8];
+    const double g_mps2 = p[10];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ddtheta1 = qdd[0];
@@ -709,7 +723,7 @@ static double lsp_energy(const double *p, const double *x, double phi)
 {
     const double m1_kg = p[3];
     const double L_m = p[4];
-    const double g_mps2 = p[8];
+    const double g_mps2 = p[10];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double E = (1.0/2.0)*L_m*m1_kg*(L_m*(dtheta1*dtheta1) + g_mps2*((phi + theta1)*(phi + theta1)));

@@ -5,7 +5,7 @@ import numpy
 
 
 # ---- sp ----
-SP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'g_mps2')
+SP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'g_mps2')
 
 
 def sp_accel(p, x, u):
@@ -15,7 +15,9 @@ def sp_accel(p, x, u):
     H_m = p[..., 5]
     c1_1ps = p[..., 6]
     d1_1prad = p[..., 7]
-    g_mps2 = p[..., 8]
+    kb1_1prad = p[..., 8]
+    wb1_radps = p[..., 9]
+    g_mps2 = p[..., 10]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ay = u[..., 0]
@@ -32,7 +34,7 @@ def sp_accel(p, x, u):
     w6 = L_m*ddphi
     M00 = (L_m*L_m)*m1_kg
     f0 = -L_m*m1_kg*(-H_m*ddphi*w0 - H_m*(dphi*dphi)*w4 + ay*w0*w1 - ay*w2*w4 + az*w3 + az*w5 + g_mps2*w3 + g_mps2*w5 + (w0*w0)*w6 + (w4*w4)*w6)
-    return numpy.stack([f0 / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1)) * dtheta1], axis=-1)
+    return numpy.stack([f0 / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1], axis=-1)
 
 
 def sp_loads(p, x, qdd, u):
@@ -43,7 +45,7 @@ def sp_loads(p, x, qdd, u):
     m1_kg = p[..., 3]
     L_m = p[..., 4]
     H_m = p[..., 5]
-    g_mps2 = p[..., 8]
+    g_mps2 = p[..., 10]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ddtheta1 = qdd[..., 0]
@@ -81,7 +83,7 @@ def sp_energy(p, x, phi):
     m1_kg = p[..., 3]
     L_m = p[..., 4]
     H_m = p[..., 5]
-    g_mps2 = p[..., 8]
+    g_mps2 = p[..., 10]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     w0 = g_mps2*numpy.cos(phi)
@@ -92,7 +94,7 @@ def sp_energy(p, x, phi):
     return E
 
 # ---- tp ----
-TP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'ap_m', 'bp_m', 'zc_m', 'c1_1ps', 'd1_1prad', 'g_mps2')
+TP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'ap_m', 'bp_m', 'zc_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'g_mps2')
 
 
 def tp_accel(p, x, u):
@@ -103,7 +105,9 @@ def tp_accel(p, x, u):
     zc_m = p[..., 6]
     c1_1ps = p[..., 7]
     d1_1prad = p[..., 8]
-    g_mps2 = p[..., 9]
+    kb1_1prad = p[..., 9]
+    wb1_radps = p[..., 10]
+    g_mps2 = p[..., 11]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ay = u[..., 0]
@@ -131,7 +135,7 @@ def tp_accel(p, x, u):
     w17 = w0*w14
     M00 = m1_kg*(w0*w2 + w3*w5)
     f0 = -m1_kg*(-ay*w10*w8 + ay*w6*w7 + az*w11 + az*w9 - ddphi*w7*zc_m + g_mps2*w11 + g_mps2*w9 - w10*w13*zc_m + w12*w2 + w12*w5 + w13*w15 - w13*w17 + w15*w16 - w16*w17)
-    return numpy.stack([f0 / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1)) * dtheta1], axis=-1)
+    return numpy.stack([f0 / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1], axis=-1)
 
 
 def tp_loads(p, x, qdd, u):
@@ -143,7 +147,7 @@ def tp_loads(p, x, qdd, u):
     ap_m = p[..., 4]
     bp_m = p[..., 5]
     zc_m = p[..., 6]
-    g_mps2 = p[..., 9]
+    g_mps2 = p[..., 11]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ddtheta1 = qdd[..., 0]
@@ -181,7 +185,7 @@ def tp_energy(p, x, phi):
     ap_m = p[..., 4]
     bp_m = p[..., 5]
     zc_m = p[..., 6]
-    g_mps2 = p[..., 9]
+    g_mps2 = p[..., 11]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     w0 = g_mps2*numpy.cos(phi)
@@ -192,7 +196,7 @@ def tp_energy(p, x, phi):
     return E
 
 # ---- dmtp ----
-DMTP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'r_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'g_mps2')
+DMTP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'r_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'g_mps2')
 
 
 def dmtp_accel(p, x, u):
@@ -207,7 +211,11 @@ def dmtp_accel(p, x, u):
     c2_1ps = p[..., 10]
     d1_1prad = p[..., 11]
     d2_1prad = p[..., 12]
-    g_mps2 = p[..., 13]
+    kb1_1prad = p[..., 13]
+    wb1_radps = p[..., 14]
+    kb2_1prad = p[..., 15]
+    wb2_radps = p[..., 16]
+    g_mps2 = p[..., 17]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -290,8 +298,8 @@ def dmtp_accel(p, x, u):
     f0 = ap_m*ddphi*m1_kg*w8*zc_m + ap_m*ddphi*m2_kg*w8*zc_m + 2*ap_m*dphi*dtheta2*m2_kg*r_m*w15*w8 + 2*ap_m*dtheta1*dtheta2*m2_kg*r_m*w15*w8 + ap_m*m2_kg*r_m*w10*w40*w5 + ap_m*m2_kg*r_m*w10*w5*w53 + ap_m*m2_kg*r_m*w15*w40*w8 + ap_m*m2_kg*r_m*w15*w53*w8 + ap_m*m2_kg*r_m*w15*w61*w8 + ay*bp_m*m1_kg*w22*w5 + ay*bp_m*m2_kg*w22*w5 + ay*m2_kg*r_m*w15*w22 + bp_m*m1_kg*w40*w5*zc_m + bp_m*m2_kg*w40*w5*zc_m + ddphi*m2_kg*r_m*w10*zc_m - dphi*w63 - dtheta1*w63 + m1_kg*w0*w40*w5*w8 + m1_kg*w0*w5*w53*w8 - m1_kg*w21 - m1_kg*w24 - m1_kg*w25 + m2_kg*r_m*w15*w40*zc_m + m2_kg*w0*w40*w5*w8 + m2_kg*w0*w5*w53*w8 - m2_kg*w21 - m2_kg*w24 - m2_kg*w25 - w12*w44 - w13*w35 - w13*w37 - w13*w39 - w13*w41 - w13*w42 - w13*w43 - w13*w45 - w13*w59 - w13*w60 - w17*w44 - w26*w28 - w26*w30 - w28*w29 - w29*w30 - w32*w33 - w32*w6 - w33*w34 - w34*w6 - w46*w47 - w47*w48 - w49*w51 - w49*w52 - w49*w56 - w5*w56*w61 - w51*w54 - w52*w54 - w54*w56
     f1 = -w13*(-ay*w15*w22 - ddphi*w10*zc_m + w15*w20*w65 + w35 + w37 + w39 + w41 + w42 + w43 + w45 + w46*w64 + w48*w64 - w49*w66 - w54*w66 - w57*zc_m + w59 + w60 - w62*w65)
     det = M00 * M11 - M01 * M01
-    dd0 = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * numpy.abs(dtheta1)) * dtheta1
-    dd1 = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * numpy.abs(dtheta2)) * dtheta2
+    dd0 = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1
+    dd1 = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * numpy.abs(dtheta2) + kb2_1prad * numpy.maximum(0.0, numpy.abs(dtheta2) - wb2_radps)) * dtheta2
     return numpy.stack([dd0, dd1], axis=-1)
 
 
@@ -306,7 +314,7 @@ def dmtp_loads(p, x, qdd, u):
     bp_m = p[..., 6]
     zc_m = p[..., 7]
     r_m = p[..., 8]
-    g_mps2 = p[..., 13]
+    g_mps2 = p[..., 17]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -366,7 +374,7 @@ def dmtp_energy(p, x, phi):
     bp_m = p[..., 6]
     zc_m = p[..., 7]
     r_m = p[..., 8]
-    g_mps2 = p[..., 13]
+    g_mps2 = p[..., 17]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -408,7 +416,7 @@ def dmtp_energy(p, x, phi):
     return E
 
 # ---- tpsp ----
-TPSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'L2_m', 'H2_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'g_mps2')
+TPSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'L2_m', 'H2_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'g_mps2')
 
 
 def tpsp_accel(p, x, u):
@@ -424,7 +432,11 @@ def tpsp_accel(p, x, u):
     c2_1ps = p[..., 11]
     d1_1prad = p[..., 12]
     d2_1prad = p[..., 13]
-    g_mps2 = p[..., 14]
+    kb1_1prad = p[..., 14]
+    wb1_radps = p[..., 15]
+    kb2_1prad = p[..., 16]
+    wb2_radps = p[..., 17]
+    g_mps2 = p[..., 18]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -465,8 +477,8 @@ def tpsp_accel(p, x, u):
     f0 = -m1_kg*(az*w10 + az*w12 - ddphi*w8*zc_m + g_mps2*w10 + g_mps2*w12 - w11*w14 - w11*w15*zc_m + w13*w2 + w13*w5 + w15*w17 - w15*w19 + w17*w18 - w18*w19 + w7*w8)
     f1 = -L2_m*m2_kg*(-H2_m*ddphi*w20 - H2_m*w15*w22 + az*w21 + az*w23 + g_mps2*w21 + g_mps2*w23 - w14*w22 + (w20*w20)*w24 + w20*w7 + (w22*w22)*w24)
     det = M00 * M11 - M01 * M01
-    dd0 = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * numpy.abs(dtheta1)) * dtheta1
-    dd1 = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * numpy.abs(dtheta2)) * dtheta2
+    dd0 = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1
+    dd1 = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * numpy.abs(dtheta2) + kb2_1prad * numpy.maximum(0.0, numpy.abs(dtheta2) - wb2_radps)) * dtheta2
     return numpy.stack([dd0, dd1], axis=-1)
 
 
@@ -482,7 +494,7 @@ def tpsp_loads(p, x, qdd, u):
     zc_m = p[..., 7]
     L2_m = p[..., 8]
     H2_m = p[..., 9]
-    g_mps2 = p[..., 14]
+    g_mps2 = p[..., 18]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -538,7 +550,7 @@ def tpsp_energy(p, x, phi):
     zc_m = p[..., 7]
     L2_m = p[..., 8]
     H2_m = p[..., 9]
-    g_mps2 = p[..., 14]
+    g_mps2 = p[..., 18]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -557,7 +569,7 @@ def tpsp_energy(p, x, phi):
     return E
 
 # ---- lsp ----
-LSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'g_mps2')
+LSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'g_mps2')
 
 
 def lsp_accel(p, x, u):
@@ -566,7 +578,9 @@ def lsp_accel(p, x, u):
     H_m = p[..., 5]
     c1_1ps = p[..., 6]
     d1_1prad = p[..., 7]
-    g_mps2 = p[..., 8]
+    kb1_1prad = p[..., 8]
+    wb1_radps = p[..., 9]
+    g_mps2 = p[..., 10]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ay = u[..., 0]
@@ -574,7 +588,7 @@ def lsp_accel(p, x, u):
     ddphi = u[..., 4]
     M00 = 1
     f0 = -(ay - ddphi*(H_m - L_m) + g_mps2*phi + g_mps2*theta1)/L_m
-    return numpy.stack([f0 / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1)) * dtheta1], axis=-1)
+    return numpy.stack([f0 / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1], axis=-1)
 
 
 def lsp_loads(p, x, qdd, u):
@@ -585,7 +599,7 @@ def lsp_loads(p, x, qdd, u):
     m1_kg = p[..., 3]
     L_m = p[..., 4]
     H_m = p[..., 5]
-    g_mps2 = p[..., 8]
+    g_mps2 = p[..., 10]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ddtheta1 = qdd[..., 0]
@@ -622,7 +636,7 @@ def lsp_energy(p, x, phi):
     """Kinetic + potential energy [J] of the swinging masses, tank still at roll phi."""
     m1_kg = p[..., 3]
     L_m = p[..., 4]
-    g_mps2 = p[..., 8]
+    g_mps2 = p[..., 10]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     E = (1/2)*L_m*m1_kg*(L_m*(dtheta1*dtheta1) + g_mps2*((phi + theta1)*(phi + theta1)))

@@ -99,22 +99,28 @@ def _accel_exprs(d: Derived) -> tuple[list[sp.Expr], list[str]]:
 def _solve_syms(d: Derived) -> list[sp.Expr]:
     """Symbols the Cramer solve reads besides M and f (rates and dampings)."""
     syms = [sp.Symbol(c) * sp.Symbol("d" + q) for c, q in zip(d.spec.dampings, d.spec.dofs, strict=True)]
-    # quadratic dampings: none, or one per DOF
-    return syms + [sp.Symbol(c) * sp.Symbol("d" + q)
-                   for c, q in zip(d.spec.quadratic_dampings, d.spec.dofs, strict=False)]
+    # quadratic and breaking dampings: none, or one (pair) per DOF
+    syms += [sp.Symbol(c) * sp.Symbol("d" + q) for c, q in zip(d.spec.quadratic_dampings, d.spec.dofs, strict=False)]
+    return syms + [sp.Symbol(k) * sp.Symbol(w) * sp.Symbol("d" + q)
+                   for (k, w), q in zip(d.spec.breaking, d.spec.dofs, strict=False)]
 
 
 def _damping_term(d: Derived, i: int, lang: str) -> str:
-    """``(c_i + d_i |q_i'|) q_i'`` (linear and quadratic damping of swing angle i)."""
+    """``(c_i + d_i |q_i'| + kb_i max(0, |q_i'| - wb_i)) q_i'`` (linear, quadratic and
+    breaking damping of swing angle i; the terms the spec has)."""
     q, c = "d" + d.spec.dofs[i], d.spec.dampings[i]
     if not d.spec.quadratic_dampings:
         return f"{c} * {q}"
-    absf = "fabs" if lang == "c" else "numpy.abs"
-    return f"({c} + {d.spec.quadratic_dampings[i]} * {absf}({q})) * {q}"
+    absf, maxf = ("fabs", "fmax") if lang == "c" else ("numpy.abs", "numpy.maximum")
+    terms = f"{c} + {d.spec.quadratic_dampings[i]} * {absf}({q})"
+    if d.spec.breaking:
+        kb, wb = d.spec.breaking[i]
+        terms += f" + {kb} * {maxf}(0.0, {absf}({q}) - {wb})"
+    return f"({terms}) * {q}"
 
 
 def _solve_lines(d: Derived, lang: str) -> list[str]:
-    """q'' = M^-1 f - (c + d |q'|) q' (Cramer for n <= 2)."""
+    """q'' = M^-1 f - (c + d |q'| + kb max(0, |q'| - wb)) q' (Cramer for n <= 2)."""
     n = len(d.spec.dofs)
     t = [_damping_term(d, i, lang) for i in range(n)]
     if lang == "c":
@@ -267,7 +273,7 @@ def _linear_sp(sp_derived: Derived) -> Derived:
     """
     lin, _ = linearise_sp()
     s = sp_derived.spec
-    spec = ModelSpec("lsp", s.params, s.dofs, s.dampings, s.masses, s.quadratic_dampings)
+    spec = ModelSpec("lsp", s.params, s.dofs, s.dampings, s.masses, s.quadratic_dampings, s.breaking)
     m1, L, g = (sp.Symbol(n, real=True) for n in ("m1_kg", "L_m", "g_mps2"))
     th, dth, phi = (sp.Symbol(n, real=True) for n in ("theta1", "dtheta1", "phi"))
     energy = m1 * L**2 * dth**2 / 2 + m1 * g * L * (th + phi) ** 2 / 2

@@ -51,6 +51,9 @@ class ModelSpec:
         quadratic_dampings: name of the quadratic damping parameter of each swing angle [1/rad]:
             ``q'' -= (c + d |q'|) q'`` (a damping ratio growing with amplitude, see
             :mod:`cosim.pendulum.params`).
+        breaking: (gain [1/rad], onset rate [rad/s]) parameter names of each swing angle's
+            breaking damping: ``q'' -= kb max(0, |q'| - wb) q'`` on top (quadratic damping that
+            sets in above the onset rate, see :mod:`cosim.pendulum.params`).
     """
 
     name: str
@@ -59,6 +62,7 @@ class ModelSpec:
     dampings: tuple[str, ...]
     masses: tuple[tuple[str, tuple[sp.Expr, sp.Expr]], ...]
     quadratic_dampings: tuple[str, ...] = ()
+    breaking: tuple[tuple[str, str], ...] = ()
 
 
 def _sym(name: str) -> sp.Symbol:
@@ -81,20 +85,24 @@ def model_specs() -> dict[str, ModelSpec]:
     # TPSP: parallel trammel (theta1) and single pendulum (theta2) hinged at (0, H2)
     sp2_pos = (L2 * sp.sin(th2), H2 - L2 * sp.cos(th2))
     one, two = ("d1_1prad",), ("d1_1prad", "d2_1prad")  # quadratic dampings
+    brk1 = (("kb1_1prad", "wb1_radps"),)  # breaking dampings
+    brk2 = brk1 + (("kb2_1prad", "wb2_radps"),)
+    b1, b2 = tuple(n for pair in brk1 for n in pair), tuple(n for pair in brk2 for n in pair)
     return {
-        "sp": ModelSpec("sp", fixed + ("m1_kg", "L_m", "H_m", "c1_1ps", *one, "g_mps2"),
-                        ("theta1",), ("c1_1ps",), (("m1_kg", sp_pos),), one),
-        "tp": ModelSpec("tp", fixed + ("m1_kg", "ap_m", "bp_m", "zc_m", "c1_1ps", *one, "g_mps2"),
-                        ("theta1",), ("c1_1ps",), (("m1_kg", tp_pos),), one),
+        "sp": ModelSpec("sp", fixed + ("m1_kg", "L_m", "H_m", "c1_1ps", *one, *b1, "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", sp_pos),), one, brk1),
+        "tp": ModelSpec("tp", fixed + ("m1_kg", "ap_m", "bp_m", "zc_m", "c1_1ps", *one, *b1, "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", tp_pos),), one, brk1),
         "dmtp": ModelSpec("dmtp",
-                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "r_m", "c1_1ps", "c2_1ps", *two, "g_mps2"),
-                          ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
-                          (("m1_kg", tp_pos), ("m2_kg", dm2_pos)), two),
-        "tpsp": ModelSpec("tpsp",
-                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "L2_m", "H2_m", "c1_1ps", "c2_1ps", *two,
+                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "r_m", "c1_1ps", "c2_1ps", *two, *b2,
                                    "g_mps2"),
                           ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
-                          (("m1_kg", tp_pos), ("m2_kg", sp2_pos)), two),
+                          (("m1_kg", tp_pos), ("m2_kg", dm2_pos)), two, brk2),
+        "tpsp": ModelSpec("tpsp",
+                          fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "L2_m", "H2_m", "c1_1ps", "c2_1ps", *two,
+                                   *b2, "g_mps2"),
+                          ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
+                          (("m1_kg", tp_pos), ("m2_kg", sp2_pos)), two, brk2),
     }
 
 

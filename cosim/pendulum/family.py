@@ -15,7 +15,9 @@ vertical semi-axis:
   an offset, not a ratio);
 - ``zeta_n = c_n / (2 omega_n)``               damping per DOF relative to the liquid's mode;
 - ``shape = bp / ap``                          the trammel's aspect ratio;
-- ``dq_n = d_n``                               quadratic damping [1/rad] (dimensionless already).
+- ``dq_n = d_n``                               quadratic damping [1/rad] (dimensionless already);
+- ``kb_n = kb_n``, ``ab_n = wb_n / omega_n``   breaking damping: gain [1/rad] and onset as a
+  swing amplitude [rad] at the liquid's frequency (fits with breaking damping only).
 
 Per kind (the model's mode n answers the liquid's mode n)::
 
@@ -48,7 +50,7 @@ from __future__ import annotations
 import math
 import warnings
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -74,6 +76,9 @@ COORDINATES: dict[str, tuple[str, ...]] = {
 QUADRATIC: dict[str, tuple[str, ...]] = {"sp": ("dq1",), "tp": ("dq1",), "tpsp": ("dq1", "dq2"), "dmtp": ("dq1", "dq2")}
 """Quadratic dampings ``d_n`` [1/rad] (already dimensionless), interpolated as they are; a
 family section without them (fits with linear damping only) means 0."""
+BREAKING: dict[str, tuple[str, ...]] = {"sp": ("kb1", "ab1"), "tp": ("kb1", "ab1"),
+                                        "tpsp": ("kb1", "ab1", "kb2", "ab2"), "dmtp": ("kb1", "ab1", "kb2", "ab2")}
+"""Breaking dampings (gain, onset amplitude); written only when a fit has them, else 0."""
 
 
 @dataclass(frozen=True)
@@ -102,6 +107,15 @@ def _trammel_omega_arm(ap: float, bp: float, zc: float, g: float) -> tuple[float
 
 def coordinates(params: PendulumParams, tank: EllipticalTank, fill: float) -> dict[str, float]:
     """The normalised coordinates of ``params`` at ``fill`` (module docstring)."""
+    out = _coordinates(params, tank, fill)
+    w = _liquid(tank, fill).omega
+    for i in range(1, 1 + len(BREAKING[params.kind]) // 2):
+        out[f"kb{i}"] = float(getattr(params, f"kb{i}_1prad"))
+        out[f"ab{i}"] = float(getattr(params, f"wb{i}_radps")) / w[i - 1]
+    return out
+
+
+def _coordinates(params: PendulumParams, tank: EllipticalTank, fill: float) -> dict[str, float]:
     liq = _liquid(tank, fill)
     w, M, H, b, g = liq.omega, liq.mass, liq.arm, liq.b, liq.g
     if isinstance(params, SPParams):
@@ -133,6 +147,15 @@ def params_at(kind: str, x: Mapping[str, float], tank: EllipticalTank, fill: flo
               start: PendulumParams | None = None) -> PendulumParams:
     """The parameter set of ``kind`` with normalised coordinates ``x`` at ``fill`` (the inverse
     of :func:`coordinates`); ``start``: a DMTP near the answer (the nearest fit)."""
+    p = _params_at(kind, x, tank, fill, start)
+    w = _liquid(tank, fill).omega
+    brk = {f"{k}{i}_{u}": x.get(f"kb{i}", 0.0) if k == "kb" else x.get(f"ab{i}", 0.0) * w[i - 1]
+           for i in range(1, 1 + len(BREAKING[kind]) // 2) for k, u in (("kb", "1prad"), ("wb", "radps"))}
+    return replace(p, **brk) if any(brk.values()) else p  # type: ignore[arg-type]  # replace() on a union
+
+
+def _params_at(kind: str, x: Mapping[str, float], tank: EllipticalTank, fill: float,
+               start: PendulumParams | None) -> PendulumParams:
     liq = _liquid(tank, fill)
     w, M, H, b, g = liq.omega, liq.mass, liq.arm, liq.b, liq.g
     c1, dq1 = 2 * w[0] * x["zeta1"], x.get("dq1", 0.0)
@@ -206,7 +229,8 @@ def build_family(kind: str, tank: EllipticalTank, fits: Sequence[tuple[float, Pe
     if len(fits) < 2:
         raise ValueError(f"{kind}: a family needs fits at two fills at least, got {len(fits)}")
     coords = [coordinates(p, tank, fill) for fill, p, _ in fits]
-    table = {name: [float(c[name]) for c in coords] for name in COORDINATES[kind] + QUADRATIC[kind]}
+    extra = BREAKING[kind] if any(c[n] for c in coords for n in BREAKING[kind]) else ()  # fits with breaking
+    table = {name: [float(c[name]) for c in coords] for name in COORDINATES[kind] + QUADRATIC[kind] + extra}
     fills = [float(f) for f, _, _ in fits]
     return {
         "tank": {"a_m": tank.a_m, "b_m": tank.b_m, "length_m": tank.length_m, "density_kgpm3": tank.rho_kgpm3},
@@ -229,7 +253,7 @@ def family_params(kind: str, family: Mapping[str, Any], fill: float, where: str)
         fills = np.array([float(f) for f in family["fills"]])
         coords = {n: np.array([float(v) for v in family["coordinates"][n]]) for n in COORDINATES[kind]}
         coords.update({n: np.array([float(v) for v in family["coordinates"][n]])
-                       for n in QUADRATIC[kind] if n in family["coordinates"]})
+                       for n in QUADRATIC[kind] + BREAKING[kind] if n in family["coordinates"]})
         fitted = list(family.get("params") or [])
     except (KeyError, TypeError, ValueError) as exc:
         raise ParameterError(f"{where} family", type(exc).__name__,

@@ -18,6 +18,13 @@ and a quadratic part d [1/rad] (default 0). The quadratic part is a damping rati
 with amplitude: by harmonic balance (equal energy lost per cycle of ``th = A sin(w t)``) it
 acts as a linear damping ``c_eq = (8 / 3 pi) d w A``, a damping ratio ``(4 / 3 pi) d A`` (the
 CFD's free-sloshing damping ratio rises about linearly with amplitude: ``data/README.md``).
+
+Breaking damping (default off): ``th'' -= kb max(0, |th'| - wb) th'`` on top, a gain kb
+[1/rad] above an onset rate wb [rad/s]: dissipation that sets in only when the liquid sloshes
+fast, as when waves break and run up the walls and roof near resonance (the CFD's resonant
+response saturates while free sloshing of the same amplitude rings on). Below the onset the
+model is the one without it; above, it adds to the quadratic part; it only removes energy
+(``kb max(0, |th'| - wb) th'^2 >= 0``), so energy bookkeeping stays as with c and d.
 """
 
 from __future__ import annotations
@@ -34,6 +41,7 @@ from cosim.tank import EllipticalTank
 
 _MAX_DAMPING_1PS = 50.0
 _MAX_QUADRATIC_DAMPING_1PRAD = 50.0
+_MAX_ONSET_RATE_RADPS = 50.0
 
 
 def _inside(tank: EllipticalTank, y: float, z: float) -> bool:
@@ -70,6 +78,11 @@ class _Params:
     def kernel_values(self) -> dict[str, float]:
         """Kernel parameters other than m0, z0, I0, g."""
         raise NotImplementedError
+
+    def _breaking(self, n_dof: int) -> dict[str, float]:
+        """The breaking dampings' kernel values of ``n_dof`` swing angles."""
+        return {f"{k}{i}_{u}": getattr(self, f"{k}{i}_{u}") for i in range(1, n_dof + 1)
+                for k, u in (("kb", "1prad"), ("wb", "radps"))}
 
     def as_dict(self) -> dict[str, float | None]:
         """Plain dict of the fields (for YAML / metadata)."""
@@ -116,6 +129,8 @@ class _Params:
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_DAMPING_1PS, unit="1/s")
             elif f.name.endswith("_1prad"):
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_QUADRATIC_DAMPING_1PRAD, unit="1/rad")
+            elif f.name.endswith("_radps"):
+                check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_ONSET_RATE_RADPS, unit="rad/s")
             elif f.name == "I0_kgm2":
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, unit="kg m^2")
             else:
@@ -134,6 +149,8 @@ class SPParams(_Params):
     z0_m: float | None = None
     I0_kgm2: float = 0.0
     d1_1prad: float = 0.0
+    kb1_1prad: float = 0.0
+    wb1_radps: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -150,7 +167,7 @@ class SPParams(_Params):
 
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "L_m": self.L_m, "H_m": self.H_m, "c1_1ps": self.c1_1ps,
-                "d1_1prad": self.d1_1prad}
+                "d1_1prad": self.d1_1prad, **self._breaking(1)}
 
 
 @dataclass(frozen=True)
@@ -166,6 +183,8 @@ class TPParams(_Params):
     z0_m: float | None = None
     I0_kgm2: float = 0.0
     d1_1prad: float = 0.0
+    kb1_1prad: float = 0.0
+    wb1_radps: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -178,7 +197,7 @@ class TPParams(_Params):
 
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "ap_m": self.ap_m, "bp_m": self.bp_m, "zc_m": self.zc_m,
-                "c1_1ps": self.c1_1ps, "d1_1prad": self.d1_1prad}
+                "c1_1ps": self.c1_1ps, "d1_1prad": self.d1_1prad, **self._breaking(1)}
 
 
 def dmtp_rod_room(zc_m: float, bp_m: float, b_m: float) -> float:
@@ -206,6 +225,10 @@ class DMTPParams(_Params):
     I0_kgm2: float = 0.0
     d1_1prad: float = 0.0
     d2_1prad: float = 0.0
+    kb1_1prad: float = 0.0
+    wb1_radps: float = 0.0
+    kb2_1prad: float = 0.0
+    wb2_radps: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -224,7 +247,7 @@ class DMTPParams(_Params):
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "m2_kg": self.m2_kg, "ap_m": self.ap_m, "bp_m": self.bp_m,
                 "zc_m": self.zc_m, "r_m": self.r_m, "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps,
-                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad}
+                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad, **self._breaking(2)}
 
 
 @dataclass(frozen=True)
@@ -245,6 +268,10 @@ class TPSPParams(_Params):
     I0_kgm2: float = 0.0
     d1_1prad: float = 0.0
     d2_1prad: float = 0.0
+    kb1_1prad: float = 0.0
+    wb1_radps: float = 0.0
+    kb2_1prad: float = 0.0
+    wb2_radps: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -262,7 +289,7 @@ class TPSPParams(_Params):
         return {"m1_kg": self.m1_kg, "m2_kg": self.m2_kg, "ap_m": self.ap_m, "bp_m": self.bp_m,
                 "zc_m": self.zc_m, "L2_m": self.L2_m, "H2_m": self.H2_m,
                 "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps,
-                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad}
+                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad, **self._breaking(2)}
 
 
 PendulumParams = SPParams | TPParams | DMTPParams | TPSPParams
@@ -286,7 +313,8 @@ def params_from_dict(kind: str, values: dict[str, float | None], where: str = ""
     try:
         return cls(**values)  # type: ignore[arg-type]  # checked by the class
     except TypeError as exc:
-        optional = ("c1_1ps", "c2_1ps", "d1_1prad", "d2_1prad", "z0_m", "I0_kgm2", "zc_m")
+        optional = ("c1_1ps", "c2_1ps", "d1_1prad", "d2_1prad", "kb1_1prad", "wb1_radps", "kb2_1prad", "wb2_radps",
+                    "z0_m", "I0_kgm2", "zc_m")
         missing = sorted(n for n in names if n not in values and n not in optional)
         raise ParameterError(f"{where}{key}", values, f"required fields {missing}") from exc
 

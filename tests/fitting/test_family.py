@@ -63,6 +63,35 @@ def test_coordinates_invert(kind: str, fill: float) -> None:
 
 
 @pytest.mark.parametrize("kind", FIT_KINDS)
+def test_a_family_carries_breaking_damping_with_its_onset_as_an_amplitude(kind: str) -> None:
+    """Fits with breaking damping at 40 and 60 %: the family's coordinates invert to them at
+    those fills, and between them the onset rate is the (interpolated) onset amplitude times
+    the liquid's own frequency there; families of fits without it carry no such coordinates."""
+    import dataclasses
+
+    from cosim.pendulum.family import BREAKING, build_family, family_params
+
+    def with_breaking(fill: float, kb: float, amp: float) -> object:
+        p = default_params(kind, TANK, fill)
+        w = [2 * np.pi * m.freq_Hz for m in modes(TANK, fill, 2).modes]
+        brk = {f"kb{i}_1prad": kb * i for i in (1, 2)} | {f"wb{i}_radps": amp * w[i - 1] for i in (1, 2)}
+        return dataclasses.replace(p, **{k: v for k, v in brk.items() if hasattr(p, k)})
+
+    fits = [(0.4, with_breaking(0.4, 0.5, 0.2), "a"), (0.6, with_breaking(0.6, 0.7, 0.2), "b")]
+    family = build_family(kind, TANK, fits)  # type: ignore[arg-type]
+    assert set(BREAKING[kind]) <= set(family["coordinates"])
+    for fill, fit, _ in fits:
+        got = family_params(kind, family, fill, "test")
+        for name in ("kb1_1prad", "wb1_radps"):
+            assert getattr(got, name) == pytest.approx(getattr(fit, name), rel=1e-9)
+    mid = family_params(kind, family, 0.5, "test")
+    assert mid.wb1_radps == pytest.approx(0.2 * 2 * np.pi * modes(TANK, 0.5, 1).modes[0].freq_Hz, rel=1e-9)
+    assert 0.5 < mid.kb1_1prad < 0.7
+    plain = build_family(kind, TANK, [(f, default_params(kind, TANK, f), "x") for f in (0.4, 0.6)])
+    assert not set(BREAKING[kind]) & set(plain["coordinates"])
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
 def test_family_tracks_the_liquid_between_fits(fits: Path, kind: str) -> None:
     """Between two fits the member's first frequency, as a ratio to the liquid's at that fill,
     lies between the two fits' ratios (PCHIP does not overshoot): a model fitted at 40 % no

@@ -38,6 +38,28 @@ def test_space_round_trip_and_defaults_inside(kind: str, fill: float) -> None:
             assert getattr(back, k) == pytest.approx(v, rel=1e-9, abs=1e-12), k
 
 
+@pytest.mark.parametrize("kind", FIT_KINDS)
+def test_the_breaking_law_searches_gain_and_onset_per_dof(kind: str) -> None:
+    """``damping: breaking`` adds d, kb and wb of every DOF to the box; a point maps to a
+    parameter set that carries them and back; an unknown law is refused, and the CLI offers
+    the laws the space knows."""
+    from cosim.fitting import commands
+    from cosim.fitting.space import DAMPINGS
+
+    sp = search_space(kind, TANK, 0.5, "breaking")
+    dofs = (1,) if kind in ("sp", "tp") else (1, 2)
+    for i in dofs:
+        assert {f"d{i}_1prad", f"kb{i}_1prad", f"wb{i}_radps"} <= set(sp.names)
+    x = sp.coords(default_params(kind, TANK, 0.5))
+    x[sp.names.index("kb1_1prad")], x[sp.names.index("wb1_radps")] = 0.6, 0.7
+    p = sp.params(x)
+    assert (p.kb1_1prad, p.wb1_radps) == (0.6, 0.7)
+    np.testing.assert_allclose(sp.coords(p), x, rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="allowed: linear, quadratic, breaking"):
+        search_space(kind, TANK, 0.5, "cubic")
+    assert commands.DAMPINGS == DAMPINGS
+
+
 def test_space_invalid_points_are_none_not_errors() -> None:
     sp = search_space("dmtp", TANK, 0.5)
     rng = np.random.default_rng(1)

@@ -56,7 +56,7 @@ def test_it_recovers_the_family_the_data_came_from() -> None:
     is constant over fill, so a polynomial holds them exactly)."""
     ds = _synthetic({f: _sp(f, 0.02, 0.3) for f in FILLS})
     start = fam.build_family("sp", TANK, [(f, _sp(f, 0.06, 0.0), "start") for f in FILLS])
-    r = refine_jointly("sp", start, ds, degree=1, quadratic=True, max_nfev=30)
+    r = refine_jointly("sp", start, ds, degree=1, damping="quadratic", max_nfev=30)
     assert sum(r.J_after.values()) < 1e-6 * sum(r.J_before.values())
     c = r.family["coordinates"]
     for name, want in (("q1", 1.0), ("r1", 1.0), ("h1", 0.0), ("zeta1", 0.02), ("dq1", 0.3)):
@@ -67,7 +67,7 @@ def test_it_recovers_the_family_the_data_came_from() -> None:
 def test_with_linear_damping_the_quadratic_dampings_stay_as_they_were() -> None:
     ds = _synthetic({f: _sp(f, 0.02, 0.3) for f in FILLS})
     start = fam.build_family("sp", TANK, [(f, _sp(f, 0.06, 0.0), "start") for f in FILLS])
-    r = refine_jointly("sp", start, ds, degree=1, quadratic=False, max_nfev=20)
+    r = refine_jointly("sp", start, ds, degree=1, damping="linear", max_nfev=20)
     assert r.family["coordinates"]["dq1"] == [0.0] * len(FILLS)
     assert sum(r.J_after.values()) < sum(r.J_before.values())
 
