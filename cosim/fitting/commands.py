@@ -52,8 +52,9 @@ def _add_fit(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--damping", default="linear", choices=DAMPINGS,
                    help="damping law per DOF: linear c; c + d |q'| (grows with amplitude); or also "
                         "kb max(0, |q'| - wb) (breaking: sets in above an onset rate)")
-    f.add_argument("--weights", default="case", choices=("case", "dataset"),
-                   help="loss weights: every case alike, or every dataset alike (several datasets fitted together)")
+    f.add_argument("--weights", default="case",
+                   help="loss weights: case (every case alike), dataset (every dataset alike), or NAME=F,NAME=F "
+                        "(each dataset in proportion to F; several datasets fitted together)")
     f.add_argument("--restarts", type=int, default=8)
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--popsize", type=int, default=10, help="population per parameter (SciPy's popsize)")
@@ -77,8 +78,8 @@ def _add_family(sub: argparse._SubParsersAction) -> None:
     fm.add_argument("--joint-on", nargs="+", metavar="DATASET",
                     help="--joint on these datasets instead of --dataset (several of one tank, e.g. steps and sines, "
                          "refined together on every case at the fitted fills; implies --joint)")
-    fm.add_argument("--weights", default="case", choices=("case", "dataset"),
-                    help="--joint: loss weights: every case alike, or every dataset alike (--joint-on A B)")
+    fm.add_argument("--weights", default="case",
+                    help="--joint: loss weights: case, dataset or NAME=F,NAME=F as for fit (--joint-on A B)")
     fm.add_argument("--degree", type=int, default=2, help="--joint: degree of the polynomials in fill")
     fm.add_argument("--damping", default="linear", choices=DAMPINGS,
                     help="--joint: the damping law refined (quadratic: also d of c + d |q'| per DOF; breaking: also "
@@ -182,11 +183,13 @@ def cmd_dataset_info(a: argparse.Namespace) -> int:
 def cmd_fit(a: argparse.Namespace) -> int:
     from cosim.dataset.store import DatasetError, load_dataset, merge_datasets
     from cosim.fitting.ga import GASettings
+    from cosim.fitting.loss import case_weights
     from cosim.fitting.report import fit_dataset
     from cosim.fitting.space import FIT_KINDS
 
     try:
         ds = merge_datasets([load_dataset(p) for p in a.datasets])
+        case_weights(ds.cases, a.weights, exact=True)  # a bad rule fails now, not in the workers
         kinds = list(FIT_KINDS) if a.model == "all" else [k.strip() for k in a.model.split(",") if k.strip()]
         fills = [float(v) for v in a.fills.split(",")] if a.fills else None
         if a.restarts < 1 or a.popsize < 2 or a.maxiter < 1:

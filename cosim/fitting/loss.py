@@ -8,7 +8,10 @@ For case c and load channel j in (Fy, Fz, Mx), with the model's loads F and the 
 with ``w_c = 1`` (the seed's loss: every case alike) or, fitting several datasets together with
 ``weights: dataset``, ``w_c = C / (G n_g)`` for a case of dataset g (G datasets, n_g of their
 C cases at this fill): each dataset weighs alike, whatever its number of cases (No.2's 25 sines
-would otherwise outweigh No.1's 5 steps five to one). Reported per-case losses are unweighted.
+would otherwise outweigh No.1's 5 steps five to one); with ``weights: NAME=F,NAME=F`` (every
+dataset named, ``F > 0``) each dataset weighs in proportion to its factor,
+``w_c = C F_g / (n_g sum_g F_g)`` (equal factors: ``dataset``). Reported per-case losses are
+unweighted.
 
 The seed's (15) divides by the time mean of F0_j and sums squares over the samples; here the
 squares are averaged over the samples instead (the same minimiser for equal-length cases, and
@@ -25,6 +28,7 @@ All parameter sets x all cases run as one batch of the compiled kernels
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,18 +41,46 @@ from cosim.pendulum.models import PendulumModel, SloshModel, kernels_for
 PENALTY = 1.0e6
 CHANNELS = ("Fy", "Fz", "Mx")
 WEIGHTS = ("case", "dataset")
+"""The named weight rules; ``NAME=F,...`` (factors per dataset) is the third form."""
 
 
-def case_weights(cases: list[CaseData], rule: str = "case") -> np.ndarray:
-    """w_c of each case (module doc): ``case`` all 1; ``dataset`` by ``attrs["dataset"]``
-    (set by :func:`cosim.dataset.store.merge_datasets`), summing to the number of cases."""
-    if rule not in WEIGHTS:
-        raise ValueError(f"weights: got {rule!r}; allowed: {list(WEIGHTS)}")
+def dataset_factors(rule: str) -> dict[str, float]:
+    """The factors of a ``NAME=F,NAME=F`` weight rule (``{}`` for ``case`` / ``dataset``)."""
+    if rule in WEIGHTS:
+        return {}
+    out = {}
+    for item in rule.split(","):
+        name, eq, value = item.partition("=")
+        try:
+            f = float(value) if eq and name.strip() else math.nan
+        except ValueError:
+            f = math.nan
+        if not (math.isfinite(f) and f > 0):
+            raise ValueError(f"weights: got {rule!r}; allowed: case, dataset, or NAME=F,NAME=F (each dataset's "
+                             "name and a factor F > 0)")
+        out[name.strip()] = f
+    return out
+
+
+def case_weights(cases: list[CaseData], rule: str = "case", exact: bool = False) -> np.ndarray:
+    """w_c of each case (module doc): ``case`` all 1; ``dataset`` or ``NAME=F,...`` by
+    ``attrs["dataset"]`` (set by :func:`cosim.dataset.store.merge_datasets`), summing to the
+    number of cases. ``exact``: every named dataset must have cases here (all the fit's cases:
+    a misspelt name is an error; one fill's cases need not have every dataset)."""
+    factors = dataset_factors(rule)
     if rule == "case":
         return np.ones(len(cases))
     groups = [str(c.attrs.get("dataset", "")) for c in cases]
     count = {g: groups.count(g) for g in set(groups)}
-    return np.array([len(cases) / (len(count) * count[g]) for g in groups])
+    if factors and set(count) == {""}:
+        raise ValueError(f"weights: got {rule!r}; allowed: case (one dataset: weights by dataset need several "
+                         "fitted together)")
+    if factors and (set(count) - set(factors) or (exact and set(factors) - set(count))):
+        raise ValueError(f"weights: got factors for {sorted(factors)}; allowed: one for each dataset fitted "
+                         f"together, {sorted(count)}")
+    factors = factors or dict.fromkeys(count, 1.0)
+    total = sum(factors.values())
+    return np.array([len(cases) * factors[g] / (count[g] * total) for g in groups])
 
 
 def case_scales(case: CaseData, weight_N: float) -> np.ndarray:

@@ -248,6 +248,28 @@ def test_cli_fits_several_datasets_together_with_quadratic_damping(tmp_path: Pat
     assert any(c.startswith("f50_step") for c in cases) and any(c.startswith("f50_sine") for c in cases)
 
 
+def test_dataset_factors_weigh_each_dataset_in_proportion() -> None:
+    """``weights: no1_step=4,no2_sine=1``: the steps weigh 4/5 of J, the sines 1/5; equal factors
+    are ``dataset``; a dataset left out, a name fitted with nothing (``exact``, the fit's check
+    over all its cases) or a factor <= 0 is an error naming the rule."""
+    from cosim.dataset.store import load_dataset, merge_datasets
+    from cosim.fitting.loss import case_weights
+    from tests.conftest import REPO
+
+    ds = merge_datasets([load_dataset(REPO / "data" / "no1_step.h5"), load_dataset(REPO / "data" / "no2_sine.h5")])
+    cases = ds.select(0.5)
+    steps = np.array([c.kind == "step" for c in cases])
+    w = case_weights(cases, "no1_step=4,no2_sine=1")
+    assert w.sum() == pytest.approx(30) and w[steps].sum() == pytest.approx(4 * w[~steps].sum())
+    np.testing.assert_allclose(case_weights(cases, "no1_step=2.5,no2_sine=2.5"), case_weights(cases, "dataset"))
+    case_weights(cases, "no1_step=1,no2_sine=1,other=1")  # a dataset with no case at this fill
+    for bad in ("no1_step=1", "no1_step=1,no2_sine=0", "no1_step=1,no2_sine", "=1,no2_sine=1"):
+        with pytest.raises(ValueError, match="weights: got"):
+            case_weights(cases, bad)
+    with pytest.raises(ValueError, match="one for each dataset"):
+        case_weights(cases, "no1_step=1,no2_sine=1,other=1", exact=True)
+
+
 def test_dataset_weights_make_each_dataset_weigh_alike() -> None:
     """``weights: dataset``: No.1's 5 steps and No.2's 25 sines at 50 % each weigh half of J
     (weights sum to the number of cases); J is the weighted sum of the unweighted per-case
