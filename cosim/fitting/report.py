@@ -147,9 +147,13 @@ def write_summary(out: Path) -> Path:
         p = out / k / "report.json"
         if p.is_file():
             reports[k] = json.loads(p.read_text())
-    weighted = any(r.get("settings", {}).get("weights", "case") == "dataset" for r in reports.values())
+    rules = {r.get("settings", {}).get("weights", "case") for r in reports.values()} - {"case"}
+    rule = next(iter(rules)) if len(rules) == 1 else None
     how = ("the sum over cases, each dataset weighing alike (`--weights dataset`), of the mean squared normalised "
-           "error of Fy, Fz, Mx" if weighted else "sum over cases of the mean squared normalised error of Fy, Fz, Mx")
+           "error of Fy, Fz, Mx" if rule == "dataset" else
+           f"the sum over cases, each dataset weighing in proportion to its factor (`--weights {rule}`), of the mean "
+           "squared normalised error of Fy, Fz, Mx" if rule else
+           "sum over cases of the mean squared normalised error of Fy, Fz, Mx")
     lines = ["# Fit report", "", (f"Output of `slosh-cosim fit` in `{out}`; J is loss (15) as in cosim/fitting/loss.py "
                                   f"({how})."), ""]
     if reports:

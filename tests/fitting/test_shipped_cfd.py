@@ -151,6 +151,53 @@ def test_weighing_the_datasets_alike_improves_the_steps_and_keeps_resonance(no1:
     assert np.sqrt(np.mean(fy[free] ** 2)) <= 1.2 * np.sqrt(np.mean(truth.loads[free, 0] ** 2))
 
 
+def test_breaking_damping_holds_the_steps_and_resonance_in_one_dmtp(no1: Dataset, no2: Dataset) -> None:
+    """data/fits/no1_no2_f50_breaking (``--damping breaking --weights no1_step=10,no2_sine=1``):
+    one DMTP at 50 % on No.1's steps and No.2's sines with mean E 0.105 on the steps and 1.05 at
+    resonance (T = 2 s), where with quadratic damping the best compromise was 0.241 / 0.86 and a
+    step-fitted DMTP rings to 4.1 there. Re-evaluated here: it beats the quadratic-damping
+    weighted fit on the steps by more than half while staying within 1.25 x of its resonance E;
+    beats the step fit at resonance by 3.9x at about its step E (within 1.15 x); its
+    breaking is what does it (the same parameters without it: resonance several times worse);
+    and in the free phase of the one-way CFD DLC (t >= 11.5 s) its Fy RMS stays within 1.2 x
+    the CFD's. (The issue's 0.1 / 1.0 together is not reached: 5 % off on both.)"""
+    import dataclasses
+
+    import numpy as np
+
+    from cosim.dataset.store import CaseData
+    from cosim.fitting.loss import CaseBatch
+    from cosim.pendulum.params import params_from_dict
+    from cosim.pendulum.params_file import read_params_file
+    from cosim.truth import read_truth
+
+    def fitted(name: str):  # type: ignore[no-untyped-def]
+        return params_from_dict("dmtp", read_params_file(DATA / "fits" / name / "dmtp" / "fill_50.yaml",
+                                                         "x", "dmtp", 0.5))
+
+    def mean_E(params, cases) -> float:  # type: ignore[no-untyped-def]
+        _, per = loss_of("dmtp", params, no1.tank, 0.5, cases)
+        return float(np.mean(np.sqrt(per.sum(axis=1))))
+
+    brk, weighted, steps_only = fitted("no1_no2_f50_breaking"), fitted("no1_no2_f50_weighted"), load_fitted(
+        FITS, "dmtp", 0.5)
+    assert brk.kb1_1prad > 0 and brk.wb1_radps > 0
+    steps, resonance = no1.select(0.5), [c for c in no2.select(0.5) if c.period_s == 2.0]
+    E_steps, E_res = mean_E(brk, steps), mean_E(brk, resonance)
+    assert E_steps < 0.5 * mean_E(weighted, steps) and E_res < 1.25 * mean_E(weighted, resonance)
+    assert E_steps < 1.15 * mean_E(steps_only, steps) and 3.5 * E_res < mean_E(steps_only, resonance)
+    assert 3 * E_res < mean_E(dataclasses.replace(brk, kb1_1prad=0.0, kb2_1prad=0.0), resonance)
+    assert E_steps == pytest.approx(0.105, abs=0.003) and E_res == pytest.approx(1.047, abs=0.01)
+    truth = read_truth(DATA / "truth" / "f50_dlc.h5")
+    dlc = CaseData("dlc", 0.5, "scenario", 0.0, 0.0, truth.t_s - truth.t_s[0], truth.u, truth.loads,
+                   np.zeros(truth.t_s.size))
+    tank = no1.tank
+    fy = CaseBatch.build([dlc], tank.liquid_mass_kg(0.5) * tank.g_mps2).simulate(
+        "dmtp", brk.kernel_vector(tank, 0.5)[None, :])[:, 0, 0, 0]
+    free = dlc.t_s >= 11.5
+    assert np.sqrt(np.mean(fy[free] ** 2)) <= 1.2 * np.sqrt(np.mean(truth.loads[free, 0] ** 2))
+
+
 def test_the_modal_liquid_holds_at_every_fill_without_fitting(no1: Dataset) -> None:
     """The ``modal`` backend's liquid (linear theory: first two modes over the exact quasi-static
     liquid, the tilted frequency law, 2 % damping; nothing fitted) on the CFD steps at the six
