@@ -310,6 +310,10 @@ def cmd_family(a: argparse.Namespace) -> int:
 
         ds = load_dataset(a.dataset) if a.dataset else None
         joint_ds = merge_datasets([load_dataset(p) for p in a.joint_on]) if a.joint_on else ds
+        if a.joint and joint_ds is not None:
+            from cosim.fitting.loss import case_weights
+
+            case_weights(joint_ds.cases, a.weights, exact=True)  # a bad rule fails before anything is written
         for kind in kinds:
             if kind not in FIT_KINDS:
                 return _bad(f"family: --model: got {kind!r}; allowed: {', '.join(FIT_KINDS)}")

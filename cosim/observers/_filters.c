@@ -196,7 +196,8 @@ static void kf_correct(long n, const double *h, double pred, double R, double y,
  * or NaN; stop: the board's signed stop angle when this sample is a reading at it, else 0;
  * stepped: 0 on the first update (the liquid starts at rest relative to the tank).
  * x (2n), P (2n x 2n) updated in place; eq (n): in, the previous update's equilibrium angles,
- * out, this one's. out[0..4] = theta_qs, innovation, Fy, Fz, Mx. */
+ * out, this one's. out = theta_qs, innovation, Fy, Fz, Mx, then the estimate's extras (x, mode 1's
+ * rate, P00, innovation, reading used). */
 enum { MODAL_C_G, MODAL_C_MASS, MODAL_C_I0, MODAL_C_A, MODAL_C_B, MODAL_C_D, MODAL_C_ALPHA1, MODAL_C_TILTED,
        MODAL_C_KREST, MODAL_C_R, MODAL_C_FACTOR_STEP, MODAL_C_TILT_MAX2, MODAL_C_TILT_STEP, MODAL_C_TILT_N, MODAL_C_N };
 
