@@ -107,16 +107,15 @@ def _trammel_omega_arm(ap: float, bp: float, zc: float, g: float) -> tuple[float
 
 def coordinates(params: PendulumParams, tank: EllipticalTank, fill: float) -> dict[str, float]:
     """The normalised coordinates of ``params`` at ``fill`` (module docstring)."""
-    out = _coordinates(params, tank, fill)
-    w = _liquid(tank, fill).omega
+    liq = _liquid(tank, fill)
+    out, w = _coordinates(params, liq), liq.omega
     for i in range(1, 1 + len(BREAKING[params.kind]) // 2):
         out[f"kb{i}"] = float(getattr(params, f"kb{i}_1prad"))
         out[f"ab{i}"] = float(getattr(params, f"wb{i}_radps")) / w[i - 1]
     return out
 
 
-def _coordinates(params: PendulumParams, tank: EllipticalTank, fill: float) -> dict[str, float]:
-    liq = _liquid(tank, fill)
+def _coordinates(params: PendulumParams, liq: _Liquid) -> dict[str, float]:
     w, M, H, b, g = liq.omega, liq.mass, liq.arm, liq.b, liq.g
     if isinstance(params, SPParams):
         om = math.sqrt(g / params.L_m)
@@ -147,16 +146,15 @@ def params_at(kind: str, x: Mapping[str, float], tank: EllipticalTank, fill: flo
               start: PendulumParams | None = None) -> PendulumParams:
     """The parameter set of ``kind`` with normalised coordinates ``x`` at ``fill`` (the inverse
     of :func:`coordinates`); ``start``: a DMTP near the answer (the nearest fit)."""
-    p = _params_at(kind, x, tank, fill, start)
-    w = _liquid(tank, fill).omega
+    liq = _liquid(tank, fill)
+    p, w = _params_at(kind, x, liq, fill, start), liq.omega
     brk = {f"{k}{i}_{u}": x.get(f"kb{i}", 0.0) if k == "kb" else x.get(f"ab{i}", 0.0) * w[i - 1]
            for i in range(1, 1 + len(BREAKING[kind]) // 2) for k, u in (("kb", "1prad"), ("wb", "radps"))}
     return replace(p, **brk) if any(brk.values()) else p  # type: ignore[arg-type]  # replace() on a union
 
 
-def _params_at(kind: str, x: Mapping[str, float], tank: EllipticalTank, fill: float,
+def _params_at(kind: str, x: Mapping[str, float], liq: _Liquid, fill: float,
                start: PendulumParams | None) -> PendulumParams:
-    liq = _liquid(tank, fill)
     w, M, H, b, g = liq.omega, liq.mass, liq.arm, liq.b, liq.g
     c1, dq1 = 2 * w[0] * x["zeta1"], x.get("dq1", 0.0)
     if kind == "sp":

@@ -21,6 +21,40 @@ FITS = DATA / "fits" / "no1_step"
 FILLS = [0.25, 0.40, 0.50, 0.60, 0.75, 0.90]
 
 
+def _fit_at_50(name: str):  # type: ignore[no-untyped-def]
+    """The DMTP of ``data/fits/<name>/dmtp/fill_50.yaml``."""
+    from cosim.pendulum.params import params_from_dict
+    from cosim.pendulum.params_file import read_params_file
+
+    return params_from_dict("dmtp", read_params_file(DATA / "fits" / name / "dmtp" / "fill_50.yaml", "x", "dmtp", 0.5))
+
+
+def _mean_E(params, cases, tank) -> float:  # type: ignore[no-untyped-def]
+    """Mean E = sqrt(J_c) of the DMTP ``params`` at 50 % over ``cases``."""
+    import numpy as np
+
+    _, per = loss_of("dmtp", params, tank, 0.5, cases)
+    return float(np.mean(np.sqrt(per.sum(axis=1))))
+
+
+def _free_phase_fy_rms(params, tank) -> tuple[float, float]:  # type: ignore[no-untyped-def]
+    """(model, CFD) Fy RMS [N] in the free phase (t >= 11.5 s) of the one-way CFD DLC at 50 %,
+    the DMTP ``params`` driven by the truth's own kinematics from rest."""
+    import numpy as np
+
+    from cosim.dataset.store import CaseData
+    from cosim.fitting.loss import CaseBatch
+    from cosim.truth import read_truth
+
+    truth = read_truth(DATA / "truth" / "f50_dlc.h5")
+    dlc = CaseData("dlc", 0.5, "scenario", 0.0, 0.0, truth.t_s - truth.t_s[0], truth.u, truth.loads,
+                   np.zeros(truth.t_s.size))
+    fy = CaseBatch.build([dlc], tank.liquid_mass_kg(0.5) * tank.g_mps2).simulate(
+        "dmtp", params.kernel_vector(tank, 0.5)[None, :])[:, 0, 0, 0]
+    free = dlc.t_s >= 11.5
+    return float(np.sqrt(np.mean(fy[free] ** 2))), float(np.sqrt(np.mean(truth.loads[free, 0] ** 2)))
+
+
 @pytest.fixture(scope="module")
 def no1() -> Dataset:
     return load_dataset(DATA / "no1_step.h5")
@@ -96,17 +130,10 @@ def test_joint_quadratic_damping_fit_holds_steps_and_resonance(no1: Dataset, no2
     together with quadratic damping. Re-evaluated here: at resonance (T = 2 s) its mean E is
     within the issue's 1.0, and over all 30 cases it beats the step-only and sine-only fits
     (each of which fails the other excitation: T = 2 s E 4.1, steps E 0.45)."""
-    import numpy as np
-
-    from cosim.pendulum.params import params_from_dict
-    from cosim.pendulum.params_file import read_params_file
-
     def mean_E(params, cases) -> float:  # type: ignore[no-untyped-def]
-        _, per = loss_of("dmtp", params, no1.tank, 0.5, cases)
-        return float(np.mean(np.sqrt(per.sum(axis=1))))
+        return _mean_E(params, cases, no1.tank)
 
-    joint = params_from_dict("dmtp", read_params_file(DATA / "fits" / "no1_no2_f50_quadratic" / "dmtp" / "fill_50.yaml",
-                                                      "x", "dmtp", 0.5))
+    joint = _fit_at_50("no1_no2_f50_quadratic")
     assert joint.d1_1prad > 0 and joint.d2_1prad > 0
     steps_only, sines_only = load_fitted(FITS, "dmtp", 0.5), load_fitted(DATA / "fits" / "no2_sine_f50", "dmtp", 0.5)
     resonance = [c for c in no2.select(0.5) if c.period_s == 2.0]
@@ -120,35 +147,16 @@ def test_weighing_the_datasets_alike_improves_the_steps_and_keeps_resonance(no1:
     weighs alike (No.2's 25 sines then outweigh No.1's 5 steps), lower mean E on the steps and on
     the sines; at resonance (T = 2 s) mean E within the issue's 1.0; in the free phase of the
     one-way CFD DLC (t >= 11.5 s) its Fy RMS within the issue's 1.2 x the CFD's."""
-    import numpy as np
-
-    from cosim.dataset.store import CaseData
-    from cosim.fitting.loss import CaseBatch
-    from cosim.pendulum.params import params_from_dict
-    from cosim.pendulum.params_file import read_params_file
-    from cosim.truth import read_truth
-
-    def fitted(name: str):  # type: ignore[no-untyped-def]
-        return params_from_dict("dmtp", read_params_file(DATA / "fits" / name / "dmtp" / "fill_50.yaml",
-                                                         "x", "dmtp", 0.5))
-
     def mean_E(params, cases) -> float:  # type: ignore[no-untyped-def]
-        _, per = loss_of("dmtp", params, no1.tank, 0.5, cases)
-        return float(np.mean(np.sqrt(per.sum(axis=1))))
+        return _mean_E(params, cases, no1.tank)
 
-    weighted, alike = fitted("no1_no2_f50_weighted"), fitted("no1_no2_f50_quadratic")
+    weighted, alike = _fit_at_50("no1_no2_f50_weighted"), _fit_at_50("no1_no2_f50_quadratic")
     steps, sines = no1.select(0.5), no2.select(0.5)
     assert mean_E(weighted, steps) < mean_E(alike, steps)
     assert mean_E(weighted, sines) < mean_E(alike, sines)
     assert mean_E(weighted, [c for c in sines if c.period_s == 2.0]) <= 1.0
-    truth = read_truth(DATA / "truth" / "f50_dlc.h5")
-    dlc = CaseData("dlc", 0.5, "scenario", 0.0, 0.0, truth.t_s - truth.t_s[0], truth.u, truth.loads,
-                   np.zeros(truth.t_s.size))
-    tank = no1.tank
-    fy = CaseBatch.build([dlc], tank.liquid_mass_kg(0.5) * tank.g_mps2).simulate(
-        "dmtp", weighted.kernel_vector(tank, 0.5)[None, :])[:, 0, 0, 0]
-    free = dlc.t_s >= 11.5
-    assert np.sqrt(np.mean(fy[free] ** 2)) <= 1.2 * np.sqrt(np.mean(truth.loads[free, 0] ** 2))
+    model_rms, cfd_rms = _free_phase_fy_rms(weighted, no1.tank)
+    assert model_rms <= 1.2 * cfd_rms
 
 
 def test_breaking_damping_holds_the_steps_and_resonance_in_one_dmtp(no1: Dataset, no2: Dataset) -> None:
@@ -163,24 +171,11 @@ def test_breaking_damping_holds_the_steps_and_resonance_in_one_dmtp(no1: Dataset
     the CFD's. (The issue's 0.1 / 1.0 together is not reached: 5 % off on both.)"""
     import dataclasses
 
-    import numpy as np
-
-    from cosim.dataset.store import CaseData
-    from cosim.fitting.loss import CaseBatch
-    from cosim.pendulum.params import params_from_dict
-    from cosim.pendulum.params_file import read_params_file
-    from cosim.truth import read_truth
-
-    def fitted(name: str):  # type: ignore[no-untyped-def]
-        return params_from_dict("dmtp", read_params_file(DATA / "fits" / name / "dmtp" / "fill_50.yaml",
-                                                         "x", "dmtp", 0.5))
-
     def mean_E(params, cases) -> float:  # type: ignore[no-untyped-def]
-        _, per = loss_of("dmtp", params, no1.tank, 0.5, cases)
-        return float(np.mean(np.sqrt(per.sum(axis=1))))
+        return _mean_E(params, cases, no1.tank)
 
-    brk, weighted, steps_only = fitted("no1_no2_f50_breaking"), fitted("no1_no2_f50_weighted"), load_fitted(
-        FITS, "dmtp", 0.5)
+    brk, weighted = _fit_at_50("no1_no2_f50_breaking"), _fit_at_50("no1_no2_f50_weighted")
+    steps_only = load_fitted(FITS, "dmtp", 0.5)
     assert brk.kb1_1prad > 0 and brk.wb1_radps > 0
     steps, resonance = no1.select(0.5), [c for c in no2.select(0.5) if c.period_s == 2.0]
     E_steps, E_res = mean_E(brk, steps), mean_E(brk, resonance)
@@ -188,14 +183,8 @@ def test_breaking_damping_holds_the_steps_and_resonance_in_one_dmtp(no1: Dataset
     assert E_steps < 1.15 * mean_E(steps_only, steps) and 3.5 * E_res < mean_E(steps_only, resonance)
     assert 3 * E_res < mean_E(dataclasses.replace(brk, kb1_1prad=0.0, kb2_1prad=0.0), resonance)
     assert E_steps == pytest.approx(0.105, abs=0.003) and E_res == pytest.approx(1.047, abs=0.01)
-    truth = read_truth(DATA / "truth" / "f50_dlc.h5")
-    dlc = CaseData("dlc", 0.5, "scenario", 0.0, 0.0, truth.t_s - truth.t_s[0], truth.u, truth.loads,
-                   np.zeros(truth.t_s.size))
-    tank = no1.tank
-    fy = CaseBatch.build([dlc], tank.liquid_mass_kg(0.5) * tank.g_mps2).simulate(
-        "dmtp", brk.kernel_vector(tank, 0.5)[None, :])[:, 0, 0, 0]
-    free = dlc.t_s >= 11.5
-    assert np.sqrt(np.mean(fy[free] ** 2)) <= 1.2 * np.sqrt(np.mean(truth.loads[free, 0] ** 2))
+    model_rms, cfd_rms = _free_phase_fy_rms(brk, no1.tank)
+    assert model_rms <= 1.2 * cfd_rms
 
 
 def test_the_modal_liquid_holds_at_every_fill_without_fitting(no1: Dataset) -> None:
