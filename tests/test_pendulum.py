@@ -210,6 +210,89 @@ def test_below_its_onset_breaking_damping_changes_nothing(kind: str) -> None:
     assert np.array_equal(a, b)
 
 
+def _swing_period(m: PendulumModel, amp: float, dt: float, n: int) -> float:
+    """Period [s] of the first swing angle in a free swing released from ``amp`` [rad]."""
+    st = m.stepper(np.r_[amp, np.zeros(m.state_size - 1)])
+    y = np.empty(n)
+    for k in range(n):
+        st.step(np.zeros(5), None, dt)
+        y[k] = st.x[0, 0]
+    return zero_crossing_period(dt * np.arange(1, n + 1), y)
+
+
+def _hardened(kind: str, kh: float, c: float = 0.0) -> PendulumModel:
+    p = default_params(kind, TANK, FILL)
+    changes = {"c1_1ps": c, "kh_1prad2": kh} | ({"c2_1ps": c} if hasattr(p, "c2_1ps") else {})
+    return PendulumModel(kind, dataclasses.replace(p, **changes), TANK, FILL)
+
+
+@pytest.mark.parametrize("kind", ["sp", "tp", "dmtp", "tpsp"])
+def test_hardening_keeps_energy_rest_position_and_small_swing_frequency(kind: str) -> None:
+    """The hardening force comes from a potential: undamped, the tank still at a roll, the
+    energy (with the hardening's) is conserved to 1e-6; under a steady lateral acceleration the
+    rest position is the one without it (the force vanishes there); a 1e-3 rad swing rings at
+    the frequency without it (the force is cubic in the swing)."""
+    m = _hardened(kind, 3.0)
+    phi = 0.04
+    x = m.static_state(u_of(phi=phi))
+    x[0] += 0.35
+    if m.n_dof == 2:
+        x[1] -= 0.25
+    f_low = modes(TANK, FILL).modes[0].freq_Hz
+    dt = 1.0 / (f_low * 800.0)
+    st = m.stepper(x)
+    e0 = m.energy(x, phi) - m.energy(m.static_state(u_of(phi=phi)), phi)
+    worst = 0.0
+    for k in range(int(60 / f_low / dt)):
+        st.step(u_of(phi=phi), None, dt)
+        if k % 50 == 0:
+            worst = max(worst, abs(m.energy(st.x[0], phi) - m.energy(x, phi)))
+    assert e0 > 0 and worst / e0 < 1e-6
+    assert m.energy(x, phi) > _hardened(kind, 0.0).energy(x, phi)  # the hardening's potential is in it
+    for u in (u_of(ay=2.0), u_of(ay=-3.5, phi=0.04), u_of(ay=1.0, az=0.5)):
+        np.testing.assert_allclose(m.accel(m.static_state(u), u), 0.0, atol=1e-9)
+    periods = []
+    for kh in (0.0, 3.0):
+        periods.append(_swing_period(_hardened(kind, kh), 1e-3, 0.005, 4000))
+    assert periods[1] == pytest.approx(periods[0], rel=1e-5)
+
+
+@pytest.mark.parametrize("kh", [0.0, 1.0 / 3.0, 3.0])
+def test_hardening_raises_the_sp_frequency_as_a_duffing_oscillator(kh: float) -> None:
+    """The SP's restoring force becomes ``m g L sin(A) (1 + kh (1 - cos A))``: to order A^2,
+    Duffing's ``x'' + w^2 (x + e x^3) = 0`` with ``e = kh / 2 - 1 / 6``, whose frequency is
+    ``w (1 + 3 e A^2 / 8)``, i.e. ``w (1 + (3 kh - 1) A^2 / 16)`` (kh = 1/3: as stiff as a
+    spring). The measured shift over three amplitudes, fitted as ``c2 A^2 + c4 A^4``, has that
+    c2 (to 1 % of 1/16)."""
+    p = SPParams(m1_kg=5000.0, L_m=0.8, H_m=0.1, c1_1ps=0.0, kh_1prad2=kh)
+    m = PendulumModel("sp", p, TANK, FILL)
+    w0 = math.sqrt(G / 0.8)
+    amps = np.array([0.05, 0.1, 0.2])
+    shift = np.array([2 * math.pi / _swing_period(m, a, 0.002, 6000) / w0 - 1 for a in amps])
+    c2, _ = np.linalg.lstsq(np.stack([amps**2, amps**4], axis=-1), shift, rcond=None)[0]
+    assert c2 == pytest.approx((3 * kh - 1) / 16, abs=0.01 / 16)
+
+
+@pytest.mark.parametrize("kind", ["sp", "tp", "dmtp", "tpsp"])
+@pytest.mark.parametrize("phi", [0.0, 0.3, -0.6])
+def test_hardening_potential_is_least_zero_at_rest(kind: str, phi: float) -> None:
+    """The hardening's potential ``kh (W - W_min)^2 / (2 |G| S)`` uses a closed-form least
+    potential W_min: over a grid of every swing angle it is >= 0, and 0 (to 1e-9 of its range)
+    at the best grid point; checked with gravity tilted by a roll (the trammel's a != b)."""
+    on, off = _hardened(kind, 1.0), _hardened(kind, 0.0)
+    grid = np.linspace(-math.pi, math.pi, 721)
+    if on.n_dof == 1:
+        X = np.stack([grid, np.zeros_like(grid)], axis=-1)
+    else:
+        a, b = np.meshgrid(grid[::4], grid[::4])
+        X = np.stack([a.ravel(), b.ravel(), np.zeros(a.size), np.zeros(a.size)], axis=-1)
+    eh = np.array([on.energy(x, phi) - off.energy(x, phi) for x in X])
+    assert eh.min() >= -1e-9 * eh.max()
+    x_rest = on.static_state(u_of(phi=phi))
+    assert on.energy(x_rest, phi) - off.energy(x_rest, phi) == pytest.approx(0.0, abs=1e-9 * eh.max())
+    assert eh.min() <= 1e-4 * eh.max()
+
+
 def _mode1_initial_state(m: PendulumModel, amp: float) -> np.ndarray:
     x = np.zeros(m.state_size)
     if m.kind == "dmtp":
@@ -416,9 +499,13 @@ def test_dmtp_loads_equal_momentum_balance_with_moving_tank() -> None:
 
 
 @pytest.mark.parametrize("kind", PENDULUMS)
-def test_c_and_numpy_kernels_agree(kind: str) -> None:
-    mc = make_model(kind, TANK, FILL)
-    mp = make_model(kind, TANK, FILL, native=False)
+@pytest.mark.parametrize("kh", [0.0, 2.0])
+def test_c_and_numpy_kernels_agree(kind: str, kh: float) -> None:
+    if kh and kind == "linear-sp":
+        pytest.skip("the linear SP has no hardening")
+    mc = make_model(kind, TANK, FILL, params=dataclasses.replace(default_params(kind, TANK, FILL), kh_1prad2=kh))
+    mp = make_model(kind, TANK, FILL, native=False,
+                    params=dataclasses.replace(default_params(kind, TANK, FILL), kh_1prad2=kh))
     if not mc.kernels.native:
         pytest.skip("C kernels unavailable on this machine (NumPy fallback in use)")
     rng = np.random.default_rng(3)

@@ -52,6 +52,9 @@ def _add_fit(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--damping", default="linear", choices=DAMPINGS,
                    help="damping law per DOF: linear c; c + d |q'| (grows with amplitude); or also "
                         "kb max(0, |q'| - wb) (breaking: sets in above an onset rate)")
+    f.add_argument("--hardening", action="store_true",
+                   help="also fit the hardening kh (a frequency that rises with the swing; rest and small-swing "
+                        "frequencies unchanged)")
     f.add_argument("--weights", default="case",
                    help="loss weights: case (every case alike), dataset (every dataset alike), or NAME=F,NAME=F "
                         "(each dataset in proportion to F; several datasets fitted together)")
@@ -196,7 +199,7 @@ def cmd_fit(a: argparse.Namespace) -> int:
             return _bad("fit: --restarts >= 1, --popsize >= 2 and --maxiter >= 1")
         out = Path(a.out) if a.out else Path("fits") / ds.name
         settings = GASettings(restarts=a.restarts, seed=a.seed, popsize=a.popsize, maxiter=a.maxiter,
-                              damping=a.damping, weights=a.weights)
+                              damping=a.damping, weights=a.weights, hardening=a.hardening)
         fit_dataset(ds, kinds, out, fills, a.cases, settings, a.workers, progress=not a.quiet)
         families = [write_family(out, k)[0] for k in kinds if len(list((out / k).glob("fill_*.yaml"))) >= 2]
     except (DatasetError, ValueError) as exc:

@@ -52,6 +52,9 @@ class GASettings:
     weights: str = "case"
     """Case weights of the loss: ``case`` (all alike, the seed's) or ``dataset`` (each dataset
     fitted together weighs alike, :func:`cosim.fitting.loss.case_weights`)."""
+    hardening: bool = False
+    """Search the hardening ``kh`` too (a frequency that rises with the swing,
+    :mod:`cosim.pendulum.params`)."""
 
 
 @dataclass
@@ -98,7 +101,7 @@ def _one_restart(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseD
     """One DE restart (seed ``settings.seed + i``); ``report``: a line on stderr every tenth of
     the generations (restarts run in worker processes: a restart can take minutes)."""
     t0 = time.perf_counter()
-    space = search_space(kind, tank, fill, settings.damping)
+    space = search_space(kind, tank, fill, settings.damping, settings.hardening)
     batch = CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, settings.nsub, settings.weights)
     obj = Objective(space, batch)
     x0 = space.coords(default_params(kind, tank, fill))
@@ -188,7 +191,7 @@ def fit_model(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData
     t0 = time.perf_counter()
     if any(abs(c.fill - fill) > 1e-9 for c in cases):
         raise ValueError(f"fit_model: every case must be at fill {fill}")
-    space = search_space(kind, tank, fill, settings.damping)
+    space = search_space(kind, tank, fill, settings.damping, settings.hardening)
     runs: list[RestartResult] = []
     idx = list(range(settings.restarts))
     if workers > 1 and len(idx) > 1:

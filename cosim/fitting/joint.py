@@ -83,11 +83,12 @@ class _Problem:
         self.kind, self.tank = kind, tank
         self.fills = np.array([float(f) for f in family["fills"]])
         coords = {n: [float(v) for v in vals] for n, vals in family["coordinates"].items()}
-        extra = fam.QUADRATIC[kind] + fam.BREAKING[kind]
+        extra = fam.QUADRATIC[kind] + fam.BREAKING[kind] + fam.HARDENING
         for n in extra:
             coords.setdefault(n, [0.0] * self.fills.size)  # a family without that damping
         self.near = coords
-        refined = {"linear": (), "quadratic": fam.QUADRATIC[kind], "breaking": extra}[damping]
+        refined = {"linear": (), "quadratic": fam.QUADRATIC[kind],
+                   "breaking": fam.QUADRATIC[kind] + fam.BREAKING[kind]}[damping]  # the hardening stays as fitted
         self.names = list(fam.COORDINATES[kind]) + list(refined)
         self.fixed = {n: coords[n] for n in extra if n not in refined}
         self.centre = float(self.fills.mean())

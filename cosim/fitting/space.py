@@ -16,6 +16,8 @@ way that keeps most of the box physically valid (tank semi-axes a, b; liquid mas
   damping law (:data:`DAMPINGS`), ``d`` [1/rad] in [0, D_MAX_1PRAD] per DOF (``quadratic``),
   and also the breaking gain ``kb`` [1/rad] in [0, KB_MAX_1PRAD] and onset rate ``wb``
   [rad/s] in WB_RANGE_RADPS per DOF (``breaking``);
+- with ``hardening``, the hardening ``kh`` [1/rad^2] in [0, KH_MAX_1PRAD2] (one per model: a
+  frequency that rises with the swing, :mod:`cosim.pendulum.params`);
 - every small-amplitude natural frequency of the model at most ``FREQ_CEILING`` times the
   liquid's third linear lateral mode (:func:`cosim.pendulum.defaults.modes`). Without it the
   DMTP fits to dataset No.1 turned into a 1 % mass on a tiny trammel carrying the rest on a
@@ -56,11 +58,14 @@ KB_MAX_1PRAD = 5.0
 """Largest breaking gain searched [1/rad] (the CDLC-relevant fits at 50 % take ~0.5-0.7)."""
 WB_RANGE_RADPS = (0.05, 4.0)
 """Onset rates searched [rad/s]: a swing of 0.02-1.3 rad at 0.5 Hz (4 rad/s: off in practice)."""
+KH_MAX_1PRAD2 = 10.0
+"""Largest hardening searched [1/rad^2]: about +45 % on the SP's frequency at a 0.5 rad swing."""
 Q_MIN = 0.02
 DAMPINGS = ("linear", "quadratic", "breaking")
 """Damping laws a fit searches (:mod:`cosim.pendulum.params`): ``c`` per DOF; ``c + d |q'|``;
 ``c + d |q'| + kb max(0, |q'| - wb)``."""
-_EXTRA_DAMPINGS = ("d1_1prad", "d2_1prad", "kb1_1prad", "wb1_radps", "kb2_1prad", "wb2_radps")
+_EXTRAS = ("d1_1prad", "d2_1prad", "kb1_1prad", "wb1_radps", "kb2_1prad", "wb2_radps", "kh_1prad2")
+"""Searched fields set on the parameter set as they are (no map)."""
 
 
 @dataclass(frozen=True)
@@ -102,9 +107,9 @@ class SearchSpace:
             p = TPSPParams(m1_kg=v["q"] * v["s"] * m, m2_kg=v["q"] * (1 - v["s"]) * m, ap_m=v["ap_m"],
                            bp_m=v["bp_m"], zc_m=v["sc"] * (b - v["bp_m"]), L2_m=L2, H2_m=v["zb2_m"] + L2,
                            c1_1ps=v["c1_1ps"], c2_1ps=v["c2_1ps"])
-        quad = {n: v[n] for n in _EXTRA_DAMPINGS if n in v}
-        if quad:
-            p = replace(p, **quad)  # type: ignore[arg-type]  # mypy cannot replace() on a union
+        extra = {n: v[n] for n in _EXTRAS if n in v}
+        if extra:
+            p = replace(p, **extra)  # type: ignore[arg-type]  # mypy cannot replace() on a union
         p.kernel_vector(self.tank, self.fill)  # full validation (geometry, fixed mass)
         f = max(linear_frequencies_Hz(self.kind, p, self.tank.g_mps2))
         if not f <= self.max_freq_Hz:
@@ -136,15 +141,17 @@ class SearchSpace:
             q = (p.m1_kg + p.m2_kg) / m
             v = {"q": q, "s": p.m1_kg / (q * m), "ap_m": p.ap_m, "bp_m": p.bp_m, "sc": p.zc_m / (b - p.bp_m),
                  "zb2_m": p.H2_m - p.L2_m, "L2_m": p.L2_m, "c1_1ps": p.c1_1ps, "c2_1ps": p.c2_1ps}
-        v.update({n: getattr(p, n) for n in _EXTRA_DAMPINGS if hasattr(p, n)})
+        v.update({n: getattr(p, n) for n in _EXTRAS if hasattr(p, n)})
         x = np.array([v[n] for n in self.names])
         lo, hi = np.array(self.bounds).T
         return np.clip(x, lo, hi)
 
 
-def search_space(kind: str, tank: EllipticalTank, fill: float, damping: str = "linear") -> SearchSpace:
+def search_space(kind: str, tank: EllipticalTank, fill: float, damping: str = "linear",
+                 hardening: bool = False) -> SearchSpace:
     """The search space of ``kind`` for ``tank`` at area ``fill`` (see the module doc);
-    ``damping``: the law (:data:`DAMPINGS`) whose parameters are searched besides ``c``."""
+    ``damping``: the law (:data:`DAMPINGS`) whose parameters are searched besides ``c``;
+    ``hardening``: the hardening ``kh`` is searched too."""
     if damping not in DAMPINGS:
         raise ValueError(f"--damping: got {damping!r}; allowed: {', '.join(DAMPINGS)}")
     a, b = tank.a_m, tank.b_m
@@ -166,6 +173,8 @@ def search_space(kind: str, tank: EllipticalTank, fill: float, damping: str = "l
     if damping == "breaking":
         rows[kind] += [row for i in dofs for row in ((f"kb{i}_1prad", (0.0, KB_MAX_1PRAD)),
                                                     (f"wb{i}_radps", WB_RANGE_RADPS))]
+    if hardening:
+        rows[kind].append(("kh_1prad2", (0.0, KH_MAX_1PRAD2)))
     names, bounds = zip(*rows[kind], strict=True)
     f_max = FREQ_CEILING * modes(tank, fill, 3).modes[2].freq_Hz
     return SearchSpace(kind, tank, fill, tuple(names), tuple(bounds), f_max)

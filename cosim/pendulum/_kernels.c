@@ -67,8 +67,8 @@ void NAME##_energy_n(long n, const double *p, long ps, const double *x, double p
     for (long i = 0; i < n; ++i) out[i] = NAME##_energy(p + i * ps, x + i * (NX), phi);      \
 }
 
-/* ---- sp: 1 DOF, 11 parameters ---- */
-#define SP_NP 11
+/* ---- sp: 1 DOF, 12 parameters ---- */
+#define SP_NP 12
 #define SP_NX 2
 
 static void sp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -80,7 +80,8 @@ static void sp_accel(const double *p, const double *x, const double *u, double *
     const double d1_1prad = p[7];
     const double kb1_1prad = p[8];
     const double wb1_radps = p[9];
-    const double g_mps2 = p[10];
+    const double kh_1prad2 = p[10];
+    const double g_mps2 = p[11];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ay = u[0];
@@ -97,7 +98,19 @@ static void sp_accel(const double *p, const double *x, const double *u, double *
     const double w6 = L_m*ddphi;
     const double M00 = (L_m*L_m)*m1_kg;
     const double f0 = -L_m*m1_kg*(-H_m*ddphi*w0 - H_m*(dphi*dphi)*w4 + ay*w0*w1 - ay*w2*w4 + az*w3 + az*w5 + g_mps2*w3 + g_mps2*w5 + (w0*w0)*w6 + (w4*w4)*w6);
-    qdd[0] = f0 / M00 - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
+    double h0 = 0.0;
+    if (kh_1prad2 != 0.0) {
+        const double v0 = cos(phi);
+        const double v1 = sin(phi);
+        const double v2 = az + g_mps2;
+        const double v3 = ay*v0 + v1*v2;
+        const double v4 = ay*v1 - v0*v2;
+        const double v5 = sqrt((v3*v3) + (v4*v4));
+        const double v6 = sin(theta1);
+        const double v7 = cos(theta1);
+        h0 = -kh_1prad2*m1_kg*(-v3*v7 + v4*v6)*(H_m*v4 + L_m*v3*v6 + L_m*v5 - v4*(H_m - L_m*v7))/v5;
+    }
+    qdd[0] = (f0 - h0) / M00 - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
 }
 
 static void sp_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)
@@ -108,7 +121,7 @@ static void sp_loads(const double *p, const double *x, const double *qdd, const 
     const double m1_kg = p[3];
     const double L_m = p[4];
     const double H_m = p[5];
-    const double g_mps2 = p[10];
+    const double g_mps2 = p[11];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ddtheta1 = qdd[0];
@@ -145,25 +158,31 @@ static void sp_loads(const double *p, const double *x, const double *qdd, const 
 
 static double sp_energy(const double *p, const double *x, double phi)
 {
+    (void)phi;
     const double m1_kg = p[3];
     const double L_m = p[4];
     const double H_m = p[5];
-    const double g_mps2 = p[10];
+    const double kh_1prad2 = p[10];
+    const double g_mps2 = p[11];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double w0 = g_mps2*cos(phi);
     const double w1 = sin(theta1);
     const double w2 = cos(theta1);
     const double w3 = (1.0/2.0)*(L_m*L_m)*(dtheta1*dtheta1);
-    const double E = m1_kg*(H_m*w0 + L_m*g_mps2*w1*sin(phi) - L_m*w0*w2 + (w1*w1)*w3 + (w2*w2)*w3);
-    (void)phi;
-    return E;
+    const double E0 = m1_kg*(H_m*w0 + L_m*g_mps2*w1*sin(phi) - L_m*w0*w2 + (w1*w1)*w3 + (w2*w2)*w3);
+    double Eh = 0.0;
+    if (kh_1prad2 != 0.0) {
+        const double v0 = cos(phi);
+        Eh = (1.0/2.0)*g_mps2*kh_1prad2*m1_kg*((H_m*v0 - L_m*sin(phi)*sin(theta1) - L_m - v0*(H_m - L_m*cos(theta1)))*(H_m*v0 - L_m*sin(phi)*sin(theta1) - L_m - v0*(H_m - L_m*cos(theta1))))/L_m;
+    }
+    return E0 + Eh;
 }
 
 DEFINE_KERNELS(sp, SP_NP, SP_NX)
 
-/* ---- tp: 1 DOF, 12 parameters ---- */
-#define TP_NP 12
+/* ---- tp: 1 DOF, 13 parameters ---- */
+#define TP_NP 13
 #define TP_NX 2
 
 static void tp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -176,7 +195,8 @@ static void tp_accel(const double *p, const double *x, const double *u, double *
     const double d1_1prad = p[8];
     const double kb1_1prad = p[9];
     const double wb1_radps = p[10];
-    const double g_mps2 = p[11];
+    const double kh_1prad2 = p[11];
+    const double g_mps2 = p[12];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ay = u[0];
@@ -204,7 +224,21 @@ static void tp_accel(const double *p, const double *x, const double *u, double *
     const double w17 = w0*w14;
     const double M00 = m1_kg*(w0*w2 + w3*w5);
     const double f0 = -m1_kg*(-ay*w10*w8 + ay*w6*w7 + az*w11 + az*w9 - ddphi*w7*zc_m + g_mps2*w11 + g_mps2*w9 - w10*w13*zc_m + w12*w2 + w12*w5 + w13*w15 - w13*w17 + w15*w16 - w16*w17);
-    qdd[0] = f0 / M00 - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
+    double h0 = 0.0;
+    if (kh_1prad2 != 0.0) {
+        const double v0 = cos(phi);
+        const double v1 = sin(phi);
+        const double v2 = az + g_mps2;
+        const double v3 = ay*v0 + v1*v2;
+        const double v4 = (v3*v3);
+        const double v5 = ay*v1 - v0*v2;
+        const double v6 = (v5*v5);
+        const double v7 = cos(theta1);
+        const double v8 = ap_m*v3;
+        const double v9 = sin(theta1);
+        h0 = kh_1prad2*m1_kg*(-bp_m*v5*v9 + v7*v8)*(v5*zc_m + v5*(bp_m*v7 - zc_m) + v8*v9 + sqrt((ap_m*ap_m)*v4 + (bp_m*bp_m)*v6))/(bp_m*sqrt(v4 + v6));
+    }
+    qdd[0] = (f0 - h0) / M00 - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
 }
 
 static void tp_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)
@@ -216,7 +250,7 @@ static void tp_loads(const double *p, const double *x, const double *qdd, const 
     const double ap_m = p[4];
     const double bp_m = p[5];
     const double zc_m = p[6];
-    const double g_mps2 = p[11];
+    const double g_mps2 = p[12];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ddtheta1 = qdd[0];
@@ -252,26 +286,33 @@ static void tp_loads(const double *p, const double *x, const double *qdd, const 
 
 static double tp_energy(const double *p, const double *x, double phi)
 {
+    (void)phi;
     const double m1_kg = p[3];
     const double ap_m = p[4];
     const double bp_m = p[5];
     const double zc_m = p[6];
-    const double g_mps2 = p[11];
+    const double kh_1prad2 = p[11];
+    const double g_mps2 = p[12];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double w0 = g_mps2*cos(phi);
     const double w1 = sin(theta1);
     const double w2 = cos(theta1);
     const double w3 = (1.0/2.0)*(dtheta1*dtheta1);
-    const double E = m1_kg*((ap_m*ap_m)*(w2*w2)*w3 + ap_m*g_mps2*w1*sin(phi) + (bp_m*bp_m)*(w1*w1)*w3 - bp_m*w0*w2 + w0*zc_m);
-    (void)phi;
-    return E;
+    const double E0 = m1_kg*((ap_m*ap_m)*(w2*w2)*w3 + ap_m*g_mps2*w1*sin(phi) + (bp_m*bp_m)*(w1*w1)*w3 - bp_m*w0*w2 + w0*zc_m);
+    double Eh = 0.0;
+    if (kh_1prad2 != 0.0) {
+        const double v0 = cos(phi);
+        const double v1 = sin(phi);
+        Eh = (1.0/2.0)*kh_1prad2*m1_kg*((g_mps2*v0*zc_m - g_mps2*(ap_m*v1*sin(theta1) - v0*(bp_m*cos(theta1) - zc_m)) - sqrt((ap_m*ap_m)*(v1*v1) + (bp_m*bp_m)*(v0*v0))*fabs(g_mps2))*(g_mps2*v0*zc_m - g_mps2*(ap_m*v1*sin(theta1) - v0*(bp_m*cos(theta1) - zc_m)) - sqrt((ap_m*ap_m)*(v1*v1) + (bp_m*bp_m)*(v0*v0))*fabs(g_mps2)))/(bp_m*g_mps2);
+    }
+    return E0 + Eh;
 }
 
 DEFINE_KERNELS(tp, TP_NP, TP_NX)
 
-/* ---- dmtp: 2 DOF, 18 parameters ---- */
-#define DMTP_NP 18
+/* ---- dmtp: 2 DOF, 19 parameters ---- */
+#define DMTP_NP 19
 #define DMTP_NX 4
 
 static void dmtp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -290,7 +331,8 @@ static void dmtp_accel(const double *p, const double *x, const double *u, double
     const double wb1_radps = p[14];
     const double kb2_1prad = p[15];
     const double wb2_radps = p[16];
-    const double g_mps2 = p[17];
+    const double kh_1prad2 = p[17];
+    const double g_mps2 = p[18];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -372,9 +414,36 @@ static void dmtp_accel(const double *p, const double *x, const double *u, double
     const double M11 = w3;
     const double f0 = ap_m*ddphi*m1_kg*w8*zc_m + ap_m*ddphi*m2_kg*w8*zc_m + 2*ap_m*dphi*dtheta2*m2_kg*r_m*w15*w8 + 2*ap_m*dtheta1*dtheta2*m2_kg*r_m*w15*w8 + ap_m*m2_kg*r_m*w10*w40*w5 + ap_m*m2_kg*r_m*w10*w5*w53 + ap_m*m2_kg*r_m*w15*w40*w8 + ap_m*m2_kg*r_m*w15*w53*w8 + ap_m*m2_kg*r_m*w15*w61*w8 + ay*bp_m*m1_kg*w22*w5 + ay*bp_m*m2_kg*w22*w5 + ay*m2_kg*r_m*w15*w22 + bp_m*m1_kg*w40*w5*zc_m + bp_m*m2_kg*w40*w5*zc_m + ddphi*m2_kg*r_m*w10*zc_m - dphi*w63 - dtheta1*w63 + m1_kg*w0*w40*w5*w8 + m1_kg*w0*w5*w53*w8 - m1_kg*w21 - m1_kg*w24 - m1_kg*w25 + m2_kg*r_m*w15*w40*zc_m + m2_kg*w0*w40*w5*w8 + m2_kg*w0*w5*w53*w8 - m2_kg*w21 - m2_kg*w24 - m2_kg*w25 - w12*w44 - w13*w35 - w13*w37 - w13*w39 - w13*w41 - w13*w42 - w13*w43 - w13*w45 - w13*w59 - w13*w60 - w17*w44 - w26*w28 - w26*w30 - w28*w29 - w29*w30 - w32*w33 - w32*w6 - w33*w34 - w34*w6 - w46*w47 - w47*w48 - w49*w51 - w49*w52 - w49*w56 - w5*w56*w61 - w51*w54 - w52*w54 - w54*w56;
     const double f1 = -w13*(-ay*w15*w22 - ddphi*w10*zc_m + w15*w20*w65 + w35 + w37 + w39 + w41 + w42 + w43 + w45 + w46*w64 + w48*w64 - w49*w66 - w54*w66 - w57*zc_m + w59 + w60 - w62*w65);
+    double h0 = 0.0, h1 = 0.0;
+    if (kh_1prad2 != 0.0) {
+        const double v0 = cos(phi);
+        const double v1 = sin(phi);
+        const double v2 = az + g_mps2;
+        const double v3 = ay*v0 + v1*v2;
+        const double v4 = cos(theta1);
+        const double v5 = ap_m*v4;
+        const double v6 = ay*v1 - v0*v2;
+        const double v7 = sin(theta1);
+        const double v8 = bp_m*v7;
+        const double v9 = theta1 + theta2;
+        const double v10 = cos(v9);
+        const double v11 = r_m*v10;
+        const double v12 = sin(v9);
+        const double v13 = r_m*v12;
+        const double v14 = (v3*v3);
+        const double v15 = (v6*v6);
+        const double v16 = sqrt(v14 + v15);
+        const double v17 = m2_kg*r_m;
+        const double v18 = m1_kg + m2_kg;
+        const double v19 = ap_m*v7;
+        const double v20 = bp_m*v4 - zc_m;
+        const double v21 = kh_1prad2*(m1_kg*(v19*v3 + v20*v6) + m2_kg*(v3*(v13 + v19) + v6*(v11 + v20)) + v16*v17 + v18*(v6*zc_m + sqrt((ap_m*ap_m)*v14 + (bp_m*bp_m)*v15)))/(v16*(bp_m*v18 + v17));
+        h0 = v21*(m1_kg*(v3*v5 - v6*v8) + m2_kg*(v3*(v11 + v5) - v6*(v13 + v8)));
+        h1 = -v17*v21*(-v10*v3 + v12*v6);
+    }
     const double det = M00 * M11 - M01 * M01;
-    qdd[0] = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
-    qdd[1] = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * fabs(dtheta2) + kb2_1prad * fmax(0.0, fabs(dtheta2) - wb2_radps)) * dtheta2;
+    qdd[0] = ((f0 - h0) * M11 - M01 * (f1 - h1)) / det - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
+    qdd[1] = (M00 * (f1 - h1) - M01 * (f0 - h0)) / det - (c2_1ps + d2_1prad * fabs(dtheta2) + kb2_1prad * fmax(0.0, fabs(dtheta2) - wb2_radps)) * dtheta2;
 }
 
 static void dmtp_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)
@@ -388,7 +457,7 @@ static void dmtp_loads(const double *p, const double *x, const double *qdd, cons
     const double bp_m = p[6];
     const double zc_m = p[7];
     const double r_m = p[8];
-    const double g_mps2 = p[17];
+    const double g_mps2 = p[18];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -444,13 +513,15 @@ static void dmtp_loads(const double *p, const double *x, const double *qdd, cons
 
 static double dmtp_energy(const double *p, const double *x, double phi)
 {
+    (void)phi;
     const double m1_kg = p[3];
     const double m2_kg = p[4];
     const double ap_m = p[5];
     const double bp_m = p[6];
     const double zc_m = p[7];
     const double r_m = p[8];
-    const double g_mps2 = p[17];
+    const double kh_1prad2 = p[17];
+    const double g_mps2 = p[18];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -488,15 +559,25 @@ static double dmtp_energy(const double *p, const double *x, double phi)
     const double w30 = w15*w18;
     const double w31 = w22*w25;
     const double w32 = (1.0/2.0)*(dtheta2*dtheta2);
-    const double E = w0*w2 + w0*w6 - w0*w8 - w1*w11*w12 + w10*w11*w4 + w13*w16 + w13*w30 + w14*w27 + w14*w29 + w16*w17 + w17*w30 + w2*w3 + w20*w21 + w20*w23 + w21*w22 + w22*w23 + w24*w31 + w27*w32 + w28*w31 + w29*w32 + w3*w6 - w3*w8;
-    (void)phi;
-    return E;
+    const double E0 = w0*w2 + w0*w6 - w0*w8 - w1*w11*w12 + w10*w11*w4 + w13*w16 + w13*w30 + w14*w27 + w14*w29 + w16*w17 + w17*w30 + w2*w3 + w20*w21 + w20*w23 + w21*w22 + w22*w23 + w24*w31 + w27*w32 + w28*w31 + w29*w32 + w3*w6 - w3*w8;
+    double Eh = 0.0;
+    if (kh_1prad2 != 0.0) {
+        const double v0 = m2_kg*r_m;
+        const double v1 = m1_kg + m2_kg;
+        const double v2 = sin(phi);
+        const double v3 = ap_m*sin(theta1);
+        const double v4 = cos(phi);
+        const double v5 = bp_m*cos(theta1) - zc_m;
+        const double v6 = theta1 + theta2;
+        Eh = (1.0/2.0)*kh_1prad2*((g_mps2*m1_kg*(v2*v3 - v4*v5) + g_mps2*m2_kg*(v2*(r_m*sin(v6) + v3) - v4*(r_m*cos(v6) + v5)) + g_mps2*v0 - v1*(g_mps2*v4*zc_m - sqrt((ap_m*ap_m)*(v2*v2) + (bp_m*bp_m)*(v4*v4))*fabs(g_mps2)))*(g_mps2*m1_kg*(v2*v3 - v4*v5) + g_mps2*m2_kg*(v2*(r_m*sin(v6) + v3) - v4*(r_m*cos(v6) + v5)) + g_mps2*v0 - v1*(g_mps2*v4*zc_m - sqrt((ap_m*ap_m)*(v2*v2) + (bp_m*bp_m)*(v4*v4))*fabs(g_mps2))))/(g_mps2*(bp_m*v1 + v0));
+    }
+    return E0 + Eh;
 }
 
 DEFINE_KERNELS(dmtp, DMTP_NP, DMTP_NX)
 
-/* ---- tpsp: 2 DOF, 19 parameters ---- */
-#define TPSP_NP 19
+/* ---- tpsp: 2 DOF, 20 parameters ---- */
+#define TPSP_NP 20
 #define TPSP_NX 4
 
 static void tpsp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -516,7 +597,8 @@ static void tpsp_accel(const double *p, const double *x, const double *u, double
     const double wb1_radps = p[15];
     const double kb2_1prad = p[16];
     const double wb2_radps = p[17];
-    const double g_mps2 = p[18];
+    const double kh_1prad2 = p[18];
+    const double g_mps2 = p[19];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -556,9 +638,29 @@ static void tpsp_accel(const double *p, const double *x, const double *u, double
     const double M11 = (L2_m*L2_m)*m2_kg;
     const double f0 = -m1_kg*(az*w10 + az*w12 - ddphi*w8*zc_m + g_mps2*w10 + g_mps2*w12 - w11*w14 - w11*w15*zc_m + w13*w2 + w13*w5 + w15*w17 - w15*w19 + w17*w18 - w18*w19 + w7*w8);
     const double f1 = -L2_m*m2_kg*(-H2_m*ddphi*w20 - H2_m*w15*w22 + az*w21 + az*w23 + g_mps2*w21 + g_mps2*w23 - w14*w22 + (w20*w20)*w24 + w20*w7 + (w22*w22)*w24);
+    double h0 = 0.0, h1 = 0.0;
+    if (kh_1prad2 != 0.0) {
+        const double v0 = cos(theta1);
+        const double v1 = cos(phi);
+        const double v2 = sin(phi);
+        const double v3 = az + g_mps2;
+        const double v4 = ay*v1 + v2*v3;
+        const double v5 = ap_m*v4;
+        const double v6 = sin(theta1);
+        const double v7 = ay*v2 - v1*v3;
+        const double v8 = (v4*v4);
+        const double v9 = (v7*v7);
+        const double v10 = sqrt(v8 + v9);
+        const double v11 = L2_m*m2_kg;
+        const double v12 = sin(theta2);
+        const double v13 = cos(theta2);
+        const double v14 = kh_1prad2*(m1_kg*(v5*v6 + v7*(bp_m*v0 - zc_m)) + m1_kg*(v7*zc_m + sqrt((ap_m*ap_m)*v8 + (bp_m*bp_m)*v9)) + m2_kg*(H2_m*v7 + L2_m*v10) + m2_kg*(L2_m*v12*v4 - v7*(H2_m - L2_m*v13)))/(v10*(bp_m*m1_kg + v11));
+        h0 = m1_kg*v14*(-bp_m*v6*v7 + v0*v5);
+        h1 = -v11*v14*(v12*v7 - v13*v4);
+    }
     const double det = M00 * M11 - M01 * M01;
-    qdd[0] = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
-    qdd[1] = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * fabs(dtheta2) + kb2_1prad * fmax(0.0, fabs(dtheta2) - wb2_radps)) * dtheta2;
+    qdd[0] = ((f0 - h0) * M11 - M01 * (f1 - h1)) / det - (c1_1ps + d1_1prad * fabs(dtheta1) + kb1_1prad * fmax(0.0, fabs(dtheta1) - wb1_radps)) * dtheta1;
+    qdd[1] = (M00 * (f1 - h1) - M01 * (f0 - h0)) / det - (c2_1ps + d2_1prad * fabs(dtheta2) + kb2_1prad * fmax(0.0, fabs(dtheta2) - wb2_radps)) * dtheta2;
 }
 
 static void tpsp_loads(const double *p, const double *x, const double *qdd, const double *u, double *out)
@@ -573,7 +675,7 @@ static void tpsp_loads(const double *p, const double *x, const double *qdd, cons
     const double zc_m = p[7];
     const double L2_m = p[8];
     const double H2_m = p[9];
-    const double g_mps2 = p[18];
+    const double g_mps2 = p[19];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -624,6 +726,7 @@ static void tpsp_loads(const double *p, const double *x, const double *qdd, cons
 
 static double tpsp_energy(const double *p, const double *x, double phi)
 {
+    (void)phi;
     const double m1_kg = p[3];
     const double m2_kg = p[4];
     const double ap_m = p[5];
@@ -631,7 +734,8 @@ static double tpsp_energy(const double *p, const double *x, double phi)
     const double zc_m = p[7];
     const double L2_m = p[8];
     const double H2_m = p[9];
-    const double g_mps2 = p[18];
+    const double kh_1prad2 = p[18];
+    const double g_mps2 = p[19];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -646,15 +750,20 @@ static double tpsp_energy(const double *p, const double *x, double phi)
     const double w7 = cos(theta1);
     const double w8 = (1.0/2.0)*(L2_m*L2_m)*(dtheta2*dtheta2)*m2_kg;
     const double w9 = (1.0/2.0)*(dtheta1*dtheta1)*m1_kg;
-    const double E = H2_m*w1 + L2_m*m2_kg*w3*w4 - L2_m*w1*w6 + (ap_m*ap_m)*(w7*w7)*w9 + ap_m*m1_kg*w4*w5 + (bp_m*bp_m)*(w5*w5)*w9 - bp_m*w2*w7 + w2*zc_m + (w3*w3)*w8 + (w6*w6)*w8;
-    (void)phi;
-    return E;
+    const double E0 = H2_m*w1 + L2_m*m2_kg*w3*w4 - L2_m*w1*w6 + (ap_m*ap_m)*(w7*w7)*w9 + ap_m*m1_kg*w4*w5 + (bp_m*bp_m)*(w5*w5)*w9 - bp_m*w2*w7 + w2*zc_m + (w3*w3)*w8 + (w6*w6)*w8;
+    double Eh = 0.0;
+    if (kh_1prad2 != 0.0) {
+        const double v0 = cos(phi);
+        const double v1 = sin(phi);
+        Eh = (1.0/2.0)*kh_1prad2*((-g_mps2*m1_kg*(ap_m*v1*sin(theta1) - v0*(bp_m*cos(theta1) - zc_m)) + g_mps2*m2_kg*(H2_m*v0 - L2_m) - g_mps2*m2_kg*(L2_m*v1*sin(theta2) + v0*(H2_m - L2_m*cos(theta2))) + m1_kg*(g_mps2*v0*zc_m - sqrt((ap_m*ap_m)*(v1*v1) + (bp_m*bp_m)*(v0*v0))*fabs(g_mps2)))*(-g_mps2*m1_kg*(ap_m*v1*sin(theta1) - v0*(bp_m*cos(theta1) - zc_m)) + g_mps2*m2_kg*(H2_m*v0 - L2_m) - g_mps2*m2_kg*(L2_m*v1*sin(theta2) + v0*(H2_m - L2_m*cos(theta2))) + m1_kg*(g_mps2*v0*zc_m - sqrt((ap_m*ap_m)*(v1*v1) + (bp_m*bp_m)*(v0*v0))*fabs(g_mps2))))/(g_mps2*(L2_m*m2_kg + bp_m*m1_kg));
+    }
+    return E0 + Eh;
 }
 
 DEFINE_KERNELS(tpsp, TPSP_NP, TPSP_NX)
 
-/* ---- lsp: 1 DOF, 11 parameters ---- */
-#define LSP_NP 11
+/* ---- lsp: 1 DOF, 12 parameters ---- */
+#define LSP_NP 12
 #define LSP_NX 2
 
 static void lsp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -665,7 +774,7 @@ static void lsp_accel(const double *p, const double *x, const double *u, double 
     const double d1_1prad = p[7];
     const double kb1_1prad = p[8];
     const double wb1_radps = p[9];
-    const double g_mps2 = p[10];
+    const double g_mps2 = p[11];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ay = u[0];
@@ -684,7 +793,7 @@ static void lsp_loads(const double *p, const double *x, const double *qdd, const
     const double m1_kg = p[3];
     const double L_m = p[4];
     const double H_m = p[5];
-    const double g_mps2 = p[10];
+    const double g_mps2 = p[11];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ddtheta1 = qdd[0];
@@ -721,13 +830,13 @@ static void lsp_loads(const double *p, const double *x, const double *qdd, const
 
 static double lsp_energy(const double *p, const double *x, double phi)
 {
+    (void)phi;
     const double m1_kg = p[3];
     const double L_m = p[4];
-    const double g_mps2 = p[10];
+    const double g_mps2 = p[11];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double E = (1.0/2.0)*L_m*m1_kg*(L_m*(dtheta1*dtheta1) + g_mps2*((phi + theta1)*(phi + theta1)));
-    (void)phi;
     return E;
 }
 

@@ -5,7 +5,7 @@ import numpy
 
 
 # ---- sp ----
-SP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'g_mps2')
+SP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'kh_1prad2', 'g_mps2')
 
 
 def sp_accel(p, x, u):
@@ -17,7 +17,8 @@ def sp_accel(p, x, u):
     d1_1prad = p[..., 7]
     kb1_1prad = p[..., 8]
     wb1_radps = p[..., 9]
-    g_mps2 = p[..., 10]
+    kh_1prad2 = p[..., 10]
+    g_mps2 = p[..., 11]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ay = u[..., 0]
@@ -34,7 +35,18 @@ def sp_accel(p, x, u):
     w6 = L_m*ddphi
     M00 = (L_m*L_m)*m1_kg
     f0 = -L_m*m1_kg*(-H_m*ddphi*w0 - H_m*(dphi*dphi)*w4 + ay*w0*w1 - ay*w2*w4 + az*w3 + az*w5 + g_mps2*w3 + g_mps2*w5 + (w0*w0)*w6 + (w4*w4)*w6)
-    return numpy.stack([f0 / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1], axis=-1)
+    with numpy.errstate(divide='ignore', invalid='ignore'):
+        v0 = numpy.cos(phi)
+        v1 = numpy.sin(phi)
+        v2 = az + g_mps2
+        v3 = ay*v0 + v1*v2
+        v4 = ay*v1 - v0*v2
+        v5 = numpy.sqrt((v3*v3) + (v4*v4))
+        v6 = numpy.sin(theta1)
+        v7 = numpy.cos(theta1)
+        h0 = -kh_1prad2*m1_kg*(-v3*v7 + v4*v6)*(H_m*v4 + L_m*v3*v6 + L_m*v5 - v4*(H_m - L_m*v7))/v5
+    h0 = numpy.where(kh_1prad2 != 0.0, h0, 0.0)
+    return numpy.stack([(f0 - h0) / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1], axis=-1)
 
 
 def sp_loads(p, x, qdd, u):
@@ -45,7 +57,7 @@ def sp_loads(p, x, qdd, u):
     m1_kg = p[..., 3]
     L_m = p[..., 4]
     H_m = p[..., 5]
-    g_mps2 = p[..., 10]
+    g_mps2 = p[..., 11]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ddtheta1 = qdd[..., 0]
@@ -83,18 +95,23 @@ def sp_energy(p, x, phi):
     m1_kg = p[..., 3]
     L_m = p[..., 4]
     H_m = p[..., 5]
-    g_mps2 = p[..., 10]
+    kh_1prad2 = p[..., 10]
+    g_mps2 = p[..., 11]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     w0 = g_mps2*numpy.cos(phi)
     w1 = numpy.sin(theta1)
     w2 = numpy.cos(theta1)
     w3 = (1/2)*(L_m*L_m)*(dtheta1*dtheta1)
-    E = m1_kg*(H_m*w0 + L_m*g_mps2*w1*numpy.sin(phi) - L_m*w0*w2 + (w1*w1)*w3 + (w2*w2)*w3)
-    return E
+    E0 = m1_kg*(H_m*w0 + L_m*g_mps2*w1*numpy.sin(phi) - L_m*w0*w2 + (w1*w1)*w3 + (w2*w2)*w3)
+    with numpy.errstate(divide='ignore', invalid='ignore'):
+        v0 = numpy.cos(phi)
+        Eh = (1/2)*g_mps2*kh_1prad2*m1_kg*((H_m*v0 - L_m*numpy.sin(phi)*numpy.sin(theta1) - L_m - v0*(H_m - L_m*numpy.cos(theta1)))*(H_m*v0 - L_m*numpy.sin(phi)*numpy.sin(theta1) - L_m - v0*(H_m - L_m*numpy.cos(theta1))))/L_m
+    Eh = numpy.where(kh_1prad2 != 0.0, Eh, 0.0)
+    return E0 + Eh
 
 # ---- tp ----
-TP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'ap_m', 'bp_m', 'zc_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'g_mps2')
+TP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'ap_m', 'bp_m', 'zc_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'kh_1prad2', 'g_mps2')
 
 
 def tp_accel(p, x, u):
@@ -107,7 +124,8 @@ def tp_accel(p, x, u):
     d1_1prad = p[..., 8]
     kb1_1prad = p[..., 9]
     wb1_radps = p[..., 10]
-    g_mps2 = p[..., 11]
+    kh_1prad2 = p[..., 11]
+    g_mps2 = p[..., 12]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ay = u[..., 0]
@@ -135,7 +153,20 @@ def tp_accel(p, x, u):
     w17 = w0*w14
     M00 = m1_kg*(w0*w2 + w3*w5)
     f0 = -m1_kg*(-ay*w10*w8 + ay*w6*w7 + az*w11 + az*w9 - ddphi*w7*zc_m + g_mps2*w11 + g_mps2*w9 - w10*w13*zc_m + w12*w2 + w12*w5 + w13*w15 - w13*w17 + w15*w16 - w16*w17)
-    return numpy.stack([f0 / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1], axis=-1)
+    with numpy.errstate(divide='ignore', invalid='ignore'):
+        v0 = numpy.cos(phi)
+        v1 = numpy.sin(phi)
+        v2 = az + g_mps2
+        v3 = ay*v0 + v1*v2
+        v4 = (v3*v3)
+        v5 = ay*v1 - v0*v2
+        v6 = (v5*v5)
+        v7 = numpy.cos(theta1)
+        v8 = ap_m*v3
+        v9 = numpy.sin(theta1)
+        h0 = kh_1prad2*m1_kg*(-bp_m*v5*v9 + v7*v8)*(v5*zc_m + v5*(bp_m*v7 - zc_m) + v8*v9 + numpy.sqrt((ap_m*ap_m)*v4 + (bp_m*bp_m)*v6))/(bp_m*numpy.sqrt(v4 + v6))
+    h0 = numpy.where(kh_1prad2 != 0.0, h0, 0.0)
+    return numpy.stack([(f0 - h0) / M00 - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1], axis=-1)
 
 
 def tp_loads(p, x, qdd, u):
@@ -147,7 +178,7 @@ def tp_loads(p, x, qdd, u):
     ap_m = p[..., 4]
     bp_m = p[..., 5]
     zc_m = p[..., 6]
-    g_mps2 = p[..., 11]
+    g_mps2 = p[..., 12]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ddtheta1 = qdd[..., 0]
@@ -185,18 +216,24 @@ def tp_energy(p, x, phi):
     ap_m = p[..., 4]
     bp_m = p[..., 5]
     zc_m = p[..., 6]
-    g_mps2 = p[..., 11]
+    kh_1prad2 = p[..., 11]
+    g_mps2 = p[..., 12]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     w0 = g_mps2*numpy.cos(phi)
     w1 = numpy.sin(theta1)
     w2 = numpy.cos(theta1)
     w3 = (1/2)*(dtheta1*dtheta1)
-    E = m1_kg*((ap_m*ap_m)*(w2*w2)*w3 + ap_m*g_mps2*w1*numpy.sin(phi) + (bp_m*bp_m)*(w1*w1)*w3 - bp_m*w0*w2 + w0*zc_m)
-    return E
+    E0 = m1_kg*((ap_m*ap_m)*(w2*w2)*w3 + ap_m*g_mps2*w1*numpy.sin(phi) + (bp_m*bp_m)*(w1*w1)*w3 - bp_m*w0*w2 + w0*zc_m)
+    with numpy.errstate(divide='ignore', invalid='ignore'):
+        v0 = numpy.cos(phi)
+        v1 = numpy.sin(phi)
+        Eh = (1/2)*kh_1prad2*m1_kg*((g_mps2*v0*zc_m - g_mps2*(ap_m*v1*numpy.sin(theta1) - v0*(bp_m*numpy.cos(theta1) - zc_m)) - numpy.sqrt((ap_m*ap_m)*(v1*v1) + (bp_m*bp_m)*(v0*v0))*abs(g_mps2))*(g_mps2*v0*zc_m - g_mps2*(ap_m*v1*numpy.sin(theta1) - v0*(bp_m*numpy.cos(theta1) - zc_m)) - numpy.sqrt((ap_m*ap_m)*(v1*v1) + (bp_m*bp_m)*(v0*v0))*abs(g_mps2)))/(bp_m*g_mps2)
+    Eh = numpy.where(kh_1prad2 != 0.0, Eh, 0.0)
+    return E0 + Eh
 
 # ---- dmtp ----
-DMTP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'r_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'g_mps2')
+DMTP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'r_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'kh_1prad2', 'g_mps2')
 
 
 def dmtp_accel(p, x, u):
@@ -215,7 +252,8 @@ def dmtp_accel(p, x, u):
     wb1_radps = p[..., 14]
     kb2_1prad = p[..., 15]
     wb2_radps = p[..., 16]
-    g_mps2 = p[..., 17]
+    kh_1prad2 = p[..., 17]
+    g_mps2 = p[..., 18]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -297,9 +335,36 @@ def dmtp_accel(p, x, u):
     M11 = w3
     f0 = ap_m*ddphi*m1_kg*w8*zc_m + ap_m*ddphi*m2_kg*w8*zc_m + 2*ap_m*dphi*dtheta2*m2_kg*r_m*w15*w8 + 2*ap_m*dtheta1*dtheta2*m2_kg*r_m*w15*w8 + ap_m*m2_kg*r_m*w10*w40*w5 + ap_m*m2_kg*r_m*w10*w5*w53 + ap_m*m2_kg*r_m*w15*w40*w8 + ap_m*m2_kg*r_m*w15*w53*w8 + ap_m*m2_kg*r_m*w15*w61*w8 + ay*bp_m*m1_kg*w22*w5 + ay*bp_m*m2_kg*w22*w5 + ay*m2_kg*r_m*w15*w22 + bp_m*m1_kg*w40*w5*zc_m + bp_m*m2_kg*w40*w5*zc_m + ddphi*m2_kg*r_m*w10*zc_m - dphi*w63 - dtheta1*w63 + m1_kg*w0*w40*w5*w8 + m1_kg*w0*w5*w53*w8 - m1_kg*w21 - m1_kg*w24 - m1_kg*w25 + m2_kg*r_m*w15*w40*zc_m + m2_kg*w0*w40*w5*w8 + m2_kg*w0*w5*w53*w8 - m2_kg*w21 - m2_kg*w24 - m2_kg*w25 - w12*w44 - w13*w35 - w13*w37 - w13*w39 - w13*w41 - w13*w42 - w13*w43 - w13*w45 - w13*w59 - w13*w60 - w17*w44 - w26*w28 - w26*w30 - w28*w29 - w29*w30 - w32*w33 - w32*w6 - w33*w34 - w34*w6 - w46*w47 - w47*w48 - w49*w51 - w49*w52 - w49*w56 - w5*w56*w61 - w51*w54 - w52*w54 - w54*w56
     f1 = -w13*(-ay*w15*w22 - ddphi*w10*zc_m + w15*w20*w65 + w35 + w37 + w39 + w41 + w42 + w43 + w45 + w46*w64 + w48*w64 - w49*w66 - w54*w66 - w57*zc_m + w59 + w60 - w62*w65)
+    with numpy.errstate(divide='ignore', invalid='ignore'):
+        v0 = numpy.cos(phi)
+        v1 = numpy.sin(phi)
+        v2 = az + g_mps2
+        v3 = ay*v0 + v1*v2
+        v4 = numpy.cos(theta1)
+        v5 = ap_m*v4
+        v6 = ay*v1 - v0*v2
+        v7 = numpy.sin(theta1)
+        v8 = bp_m*v7
+        v9 = theta1 + theta2
+        v10 = numpy.cos(v9)
+        v11 = r_m*v10
+        v12 = numpy.sin(v9)
+        v13 = r_m*v12
+        v14 = (v3*v3)
+        v15 = (v6*v6)
+        v16 = numpy.sqrt(v14 + v15)
+        v17 = m2_kg*r_m
+        v18 = m1_kg + m2_kg
+        v19 = ap_m*v7
+        v20 = bp_m*v4 - zc_m
+        v21 = kh_1prad2*(m1_kg*(v19*v3 + v20*v6) + m2_kg*(v3*(v13 + v19) + v6*(v11 + v20)) + v16*v17 + v18*(v6*zc_m + numpy.sqrt((ap_m*ap_m)*v14 + (bp_m*bp_m)*v15)))/(v16*(bp_m*v18 + v17))
+        h0 = v21*(m1_kg*(v3*v5 - v6*v8) + m2_kg*(v3*(v11 + v5) - v6*(v13 + v8)))
+        h1 = -v17*v21*(-v10*v3 + v12*v6)
+    h0 = numpy.where(kh_1prad2 != 0.0, h0, 0.0)
+    h1 = numpy.where(kh_1prad2 != 0.0, h1, 0.0)
     det = M00 * M11 - M01 * M01
-    dd0 = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1
-    dd1 = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * numpy.abs(dtheta2) + kb2_1prad * numpy.maximum(0.0, numpy.abs(dtheta2) - wb2_radps)) * dtheta2
+    dd0 = ((f0 - h0) * M11 - M01 * (f1 - h1)) / det - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1
+    dd1 = (M00 * (f1 - h1) - M01 * (f0 - h0)) / det - (c2_1ps + d2_1prad * numpy.abs(dtheta2) + kb2_1prad * numpy.maximum(0.0, numpy.abs(dtheta2) - wb2_radps)) * dtheta2
     return numpy.stack([dd0, dd1], axis=-1)
 
 
@@ -314,7 +379,7 @@ def dmtp_loads(p, x, qdd, u):
     bp_m = p[..., 6]
     zc_m = p[..., 7]
     r_m = p[..., 8]
-    g_mps2 = p[..., 17]
+    g_mps2 = p[..., 18]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -374,7 +439,8 @@ def dmtp_energy(p, x, phi):
     bp_m = p[..., 6]
     zc_m = p[..., 7]
     r_m = p[..., 8]
-    g_mps2 = p[..., 17]
+    kh_1prad2 = p[..., 17]
+    g_mps2 = p[..., 18]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -412,11 +478,21 @@ def dmtp_energy(p, x, phi):
     w30 = w15*w18
     w31 = w22*w25
     w32 = (1/2)*(dtheta2*dtheta2)
-    E = w0*w2 + w0*w6 - w0*w8 - w1*w11*w12 + w10*w11*w4 + w13*w16 + w13*w30 + w14*w27 + w14*w29 + w16*w17 + w17*w30 + w2*w3 + w20*w21 + w20*w23 + w21*w22 + w22*w23 + w24*w31 + w27*w32 + w28*w31 + w29*w32 + w3*w6 - w3*w8
-    return E
+    E0 = w0*w2 + w0*w6 - w0*w8 - w1*w11*w12 + w10*w11*w4 + w13*w16 + w13*w30 + w14*w27 + w14*w29 + w16*w17 + w17*w30 + w2*w3 + w20*w21 + w20*w23 + w21*w22 + w22*w23 + w24*w31 + w27*w32 + w28*w31 + w29*w32 + w3*w6 - w3*w8
+    with numpy.errstate(divide='ignore', invalid='ignore'):
+        v0 = m2_kg*r_m
+        v1 = m1_kg + m2_kg
+        v2 = numpy.sin(phi)
+        v3 = ap_m*numpy.sin(theta1)
+        v4 = numpy.cos(phi)
+        v5 = bp_m*numpy.cos(theta1) - zc_m
+        v6 = theta1 + theta2
+        Eh = (1/2)*kh_1prad2*((g_mps2*m1_kg*(v2*v3 - v4*v5) + g_mps2*m2_kg*(v2*(r_m*numpy.sin(v6) + v3) - v4*(r_m*numpy.cos(v6) + v5)) + g_mps2*v0 - v1*(g_mps2*v4*zc_m - numpy.sqrt((ap_m*ap_m)*(v2*v2) + (bp_m*bp_m)*(v4*v4))*abs(g_mps2)))*(g_mps2*m1_kg*(v2*v3 - v4*v5) + g_mps2*m2_kg*(v2*(r_m*numpy.sin(v6) + v3) - v4*(r_m*numpy.cos(v6) + v5)) + g_mps2*v0 - v1*(g_mps2*v4*zc_m - numpy.sqrt((ap_m*ap_m)*(v2*v2) + (bp_m*bp_m)*(v4*v4))*abs(g_mps2))))/(g_mps2*(bp_m*v1 + v0))
+    Eh = numpy.where(kh_1prad2 != 0.0, Eh, 0.0)
+    return E0 + Eh
 
 # ---- tpsp ----
-TPSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'L2_m', 'H2_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'g_mps2')
+TPSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'L2_m', 'H2_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'kh_1prad2', 'g_mps2')
 
 
 def tpsp_accel(p, x, u):
@@ -436,7 +512,8 @@ def tpsp_accel(p, x, u):
     wb1_radps = p[..., 15]
     kb2_1prad = p[..., 16]
     wb2_radps = p[..., 17]
-    g_mps2 = p[..., 18]
+    kh_1prad2 = p[..., 18]
+    g_mps2 = p[..., 19]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -476,9 +553,29 @@ def tpsp_accel(p, x, u):
     M11 = (L2_m*L2_m)*m2_kg
     f0 = -m1_kg*(az*w10 + az*w12 - ddphi*w8*zc_m + g_mps2*w10 + g_mps2*w12 - w11*w14 - w11*w15*zc_m + w13*w2 + w13*w5 + w15*w17 - w15*w19 + w17*w18 - w18*w19 + w7*w8)
     f1 = -L2_m*m2_kg*(-H2_m*ddphi*w20 - H2_m*w15*w22 + az*w21 + az*w23 + g_mps2*w21 + g_mps2*w23 - w14*w22 + (w20*w20)*w24 + w20*w7 + (w22*w22)*w24)
+    with numpy.errstate(divide='ignore', invalid='ignore'):
+        v0 = numpy.cos(theta1)
+        v1 = numpy.cos(phi)
+        v2 = numpy.sin(phi)
+        v3 = az + g_mps2
+        v4 = ay*v1 + v2*v3
+        v5 = ap_m*v4
+        v6 = numpy.sin(theta1)
+        v7 = ay*v2 - v1*v3
+        v8 = (v4*v4)
+        v9 = (v7*v7)
+        v10 = numpy.sqrt(v8 + v9)
+        v11 = L2_m*m2_kg
+        v12 = numpy.sin(theta2)
+        v13 = numpy.cos(theta2)
+        v14 = kh_1prad2*(m1_kg*(v5*v6 + v7*(bp_m*v0 - zc_m)) + m1_kg*(v7*zc_m + numpy.sqrt((ap_m*ap_m)*v8 + (bp_m*bp_m)*v9)) + m2_kg*(H2_m*v7 + L2_m*v10) + m2_kg*(L2_m*v12*v4 - v7*(H2_m - L2_m*v13)))/(v10*(bp_m*m1_kg + v11))
+        h0 = m1_kg*v14*(-bp_m*v6*v7 + v0*v5)
+        h1 = -v11*v14*(v12*v7 - v13*v4)
+    h0 = numpy.where(kh_1prad2 != 0.0, h0, 0.0)
+    h1 = numpy.where(kh_1prad2 != 0.0, h1, 0.0)
     det = M00 * M11 - M01 * M01
-    dd0 = (f0 * M11 - M01 * f1) / det - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1
-    dd1 = (M00 * f1 - M01 * f0) / det - (c2_1ps + d2_1prad * numpy.abs(dtheta2) + kb2_1prad * numpy.maximum(0.0, numpy.abs(dtheta2) - wb2_radps)) * dtheta2
+    dd0 = ((f0 - h0) * M11 - M01 * (f1 - h1)) / det - (c1_1ps + d1_1prad * numpy.abs(dtheta1) + kb1_1prad * numpy.maximum(0.0, numpy.abs(dtheta1) - wb1_radps)) * dtheta1
+    dd1 = (M00 * (f1 - h1) - M01 * (f0 - h0)) / det - (c2_1ps + d2_1prad * numpy.abs(dtheta2) + kb2_1prad * numpy.maximum(0.0, numpy.abs(dtheta2) - wb2_radps)) * dtheta2
     return numpy.stack([dd0, dd1], axis=-1)
 
 
@@ -494,7 +591,7 @@ def tpsp_loads(p, x, qdd, u):
     zc_m = p[..., 7]
     L2_m = p[..., 8]
     H2_m = p[..., 9]
-    g_mps2 = p[..., 18]
+    g_mps2 = p[..., 19]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -550,7 +647,8 @@ def tpsp_energy(p, x, phi):
     zc_m = p[..., 7]
     L2_m = p[..., 8]
     H2_m = p[..., 9]
-    g_mps2 = p[..., 18]
+    kh_1prad2 = p[..., 18]
+    g_mps2 = p[..., 19]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -565,11 +663,16 @@ def tpsp_energy(p, x, phi):
     w7 = numpy.cos(theta1)
     w8 = (1/2)*(L2_m*L2_m)*(dtheta2*dtheta2)*m2_kg
     w9 = (1/2)*(dtheta1*dtheta1)*m1_kg
-    E = H2_m*w1 + L2_m*m2_kg*w3*w4 - L2_m*w1*w6 + (ap_m*ap_m)*(w7*w7)*w9 + ap_m*m1_kg*w4*w5 + (bp_m*bp_m)*(w5*w5)*w9 - bp_m*w2*w7 + w2*zc_m + (w3*w3)*w8 + (w6*w6)*w8
-    return E
+    E0 = H2_m*w1 + L2_m*m2_kg*w3*w4 - L2_m*w1*w6 + (ap_m*ap_m)*(w7*w7)*w9 + ap_m*m1_kg*w4*w5 + (bp_m*bp_m)*(w5*w5)*w9 - bp_m*w2*w7 + w2*zc_m + (w3*w3)*w8 + (w6*w6)*w8
+    with numpy.errstate(divide='ignore', invalid='ignore'):
+        v0 = numpy.cos(phi)
+        v1 = numpy.sin(phi)
+        Eh = (1/2)*kh_1prad2*((-g_mps2*m1_kg*(ap_m*v1*numpy.sin(theta1) - v0*(bp_m*numpy.cos(theta1) - zc_m)) + g_mps2*m2_kg*(H2_m*v0 - L2_m) - g_mps2*m2_kg*(L2_m*v1*numpy.sin(theta2) + v0*(H2_m - L2_m*numpy.cos(theta2))) + m1_kg*(g_mps2*v0*zc_m - numpy.sqrt((ap_m*ap_m)*(v1*v1) + (bp_m*bp_m)*(v0*v0))*abs(g_mps2)))*(-g_mps2*m1_kg*(ap_m*v1*numpy.sin(theta1) - v0*(bp_m*numpy.cos(theta1) - zc_m)) + g_mps2*m2_kg*(H2_m*v0 - L2_m) - g_mps2*m2_kg*(L2_m*v1*numpy.sin(theta2) + v0*(H2_m - L2_m*numpy.cos(theta2))) + m1_kg*(g_mps2*v0*zc_m - numpy.sqrt((ap_m*ap_m)*(v1*v1) + (bp_m*bp_m)*(v0*v0))*abs(g_mps2))))/(g_mps2*(L2_m*m2_kg + bp_m*m1_kg))
+    Eh = numpy.where(kh_1prad2 != 0.0, Eh, 0.0)
+    return E0 + Eh
 
 # ---- lsp ----
-LSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'g_mps2')
+LSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'kh_1prad2', 'g_mps2')
 
 
 def lsp_accel(p, x, u):
@@ -580,7 +683,7 @@ def lsp_accel(p, x, u):
     d1_1prad = p[..., 7]
     kb1_1prad = p[..., 8]
     wb1_radps = p[..., 9]
-    g_mps2 = p[..., 10]
+    g_mps2 = p[..., 11]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ay = u[..., 0]
@@ -599,7 +702,7 @@ def lsp_loads(p, x, qdd, u):
     m1_kg = p[..., 3]
     L_m = p[..., 4]
     H_m = p[..., 5]
-    g_mps2 = p[..., 10]
+    g_mps2 = p[..., 11]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ddtheta1 = qdd[..., 0]
@@ -636,7 +739,7 @@ def lsp_energy(p, x, phi):
     """Kinetic + potential energy [J] of the swinging masses, tank still at roll phi."""
     m1_kg = p[..., 3]
     L_m = p[..., 4]
-    g_mps2 = p[..., 10]
+    g_mps2 = p[..., 11]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     E = (1/2)*L_m*m1_kg*(L_m*(dtheta1*dtheta1) + g_mps2*((phi + theta1)*(phi + theta1)))

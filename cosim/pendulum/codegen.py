@@ -50,10 +50,6 @@ class _Py(NumPyPrinter):
         return super()._print_Pow(expr, rational=rational)
 
 
-def _cse(exprs: list[sp.Expr]) -> tuple[list[tuple[sp.Symbol, sp.Expr]], list[sp.Expr]]:
-    return sp.cse(exprs, symbols=sp.numbered_symbols("w"), optimizations="basic")
-
-
 def _unpack(d: Derived, lang: str, exprs: list[sp.Expr], with_qdd: bool, with_u: bool) -> list[str]:
     """Read the used parameters, states, accelerations and inputs out of the arrays."""
     spec = d.spec
@@ -71,9 +67,12 @@ def _unpack(d: Derived, lang: str, exprs: list[sp.Expr], with_qdd: bool, with_u:
     return [f"    {name} = {arr}[..., {k}]" for name, arr, k in items if name in used]
 
 
-def _body(exprs: list[sp.Expr], outs: list[str], lang: str) -> list[str]:
+def _body(exprs: list[sp.Expr], outs: list[str], lang: str, prefix: str = "w") -> list[str]:
+    """Assignments of ``outs`` to ``exprs`` through common subexpressions named ``prefix<k>``."""
+    if not exprs:
+        return []
     pr = _C() if lang == "c" else _Py()
-    subs, reduced = _cse(exprs)
+    subs, reduced = sp.cse(exprs, symbols=sp.numbered_symbols(prefix), optimizations="basic")
     lines = []
     for s, e in subs:
         lines.append(f"    const double {s} = {pr.doprint(e)};" if lang == "c" else f"    {s} = {pr.doprint(e)}")
@@ -94,6 +93,15 @@ def _accel_exprs(d: Derived) -> tuple[list[sp.Expr], list[str]]:
         exprs.append(d.rhs[i])
         outs.append(f"f{i}")
     return exprs, outs
+
+
+def _hardening_exprs(d: Derived) -> tuple[list[sp.Expr], list[str]]:
+    """The hardening force h_i, none when the model has none. Generated in a block of its own
+    (own common subexpressions) so that f is computed exactly as without it."""
+    if d.spec.hardening is None:
+        return [], []
+    n = len(d.spec.dofs)
+    return [d.hardening[i] for i in range(n)], [f"h{i}" for i in range(n)]
 
 
 def _solve_syms(d: Derived) -> list[sp.Expr]:
@@ -119,26 +127,61 @@ def _damping_term(d: Derived, i: int, lang: str) -> str:
     return f"({terms}) * {q}"
 
 
+def _c_hardening_block(exprs: list[sp.Expr], outs: list[str]) -> list[str]:
+    """``h_i`` (or the hardening's energy) computed only when the hardening is on (off, it
+    costs nothing, and a zero gravity cannot turn 0 * inf into NaN)."""
+    if not exprs:
+        return []
+    lines = [f"    double {', '.join(o + ' = 0.0' for o in outs)};", "    if (kh_1prad2 != 0.0) {"]
+    for line in _body(exprs, outs, "c", "v"):
+        for o in outs:
+            line = line.replace(f"const double {o} = ", f"{o} = ")
+        lines.append("    " + line)
+    return lines + ["    }"]
+
+
+def _py_hardening_block(exprs: list[sp.Expr], outs: list[str]) -> list[str]:
+    """``h_i``, zero where the hardening is off (as :func:`_c_hardening_block`)."""
+    if not exprs:
+        return []
+    lines = ["    with numpy.errstate(divide='ignore', invalid='ignore'):"]
+    lines += ["    " + line for line in _body(exprs, outs, "py", "v")]
+    return lines + [f"    {o} = numpy.where(kh_1prad2 != 0.0, {o}, 0.0)" for o in outs]
+
+
 def _solve_lines(d: Derived, lang: str) -> list[str]:
-    """q'' = M^-1 f - (c + d |q'| + kb max(0, |q'| - wb)) q' (Cramer for n <= 2)."""
+    """q'' = M^-1 (f - h) - (c + d |q'| + kb max(0, |q'| - wb)) q' (Cramer for n <= 2)."""
     n = len(d.spec.dofs)
     t = [_damping_term(d, i, lang) for i in range(n)]
+    f = [f"(f{i} - h{i})" if d.spec.hardening is not None else f"f{i}" for i in range(n)]
     if lang == "c":
         if n == 1:
-            return [f"    qdd[0] = f0 / M00 - {t[0]};"]
+            return [f"    qdd[0] = {f[0]} / M00 - {t[0]};"]
         return [
             "    const double det = M00 * M11 - M01 * M01;",
-            f"    qdd[0] = (f0 * M11 - M01 * f1) / det - {t[0]};",
-            f"    qdd[1] = (M00 * f1 - M01 * f0) / det - {t[1]};",
+            f"    qdd[0] = ({f[0]} * M11 - M01 * {f[1]}) / det - {t[0]};",
+            f"    qdd[1] = (M00 * {f[1]} - M01 * {f[0]}) / det - {t[1]};",
         ]
     if n == 1:
-        return [f"    return numpy.stack([f0 / M00 - {t[0]}], axis=-1)"]
+        return [f"    return numpy.stack([{f[0]} / M00 - {t[0]}], axis=-1)"]
     return [
         "    det = M00 * M11 - M01 * M01",
-        f"    dd0 = (f0 * M11 - M01 * f1) / det - {t[0]}",
-        f"    dd1 = (M00 * f1 - M01 * f0) / det - {t[1]}",
+        f"    dd0 = ({f[0]} * M11 - M01 * {f[1]}) / det - {t[0]}",
+        f"    dd1 = (M00 * {f[1]} - M01 * {f[0]}) / det - {t[1]}",
         "    return numpy.stack([dd0, dd1], axis=-1)",
     ]
+
+
+def _energy_lines(d: Derived, lang: str) -> list[str]:
+    """The energy's unpacking and assignments (the hardening's potential in a block of its own)
+    and the return of their sum."""
+    if d.spec.hardening is None:
+        return (_unpack(d, lang, [d.energy], with_qdd=False, with_u=False) + _body([d.energy], ["E"], lang)
+                + ["    return E" + (";" if lang == "c" else "")])
+    block = _c_hardening_block if lang == "c" else _py_hardening_block
+    return (_unpack(d, lang, [d.energy, d.hardening_energy], with_qdd=False, with_u=False)
+            + _body([d.energy], ["E0"], lang) + block([d.hardening_energy], ["Eh"])
+            + ["    return E0 + Eh" + (";" if lang == "c" else "")])
 
 
 def _c_model(d: Derived) -> str:
@@ -150,8 +193,9 @@ def _c_model(d: Derived) -> str:
     ex, outs = _accel_exprs(d)
     out.append(f"static void {name}_accel(const double *p, const double *x, const double *u, double *qdd)")
     out.append("{")
-    out += _unpack(d, "c", ex + _solve_syms(d), with_qdd=False, with_u=True)
-    out += _body(ex, outs, "c")
+    hx, houts = _hardening_exprs(d)
+    out += _unpack(d, "c", ex + hx + _solve_syms(d), with_qdd=False, with_u=True)
+    out += _body(ex, outs, "c") + _c_hardening_block(hx, houts)
     out += _solve_lines(d, "c")
     out.append("}")
     out.append("")
@@ -163,9 +207,7 @@ def _c_model(d: Derived) -> str:
     out += ["    out[0] = Fy;", "    out[1] = Fz;", "    out[2] = Mx;", "}", ""]
     out.append(f"static double {name}_energy(const double *p, const double *x, double phi)")
     out.append("{")
-    out += _unpack(d, "c", [d.energy], with_qdd=False, with_u=False)
-    out += _body([d.energy], ["E"], "c")
-    out += ["    (void)phi;", "    return E;", "}", "",
+    out += ["    (void)phi;"] + _energy_lines(d, "c") + ["}", "",
             f"DEFINE_KERNELS({name}, {name.upper()}_NP, {name.upper()}_NX)", ""]
     return "\n".join(out)
 
@@ -248,8 +290,9 @@ def _py_model(d: Derived) -> str:
     out = [f"# ---- {name} ----", f"{name.upper()}_PARAMS = {d.spec.params!r}", "", ""]
     out.append(f"def {name}_accel(p, x, u):")
     out.append('    """Swing accelerations q\'\' (..., n) incl. damping; p (..., P), x (..., 2n), u (..., 5)."""')
-    out += _unpack(d, "py", ex + _solve_syms(d), with_qdd=False, with_u=True)
-    out += _body(ex, outs, "py")
+    hx, houts = _hardening_exprs(d)
+    out += _unpack(d, "py", ex + hx + _solve_syms(d), with_qdd=False, with_u=True)
+    out += _body(ex, outs, "py") + _py_hardening_block(hx, houts)
     out += _solve_lines(d, "py")
     out += ["", ""]
     out.append(f"def {name}_loads(p, x, qdd, u):")
@@ -259,9 +302,7 @@ def _py_model(d: Derived) -> str:
     out += ["    return numpy.stack(numpy.broadcast_arrays(Fy, Fz, Mx), axis=-1)", "", ""]
     out.append(f"def {name}_energy(p, x, phi):")
     out.append('    """Kinetic + potential energy [J] of the swinging masses, tank still at roll phi."""')
-    out += _unpack(d, "py", [d.energy], with_qdd=False, with_u=False)
-    out += _body([d.energy], ["E"], "py")
-    out += ["    return E", "", ""]
+    out += _energy_lines(d, "py") + ["", ""]
     return "\n".join(out)
 
 
@@ -273,12 +314,13 @@ def _linear_sp(sp_derived: Derived) -> Derived:
     """
     lin, _ = linearise_sp()
     s = sp_derived.spec
+    # linear: no hardening (its parameter stays in the vector, the SP's, unread)
     spec = ModelSpec("lsp", s.params, s.dofs, s.dampings, s.masses, s.quadratic_dampings, s.breaking)
     m1, L, g = (sp.Symbol(n, real=True) for n in ("m1_kg", "L_m", "g_mps2"))
     th, dth, phi = (sp.Symbol(n, real=True) for n in ("theta1", "dtheta1", "phi"))
     energy = m1 * L**2 * dth**2 / 2 + m1 * g * L * (th + phi) ** 2 / 2
     return Derived(spec, sp.Matrix([[1]]), sp.Matrix([lin]), sp_derived.loads, energy,
-                   sp_derived.mass_positions)
+                   sp_derived.mass_positions, sp.zeros(1, 1), sp.Integer(0))
 
 
 def generate() -> tuple[str, str]:

@@ -16,6 +16,19 @@ Gravity acts along -Z. ``T = sum 1/2 m_i |dP_i/dt|^2``, ``U = sum m_i g P_iz``,
 Damping is then added to the angular acceleration, ``q_i'' -= c_i q_i'`` (c in 1/s, as
 DESIGN section 4 fixes the seed's eqs. 10-11).
 
+Hardening (an amplitude-dependent frequency, default off): with ``G = (Gy, Gz)`` the
+effective gravity in tank axes (gravity minus the centre's acceleration) and
+``W(q) = sum m_i G . r_i(q)`` the swinging masses' potential in it, the generalized force
+``h = kh (W - W_min) / (|G| S) dW/dq`` is taken off ``f``. ``W_min`` is the least ``W`` over
+all ``q`` (closed form per model), ``S`` a mass times length of the model (``m1 L`` for the SP),
+so that ``(W - W_min) / (|G| S)`` is ``1 - cos(swing from rest)`` for the SP: for a steady
+``G`` the model keeps an energy, ``W + kh (W - W_min)^2 / (2 |G| S)``, its rest position
+(``h`` vanishes where ``dW/dq`` does) and its small-swing frequencies, and its frequency
+rises with the swing: by ``omega^2 (1 + (3 kh - 1) A^2 / 8)`` for an SP swinging by ``A``
+(the ``-1`` is the pendulum's own softening). The CFD's free sloshing stiffens so: its
+frequency rises with amplitude (+10-14 % at 5 m/s^2 steps at 50 %, ``data/README.md``), more
+than a pendulum's tilted gravity gives.
+
 Loads of the liquid ON the tank (seed eqs. 12-14 in ISO signs), in rolled tank
 (trailer-body) axes, moment about the tank centre:
 
@@ -54,6 +67,10 @@ class ModelSpec:
         breaking: (gain [1/rad], onset rate [rad/s]) parameter names of each swing angle's
             breaking damping: ``q'' -= kb max(0, |q'| - wb) q'`` on top (quadratic damping that
             sets in above the onset rate, see :mod:`cosim.pendulum.params`).
+        hardening: (parameter name [1/rad^2], W_min, S) of the hardening force (module
+            docstring), W_min and S as expressions of the parameters and of the symbols
+            ``Gy``, ``Gz`` (effective gravity in tank axes) and ``Gn`` (its magnitude); None:
+            the model has none.
     """
 
     name: str
@@ -63,6 +80,7 @@ class ModelSpec:
     masses: tuple[tuple[str, tuple[sp.Expr, sp.Expr]], ...]
     quadratic_dampings: tuple[str, ...] = ()
     breaking: tuple[tuple[str, str], ...] = ()
+    hardening: tuple[str, sp.Expr, sp.Expr] | None = None
 
 
 def _sym(name: str) -> sp.Symbol:
@@ -88,21 +106,29 @@ def model_specs() -> dict[str, ModelSpec]:
     brk1 = (("kb1_1prad", "wb1_radps"),)  # breaking dampings
     brk2 = brk1 + (("kb2_1prad", "wb2_radps"),)
     b1, b2 = tuple(n for pair in brk1 for n in pair), tuple(n for pair in brk2 for n in pair)
+    m1, m2 = _sym("m1_kg"), _sym("m2_kg")
+    Gy, Gz, G = _sym("Gy"), _sym("Gz"), _sym("Gn")
+    # least potential in G (Gz > 0): A sin + B cos >= -sqrt(A^2 + B^2); each free angle hangs along G
+    tram = Gz * zc - sp.sqrt((Gy * ap) ** 2 + (Gz * bp) ** 2)
+    sp_min = Gz * H - G * L
+    kh = "kh_1prad2"
     return {
-        "sp": ModelSpec("sp", fixed + ("m1_kg", "L_m", "H_m", "c1_1ps", *one, *b1, "g_mps2"),
-                        ("theta1",), ("c1_1ps",), (("m1_kg", sp_pos),), one, brk1),
-        "tp": ModelSpec("tp", fixed + ("m1_kg", "ap_m", "bp_m", "zc_m", "c1_1ps", *one, *b1, "g_mps2"),
-                        ("theta1",), ("c1_1ps",), (("m1_kg", tp_pos),), one, brk1),
+        "sp": ModelSpec("sp", fixed + ("m1_kg", "L_m", "H_m", "c1_1ps", *one, *b1, kh, "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", sp_pos),), one, brk1, (kh, m1 * sp_min, m1 * L)),
+        "tp": ModelSpec("tp", fixed + ("m1_kg", "ap_m", "bp_m", "zc_m", "c1_1ps", *one, *b1, kh, "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", tp_pos),), one, brk1, (kh, m1 * tram, m1 * bp)),
         "dmtp": ModelSpec("dmtp",
                           fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "r_m", "c1_1ps", "c2_1ps", *two, *b2,
-                                   "g_mps2"),
+                                   kh, "g_mps2"),
                           ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
-                          (("m1_kg", tp_pos), ("m2_kg", dm2_pos)), two, brk2),
+                          (("m1_kg", tp_pos), ("m2_kg", dm2_pos)), two, brk2,
+                          (kh, (m1 + m2) * tram - m2 * r * G, (m1 + m2) * bp + m2 * r)),
         "tpsp": ModelSpec("tpsp",
                           fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "L2_m", "H2_m", "c1_1ps", "c2_1ps", *two,
-                                   *b2, "g_mps2"),
+                                   *b2, kh, "g_mps2"),
                           ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
-                          (("m1_kg", tp_pos), ("m2_kg", sp2_pos)), two, brk2),
+                          (("m1_kg", tp_pos), ("m2_kg", sp2_pos)), two, brk2,
+                          (kh, m1 * tram + m2 * (Gz * H2 - G * L2), m1 * bp + m2 * L2)),
     }
 
 
@@ -115,10 +141,14 @@ class Derived:
 
     Attributes:
         mass_matrix: M(q) (n x n, symmetric).
-        rhs: f(q, q', u) (n), so that M q'' = f before damping.
+        rhs: f(q, q', u) (n), so that M q'' = f - hardening before damping.
+        hardening: the hardening force h(q, u) (n; zeros when the model has none).
         loads: (Fy, Fz, Mx) as functions of q, q', q'', u, in tank axes, about the centre.
         energy: kinetic + potential energy with the tank held still at roll ``phi``
-            (Y' = Z' = phi' = 0), potential referred to the tank centre height.
+            (Y' = Z' = phi' = 0), potential referred to the tank centre height, without the
+            hardening's.
+        hardening_energy: the hardening's potential, ``kh (W - W_min)^2 / (2 |G| S)``, tank
+            still at roll ``phi`` (0 when the model has none).
         mass_positions: positions of the swinging masses in tank axes, (y, z) each.
     """
 
@@ -128,6 +158,8 @@ class Derived:
     loads: tuple[sp.Expr, sp.Expr, sp.Expr]
     energy: sp.Expr
     mass_positions: tuple[tuple[sp.Expr, sp.Expr], ...]
+    hardening: sp.Matrix
+    hardening_energy: sp.Expr
 
 
 def derive(spec: ModelSpec) -> Derived:
@@ -218,7 +250,25 @@ def derive(spec: ModelSpec) -> Derived:
         vy, vz = to_plain(sp.diff(ry, t)), to_plain(sp.diff(rz, t))
         energy += m * (vy**2 + vz**2) / 2 + m * g * (sp.sin(phi) * to_plain(ry) + sp.cos(phi) * to_plain(rz))
     mass_positions = tuple((to_plain(ry), to_plain(rz)) for _, ry, rz, _, _ in bodies)
-    return Derived(spec, M, rhs, loads, sp.expand(energy), mass_positions)
+    h, Eh = _hardening(spec, qs, mass_positions, (Ab_y, Ab_z), (g * sp.sin(phi), g * sp.cos(phi)))
+    return Derived(spec, M, rhs, loads, sp.expand(energy), mass_positions, h, Eh)
+
+
+def _hardening(spec: ModelSpec, qs: list[sp.Symbol], positions: tuple[tuple[sp.Expr, sp.Expr], ...],
+               G: tuple[sp.Expr, sp.Expr], G_still: tuple[sp.Expr, sp.Expr]) -> tuple[sp.Matrix, sp.Expr]:
+    """The hardening force h (n) in the effective gravity ``G`` and its potential with the tank
+    still (gravity ``G_still`` in tank axes), see the module docstring."""
+    if spec.hardening is None:
+        return sp.zeros(len(qs), 1), sp.Integer(0)
+    name, w_min, S = spec.hardening
+    kh, Gy, Gz, Gn = _sym(name), _sym("Gy"), _sym("Gz"), _sym("Gn")
+    masses = [_sym(m) for m, _ in spec.masses]
+    W = sum((m * (Gy * y + Gz * z) for m, (y, z) in zip(masses, positions, strict=True)), sp.Integer(0))
+    excess = (W - w_min) / (Gn * S)  # 1 - cos(swing) for the SP
+    on_G = {Gy: G[0], Gz: G[1], Gn: sp.sqrt(G[0] ** 2 + G[1] ** 2)}
+    h = sp.Matrix([kh * excess.subs(on_G) * sp.diff(W, q).subs(on_G) for q in qs])
+    still = {Gy: G_still[0], Gz: G_still[1], Gn: _sym("g_mps2")}
+    return h, (kh * excess * (W - w_min) / 2).subs(still)
 
 
 def linearise_sp() -> tuple[sp.Expr, dict[str, sp.Expr]]:

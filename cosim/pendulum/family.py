@@ -17,7 +17,9 @@ vertical semi-axis:
 - ``shape = bp / ap``                          the trammel's aspect ratio;
 - ``dq_n = d_n``                               quadratic damping [1/rad] (dimensionless already);
 - ``kb_n = kb_n``, ``ab_n = wb_n / omega_n``   breaking damping: gain [1/rad] and onset as a
-  swing amplitude [rad] at the liquid's frequency (fits with breaking damping only).
+  swing amplitude [rad] at the liquid's frequency (fits with breaking damping only);
+- ``kh = kh``                                  hardening [1/rad^2] (dimensionless already;
+  fits with hardening only).
 
 Per kind (the model's mode n answers the liquid's mode n)::
 
@@ -79,6 +81,8 @@ family section without them (fits with linear damping only) means 0."""
 BREAKING: dict[str, tuple[str, ...]] = {"sp": ("kb1", "ab1"), "tp": ("kb1", "ab1"),
                                         "tpsp": ("kb1", "ab1", "kb2", "ab2"), "dmtp": ("kb1", "ab1", "kb2", "ab2")}
 """Breaking dampings (gain, onset amplitude); written only when a fit has them, else 0."""
+HARDENING = ("kh",)
+"""The hardening (every kind has one); written only when a fit has it, else 0."""
 
 
 @dataclass(frozen=True)
@@ -112,6 +116,7 @@ def coordinates(params: PendulumParams, tank: EllipticalTank, fill: float) -> di
     for i in range(1, 1 + len(BREAKING[params.kind]) // 2):
         out[f"kb{i}"] = float(getattr(params, f"kb{i}_1prad"))
         out[f"ab{i}"] = float(getattr(params, f"wb{i}_radps")) / w[i - 1]
+    out["kh"] = float(params.kh_1prad2)
     return out
 
 
@@ -150,6 +155,7 @@ def params_at(kind: str, x: Mapping[str, float], tank: EllipticalTank, fill: flo
     p, w = _params_at(kind, x, liq, fill, start), liq.omega
     brk = {f"{k}{i}_{u}": x.get(f"kb{i}", 0.0) if k == "kb" else x.get(f"ab{i}", 0.0) * w[i - 1]
            for i in range(1, 1 + len(BREAKING[kind]) // 2) for k, u in (("kb", "1prad"), ("wb", "radps"))}
+    brk["kh_1prad2"] = x.get("kh", 0.0)
     return replace(p, **brk) if any(brk.values()) else p  # type: ignore[arg-type]  # replace() on a union
 
 
@@ -227,7 +233,9 @@ def build_family(kind: str, tank: EllipticalTank, fits: Sequence[tuple[float, Pe
     if len(fits) < 2:
         raise ValueError(f"{kind}: a family needs fits at two fills at least, got {len(fits)}")
     coords = [coordinates(p, tank, fill) for fill, p, _ in fits]
-    extra = BREAKING[kind] if any(c[n] for c in coords for n in BREAKING[kind]) else ()  # fits with breaking
+    # breaking and hardening only when a fit has them
+    extra = tuple(n for group in (BREAKING[kind], HARDENING) if any(c[n] for c in coords for n in group)
+                  for n in group)
     table = {name: [float(c[name]) for c in coords] for name in COORDINATES[kind] + QUADRATIC[kind] + extra}
     fills = [float(f) for f, _, _ in fits]
     return {
@@ -251,7 +259,7 @@ def family_params(kind: str, family: Mapping[str, Any], fill: float, where: str)
         fills = np.array([float(f) for f in family["fills"]])
         coords = {n: np.array([float(v) for v in family["coordinates"][n]]) for n in COORDINATES[kind]}
         coords.update({n: np.array([float(v) for v in family["coordinates"][n]])
-                       for n in QUADRATIC[kind] + BREAKING[kind] if n in family["coordinates"]})
+                       for n in QUADRATIC[kind] + BREAKING[kind] + HARDENING if n in family["coordinates"]})
         fitted = list(family.get("params") or [])
     except (KeyError, TypeError, ValueError) as exc:
         raise ParameterError(f"{where} family", type(exc).__name__,

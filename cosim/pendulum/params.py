@@ -25,6 +25,13 @@ fast, as when waves break and run up the walls and roof near resonance (the CFD'
 response saturates while free sloshing of the same amplitude rings on). Below the onset the
 model is the one without it; above, it adds to the quadratic part; it only removes energy
 (``kb max(0, |th'| - wb) th'^2 >= 0``), so energy bookkeeping stays as with c and d.
+
+Hardening (default off): ``kh_1prad2`` [1/rad^2] stiffens the restoring force with the swing,
+so that the frequency rises with amplitude as the CFD's does, while the rest position and the
+small-swing frequencies stay as they are (exactly) and the model keeps an energy for a steady
+excitation: :mod:`cosim.pendulum.derive` gives the force. For the SP swinging by ``A`` the
+frequency is ``omega (1 + (3 kh - 1) A^2 / 16)`` (``kh = 1/3`` cancels the pendulum's own
+softening).
 """
 
 from __future__ import annotations
@@ -42,6 +49,7 @@ from cosim.tank import EllipticalTank
 _MAX_DAMPING_1PS = 50.0
 _MAX_QUADRATIC_DAMPING_1PRAD = 50.0
 _MAX_ONSET_RATE_RADPS = 50.0
+_MAX_HARDENING_1PRAD2 = 50.0
 
 
 def _inside(tank: EllipticalTank, y: float, z: float) -> bool:
@@ -80,9 +88,10 @@ class _Params:
         raise NotImplementedError
 
     def _breaking(self, n_dof: int) -> dict[str, float]:
-        """The breaking dampings' kernel values of ``n_dof`` swing angles."""
-        return {f"{k}{i}_{u}": getattr(self, f"{k}{i}_{u}") for i in range(1, n_dof + 1)
-                for k, u in (("kb", "1prad"), ("wb", "radps"))}
+        """The breaking dampings' kernel values of ``n_dof`` swing angles, and the hardening's."""
+        return {**{f"{k}{i}_{u}": getattr(self, f"{k}{i}_{u}") for i in range(1, n_dof + 1)
+                   for k, u in (("kb", "1prad"), ("wb", "radps"))},
+                "kh_1prad2": self.kh_1prad2}  # type: ignore[attr-defined]  # a field of every kind
 
     def as_dict(self) -> dict[str, float | None]:
         """Plain dict of the fields (for YAML / metadata)."""
@@ -131,6 +140,8 @@ class _Params:
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_QUADRATIC_DAMPING_1PRAD, unit="1/rad")
             elif f.name.endswith("_radps"):
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_ONSET_RATE_RADPS, unit="rad/s")
+            elif f.name.endswith("_1prad2"):
+                check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_HARDENING_1PRAD2, unit="1/rad^2")
             elif f.name == "I0_kgm2":
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, unit="kg m^2")
             else:
@@ -151,6 +162,7 @@ class SPParams(_Params):
     d1_1prad: float = 0.0
     kb1_1prad: float = 0.0
     wb1_radps: float = 0.0
+    kh_1prad2: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -185,6 +197,7 @@ class TPParams(_Params):
     d1_1prad: float = 0.0
     kb1_1prad: float = 0.0
     wb1_radps: float = 0.0
+    kh_1prad2: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -229,6 +242,7 @@ class DMTPParams(_Params):
     wb1_radps: float = 0.0
     kb2_1prad: float = 0.0
     wb2_radps: float = 0.0
+    kh_1prad2: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -272,6 +286,7 @@ class TPSPParams(_Params):
     wb1_radps: float = 0.0
     kb2_1prad: float = 0.0
     wb2_radps: float = 0.0
+    kh_1prad2: float = 0.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -314,7 +329,7 @@ def params_from_dict(kind: str, values: dict[str, float | None], where: str = ""
         return cls(**values)  # type: ignore[arg-type]  # checked by the class
     except TypeError as exc:
         optional = ("c1_1ps", "c2_1ps", "d1_1prad", "d2_1prad", "kb1_1prad", "wb1_radps", "kb2_1prad", "wb2_radps",
-                    "z0_m", "I0_kgm2", "zc_m")
+                    "kh_1prad2", "z0_m", "I0_kgm2", "zc_m")
         missing = sorted(n for n in names if n not in values and n not in optional)
         raise ParameterError(f"{where}{key}", values, f"required fields {missing}") from exc
 

@@ -92,6 +92,26 @@ def test_a_family_carries_breaking_damping_with_its_onset_as_an_amplitude(kind: 
 
 
 @pytest.mark.parametrize("kind", FIT_KINDS)
+def test_a_family_carries_the_hardening(kind: str) -> None:
+    """Fits with hardening at 40 and 60 %: the family inverts to them there and interpolates
+    between; families of fits without it carry no such coordinate and give members without it."""
+    import dataclasses
+
+    from cosim.pendulum.family import HARDENING, build_family, family_params
+
+    fits = [(f, dataclasses.replace(default_params(kind, TANK, f), kh_1prad2=kh), "x")
+            for f, kh in ((0.4, 1.0), (0.6, 3.0))]
+    family = build_family(kind, TANK, fits)  # type: ignore[arg-type]
+    assert set(HARDENING) <= set(family["coordinates"])
+    for fill, fit, _ in fits:
+        assert family_params(kind, family, fill, "test").kh_1prad2 == pytest.approx(fit.kh_1prad2, rel=1e-9)
+    assert 1.0 < family_params(kind, family, 0.5, "test").kh_1prad2 < 3.0
+    plain = build_family(kind, TANK, [(f, default_params(kind, TANK, f), "x") for f in (0.4, 0.6)])
+    assert not set(HARDENING) & set(plain["coordinates"])
+    assert family_params(kind, plain, 0.5, "test").kh_1prad2 == 0.0
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
 def test_family_tracks_the_liquid_between_fits(fits: Path, kind: str) -> None:
     """Between two fits the member's first frequency, as a ratio to the liquid's at that fill,
     lies between the two fits' ratios (PCHIP does not overshoot): a model fitted at 40 % no

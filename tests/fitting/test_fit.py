@@ -60,6 +60,29 @@ def test_the_breaking_law_searches_gain_and_onset_per_dof(kind: str) -> None:
     assert commands.DAMPINGS == DAMPINGS
 
 
+@pytest.mark.parametrize("kind", FIT_KINDS)
+def test_the_hardening_is_searched_when_asked(kind: str) -> None:
+    """``hardening`` adds the one kh of the model to the box (with any damping law); a point
+    maps to a parameter set that carries it and back; without it the box has none, and the
+    fit's CLI takes ``--hardening``."""
+    from cosim.fitting import commands
+
+    assert "kh_1prad2" not in search_space(kind, TANK, 0.5, "breaking").names
+    sp = search_space(kind, TANK, 0.5, "quadratic", hardening=True)
+    assert sp.names[-1] == "kh_1prad2"
+    x = sp.coords(default_params(kind, TANK, 0.5))
+    x[-1] = 2.5
+    p = sp.params(x)
+    assert p.kh_1prad2 == 2.5
+    np.testing.assert_allclose(sp.coords(p), x, rtol=1e-9, atol=1e-12)
+    import argparse
+
+    parser = argparse.ArgumentParser()
+    commands.add_arguments(parser.add_subparsers())
+    assert parser.parse_args(["fit", "x.h5", "--hardening"]).hardening
+    assert not parser.parse_args(["fit", "x.h5"]).hardening
+
+
 def test_space_invalid_points_are_none_not_errors() -> None:
     sp = search_space("dmtp", TANK, 0.5)
     rng = np.random.default_rng(1)

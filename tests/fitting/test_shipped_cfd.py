@@ -187,6 +187,58 @@ def test_breaking_damping_holds_the_steps_and_resonance_in_one_dmtp(no1: Dataset
     assert model_rms <= 1.2 * cfd_rms
 
 
+def test_the_hardened_sp_follows_the_steps_frequency_rise(no1: Dataset, no2: Dataset) -> None:
+    """data/fits/no1_step_hardened: the SP fitted on No.1's steps with the hardening
+    (``slosh-cosim fit data/no1_step.h5 --model sp --hardening``). The CFD's free-sloshing
+    frequency rises with the step; a trammel follows that by its geometry, a single pendulum
+    cannot, and with a fitted kh it does:
+
+    - its mean E on the steps beats the linear step fit's at every fill from 25 to 60 % (by at
+      least a fifth at 25-50 %) and is never worse, and so does its family at the held-out fills
+      of data/no1_heldout.h5 (at 33-55 % by at least a tenth);
+    - its small-swing frequency lands within 1 % of the liquid's linear f1 at 40-75 %, where the
+      linear fit had to sit 1.6-2.2 % above it to average over the amplitudes;
+    - kh falls with fill as the liquid's frequency rise about a tilted surface does
+      (:mod:`cosim.modal_tilted`, lambda_1(alpha) ~ 1 + beta alpha^2): at 25-50 % it is within
+      15 % of ``(8 beta + 1) / 3``, the kh whose rise with the swing, (3 kh - 1) A^2 / 16,
+      equals the tilted liquid's, beta A^2 / 2, at a tilt A equal to the swing (as after a step
+      from rest);
+    - the price: under No.2's resonant sines (T = 2 s) it rings at least 1.5 x more than the
+      linear step fit at 25-60 % (its frequency is now the liquid's, its damping a step fit's)."""
+    import numpy as np
+
+    from cosim.modal_tilted import TILT_GRID_RAD, tilt_factor_table
+    hard_dir = DATA / "fits" / "no1_step_hardened"
+    tank = no1.tank
+
+    def mean_E(p, cases, fill: float) -> float:  # type: ignore[no-untyped-def]
+        _, per = loss_of("sp", p, tank, fill, cases)
+        return float(np.mean(np.sqrt(per.sum(axis=1))))
+
+    for fill in (0.25, 0.4, 0.5, 0.6, 0.75, 0.9):
+        lin, hard = load_fitted(FITS, "sp", fill), load_fitted(hard_dir, "sp", fill)
+        E_lin, E_hard = mean_E(lin, no1.select(fill), fill), mean_E(hard, no1.select(fill), fill)
+        assert E_hard <= 1.001 * E_lin, fill
+        if fill <= 0.6:
+            assert E_hard < (0.8 if fill <= 0.5 else 0.95) * E_lin, fill
+            res = [c for c in no2.select(fill) if c.period_s == 2.0]
+            assert mean_E(hard, res, fill) > 1.5 * mean_E(lin, res, fill), fill
+        if 0.4 <= fill <= 0.75:
+            f1 = modes(tank, fill, 1).modes[0].freq_Hz
+            assert abs(math.sqrt(tank.g_mps2 / hard.L_m) / (2 * math.pi) / f1 - 1) < 0.01, fill
+        if fill <= 0.5:
+            table = np.array(tilt_factor_table(tank.a_m, tank.b_m, tank.depth_from_fill(fill)))
+            beta = np.polyfit(np.array(TILT_GRID_RAD[:5]) ** 2, table[:5], 2)[-2]
+            assert hard.kh_1prad2 == pytest.approx((8 * beta + 1) / 3, rel=0.15), fill
+    khs = [load_fitted(hard_dir, "sp", f).kh_1prad2 for f in (0.25, 0.4, 0.5, 0.6, 0.75)]
+    assert all(a > b for a, b in zip(khs, khs[1:], strict=False))
+    held = load_dataset(DATA / "no1_heldout.h5")
+    for fill in held.fills:
+        E_lin = mean_E(load_fitted(FITS, "sp", fill), held.select(fill), fill)
+        E_hard = mean_E(load_fitted(hard_dir, "sp", fill), held.select(fill), fill)
+        assert E_hard <= (0.9 if fill <= 0.55 else 1.02) * E_lin, fill
+
+
 def test_the_modal_liquid_holds_at_every_fill_without_fitting(no1: Dataset) -> None:
     """The ``modal`` backend's liquid (linear theory: first two modes over the exact quasi-static
     liquid, the tilted frequency law, 2 % damping; nothing fitted) on the CFD steps at the six
