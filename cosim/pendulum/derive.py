@@ -162,8 +162,37 @@ class Derived:
     hardening_energy: sp.Expr
 
 
-def derive(spec: ModelSpec) -> Derived:
-    """Derive the equations of motion, loads and energy of ``spec`` by Lagrange."""
+@dataclass(frozen=True)
+class _Motion:
+    """The swinging masses of a model as functions of time, and the map back to plain symbols.
+
+    Attributes:
+        t: time; phi_t: the roll angle phi(t); q_t: the swing angles q_i(t), q: as plain
+            symbols; dphi_t: phi'(t).
+        bodies: (mass symbol, r_y(t), r_z(t), w_y(t), w_z(t)) per swinging mass: position in tank
+            axes and w = r' + phi' J r, the velocity relative to the centre in tank axes.
+        lagrangian: T - U.
+        plain: time derivatives -> plain symbols (``dtheta1``, ``ay``, ...).
+    """
+
+    t: sp.Symbol
+    phi_t: sp.Expr
+    q_t: list[sp.Expr]
+    q: list[sp.Symbol]
+    dphi_t: sp.Expr
+    bodies: list[tuple[sp.Symbol, sp.Expr, sp.Expr, sp.Expr, sp.Expr]]
+    lagrangian: sp.Expr
+    plain: dict[sp.Expr, sp.Expr]
+
+    def to_plain(self, expr: sp.Expr) -> sp.Expr:
+        """``expr`` in plain symbols (derivatives, then the angles, then phi)."""
+        expr = expr.subs(self.plain)
+        expr = expr.subs({qt: q for qt, q in zip(self.q_t, self.q, strict=True)})
+        return expr.subs({self.phi_t: _sym("phi")})
+
+
+def _motion(spec: ModelSpec) -> _Motion:
+    """The Lagrangian of ``spec``'s masses in the moving, rolling tank (module docstring)."""
     t = sp.Symbol("t", real=True)
     Yf, Zf, phif = (sp.Function(n, real=True)(t) for n in ("Y", "Z", "phi"))
     qf = [sp.Function(n, real=True)(t) for n in spec.dofs]
@@ -174,7 +203,7 @@ def derive(spec: ModelSpec) -> Derived:
     to_time = {q: qt for q, qt in zip(qs, qf, strict=True)}
     dY, dZ = sp.diff(Yf, t), sp.diff(Zf, t)
     dphi_t = sp.diff(phif, t)
-    bodies = []  # (mass, r in tank axes, w = r' + phi' J r: velocity relative to the centre, tank axes)
+    bodies = []
     for mname, (ry, rz) in spec.masses:
         ry_t, rz_t = ry.subs(to_time), rz.subs(to_time)
         wy = sp.diff(ry_t, t) - dphi_t * rz_t
@@ -188,32 +217,28 @@ def derive(spec: ModelSpec) -> Derived:
         vdotrw = dY * (c * wy - s * wz) + dZ * (s * wy + c * wz)
         T += m * (dY**2 + dZ**2 + 2 * vdotrw + wy**2 + wz**2) / 2
         U += m * g * (Zf + s * ry + c * rz)
-    Lag = T - U
 
     # plain symbols for every time derivative, highest order first
-    ay, az, phi, dphi, ddphi = (_sym(n) for n in ("ay", "az", "phi", "dphi", "ddphi"))
-    dq = [_sym("d" + n) for n in spec.dofs]
-    ddq = [_sym("dd" + n) for n in spec.dofs]
     plain: dict[sp.Expr, sp.Expr] = {}
-    for qt, d1, d2 in zip(qf, dq, ddq, strict=True):
-        plain[sp.diff(qt, t, 2)] = d2
-        plain[sp.diff(qt, t)] = d1
-    plain[sp.diff(Yf, t, 2)] = ay
-    plain[sp.diff(Zf, t, 2)] = az
-    plain[sp.diff(phif, t, 2)] = ddphi
-    plain[sp.diff(phif, t)] = dphi
+    for qt, name in zip(qf, spec.dofs, strict=True):
+        plain[sp.diff(qt, t, 2)] = _sym("dd" + name)
+        plain[sp.diff(qt, t)] = _sym("d" + name)
+    plain[sp.diff(Yf, t, 2)] = _sym("ay")
+    plain[sp.diff(Zf, t, 2)] = _sym("az")
+    plain[sp.diff(phif, t, 2)] = _sym("ddphi")
+    plain[sp.diff(phif, t)] = _sym("dphi")
+    return _Motion(t, phif, qf, qs, dphi_t, bodies, T - U, plain)
 
-    def to_plain(expr: sp.Expr) -> sp.Expr:
-        expr = expr.subs(plain)
-        expr = expr.subs({qt: q for qt, q in zip(qf, qs, strict=True)})
-        return expr.subs({phif: phi})
 
+def _equations(spec: ModelSpec, mo: _Motion) -> tuple[sp.Matrix, sp.Matrix]:
+    """(M, f) of ``M q'' = f`` from Lagrange's equations."""
     eoms = []
-    for qt in qf:
-        dqt = sp.diff(qt, t)
-        eom = sp.diff(sp.diff(Lag, dqt), t) - sp.diff(Lag, qt)
-        eoms.append(sp.expand(to_plain(eom)))
-    n = len(qs)
+    for qt in mo.q_t:
+        dqt = sp.diff(qt, mo.t)
+        eom = sp.diff(sp.diff(mo.lagrangian, dqt), mo.t) - sp.diff(mo.lagrangian, qt)
+        eoms.append(sp.expand(mo.to_plain(eom)))
+    ddq = [_sym("dd" + n) for n in spec.dofs]
+    n = len(ddq)
     M = sp.zeros(n, n)
     for i, eom in enumerate(eoms):
         for j in range(n):
@@ -224,34 +249,43 @@ def derive(spec: ModelSpec) -> Derived:
         # Y', Z' must cancel (Galilean invariance): a check on the derivation itself
         assert not rest.has(sp.Derivative), f"{spec.name}: unreduced derivative in EOM"
         rhs[i] = sp.factor_terms(-rest)
+    return M, rhs
 
-    # loads in rolled tank (trailer-body) axes: a_i = R(-phi) (A + g e_z) + relative terms
-    Ab_y = ay * sp.cos(phi) + (az + g) * sp.sin(phi)
-    Ab_z = -ay * sp.sin(phi) + (az + g) * sp.cos(phi)
+
+def _loads(mo: _Motion, G: tuple[sp.Expr, sp.Expr]) -> tuple[sp.Expr, sp.Expr, sp.Expr]:
+    """(Fy, Fz, Mx) on the tank in tank axes, with ``G`` the specific force of the centre there."""
+    t, dphi_t, phif = mo.t, mo.dphi_t, mo.phi_t
     Fy = sp.Integer(0)
     Fz = sp.Integer(0)
-    Mx = -_sym("I0_kgm2") * ddphi
-    m0, z0 = _sym("m0_kg"), _sym("z0_m")
-    all_bodies = [(m0, sp.Integer(0), z0)] + [(m, ry, rz) for m, ry, rz, _, _ in bodies]
+    Mx = -_sym("I0_kgm2") * _sym("ddphi")
+    all_bodies = [(_sym("m0_kg"), sp.Integer(0), _sym("z0_m"))] + [(m, ry, rz) for m, ry, rz, _, _ in mo.bodies]
     for m, ry, rz in all_bodies:
         # relative acceleration in the rotating frame: r'' + 2 phi' J r' + phi'' J r - phi'^2 r
         dry, drz = sp.diff(ry, t), sp.diff(rz, t)
         ky = sp.diff(ry, t, 2) - 2 * dphi_t * drz - sp.diff(phif, t, 2) * rz - dphi_t**2 * ry
         kz = sp.diff(rz, t, 2) + 2 * dphi_t * dry + sp.diff(phif, t, 2) * ry - dphi_t**2 * rz
-        fy = -m * (Ab_y + to_plain(ky))
-        fz = -m * (Ab_z + to_plain(kz))
+        fy = -m * (G[0] + mo.to_plain(ky))
+        fz = -m * (G[1] + mo.to_plain(kz))
         Fy += fy
         Fz += fz
-        Mx += to_plain(ry) * fz - to_plain(rz) * fy
-    loads = (Fy, Fz, Mx)  # left unexpanded: per-mass structure keeps the generated code short
+        Mx += mo.to_plain(ry) * fz - mo.to_plain(rz) * fy
+    return Fy, Fz, Mx  # left unexpanded: per-mass structure keeps the generated code short
 
+
+def derive(spec: ModelSpec) -> Derived:
+    """Derive the equations of motion, loads and energy of ``spec`` by Lagrange."""
+    mo = _motion(spec)
+    M, rhs = _equations(spec, mo)
+    ay, az, phi, g = _sym("ay"), _sym("az"), _sym("phi"), _sym("g_mps2")
+    # the centre's specific force in rolled tank (trailer-body) axes: R(-phi) (A + g e_z)
+    G = (ay * sp.cos(phi) + (az + g) * sp.sin(phi), -ay * sp.sin(phi) + (az + g) * sp.cos(phi))
     energy = sp.Integer(0)
-    for m, ry, rz, _, _ in bodies:
-        vy, vz = to_plain(sp.diff(ry, t)), to_plain(sp.diff(rz, t))
-        energy += m * (vy**2 + vz**2) / 2 + m * g * (sp.sin(phi) * to_plain(ry) + sp.cos(phi) * to_plain(rz))
-    mass_positions = tuple((to_plain(ry), to_plain(rz)) for _, ry, rz, _, _ in bodies)
-    h, Eh = _hardening(spec, qs, mass_positions, (Ab_y, Ab_z), (g * sp.sin(phi), g * sp.cos(phi)))
-    return Derived(spec, M, rhs, loads, sp.expand(energy), mass_positions, h, Eh)
+    for m, ry, rz, _, _ in mo.bodies:
+        vy, vz = mo.to_plain(sp.diff(ry, mo.t)), mo.to_plain(sp.diff(rz, mo.t))
+        energy += m * (vy**2 + vz**2) / 2 + m * g * (sp.sin(phi) * mo.to_plain(ry) + sp.cos(phi) * mo.to_plain(rz))
+    positions = tuple((mo.to_plain(ry), mo.to_plain(rz)) for _, ry, rz, _, _ in mo.bodies)
+    h, Eh = _hardening(spec, mo.q, positions, G, (g * sp.sin(phi), g * sp.cos(phi)))
+    return Derived(spec, M, rhs, _loads(mo, G), sp.expand(energy), positions, h, Eh)
 
 
 def _hardening(spec: ModelSpec, qs: list[sp.Symbol], positions: tuple[tuple[sp.Expr, sp.Expr], ...],
