@@ -17,7 +17,7 @@ Damping is then added to the angular acceleration, ``q_i'' -= c_i q_i'`` (c in 1
 DESIGN section 4 fixes the seed's eqs. 10-11).
 
 Hardening (an amplitude-dependent frequency, default off): with ``G = (Gy, Gz)`` the
-effective gravity in tank axes (gravity minus the centre's acceleration) and
+centre's specific force in tank axes (its acceleration plus g upward; (0, g) at rest) and
 ``W(q) = sum m_i G . r_i(q)`` the swinging masses' potential in it, the generalized force
 ``h = kh (W - W_min) / (|G| S) dW/dq`` is taken off ``f``. ``W_min`` is the least ``W`` over
 all ``q`` (closed form per model), ``S`` a mass times length of the model (``m1 L`` for the SP),
@@ -69,7 +69,7 @@ class ModelSpec:
             sets in above the onset rate, see :mod:`cosim.pendulum.params`).
         hardening: (parameter name [1/rad^2], W_min, S) of the hardening force (module
             docstring), W_min and S as expressions of the parameters and of the symbols
-            ``Gy``, ``Gz`` (effective gravity in tank axes) and ``Gn`` (its magnitude); None:
+            ``Gy``, ``Gz`` (the specific force in tank axes) and ``Gn`` (its magnitude); None:
             the model has none.
     """
 
