@@ -87,8 +87,9 @@ class _Params:
         """Kernel parameters other than m0, z0, I0, g."""
         raise NotImplementedError
 
-    def _breaking(self, n_dof: int) -> dict[str, float]:
-        """The breaking dampings' kernel values of ``n_dof`` swing angles, and the hardening's."""
+    def _amplitude_terms(self, n_dof: int) -> dict[str, float]:
+        """Kernel values of the amplitude-dependent terms: the breaking dampings of ``n_dof`` swing
+        angles and the hardening."""
         return {**{f"{k}{i}_{u}": getattr(self, f"{k}{i}_{u}") for i in range(1, n_dof + 1)
                    for k, u in (("kb", "1prad"), ("wb", "radps"))},
                 "kh_1prad2": self.kh_1prad2}  # type: ignore[attr-defined]  # a field of every kind
@@ -179,7 +180,7 @@ class SPParams(_Params):
 
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "L_m": self.L_m, "H_m": self.H_m, "c1_1ps": self.c1_1ps,
-                "d1_1prad": self.d1_1prad, **self._breaking(1)}
+                "d1_1prad": self.d1_1prad, **self._amplitude_terms(1)}
 
 
 @dataclass(frozen=True)
@@ -210,7 +211,7 @@ class TPParams(_Params):
 
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "ap_m": self.ap_m, "bp_m": self.bp_m, "zc_m": self.zc_m,
-                "c1_1ps": self.c1_1ps, "d1_1prad": self.d1_1prad, **self._breaking(1)}
+                "c1_1ps": self.c1_1ps, "d1_1prad": self.d1_1prad, **self._amplitude_terms(1)}
 
 
 def dmtp_rod_room(zc_m: float, bp_m: float, b_m: float) -> float:
@@ -261,7 +262,7 @@ class DMTPParams(_Params):
     def kernel_values(self) -> dict[str, float]:
         return {"m1_kg": self.m1_kg, "m2_kg": self.m2_kg, "ap_m": self.ap_m, "bp_m": self.bp_m,
                 "zc_m": self.zc_m, "r_m": self.r_m, "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps,
-                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad, **self._breaking(2)}
+                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad, **self._amplitude_terms(2)}
 
 
 @dataclass(frozen=True)
@@ -304,7 +305,7 @@ class TPSPParams(_Params):
         return {"m1_kg": self.m1_kg, "m2_kg": self.m2_kg, "ap_m": self.ap_m, "bp_m": self.bp_m,
                 "zc_m": self.zc_m, "L2_m": self.L2_m, "H2_m": self.H2_m,
                 "c1_1ps": self.c1_1ps, "c2_1ps": self.c2_1ps,
-                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad, **self._breaking(2)}
+                "d1_1prad": self.d1_1prad, "d2_1prad": self.d2_1prad, **self._amplitude_terms(2)}
 
 
 PendulumParams = SPParams | TPParams | DMTPParams | TPSPParams
