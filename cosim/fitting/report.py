@@ -140,6 +140,16 @@ def _report_row(r: FitResult, ds: Dataset, cases: list[CaseData]) -> dict[str, A
             "cfd_free_sloshing": cfd_free_frequency(ds, r.fill)}
 
 
+def _terms_fitted(reports: dict[str, Any]) -> str:
+    """What the fit searched besides the geometry and masses, said as the command's options."""
+    laws = {(r.get("settings", {}).get("damping", "linear"), bool(r.get("settings", {}).get("hardening")))
+            for r in reports.values()}
+    if len(laws) != 1:
+        return ""
+    damping, hardening = laws.pop()
+    return f" Fitted with `--damping {damping}`" + (" and `--hardening`." if hardening else ".")
+
+
 def write_summary(out: Path) -> Path:
     """``fit_report.md`` and ``fit_losses.png`` from every ``<kind>/report.json`` under ``out``."""
     reports = {}
@@ -155,7 +165,7 @@ def write_summary(out: Path) -> Path:
            "squared normalised error of Fy, Fz, Mx" if rule else
            "sum over cases of the mean squared normalised error of Fy, Fz, Mx")
     lines = ["# Fit report", "", (f"Output of `slosh-cosim fit` in `{out}`; J is loss (15) as in cosim/fitting/loss.py "
-                                  f"({how})."), ""]
+                                  f"({how}).{_terms_fitted(reports)}"), ""]
     if reports:
         fills = sorted({row["fill"] for r in reports.values() for row in r["fills"]})
         lines += ["## Best loss J per fill (min - max over restarts)", "",

@@ -168,7 +168,7 @@ def test_cli_fit_writes_parameter_files_a_scenario_can_use(truth_dataset: Datase
         assert "cfd_free_sloshing" in rep and "case_losses" in rep
         assert (out / kind / "fill_50_cases.png").stat().st_size > 10_000
     md = (out / "fit_report.md").read_text()
-    assert "| 0.5 |" in md and "modal f1" in md
+    assert "| 0.5 |" in md and "modal f1" in md and "Fitted with `--damping linear`." in md
     assert (out / "fit_losses.png").is_file()
     # the surrogate backend runs on the fitted file
     import adapters
