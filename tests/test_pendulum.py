@@ -277,8 +277,9 @@ def test_hardening_raises_the_sp_frequency_as_a_duffing_oscillator(kh: float) ->
 @pytest.mark.parametrize("phi", [0.0, 0.3, -0.6])
 def test_hardening_potential_is_least_zero_at_rest(kind: str, phi: float) -> None:
     """The hardening's potential ``kh (W - W_min)^2 / (2 |G| S)`` uses a closed-form least
-    potential W_min: over a grid of every swing angle it is >= 0, and 0 (to 1e-9 of its range)
-    at the best grid point; checked with gravity tilted by a roll (the trammel's a != b)."""
+    potential W_min: over a grid of every swing angle it is >= 0, it is 0 at the rest position
+    (to 1e-9 of its range over the grid) and the grid's least value is within 1e-4 of that;
+    checked with gravity tilted by a roll (the trammel's a != b)."""
     on, off = _hardened(kind, 1.0), _hardened(kind, 0.0)
     grid = np.linspace(-math.pi, math.pi, 721)
     if on.n_dof == 1:
@@ -498,11 +499,9 @@ def test_dmtp_loads_equal_momentum_balance_with_moving_tank() -> None:
         assert Mx == pytest.approx(loads[k][2], abs=2e-5 * scale)
 
 
-@pytest.mark.parametrize("kind", PENDULUMS)
-@pytest.mark.parametrize("kh", [0.0, 2.0])
+@pytest.mark.parametrize(("kind", "kh"), [(k, 0.0) for k in PENDULUMS] +
+                         [(k, 2.0) for k in PENDULUMS if k != "linear-sp"])  # the linear SP has no hardening
 def test_c_and_numpy_kernels_agree(kind: str, kh: float) -> None:
-    if kh and kind == "linear-sp":
-        pytest.skip("the linear SP has no hardening")
     mc = make_model(kind, TANK, FILL, params=dataclasses.replace(default_params(kind, TANK, FILL), kh_1prad2=kh))
     mp = make_model(kind, TANK, FILL, native=False,
                     params=dataclasses.replace(default_params(kind, TANK, FILL), kh_1prad2=kh))
