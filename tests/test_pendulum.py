@@ -23,9 +23,12 @@ PENDULUMS = ["sp", "linear-sp", "tp", "dmtp", "tpsp"]
 G = 9.81
 
 
-def with_damping(kind: str, c: float, tank: EllipticalTank = TANK, fill: float = FILL) -> PendulumModel:
+def with_damping(kind: str, c: float, tank: EllipticalTank = TANK, fill: float = FILL,
+                 **fields: float) -> PendulumModel:
+    """The default model of ``kind`` with linear damping ``c`` [1/s] on every DOF and ``fields``
+    (other parameter fields) set."""
     p = default_params(kind, tank, fill)
-    changes = {"c1_1ps": c}
+    changes = {"c1_1ps": c, **fields}
     if hasattr(p, "c2_1ps"):
         changes["c2_1ps"] = c
     return PendulumModel(kind, dataclasses.replace(p, **changes), tank, fill)
@@ -220,10 +223,9 @@ def _swing_period(m: PendulumModel, amp: float, dt: float, n: int) -> float:
     return zero_crossing_period(dt * np.arange(1, n + 1), y)
 
 
-def _hardened(kind: str, kh: float, c: float = 0.0) -> PendulumModel:
-    p = default_params(kind, TANK, FILL)
-    changes = {"c1_1ps": c, "kh_1prad2": kh} | ({"c2_1ps": c} if hasattr(p, "c2_1ps") else {})
-    return PendulumModel(kind, dataclasses.replace(p, **changes), TANK, FILL)
+def _hardened(kind: str, kh: float) -> PendulumModel:
+    """The undamped default model of ``kind`` with hardening ``kh``."""
+    return with_damping(kind, 0.0, kh_1prad2=kh)
 
 
 @pytest.mark.parametrize("kind", ["sp", "tp", "dmtp", "tpsp"])

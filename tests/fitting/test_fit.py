@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -75,8 +76,6 @@ def test_the_hardening_is_searched_when_asked(kind: str) -> None:
     p = sp.params(x)
     assert p.kh_1prad2 == 2.5
     np.testing.assert_allclose(sp.coords(p), x, rtol=1e-9, atol=1e-12)
-    import argparse
-
     parser = argparse.ArgumentParser()
     commands.add_arguments(parser.add_subparsers())
     assert parser.parse_args(["fit", "x.h5", "--hardening"]).hardening

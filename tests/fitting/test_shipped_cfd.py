@@ -29,11 +29,11 @@ def _fit_at_50(name: str):  # type: ignore[no-untyped-def]
     return params_from_dict("dmtp", read_params_file(DATA / "fits" / name / "dmtp" / "fill_50.yaml", "x", "dmtp", 0.5))
 
 
-def _mean_E(params, cases, tank) -> float:  # type: ignore[no-untyped-def]
-    """Mean E = sqrt(J_c) of the DMTP ``params`` at 50 % over ``cases``."""
+def _mean_E(params, cases, tank, fill: float = 0.5) -> float:  # type: ignore[no-untyped-def]
+    """Mean E = sqrt(J_c) of the model ``params`` (any kind) at ``fill`` over ``cases``."""
     import numpy as np
 
-    _, per = loss_of("dmtp", params, tank, 0.5, cases)
+    _, per = loss_of(params.kind, params, tank, fill, cases)
     return float(np.mean(np.sqrt(per.sum(axis=1))))
 
 
@@ -212,8 +212,7 @@ def test_the_hardened_sp_follows_the_steps_frequency_rise(no1: Dataset, no2: Dat
     tank = no1.tank
 
     def mean_E(p, cases, fill: float) -> float:  # type: ignore[no-untyped-def]
-        _, per = loss_of("sp", p, tank, fill, cases)
-        return float(np.mean(np.sqrt(per.sum(axis=1))))
+        return _mean_E(p, cases, tank, fill)
 
     for fill in (0.25, 0.4, 0.5, 0.6, 0.75, 0.9):
         lin, hard = load_fitted(FITS, "sp", fill), load_fitted(hard_dir, "sp", fill)
