@@ -33,9 +33,10 @@ import numpy as np
 import adapters
 from cosim import stage_process
 from cosim.checkpoint import Snapshot
-from cosim.driver import DriverParams, Manoeuvre, PreviewDriver, build_manoeuvre
+from cosim.driver import DriverParams, Manoeuvre, PreviewDriver
 from cosim.driver import Path as RefPath
 from cosim.errors import SloshCosimError
+from cosim.manoeuvres import build_manoeuvre
 from cosim.observation import ObservationChain
 from cosim.record import Recorder, SignalInfo
 from cosim.scenario import Scenario

@@ -18,7 +18,6 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
@@ -237,47 +236,3 @@ def speed_law(spec: object) -> Callable[[float], float]:
     ``speed_profile``)."""
     profile = spec.speed_profile  # type: ignore[attr-defined]
     return piecewise_linear([(t, s / 3.6) for t, s in profile]) if profile else constant(spec.speed_kmh / 3.6)  # type: ignore[attr-defined]
-
-
-def build_manoeuvre(spec: Any) -> Manoeuvre:
-    """A :class:`Manoeuvre` from a scenario manoeuvre section (one of cosim.scenario's
-    manoeuvre specs, typed loosely: that module imports this one; a plugin's section builds
-    itself)."""
-    from cosim.scenario import PluginManoeuvreSpec
-
-    if isinstance(spec, PluginManoeuvreSpec):
-        man = spec.build()
-        if not isinstance(man, Manoeuvre):
-            raise TypeError(f"manoeuvre {spec.type!r}: build() returned {type(man).__name__}, "
-                            "not a cosim.driver.Manoeuvre")
-        return man
-    kind = spec.type
-    speed = speed_law(spec)
-    sign = -1.0 if getattr(spec, "direction", "left") == "right" else 1.0
-    if kind in ("cdlc", "dlc", "slc"):
-        s = spec
-        if kind == "slc":
-            pieces = [(s.change_length_m, sign)]
-        else:
-            pieces = [(s.change_length_m, sign), (s.hold_length_m, 0.0), (s.return_length_m, -sign)]
-            if kind == "cdlc":
-                pieces = pieces + [(s.gap_m, 0.0)] + pieces
-        segs, x_end = lane_change_segments(s.offset_m, pieces, s.lead_in_m)
-        path = Path.from_offsets(segs, x_end + 3000.0, s.shape)
-        return Manoeuvre(kind, path, None, speed)
-    if kind == "steady_turn":
-        path = circle_path(spec.radius_m, spec.lead_in_m, math.radians(spec.turn_deg), left=sign > 0)
-        return Manoeuvre(kind, path, None, speed)
-    if kind == "step_steer":
-        final = math.radians(spec.steering_wheel_deg)
-        t0, ramp = spec.start_s, spec.ramp_s
-        return Manoeuvre(kind, None, lambda t: final * min(1.0, max(0.0, (t - t0) / ramp)), speed)
-    if kind == "sine_steer":
-        amp, f, t0, cyc = math.radians(spec.amplitude_deg), spec.frequency_Hz, spec.start_s, spec.cycles
-
-        def sine(t: float) -> float:
-            tau = t - t0
-            return amp * math.sin(2 * math.pi * f * tau) if 0.0 <= tau <= cyc / f else 0.0
-
-        return Manoeuvre(kind, None, sine, speed)
-    raise ValueError(f"manoeuvre.type: got {kind!r}")
