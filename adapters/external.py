@@ -2,10 +2,10 @@
 
 Registered backends (scenario ``fluid: {backend: external-zmq, serve: dmtp}``):
 
-- ``external-files``: file-flag exchange in a directory (:mod:`adapters.transport_files`);
-- ``external-zmq``: ZeroMQ REQ/REP (:mod:`adapters.transport_zmq`).
+- ``external-files``: file-flag exchange in a directory (:mod:`cosim.adapters.transport_files`);
+- ``external-zmq``: ZeroMQ REQ/REP (:mod:`cosim.adapters.transport_zmq`).
 
-By default the adapter launches the solver itself (``python -m adapters.serve`` serving the
+By default the adapter launches the solver itself (``python -m cosim.adapters.serve`` serving the
 registered backend ``serve``, or your ``command``) with stdout and stderr going to
 ``solver.log`` in the exchange directory, and stops it in :meth:`ExternalFluid.close` (always,
 also after a failure). With ``launch: false`` it talks to a solver that is already running.
@@ -33,13 +33,15 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from adapters import protocol as P
-from adapters.registry import register
-from adapters.solver_process import die_with_parent
-from cosim.errors import SloshCosimError
-from cosim.stages import RESUMABLE, Capability, FluidInit, FluidReply
+import cosim
+from cosim.adapters import protocol as P
+from cosim.adapters.registry import register
+from cosim.adapters.solver_process import die_with_parent
+from cosim.common.errors import SloshCosimError
+from cosim.contract import RESUMABLE, Capability, FluidInit, FluidReply
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(cosim.__file__).resolve().parents[1]
+"""The folder holding the package ``cosim`` (a checkout, or site-packages): the solver's PYTHONPATH."""
 LOG_NAME = "solver.log"
 LOG_TAIL_LINES = 15
 
@@ -57,7 +59,7 @@ class ExternalOptions(BaseModel):
     launch: bool = Field(True, description="launch the solver (false: connect to a running one)")
     command: list[str] | None = Field(
         None, description="launch command; placeholders {python} {backend} {transport} {exchange_dir} "
-                          "{endpoint} {run_id} {parent_pid}; default: python -m adapters.serve ...")
+                          "{endpoint} {run_id} {parent_pid}; default: python -m cosim.adapters.serve ...")
     exchange_dir: str | None = Field(None, description="exchange / log directory (relative to the scenario); "
                                                        "default a fresh temporary directory")
     timeout_s: float = Field(30.0, gt=0.0, le=86400.0, description="longest wait for one step's reply [s]")
@@ -79,7 +81,7 @@ class ZmqOptions(ExternalOptions):
 
 
 class ExternalFluid:
-    """A :class:`cosim.stages.FluidAdapter` whose fluid runs in another process.
+    """A :class:`cosim.contract.FluidAdapter` whose fluid runs in another process.
 
     Launch (or connect) and the hello exchange happen on construction, so that
     ``capabilities`` is known before :meth:`start` (the coordinator checks it).
@@ -131,12 +133,12 @@ class ExternalFluid:
     def _open(self) -> None:
         o = self.options
         if self.transport_kind == "files":
-            from adapters.transport_files import FileClient
+            from cosim.adapters.transport_files import FileClient
 
             self.link = FileClient(self.dir, self.run_id)
             endpoint = ""
         else:
-            from adapters.transport_zmq import ZmqClient
+            from cosim.adapters.transport_zmq import ZmqClient
 
             ep = getattr(o, "endpoint", None)
             if not o.launch and not ep:
@@ -158,8 +160,8 @@ class ExternalFluid:
                 raise ExternalFluidError(f"fluid {self.name}: start: command: bad placeholder {exc}; allowed: "
                                          + ", ".join("{" + k + "}" for k in fields)) from None
         else:
-            cmd = [sys.executable, "-m", "adapters.serve", "--backend", o.serve, "--transport", self.transport_kind,
-                   "--run-id", self.run_id, "--parent-pid", str(os.getpid())]
+            cmd = [sys.executable, "-m", "cosim.adapters.serve", "--backend", o.serve,
+                   "--transport", self.transport_kind, "--run-id", self.run_id, "--parent-pid", str(os.getpid())]
             cmd += (["--exchange-dir", str(self.dir)] if self.transport_kind == "files"
                     else ["--endpoint", endpoint, "--connect"])
         env = dict(os.environ)
@@ -269,7 +271,7 @@ class ExternalFluid:
         self.state_names = tuple(r.state_names)
         self._truth = None
         if r.truth is not None:  # the served pendulum, checked as any parameter set is
-            from cosim.errors import ParameterError
+            from cosim.common.errors import ParameterError
             from cosim.pendulum.models import make_model
             from cosim.pendulum.params import params_from_dict
 

@@ -1,7 +1,7 @@
 """The fluid exchange protocol: pydantic message models and their JSON encoding (spec: PROTOCOL.md).
 
-One request, one reply, in lockstep. The coordinator side (:mod:`adapters.external`) sends
-requests; the solver side (:mod:`adapters.serve`, or any program in any language that follows
+One request, one reply, in lockstep. The coordinator side (:mod:`cosim.adapters.external`) sends
+requests; the solver side (:mod:`cosim.adapters.serve`, or any program in any language that follows
 ``adapters/PROTOCOL.md``) answers each with exactly one reply. Every message is one UTF-8 JSON
 object carrying ``protocol``, ``version``, ``type``, ``run_id`` and ``seq`` (the request
 counter of the run; a reply repeats its request's ``seq``).
@@ -27,8 +27,8 @@ from typing import Annotated, Any, Final, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
-from cosim.errors import SloshCosimError
-from cosim.stages import Capability
+from cosim.common.errors import SloshCosimError
+from cosim.contract import Capability
 
 PROTOCOL_NAME: Final = "slosh-cosim-fluid"
 PROTOCOL_VERSION: Final = 1
@@ -40,7 +40,7 @@ UNITS = {"length": "m", "time": "s", "force": "N", "moment": "N m", "angle": "ra
 FRAME = ("tank axes: origin at the tank centre, y left, z up, rolled with the trailer body (ISO 8855); "
          "loads of the liquid on the tank, Mx about the tank centre, Fz includes the weight")
 CAPABILITIES = tuple(c.value for c in Capability)
-"""Capabilities a server may announce (:class:`cosim.stages.Capability`): ``checkpoint`` and
+"""Capabilities a server may announce (:class:`cosim.contract.Capability`): ``checkpoint`` and
 ``restart`` (checkpoint / restore requests: at any step, or at the backend's restart times),
 ``surface`` (free-surface descriptions); any other is garbage."""
 
@@ -130,7 +130,7 @@ class Array(_Strict):
 
 
 class TankSpec(_Strict):
-    """Tank geometry and liquid (cosim.tank.EllipticalTank)."""
+    """Tank geometry and liquid (cosim.physics.tank.EllipticalTank)."""
 
     a_m: float = Field(gt=0, description="horizontal semi-axis [m]")
     b_m: float = Field(gt=0, description="vertical semi-axis [m]")
@@ -208,7 +208,7 @@ class Init(_Message):
 
 
 class StepResult(_Message):
-    """Common body of init and step replies (cosim.stages.FluidReply)."""
+    """Common body of init and step replies (cosim.contract.FluidReply)."""
 
     loads_end: Loads
     loads_mean: Loads
@@ -219,7 +219,7 @@ class StepResult(_Message):
 
 
 class TruthModelMsg(_Strict):
-    """The pendulum a served surrogate steps (:meth:`cosim.stages.FluidAdapter.truth_model`)."""
+    """The pendulum a served surrogate steps (:meth:`cosim.contract.FluidAdapter.truth_model`)."""
 
     kind: str = Field(max_length=40)
     params: dict[str, float] = Field(max_length=64, description="its parameter set, SI units as in the names")

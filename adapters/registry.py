@@ -7,14 +7,15 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from cosim.stages import FluidAdapter
+from cosim.contract import FluidAdapter
 
 _FACTORIES: dict[str, tuple[Callable[..., FluidAdapter], str, type[BaseModel]]] = {}
 _CAPABILITIES: dict[str, frozenset[str]] = {}
 
 _SURROGATES = ("dmtp", "tpsp", "sp", "linear-sp", "tp", "quasi-static", "rigid")
-BUILTIN: dict[str, str] = {**{k: "adapters.surrogate" for k in _SURROGATES}, "external-files": "adapters.external",
-                           "external-zmq": "adapters.external", "openfoam": "adapters.openfoam"}
+BUILTIN: dict[str, str] = {**dict.fromkeys(_SURROGATES, "cosim.adapters.surrogate"),
+                           **dict.fromkeys(("external-files", "external-zmq"), "cosim.adapters.external"),
+                           "openfoam": "cosim.adapters.openfoam"}
 """Built-in backend names -> the module that registers them, so that one backend's options are
 validated without importing the others (the external ones load the solver protocols)."""
 
@@ -43,12 +44,12 @@ def _load_builtin(name: str | None = None) -> None:
     built in: all of them, so that an error lists every allowed name)."""
     import importlib
 
-    from cosim import plugins
+    from cosim.common import plugins
 
     if name is not None and name in _FACTORIES:
         return
     if name is not None and name not in BUILTIN and plugins.load("fluid", name):
-        return  # an installed plugin's backend (cosim.plugins)
+        return  # an installed plugin's backend (cosim.common.plugins)
     for module in [BUILTIN[name]] if name in BUILTIN else sorted(set(BUILTIN.values())):
         importlib.import_module(module)  # importing needs no OpenFOAM and no solver running
     if name is None or name not in BUILTIN:
@@ -56,7 +57,7 @@ def _load_builtin(name: str | None = None) -> None:
 
 
 def available() -> dict[str, str]:
-    """Registered backend names and one-line descriptions (plugins included, :mod:`cosim.plugins`)."""
+    """Registered backend names and one-line descriptions (plugins included, :mod:`cosim.common.plugins`)."""
     _load_builtin()
     return {k: d for k, (_, d, _) in sorted(_FACTORIES.items())}
 

@@ -1,8 +1,8 @@
 """The solver end of the exchange protocol: serve any registered fluid backend out of process.
 
-``python -m adapters.serve --backend dmtp --transport zmq --endpoint tcp://127.0.0.1:5555``
+``python -m cosim.adapters.serve --backend dmtp --transport zmq --endpoint tcp://127.0.0.1:5555``
 (or ``slosh-cosim fluid-serve ...``) answers the requests of an ``external-files`` /
-``external-zmq`` backend with an in-process :class:`cosim.stages.FluidAdapter` of this
+``external-zmq`` backend with an in-process :class:`cosim.contract.FluidAdapter` of this
 machine. It is also the worked example of the other end of ``adapters/PROTOCOL.md`` for teams
 wrapping their own solver: :class:`FluidServer` maps bytes to bytes and knows no transport;
 :func:`serve` is the loop over a transport.
@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from adapters import protocol as P
-from adapters.serve_args import add_arguments
-from cosim.stages import RESUMABLE, Capability, FluidAdapter, FluidInit, FluidReply, truth_model_of
-from cosim.tank import EllipticalTank
+from cosim.adapters import protocol as P
+from cosim.adapters.serve_args import add_arguments
+from cosim.contract import RESUMABLE, Capability, FluidAdapter, FluidInit, FluidReply, truth_model_of
+from cosim.physics.tank import EllipticalTank
 
 
 def _log(msg: str) -> None:
@@ -152,7 +152,7 @@ class FluidServer:
     def _create(self, name: str, options: dict[str, Any], base_dir: Path | None) -> FluidAdapter:
         if self.factory is not None:
             return self.factory(name, options, base_dir)
-        import adapters
+        from cosim import adapters
 
         return adapters.create(name, options=options, base_dir=base_dir)
 
@@ -209,7 +209,7 @@ def _argument_problem(a: argparse.Namespace) -> str | None:
     if a.transport != "files" and not a.endpoint:
         return "--transport zmq needs --endpoint"
     if a.backend is not None:
-        from adapters.registry import available
+        from cosim.adapters.registry import available
 
         names = sorted(n for n in available() if servable(n))
         if a.backend not in names:
@@ -225,12 +225,12 @@ def run(a: argparse.Namespace) -> int:
         print(f"fluid-serve: {problem}", file=sys.stderr)
         return 2
     if a.transport == "files":
-        from adapters.transport_files import FileServer
+        from cosim.adapters.transport_files import FileServer
 
         transport: Any = FileServer(Path(a.exchange_dir), a.run_id, _log)
         where = f"exchange directory {a.exchange_dir}"
     else:
-        from adapters.transport_zmq import ZmqServer
+        from cosim.adapters.transport_zmq import ZmqServer
 
         transport = ZmqServer(a.endpoint, bind=not a.connect)
         where = f"endpoint {transport.endpoint}"
@@ -240,7 +240,7 @@ def run(a: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m adapters.serve", description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(prog="python -m cosim.adapters.serve", description=__doc__.splitlines()[0])
     add_arguments(p)
     return run(p.parse_args(argv))
 

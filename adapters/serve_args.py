@@ -1,5 +1,5 @@
 """The command-line options of the fluid solver end (``slosh-cosim fluid-serve`` and
-``python -m adapters.serve``), apart from the server so that building the CLI's parser is cheap."""
+``python -m cosim.adapters.serve``), apart from the server so that building the CLI's parser is cheap."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import argparse
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``fluid-serve`` (shared by ``python -m adapters.serve`` and the CLI)."""
+    """The options of ``fluid-serve`` (shared by ``python -m cosim.adapters.serve`` and the CLI)."""
     p.add_argument("--backend", required=True, help="registered backend to serve (slosh-cosim list)")
     p.add_argument("--transport", choices=("files", "zmq"), required=True)
     p.add_argument("--exchange-dir", help="files: the exchange directory")

@@ -20,9 +20,9 @@ from typing import TYPE_CHECKING, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from adapters.registry import register
-from cosim.stages import Capability, FluidInit, FluidReply, whole_steps
-from cosim.tank import EllipticalTank
+from cosim.adapters.registry import register
+from cosim.contract import Capability, FluidInit, FluidReply, whole_steps
+from cosim.physics.tank import EllipticalTank
 
 if TYPE_CHECKING:
     from cosim.pendulum.kernels import Stepper
@@ -44,7 +44,7 @@ class SurrogateOptions(BaseModel):
     damping_scale: float = Field(1.0, ge=0.0, le=20.0, description="scale the dampings [-]")
 
     def scenario_problems(self, tank: EllipticalTank, fill: float, macro_step_s: float) -> list[tuple[str, str]]:
-        """The RK4 step must divide the macro step (:class:`cosim.stages.ScenarioCheckedOptions`)."""
+        """The RK4 step must divide the macro step (:class:`cosim.contract.ScenarioCheckedOptions`)."""
         if whole_steps(self.internal_step_s, macro_step_s) is None:
             return [("internal_step_s", f"got {self.internal_step_s:g} s; allowed: a step that divides the macro "
                                         f"step {macro_step_s:g} s a whole number of times")]
@@ -52,7 +52,7 @@ class SurrogateOptions(BaseModel):
 
 
 class SurrogateFluid:
-    """A :class:`cosim.stages.FluidAdapter` over a :class:`SloshModel` in this process."""
+    """A :class:`cosim.contract.FluidAdapter` over a :class:`SloshModel` in this process."""
 
     capabilities: frozenset[str] = frozenset({Capability.CHECKPOINT, Capability.SURFACE})
 
@@ -79,7 +79,7 @@ class SurrogateFluid:
         if self.options.params_file:
             from cosim.pendulum.params_file import read_params_file
 
-            # kind and fill were checked when the scenario was loaded (cosim.scenario)
+            # kind and fill were checked when the scenario was loaded (cosim.config.scenario)
             values.update(read_params_file((self.base_dir / self.options.params_file).resolve(), "fluid.params_file",
                                             fill=init.fill))
         if self.options.params:
@@ -158,7 +158,7 @@ class SurrogateFluid:
 
 
 class ModalFluidOptions(BaseModel):
-    """Options of the ``modal`` backend (:class:`cosim.modal_model.ModalOptions`): linear theory,
+    """Options of the ``modal`` backend (:class:`cosim.physics.modal_model.ModalOptions`): linear theory,
     nothing fitted."""
 
     model_config = ConfigDict(extra="forbid")
@@ -171,7 +171,7 @@ class ModalFluidOptions(BaseModel):
 
 
 class ModalFluid(SurrogateFluid):
-    """The ``modal`` backend: :class:`cosim.modal_model.ModalSloshModel` stepped in process
+    """The ``modal`` backend: :class:`cosim.physics.modal_model.ModalSloshModel` stepped in process
     (exact transitions: no internal step)."""
 
     def __init__(self, options: dict[str, Any] | None = None, base_dir: Path | None = None) -> None:
@@ -179,7 +179,7 @@ class ModalFluid(SurrogateFluid):
         super().__init__("modal", {}, base_dir)
 
     def _make_model(self, init: FluidInit) -> SloshModel:
-        from cosim.modal_model import ModalOptions, ModalSloshModel
+        from cosim.physics.modal_model import ModalOptions, ModalSloshModel
 
         o = self.modal
         return ModalSloshModel(init.tank, init.fill, ModalOptions(o.n_modes, o.damping_ratio, o.frequency_scale,

@@ -22,7 +22,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from adapters.protocol import MAX_MESSAGE_BYTES, PeerGone, PeerTimeout, ProtocolError
+from cosim.adapters.protocol import MAX_MESSAGE_BYTES, PeerGone, PeerTimeout, ProtocolError
 
 REQUEST, REPLY = "request", "reply"
 ALIVE_CHECK_S = 0.02
@@ -37,7 +37,7 @@ NAP_MAX_S = 2e-4
 def write_atomic(path: Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file and a rename.
 
-    Unlike :func:`cosim.record.write_atomic` it does not fsync: exchange files live for one
+    Unlike :func:`cosim.run.record.write_atomic` it does not fsync: exchange files live for one
     step and an fsync per message would cost milliseconds on the hot path."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     with open(tmp, "wb") as f:

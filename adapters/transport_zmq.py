@@ -17,7 +17,7 @@ from collections.abc import Callable
 import zmq
 from zmq.utils.monitor import recv_monitor_message
 
-from adapters.protocol import MAX_MESSAGE_BYTES, PeerGone, PeerTimeout, ProtocolError
+from cosim.adapters.protocol import MAX_MESSAGE_BYTES, PeerGone, PeerTimeout, ProtocolError
 
 SLICE_S = 0.02
 """Poll slice between liveness checks [s]."""

@@ -17,14 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-import adapters
-from adapters.registry import register
-from adapters.surrogate import SurrogateOptions
-from cosim.coordinator import Coordinator
-from cosim.scenario import load_scenario
+from cosim import adapters
+from cosim.adapters.registry import register
+from cosim.adapters.surrogate import SurrogateOptions
+from cosim.config.scenario import load_scenario
+from cosim.contract import FluidInit, FluidReply
+from cosim.run.coordinator import Coordinator
 from cosim.sensing.config import SensingConfig
-from cosim.stages import FluidInit, FluidReply
-from cosim.vehicle import builtin_fmu_path
+from cosim.vehicle.stage import builtin_fmu_path
 
 SCENARIO = Path(__file__).resolve().parents[1] / "scenarios" / "cdlc_70kmh.yaml"
 

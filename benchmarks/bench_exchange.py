@@ -18,11 +18,10 @@ import time
 
 import numpy as np
 
-import adapters
-import adapters.external
-from adapters import protocol as P
-from cosim.stages import FluidInit
-from cosim.tank import EllipticalTank
+from cosim import adapters
+from cosim.adapters import protocol as P
+from cosim.contract import FluidInit
+from cosim.physics.tank import EllipticalTank
 
 
 def _inputs(n: int, h: float) -> np.ndarray:

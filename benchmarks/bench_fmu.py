@@ -18,10 +18,10 @@ from fmpy import extract, read_model_description
 from fmpy.fmi2 import FMU2Slave
 
 try:
-    from fmu.build import ensure_fmu
+    from cosim.fmu.build import ensure_fmu
 except ModuleNotFoundError:  # run from a checkout without installing the package
     sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
-    from fmu.build import ensure_fmu
+    from cosim.fmu.build import ensure_fmu
 
 INPUTS = {
     "TractorSemitrailer": ["steering_wheel_angle_rad", "target_speed_mps", "liquid_Fy_N", "liquid_Fz_N",

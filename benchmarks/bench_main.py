@@ -79,15 +79,15 @@ def _run(scenario: Path, out: Path, repeats: int, *extra: str) -> tuple[float, f
 
 
 STAGES = (  # (share, module, class, method): wall time inside these calls, in process
-    ("vehicle FMU", "cosim.vehicle", "VehicleFMU", "step"),
-    ("fluid", "cosim.coordinator", "Coordinator", "_fluid_step"),
-    ("driver", "cosim.coordinator", "Coordinator", "_steer_command"),
-    ("sensing: model surface", "adapters.surrogate", "SurrogateFluid", "surface"),
+    ("vehicle FMU", "cosim.vehicle.stage", "VehicleFMU", "step"),
+    ("fluid", "cosim.run.coordinator", "Coordinator", "_fluid_step"),
+    ("driver", "cosim.run.coordinator", "Coordinator", "_steer_command"),
+    ("sensing: model surface", "cosim.adapters.surrogate", "SurrogateFluid", "surface"),
     ("sensing: render", "cosim.sensing.render", "Renderer", "render"),
     ("sensing: image pipeline", "cosim.sensing.pipeline", "ImagePipeline", "process"),
     ("sensing: stage (all)", "cosim.sensing.stage", "SensingStage", "update"),
-    ("sensing + observers (the chain)", "cosim.observation", "ObservationChain", "update"),
-    ("recording", "cosim.coordinator", "Coordinator", "_record"),
+    ("sensing + observers (the chain)", "cosim.run.observation", "ObservationChain", "update"),
+    ("recording", "cosim.run.coordinator", "Coordinator", "_record"),
 )
 OBSERVERS = (("cosim.observers.openloop", "OpenLoopSP"), ("cosim.observers.openloop", "OpenLoopDMTP"),
              ("cosim.observers.ukf_paper", "PaperUKF"), ("cosim.observers.ukf_full", "FullUKF"),

@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import time
 
-from cosim.modal import DEFAULT_RESOLUTION, _lateral_modes_cached, lateral_modes
-from cosim.tank import EllipticalTank
+from cosim.physics.modal import DEFAULT_RESOLUTION, _lateral_modes_cached, lateral_modes
+from cosim.physics.tank import EllipticalTank
 
 A_M, B_M = 1.24, 0.9  # default tank semi-axes [m]
 

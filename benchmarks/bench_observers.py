@@ -20,7 +20,7 @@ import numpy as np
 
 from cosim.observers import ObserverInputs, create
 from cosim.observers.imu import ImuOptions, InputTrack
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 CASES: list[tuple[str, str, dict]] = [
     ("open-loop-sp", "open-loop-sp", {}),

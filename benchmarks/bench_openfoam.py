@@ -13,9 +13,9 @@ import time
 
 import numpy as np
 
-from adapters.openfoam import OpenFOAMFluid, openfoam_available
-from cosim.stages import FluidInit
-from cosim.tank import EllipticalTank
+from cosim.adapters.openfoam import OpenFOAMFluid, openfoam_available
+from cosim.contract import FluidInit
+from cosim.physics.tank import EllipticalTank
 
 
 def bench(cell: float, procs: int, seconds: float, h: float = 0.01) -> tuple[int, float, float]:

@@ -15,7 +15,7 @@ import time
 import numpy as np
 
 from cosim.pendulum import make_model
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 
 def rate(stepper, u: np.ndarray, seconds: float = 1.0, loads: bool = True) -> float:

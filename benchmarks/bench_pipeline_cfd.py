@@ -30,12 +30,12 @@ from pathlib import Path
 
 import numpy as np
 
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing import pipeline as pipeline_now
 from cosim.sensing import render as render_now
 from cosim.sensing.config import SensingConfig
 from cosim.sensing.floatboard import FloatBoardSensor, ideal_board_reading
 from cosim.sensing.surface import SurfacePolyline
-from cosim.tank import EllipticalTank
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))

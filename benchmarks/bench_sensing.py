@@ -17,6 +17,7 @@ import time
 import numpy as np
 
 from cosim.pendulum import make_model
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing import (
     BoardGeometry,
     ImagePipeline,
@@ -28,7 +29,6 @@ from cosim.sensing import (
     surface_from_model,
 )
 from cosim.sensing.pipeline import surface_band_m
-from cosim.tank import EllipticalTank
 
 RESOLUTIONS = ((96, 72), (128, 96), (160, 120), (240, 180), (320, 240))
 SAMPLES_PER_RUN = 2500  # CDLC: 25 s at 100 Hz

@@ -40,10 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
-import adapters
+from cosim import adapters
+from cosim.contract import FluidInit
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.surface import SurfacePolyline
-from cosim.stages import FluidInit
-from cosim.tank import EllipticalTank
 
 CASES = ("sine", "step", "roll")
 
@@ -97,7 +97,7 @@ def main() -> None:
     ap.add_argument("--keep-every", type=int, default=2, help="keep every ...-th sample")
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parents[1] / "tests" / "data")
     a = ap.parse_args()
-    from adapters.openfoam import openfoam_available
+    from cosim.adapters.openfoam import openfoam_available
 
     why = openfoam_available()
     if why:

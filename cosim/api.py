@@ -1,6 +1,6 @@
 """One call for the common case: ``run_scenario(path)`` runs a scenario into a run directory.
 
-The pieces stay public (``cosim.scenario.load_scenario``, ``cosim.coordinator.Coordinator``
+The pieces stay public (``cosim.config.scenario.load_scenario``, ``cosim.run.coordinator.Coordinator``
 and its ``step``). Exit semantics used by the CLI: a run is ``complete``, ``incomplete``
 (interrupted: Ctrl-C or a stop request) or ``failed`` (a component raised); whatever was
 recorded is written in every case.
@@ -25,10 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim import checkpoint
-from cosim.coordinator import Coordinator, FluidFactory, RunOutputs
-from cosim.errors import ParameterError, ScenarioError
-from cosim.metrics import (
+from cosim.analysis.metrics import (
     SATURATION_WARN,
     check_expectations,
     compute_metrics,
@@ -36,9 +33,12 @@ from cosim.metrics import (
     observer_run_metrics,
     sensing_metrics,
 )
-from cosim.record import versions, write_atomic, write_json
-from cosim.scenario import Scenario, dump_scenario, load_scenario, parse_scenario, read_text_file
-from cosim.stages import truth_model_of
+from cosim.common.errors import ParameterError, ScenarioError
+from cosim.config.scenario import Scenario, dump_scenario, load_scenario, parse_scenario, read_text_file
+from cosim.contract import truth_model_of
+from cosim.run import checkpoint
+from cosim.run.coordinator import Coordinator, FluidFactory, RunOutputs
+from cosim.run.record import versions, write_atomic, write_json
 
 
 @dataclass
@@ -53,10 +53,10 @@ class RunOptions:
         overwrite: replace the results of an earlier run in ``out_dir`` (otherwise a directory
             that holds one is refused: two runs' files must never mix).
         fluid_factory: builds the fluid backend instead of the registry
-            (:data:`cosim.coordinator.FluidFactory`; for embedding code and tests).
+            (:data:`cosim.run.coordinator.FluidFactory`; for embedding code and tests).
         one_process: step the observation chain (sensing and observers) in this process even
             where a second core could take it
-            (:meth:`cosim.coordinator.Coordinator.chain_in_parallel`; the same results either way).
+            (:meth:`cosim.run.coordinator.Coordinator.chain_in_parallel`; the same results either way).
     """
 
     out_dir: Path | None = None
@@ -75,7 +75,7 @@ class RunResult:
     Attributes:
         status: ``complete``, ``incomplete`` or ``failed``.
         run_dir: where everything was written.
-        metrics: figures of merit (cosim.metrics).
+        metrics: figures of merit (cosim.analysis.metrics).
         expectations: (metric, passed, message) for the scenario's ``expect`` bounds.
         message: failure or interruption reason ("" when complete).
         signals: recorded signals by name.
@@ -451,7 +451,7 @@ def _plot(run_dir: Path) -> None:
     """A run directory's plots; a failure is printed, never raised (plots are a convenience:
     never lose a run over them)."""
     try:
-        from cosim.report import plot_run
+        from cosim.analysis.report import plot_run
 
         plot_run(run_dir)
     except Exception as exc:
@@ -461,7 +461,7 @@ def _plot(run_dir: Path) -> None:
 def _write_report(run_dir: Path) -> None:
     """A run directory's ``report.html``; a failure is printed, never raised (as the plots)."""
     try:
-        from cosim.html_report import write_run_report
+        from cosim.analysis.html_report import write_run_report
 
         write_run_report(run_dir)
     except Exception as exc:

@@ -20,7 +20,7 @@ from pathlib import Path
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-from cosim.errors import ParameterError, ScenarioError  # noqa: E402
+from cosim.common.errors import ParameterError, ScenarioError  # noqa: E402
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_EXPECT = 0, 1, 2, 3
 
@@ -55,8 +55,8 @@ class _Progress:
 
 def _cmd_run(a: argparse.Namespace) -> int:
     from cosim.api import RunOptions, resume_run, run_scenario
-    from cosim.errors import ScenarioError
-    from cosim.scenario import load_scenario, parse_scenario, read_text_file
+    from cosim.common.errors import ScenarioError
+    from cosim.config.scenario import load_scenario, parse_scenario, read_text_file
 
     if a.resume:
         if a.scenario or a.out:
@@ -74,7 +74,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
     if not a.quiet and sys.stderr.isatty():
         sys.stderr.write("\n")
     if a.junit:
-        from cosim.junit import write_junit
+        from cosim.analysis.junit import write_junit
 
         write_junit(Path(a.junit), sc.name, res.status, res.message, res.expectations, res.wall_time_s)
     print(f"run directory: {res.run_dir}")
@@ -99,7 +99,7 @@ def _cmd_run(a: argparse.Namespace) -> int:
 
 
 def _cmd_validate(a: argparse.Namespace) -> int:
-    from cosim.scenario import load_scenario
+    from cosim.config.scenario import load_scenario
 
     for f in a.scenarios:
         load_scenario(f)
@@ -108,7 +108,7 @@ def _cmd_validate(a: argparse.Namespace) -> int:
 
 
 def _cmd_schema(a: argparse.Namespace) -> int:
-    from cosim.scenario import json_schema
+    from cosim.config.scenario import json_schema
 
     text = json.dumps(json_schema(), indent=2)
     if a.out:
@@ -120,8 +120,8 @@ def _cmd_schema(a: argparse.Namespace) -> int:
 
 
 def _cmd_list(a: argparse.Namespace) -> int:
-    import adapters
-    from cosim.scenario import BUILTIN_MANOEUVRES, plugin_manoeuvres
+    from cosim import adapters
+    from cosim.config.scenario import BUILTIN_MANOEUVRES, plugin_manoeuvres
 
     if a.backend:
         return _list_backend(a.backend)
@@ -148,7 +148,7 @@ def _cmd_list(a: argparse.Namespace) -> int:
 
 def _list_roles() -> int:
     """What the coordinator needs from a vehicle FMU: the roles ``vehicle.variables`` maps."""
-    from cosim.vehicle_map import ROLES
+    from cosim.vehicle.variable_map import ROLES
 
     print("vehicle roles (vehicle.variables: role -> the FMU's name, or {name, unit, sign, value}):")
     print(f"  {'role':30s} {'kind':9s} {'unit':6s} {'needed':10s} what")
@@ -159,8 +159,8 @@ def _list_roles() -> int:
 
 def _list_backend(name: str) -> int:
     """The options of fluid backend ``name``: what its ``fluid:`` section may hold."""
-    import adapters
-    from adapters.registry import options_model
+    from cosim import adapters
+    from cosim.adapters.registry import options_model
 
     try:
         model = options_model(name)
@@ -197,7 +197,7 @@ def _list_backend(name: str) -> int:
 def _cmd_export(a: argparse.Namespace) -> int:
     import numpy as np
 
-    from cosim.record import Recorder, read_signal_infos, read_timeseries, write_parquet
+    from cosim.run.record import Recorder, read_signal_infos, read_timeseries, write_parquet
 
     run = Path(a.run_dir)
     if not any((run / f).exists() for f in ("timeseries.h5", "timeseries.csv", "timeseries.parquet")):
@@ -225,7 +225,7 @@ def _cmd_export(a: argparse.Namespace) -> int:
 
 
 def _cmd_fmu_build(a: argparse.Namespace) -> int:
-    from fmu.build import build_fmu
+    from cosim.fmu.build import build_fmu
 
     path = build_fmu(a.model, Path(a.out) if a.out else None)
     print(path)
@@ -233,8 +233,8 @@ def _cmd_fmu_build(a: argparse.Namespace) -> int:
 
 
 def _cmd_plot(a: argparse.Namespace) -> int:
-    from cosim.html_report import write_run_report
-    from cosim.report import plot_run
+    from cosim.analysis.html_report import write_run_report
+    from cosim.analysis.report import plot_run
 
     for p in plot_run(Path(a.run_dir)):
         print(p)
@@ -302,7 +302,7 @@ def _cmd_sweep(a: argparse.Namespace) -> int:
 
 
 def _cmd_fluid_serve(a: argparse.Namespace) -> int:
-    from adapters.serve import run
+    from cosim.adapters.serve import run
 
     return run(a)
 
@@ -398,7 +398,7 @@ def _add_service_commands(sub: argparse._SubParsersAction[argparse.ArgumentParse
     sw = sub.add_parser("sweep", help="run a parameter sweep with Dask; summary table and plot")
     add_sweep_args(sw)
     sw.set_defaults(fn=_cmd_sweep)
-    from adapters.serve_args import add_arguments as _fluid_serve_arguments
+    from cosim.adapters.serve_args import add_arguments as _fluid_serve_arguments
 
     fsv = sub.add_parser("fluid-serve", help="serve a registered fluid backend to an external-files / "
                                              "external-zmq coordinator (adapters/PROTOCOL.md)")
@@ -411,7 +411,7 @@ def _add_service_commands(sub: argparse._SubParsersAction[argparse.ArgumentParse
 
 def _add_observe_command(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     ob = sub.add_parser("observe", help="score observers against a truth file (CFD loads and free surfaces)")
-    ob.add_argument("truth", help="truth file (cosim/truth.py layout) or a dataset file with --case")
+    ob.add_argument("truth", help="truth file (cosim/observe/truth.py layout) or a dataset file with --case")
     ob.add_argument("--case", help="case of a dataset file")
     ob.add_argument("--observers", help="comma-separated observer names (default: open-loop-sp, open-loop-dmtp, "
                                         "open-loop-modal, ukf-dmtp-paper, ukf-dmtp-full, modal-kf)")
@@ -431,7 +431,7 @@ def _add_observe_command(sub: argparse._SubParsersAction[argparse.ArgumentParser
 
 
 def _cmd_observe(a: argparse.Namespace) -> int:
-    from cosim.errors import SloshCosimError
+    from cosim.common.errors import SloshCosimError
 
     try:
         return _observe(a)
@@ -446,7 +446,7 @@ def _observe_config(a: argparse.Namespace) -> tuple[dict, dict]:
     """The ``--config`` file's (observer, sensing) sections, checked (empty without one)."""
     import yaml
 
-    from cosim.yamlio import load_yaml
+    from cosim.common.yamlio import load_yaml
 
     cfg: dict = {}
     if a.config:
@@ -467,9 +467,9 @@ def _observe_config(a: argparse.Namespace) -> tuple[dict, dict]:
 
 
 def _observe(a: argparse.Namespace) -> int:
-    from cosim.observation import read_params_files
-    from cosim.observe import DEFAULT_OBSERVERS, ObserveOptions, progress_bar, replay, write_outputs
-    from cosim.truth import read_truth
+    from cosim.observe.replay import DEFAULT_OBSERVERS, ObserveOptions, progress_bar, replay, write_outputs
+    from cosim.observe.truth import read_truth
+    from cosim.run.observation import read_params_files
 
     truth = read_truth(a.truth, a.case)
     obs, sensing_cfg = _observe_config(a)

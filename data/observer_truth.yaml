@@ -3,7 +3,7 @@
 # interFoam, 20 mm cells, default tank at 50 %; loads at 100 Hz and the free-surface polyline
 # (alpha = 0.5 iso-line) at 50 Hz. SLC, DLC, left cornering and the step steer are the tuning
 # cases; the CDLC is the headline and is never tuned on. Make it, then export one truth file
-# per case (the layout of cosim/truth.py, scored by slosh-cosim observe):
+# per case (the layout of cosim/observe/truth.py, scored by slosh-cosim observe):
 #   slosh-cosim dataset generate data/observer_truth.yaml --out data/observer_truth.h5
 #   slosh-cosim dataset export data/observer_truth.h5 --out data/truth
 name: observer_truth

@@ -1,6 +1,6 @@
 """Build the FMUs (`TractorSemitrailer.fmu`, `Noop.fmu`) with the system C compiler.
 
-    python -m fmu.build [--model NAME] [--out DIR]
+    python -m cosim.fmu.build [--model NAME] [--out DIR]
 
 prints the path of the .fmu as its last line. From Python: `build_fmu()` always builds,
 `ensure_fmu()` returns a cached build (``$SLOSH_COSIM_CACHE/fmu`` or ``~/.cache/slosh-cosim/fmu``,
@@ -23,8 +23,8 @@ import tempfile
 import zipfile
 from pathlib import Path
 
-from fmu.codegen import documentation_html, model_description_xml, model_vars_header, source_files
-from fmu.variables import MODELS
+from cosim.fmu.codegen import documentation_html, model_description_xml, model_vars_header, source_files
+from cosim.fmu.variables import MODELS
 
 CFLAGS = ["-O2", "-fPIC", "-shared", "-std=c99", "-fvisibility=hidden", "-Wall", "-Wextra"]
 LIBS = ["-lm"]
@@ -48,7 +48,7 @@ def _platform_dir() -> str:
         return "linux64"
     if sys.platform == "darwin":
         return "darwin64"
-    raise BuildError(f"fmu.build supports Linux and macOS hosts, not {sys.platform}")
+    raise BuildError(f"cosim.fmu.build supports Linux and macOS hosts, not {sys.platform}")
 
 
 def sources_hash(model: str = "TractorSemitrailer") -> str:
@@ -100,8 +100,8 @@ def build_fmu(model: str = "TractorSemitrailer", out_dir: Path | None = None) ->
 
 
 def cache_dir() -> Path:
-    """Root of the FMU cache: ``cosim.cache.cache_root() / "fmu"``."""
-    from cosim.cache import cache_root
+    """Root of the FMU cache: ``cosim.common.cache.cache_root() / "fmu"``."""
+    from cosim.common.cache import cache_root
 
     return cache_root() / "fmu"
 
@@ -117,7 +117,7 @@ def ensure_fmu(model: str = "TractorSemitrailer") -> Path:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m fmu.build", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m cosim.fmu.build", description=__doc__.splitlines()[0])
     parser.add_argument("--model", default="TractorSemitrailer", choices=sorted(MODELS))
     parser.add_argument("--out", type=Path, default=None, help="output directory (default: current directory)")
     args = parser.parse_args(argv)

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from adapters import protocol as P
+from cosim.adapters import protocol as P
 
 THIS = Path(__file__).resolve()
 REPO = THIS.parents[1]
@@ -35,13 +35,13 @@ class FakeBackend:
         self.x = 0.0
 
     def start(self, init: Any) -> Any:
-        from cosim.stages import FluidReply
+        from cosim.contract import FluidReply
 
         z = np.zeros(3)
         return FluidReply(z, z, 0.0, np.array([self.x]))
 
     def step(self, k: int, t_s: float, dt_s: float, u0: np.ndarray, u1: np.ndarray) -> Any:
-        from cosim.stages import FluidReply
+        from cosim.contract import FluidReply
 
         if not math.isfinite(float(u1[0])):
             raise ValueError("non-finite kinematics")
@@ -85,7 +85,7 @@ def _send_wrong_seq(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]
 
 
 def _send_truncated(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
-    from adapters import transport_files as TF
+    from cosim.adapters import transport_files as TF
 
     if a.transport == "files":  # a data file shorter than its flag says
         TF.write_atomic(tr.dir / "reply.json", reply[: len(reply) // 2])
@@ -101,7 +101,7 @@ def _send_oversized(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]
 
 def _post_stale_flag(a: Any, tr: Any, req: Any, reply: bytes, obj: dict[str, Any]) -> None:
     """Files: a reply flag of an older run."""
-    from adapters import transport_files as TF
+    from cosim.adapters import transport_files as TF
 
     TF.post(tr.dir, "reply", reply, "old-run-0001", req.seq)
 
@@ -135,8 +135,8 @@ def _misbehave(a: Any, tr: Any, req: Any, reply: bytes) -> None:
 
 def fault_server(argv: list[str]) -> int:
     """Serve the fake backend and misbehave as told at step ``--at`` (or at hello: ``--at -1``)."""
-    from adapters import serve as S
-    from adapters import transport_files as TF
+    from cosim.adapters import serve as S
+    from cosim.adapters import transport_files as TF
 
     p = argparse.ArgumentParser()
     S.add_arguments(p)
@@ -146,7 +146,7 @@ def fault_server(argv: list[str]) -> int:
     if a.transport == "files":
         tr: Any = TF.FileServer(Path(a.exchange_dir), a.run_id, S._log)
     else:
-        from adapters.transport_zmq import ZmqServer
+        from cosim.adapters.transport_zmq import ZmqServer
 
         tr = ZmqServer(a.endpoint, bind=not a.connect)
     server = S.FluidServer(a.backend, a.run_id, factory=(lambda name, options, base: FakeBackend())
@@ -178,7 +178,7 @@ def step_message(seq: int = 1, k: int = 0, **kw: Any) -> P.Step:
 
 
 def exchange_scenario(tmp: Path, fluid: str, sensing: bool = False) -> Any:
-    from cosim.scenario import load_scenario
+    from cosim.config.scenario import load_scenario
 
     text = (REPO / "scenarios" / "step_steer.yaml").read_text()
     text = text.replace("stop_time_s: 10.0", "stop_time_s: 3.0").replace("fluid: {backend: dmtp}", f"fluid: {fluid}")

@@ -44,7 +44,7 @@ def rewrite(text: str, metrics: Mapping[str, Mapping[str, Any]]) -> str:
 def run_sources(out: Path) -> dict[str, dict[str, Any]]:
     """Metrics of every source a figure may name (the runs of the ``cdlc_runs`` fixture)."""
     from cosim.api import RunOptions, run_loaded
-    from cosim.scenario import load_scenario
+    from cosim.config.scenario import load_scenario
 
     path = README.parent / "scenarios" / "cdlc_70kmh.yaml"
     sc = load_scenario(path)

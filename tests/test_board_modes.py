@@ -7,8 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from cosim.modal import MAX_MODES
 from cosim.pendulum.defaults import modes
+from cosim.physics.modal import MAX_MODES
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.board_modes import (
     board_reading,
     board_slopes,
@@ -19,7 +20,6 @@ from cosim.sensing.board_modes import (
 )
 from cosim.sensing.floatboard import BoardGeometry, FloatBoardSensor, ideal_board_reading
 from cosim.sensing.surface import SurfacePolyline
-from cosim.tank import EllipticalTank
 
 TANK = EllipticalTank()
 
@@ -93,7 +93,7 @@ def test_board_reading_formula() -> None:
 
 
 def test_board_length_is_checked() -> None:
-    from cosim.errors import ParameterError
+    from cosim.common.errors import ParameterError
 
     with pytest.raises(ParameterError, match="board_length_m"):
         board_slopes(TANK, 0.5, 5.0)

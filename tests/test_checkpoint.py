@@ -17,18 +17,18 @@ from typing import Any
 import numpy as np
 import pytest
 
-from cosim import checkpoint
 from cosim.api import RunOptions, run_loaded
 from cosim.cli import EXIT_BAD_INPUT, main
+from cosim.common.state import from_disk, to_disk
+from cosim.config.scenario import parse_scenario
 from cosim.observers import ObserverInputs, create
 from cosim.observers.base import _REGISTRY, available, register
-from cosim.record import read_timeseries
-from cosim.scenario import parse_scenario
+from cosim.physics.tank import EllipticalTank
+from cosim.run import checkpoint
+from cosim.run.record import read_timeseries
 from cosim.sensing.config import SensingConfig
 from cosim.sensing.stage import SensingStage
 from cosim.sensing.surface import SurfaceLine
-from cosim.state import from_disk, to_disk
-from cosim.tank import EllipticalTank
 from tests.conftest import REPO
 from tests.test_observation import STEP as STEP_WITH_FRAMES
 
@@ -168,8 +168,8 @@ class _Forgetful:
 def test_a_run_whose_fluid_can_neither_checkpoint_nor_restart_says_it_restarts(tmp_path: Path) -> None:
     """No checkpoint is written for a backend without the capability (a checkpoint that cannot
     be restored would only fail at --resume); the run says why it starts again from t = 0."""
-    from adapters.surrogate import SurrogateFluid
-    from cosim.stages import Capability
+    from cosim.adapters.surrogate import SurrogateFluid
+    from cosim.contract import Capability
 
     class Forgetful(SurrogateFluid):
         capabilities: frozenset[str] = frozenset({Capability.SURFACE})

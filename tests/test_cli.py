@@ -67,11 +67,11 @@ def test_plot_command_and_console_script(tmp_path: Path) -> None:
 
 
 def test_validate_imports_none_of_the_run_stacks() -> None:
-    """``import cosim.scenario`` and ``slosh-cosim validate`` (a fresh process) load no OpenCV,
+    """``import cosim.config.scenario`` and ``slosh-cosim validate`` (a fresh process) load no OpenCV,
     filterpy, Dask, ZeroMQ, matplotlib, SciPy, SymPy, h5py or fmpy: checking a scenario must
     start at once and work where those are broken."""
     heavy = ("cv2", "filterpy", "dask", "distributed", "zmq", "matplotlib", "scipy", "sympy", "h5py", "fmpy")
-    code = ("import sys\nimport cosim.scenario\nfirst = [m for m in HEAVY if m in sys.modules]\n"
+    code = ("import sys\nimport cosim.config.scenario\nfirst = [m for m in HEAVY if m in sys.modules]\n"
             "from cosim.cli import main\n"
             f"rc = main(['validate', {str(REPO / 'scenarios' / 'cdlc_70kmh.yaml')!r}, "
             f"{str(REPO / 'scenarios' / 'cdlc_70kmh_openfoam.yaml')!r}])\n"

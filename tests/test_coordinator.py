@@ -12,14 +12,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from adapters.surrogate import SurrogateFluid
+from cosim.adapters.surrogate import SurrogateFluid
 from cosim.api import RunOptions, run_loaded, run_scenario
 from cosim.cli import main as main_cli
-from cosim.coordinator import Coordinator, CoordinatorError
-from cosim.errors import ScenarioError
-from cosim.record import read_timeseries
-from cosim.scenario import load_scenario, parse_scenario
-from cosim.vehicle import VehicleError, VehicleFMU
+from cosim.common.errors import ScenarioError
+from cosim.config.scenario import load_scenario, parse_scenario
+from cosim.run.coordinator import Coordinator, CoordinatorError
+from cosim.run.record import read_timeseries
+from cosim.vehicle.stage import VehicleError, VehicleFMU
 from tests.conftest import REPO
 
 STEP = """name: {name}
@@ -61,10 +61,10 @@ def test_raw_explicit_exchange_is_unstable_whatever_the_step(h: float) -> None:
 def test_fmu_error_message_after_fmpy_simulate_in_the_same_process() -> None:
     """fmpy.simulate_fmu leaves fmpy's process-wide logger proxy pointing at a logger it frees;
     the vehicle FMU's first error message must still reach stderr, not crash the process
-    (cosim.vehicle._callbacks). Own process: a crash would take the test session with it."""
+    (cosim.vehicle.stage._callbacks). Own process: a crash would take the test session with it."""
     code = """
 import fmpy
-from cosim.vehicle import VehicleError, builtin_fmu_path
+from cosim.vehicle.stage import VehicleError, builtin_fmu_path
 from tests.test_coordinator import run, step_text
 fmpy.simulate_fmu(str(builtin_fmu_path()), stop_time=0.05, output_interval=0.01,
                   logger=lambda *args: None)

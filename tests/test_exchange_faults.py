@@ -34,8 +34,8 @@ def _faulty(transport: str, fault: str, at: int = 2, where: Path | None = None) 
 
 
 def _drive(a: Any, n: int = 6) -> None:
-    from cosim.stages import FluidInit
-    from cosim.tank import EllipticalTank
+    from cosim.contract import FluidInit
+    from cosim.physics.tank import EllipticalTank
 
     a.start(FluidInit(EllipticalTank(), 0.5, 0.0, 0.01))
     for k in range(n):
@@ -61,7 +61,7 @@ FAULTS = [  # (transport, fault, at, expected text)
 
 def _one_fault(transport: str, fault: str, at: int, where: Path) -> tuple[str, float]:
     """(error message or "no error: ...", seconds until the error)."""
-    import adapters.external as E
+    import cosim.adapters.external as E
 
     t0 = time.perf_counter()
     a = None
@@ -100,7 +100,7 @@ def test_faults_give_clear_errors(transport: str, fault: str, at: int, text: str
 
 def test_coordinator_run_with_a_dying_solver_fails_cleanly(tmp_path: Path) -> None:
     """The run directory keeps what was recorded before the failure and says where it failed."""
-    import adapters.external  # noqa: F401
+    import cosim.adapters.external  # noqa: F401
 
     cmd = json.dumps(_faulty("zmq", "die", 150)["command"])
     res = run_with_fluid(tmp_path, f"{{backend: external-zmq, serve: dmtp, timeout_s: 5, command: {cmd}, "
@@ -114,7 +114,7 @@ def test_coordinator_run_with_a_dying_solver_fails_cleanly(tmp_path: Path) -> No
 
 
 def test_never_answering_solver_times_out_at_start(tmp_path: Path) -> None:
-    import adapters.external as E
+    import cosim.adapters.external as E
 
     t0 = time.perf_counter()
     with pytest.raises(E.ExternalFluidError, match=r"^fluid external-zmq\(fake\): start \(t=0.0000 s\): no reply "
@@ -125,12 +125,12 @@ def test_never_answering_solver_times_out_at_start(tmp_path: Path) -> None:
 
 
 def test_error_reply_and_launch_failures(tmp_path: Path) -> None:
-    import adapters.external as E
+    import cosim.adapters.external as E
 
     a = E.ExternalFluid("files", _faulty("files", "none", where=tmp_path / "a"))
     try:
-        from cosim.stages import FluidInit
-        from cosim.tank import EllipticalTank
+        from cosim.contract import FluidInit
+        from cosim.physics.tank import EllipticalTank
 
         a.start(FluidInit(EllipticalTank(), 0.5, 0.0, 0.01))
         with pytest.raises(E.ExternalFluidError, match=r"step 3 \(t=0.0300 s\): the solver reports an error: "
@@ -160,7 +160,7 @@ def _kill_when_logged(log: Path, kill: Any, text: bytes = b"fault kill-me now", 
 
 
 def test_killed_mid_step_and_process_cleanup(tmp_path: Path) -> None:
-    import adapters.external as E
+    import cosim.adapters.external as E
 
     a = E.ExternalFluid("zmq", _faulty("zmq", "kill-me", 3, tmp_path))
     pid = a.proc.pid  # type: ignore[union-attr]
@@ -175,7 +175,7 @@ def test_killed_mid_step_and_process_cleanup(tmp_path: Path) -> None:
 def test_launch_false_connects_to_a_running_server(tmp_path: Path) -> None:
     """An already running solver (bound endpoint, no run id given): works; then it is killed
     mid-run and the next step fails clearly (socket disconnect or pid check)."""
-    import adapters.external as E
+    import cosim.adapters.external as E
 
     ep = f"ipc://{tmp_path}/fluid.sock"
     log = tmp_path / "server.log"

@@ -13,7 +13,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from adapters import protocol as P
+from cosim.adapters import protocol as P
 from tests.exchange_support import FakeBackend, step_message
 
 
@@ -89,7 +89,7 @@ def test_clear_errors_for_bad_messages() -> None:
     with pytest.raises(P.ProtocolError, match="type"):
         P.decode(good, "reply")  # a request is not a reply
     hello = json.loads(P.encode(P.HelloReply(run_id="run-1", seq=0, backend="dmtp", capabilities=["surface"])))
-    with pytest.raises(P.ProtocolError, match="capabilities"):  # only the capabilities cosim.stages names
+    with pytest.raises(P.ProtocolError, match="capabilities"):  # only the capabilities cosim.contract names
         P.decode(json.dumps({**hello, "capabilities": ["surface", "teleport"]}).encode(), "reply")
 
 
@@ -106,7 +106,7 @@ def test_fuzz_bytes_only_protocol_errors(data: bytes) -> None:
 @settings(max_examples=200, deadline=None)
 @given(st.binary(max_size=200))
 def test_fuzz_flag_parser_only_protocol_errors(raw: bytes) -> None:
-    from adapters.transport_files import parse_flag
+    from cosim.adapters.transport_files import parse_flag
 
     try:
         parse_flag(raw, Path("request.flag"))
@@ -171,7 +171,7 @@ def test_surface_and_token_conversions() -> None:
 # the server state machine (in process)
 # ================================================================================================
 def test_server_rejects_wrong_run_id_order_and_phase() -> None:
-    from adapters.serve import FluidServer
+    from cosim.adapters.serve import FluidServer
 
     srv = FluidServer("fake", "run-1", factory=lambda n, o, b: FakeBackend())
 

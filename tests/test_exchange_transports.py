@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from adapters import protocol as P
+from cosim.adapters import protocol as P
 from tests.exchange_support import FAST, run_with_fluid
 
 
@@ -19,7 +19,7 @@ from tests.exchange_support import FAST, run_with_fluid
 # transports
 # ================================================================================================
 def test_file_transport_rejects_stale_truncated_oversized(tmp_path: Path) -> None:
-    from adapters import transport_files as TF
+    from cosim.adapters import transport_files as TF
 
     c = TF.FileClient(tmp_path, "run-A")
     TF.post(tmp_path, "reply", b"{}", "run-OLD", 0)
@@ -54,7 +54,7 @@ def test_file_transport_rejects_stale_truncated_oversized(tmp_path: Path) -> Non
 
 
 def test_zmq_transport_timeouts() -> None:
-    from adapters.transport_zmq import ZmqClient, ZmqServer
+    from cosim.adapters.transport_zmq import ZmqClient, ZmqServer
 
     c = ZmqClient("tcp://127.0.0.1:*", bind=True)
     try:
@@ -80,7 +80,7 @@ def test_zmq_transport_timeouts() -> None:
 @pytest.fixture(scope="module")
 def inprocess_runs(tmp_path_factory: pytest.TempPathFactory) -> dict[bool, Any]:
     """The in-process DMTP step steer without and with the sensing stage."""
-    import adapters.external  # noqa: F401  (registers external-files / external-zmq)
+    import cosim.adapters.external  # noqa: F401  (registers external-files / external-zmq)
 
     out = {}
     for sensing in (False, True):
@@ -113,10 +113,9 @@ def test_served_dmtp_gives_the_in_process_signals_bit_for_bit(backend: str, sens
 
 
 def test_checkpoint_restore_over_the_wire() -> None:
-    import adapters
-    import adapters.external
-    from cosim.stages import FluidInit
-    from cosim.tank import EllipticalTank
+    from cosim import adapters
+    from cosim.contract import FluidInit
+    from cosim.physics.tank import EllipticalTank
 
     ext = adapters.create("external-files", options={"serve": "dmtp", "surface_with_step": True, **FAST})
     ref = adapters.create("dmtp")

@@ -11,9 +11,9 @@ import pytest
 
 from cosim.api import RunOptions, run_loaded
 from cosim.cli import EXIT_BAD_INPUT, EXIT_OK, main
-from cosim.errors import ScenarioError
-from cosim.record import read_timeseries
-from cosim.scenario import parse_scenario
+from cosim.common.errors import ScenarioError
+from cosim.config.scenario import parse_scenario
+from cosim.run.record import read_timeseries
 
 pytest.importorskip("pyarrow")
 

@@ -10,7 +10,7 @@ import pytest
 from cosim.pendulum import FUSION_METHODS, AngleFusion
 from cosim.pendulum.defaults import default_dmtp
 from cosim.pendulum.fusion import decompose_many, decompose_paper
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 PARAMS = default_dmtp(EllipticalTank(), 0.5)
 CASES = [(0.1, -0.05), (-0.3, 0.2), (0.02, 0.4), (0.0, 0.0), (-0.25, -0.1)]

@@ -6,16 +6,14 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("cosim", "adapters", "fmu")
+from tests.conftest import REPO, package_files
 
 
 def _modules() -> dict[str, Path]:
     out = {}
-    for pkg in PACKAGES:
-        for p in (ROOT / pkg).rglob("*.py"):
-            parts = p.relative_to(ROOT).with_suffix("").parts
-            out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = p
+    for p in package_files(".py"):
+        parts = p.relative_to(REPO).with_suffix("").parts
+        out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = p
     return out
 
 
@@ -84,6 +82,7 @@ def test_the_cycle_finder_finds_a_cycle() -> None:
 
 def test_no_import_cycles() -> None:
     modules = _modules()
-    assert "cosim.coordinator" in modules and "adapters.registry" in modules
+    assert "cosim.run.coordinator" in modules and "cosim.adapters.registry" in modules
     graph = {m: _module_level_imports(p, modules) - {m} for m, p in modules.items()}
     assert _cycles(graph) == []
+

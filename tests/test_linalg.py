@@ -1,4 +1,4 @@
-"""cosim.linalg (the run path's expm and generalised eigh) against SciPy."""
+"""cosim.common.linalg (the run path's expm and generalised eigh) against SciPy."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from cosim.linalg import eigh_generalised, expm
+from cosim.common.linalg import eigh_generalised, expm
 
 
 @pytest.mark.parametrize("scale", [1e-4, 0.01, 1.0, 30.0])

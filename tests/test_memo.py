@@ -1,4 +1,4 @@
-"""The disk layer of set-up results (cosim.memo): bit-identical round trip, recomputed when
+"""The disk layer of set-up results (cosim.common.memo): bit-identical round trip, recomputed when
 the file is broken or the sources change, off by environment."""
 
 from __future__ import annotations
@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from cosim.memo import _sources_digest, disk_memo
+from cosim.common.memo import _sources_digest, disk_memo
 
 
 @pytest.fixture()
@@ -63,9 +63,9 @@ def test_off_by_environment(cache: Path, tmp_path: Path, monkeypatch: pytest.Mon
 
 def test_the_defaults_from_disk_equal_the_computed_ones(cache: Path) -> None:
     """The geometry-based DMTP defaults and the modes through the disk layer and computed fresh."""
-    from cosim.modal import _lateral_modes_cached
     from cosim.pendulum.defaults import _default_values, default_dmtp
-    from cosim.tank import EllipticalTank
+    from cosim.physics.modal import _lateral_modes_cached
+    from cosim.physics.tank import EllipticalTank
 
     tank = EllipticalTank()
     fresh = default_dmtp(tank, 0.6).as_dict()

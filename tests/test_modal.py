@@ -1,4 +1,4 @@
-"""Tests of the linear lateral sloshing eigen-solver (cosim.modal).
+"""Tests of the linear lateral sloshing eigen-solver (cosim.physics.modal).
 
 Verification layers:
 1. independent reference data for an elliptical tank (tests/data);
@@ -20,9 +20,9 @@ import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from cosim import modal
-from cosim.modal import lateral_modes
-from cosim.tank import EllipticalTank
+from cosim.physics import modal
+from cosim.physics.modal import lateral_modes
+from cosim.physics.tank import EllipticalTank
 
 
 def depth_from_fill(a: float, b: float, fill: float) -> float:

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from cosim.modal_model import ModalLiquid, ModalOptions
 from cosim.pendulum.defaults import modes
 from cosim.pendulum.models import QuasiStaticModel
-from cosim.tank import EllipticalTank
+from cosim.physics.modal_model import ModalLiquid, ModalOptions
+from cosim.physics.tank import EllipticalTank
 
 TANK = EllipticalTank()
 
@@ -139,7 +139,7 @@ def test_the_modal_backend_surface_reads_as_the_observers_measurement_model() ->
     """ModalSloshModel's free surface (the quasi-static plane plus each mode's shape) under an
     ideal float board reads ``sum k_n theta_n + (1 - sum k_n) theta_qs`` (board_modes), the
     measurement model of the modal observers, to small-angle accuracy."""
-    from cosim.modal_model import ModalSloshModel
+    from cosim.physics.modal_model import ModalSloshModel
     from cosim.sensing.board_modes import board_reading, board_slopes
     from cosim.sensing.floatboard import ideal_board_reading
     from cosim.sensing.surface import surface_from_model
@@ -161,9 +161,9 @@ def test_the_modal_backend_runs_a_scenario_and_checks_its_options(tmp_path) -> N
     modal-kf on it): complete, loads at rest equal the quasi-static liquid's; a bad option is
     a scenario error naming the field."""
     from cosim.api import RunOptions, run_loaded
-    from cosim.errors import ScenarioError
-    from cosim.record import read_timeseries
-    from cosim.scenario import parse_scenario
+    from cosim.common.errors import ScenarioError
+    from cosim.config.scenario import parse_scenario
+    from cosim.run.record import read_timeseries
 
     text = ("name: modal\nstop_time_s: 1.0\ntank: {fill: 0.5}\nfluid: {backend: modal, damping_ratio: 0.03}\n"
             "manoeuvre: {type: step_steer}\nsensing: {use_images: true}\n"

@@ -1,4 +1,4 @@
-"""The lowest sloshing frequency about a tilted mean surface (cosim.modal_tilted) against the
+"""The lowest sloshing frequency about a tilted mean surface (cosim.physics.modal_tilted) against the
 untilted solver, the circle's isotropy and the shipped CFD steps; the modal liquid's tilted
 frequency law."""
 
@@ -9,11 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from cosim.modal import lateral_modes
-from cosim.modal_model import ModalLiquid, ModalOptions
-from cosim.modal_tilted import TiltFactor, tilted_lambda1
 from cosim.pendulum.defaults import modes
-from cosim.tank import EllipticalTank
+from cosim.physics.modal import lateral_modes
+from cosim.physics.modal_model import ModalLiquid, ModalOptions
+from cosim.physics.modal_tilted import TiltFactor, tilted_lambda1
+from cosim.physics.tank import EllipticalTank
 
 TANK = EllipticalTank()
 G = 9.81
@@ -58,8 +58,8 @@ def test_the_law_follows_the_cfd_frequency_rise_after_steps(fill: float) -> None
     (it over-predicts the rise by 20-50 %: the free oscillation swings between the upright and
     twice the tilt, and at 90 % fill, not tested, the large steps put the surface near the
     top, where it over-predicts by as much as the fixed frequency under-predicts)."""
+    from cosim.analysis.spectrum import free_sloshing_frequency
     from cosim.dataset.store import load_dataset
-    from cosim.spectrum import free_sloshing_frequency
     from tests.conftest import REPO
 
     ds = load_dataset(REPO / "data" / "no1_step.h5")
@@ -77,7 +77,7 @@ def test_the_law_follows_the_cfd_frequency_rise_after_steps(fill: float) -> None
 def test_the_modal_liquid_sloshes_at_the_tilted_frequency() -> None:
     """Undamped small motion about the state under a steady 3 m/s^2: period 2 pi / omega_1(f),
     omega_1(f)^2 = |f| lambda_1(alpha) (quantised to FACTOR_STEP), and the steady state stays put."""
-    from cosim.modal_model import FACTOR_STEP
+    from cosim.physics.modal_model import FACTOR_STEP
 
     liq = ModalLiquid(TANK, 0.5, ModalOptions(n_modes=2, damping_ratio=0.0, frequency_law="tilted"))
     u = np.array([3.0, 0.0, 0.0, 0.0, 0.0])

@@ -11,7 +11,7 @@ import pytest
 
 from cosim.api import RunOptions, run_loaded
 from cosim.cli import EXIT_OK, main
-from cosim.scenario import ScenarioError, parse_scenario
+from cosim.config.scenario import ScenarioError, parse_scenario
 
 OBSERVERS = ("open-loop-sp", "open-loop-dmtp", "ukf-dmtp-paper", "ukf-dmtp-full")
 
@@ -48,10 +48,10 @@ def test_cdlc_observers_write_metrics_and_both_ukfs_beat_open_loop(cdlc_runs: di
 
 
 def test_a_runs_metrics_and_signals_are_the_names_checked_before_t0(cdlc_runs: dict) -> None:
-    """What `expect:` and events are checked against when a scenario loads (cosim.signals) is
+    """What `expect:` and events are checked against when a scenario loads (cosim.config.signals) is
     what a run really writes: a run with sensing, six observers and the DMTP liquid."""
-    from cosim.scenario import load_scenario
-    from cosim.signals import metric_names, signal_names
+    from cosim.config.scenario import load_scenario
+    from cosim.config.signals import metric_names, signal_names
 
     res = cdlc_runs["dmtp"]
     sc = load_scenario(res.run_dir / "scenario.yaml")

@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from cosim.cli import main
-from cosim.observe import ObserveOptions, replay
-from cosim.truth import read_truth
+from cosim.observe.replay import ObserveOptions, replay
+from cosim.observe.truth import read_truth
 
 REPO = Path(__file__).resolve().parents[1]
 TRUTH = REPO / "data" / "truth"
@@ -31,7 +31,7 @@ OPEN_LOOP = [
 
 
 def _fitted(kind: str) -> dict:
-    from cosim.observation import read_params_files
+    from cosim.run.observation import read_params_files
 
     key = "linear-sp" if kind == "sp" else kind
     return read_params_files({key: str(FITS / kind / "fill_50.yaml")}, 0.5, REPO)

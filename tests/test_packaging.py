@@ -8,13 +8,12 @@ from __future__ import annotations
 import fnmatch
 import tomllib
 
-from tests.conftest import REPO
+from tests.conftest import REPO, package_files
 
 
 def test_package_data_lists_every_source_the_code_compiles() -> None:
     rules = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
-    needed = sorted(p.relative_to(REPO) for pkg in ("cosim", "adapters", "fmu") for pattern in ("*.c", "*.h", "*.xml")
-                    for p in (REPO / pkg).rglob(pattern) if "__pycache__" not in p.parts)
+    needed = [p.relative_to(REPO) for suffix in (".c", ".h", ".xml") for p in package_files(suffix)]
     assert needed, "no sources found"
 
     def packaged(path) -> bool:  # type: ignore[no-untyped-def]
@@ -28,3 +27,4 @@ def test_package_data_lists_every_source_the_code_compiles() -> None:
 
     missing = [str(p) for p in needed if not packaged(p)]
     assert not missing, f"not in pyproject.toml [tool.setuptools.package-data]: {missing}"
+

@@ -10,11 +10,11 @@ import math
 import numpy as np
 import pytest
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
 from cosim.pendulum import DMTPParams, SPParams, TPParams, TPSPParams, make_model, params_from_dict
 from cosim.pendulum.defaults import default_params, dmtp_linear_modes, linear_frequencies_Hz, modes
 from cosim.pendulum.models import PendulumModel, QuasiStaticModel, RigidLiquidModel
-from cosim.tank import SMALL_TANK, EllipticalTank
+from cosim.physics.tank import SMALL_TANK, EllipticalTank
 from tests.conftest import REFERENCE_JSON
 
 TANK = EllipticalTank()

@@ -94,7 +94,7 @@ def test_a_manoeuvre_plugin_drives_the_vehicle(site: Path, tmp_path: Path) -> No
     assert run.returncode == 0, run.stderr[-2000:]
     import numpy as np
 
-    from cosim.record import read_timeseries
+    from cosim.run.record import read_timeseries
 
     s = read_timeseries(tmp_path / "run")
     t, sw = s["time_s"], np.degrees(s["steering_wheel_angle_rad"])
@@ -136,8 +136,8 @@ class OneOff:
 
 def test_a_one_off_observer_class_named_module_colon_class(tmp_path: Path) -> None:
     from cosim.api import RunOptions, run_loaded
-    from cosim.errors import ScenarioError
-    from cosim.scenario import parse_scenario
+    from cosim.common.errors import ScenarioError
+    from cosim.config.scenario import parse_scenario
 
     text = SCENARIO.replace("fluid: {backend: lagged-quasi-static, tau_s: 0.8}\n", "").replace(
         "{name: lagged-quasi-static, options: {tau_s: 0.8}}", "{name: 'tests.test_plugins:OneOff', label: mine}")

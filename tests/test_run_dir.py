@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from cosim.api import LOCK, RunOptions, run_loaded
-from cosim.errors import ParameterError
-from cosim.scenario import parse_scenario
+from cosim.common.errors import ParameterError
+from cosim.config.scenario import parse_scenario
 
 SHORT = "name: {name}\nstop_time_s: 0.05\n"
 
@@ -124,7 +124,7 @@ def test_the_recorder_refuses_a_row_of_the_wrong_length() -> None:
     column under the wrong name."""
     import numpy as np
 
-    from cosim.record import Recorder, SignalInfo
+    from cosim.run.record import Recorder, SignalInfo
 
     rec = Recorder([SignalInfo("a", "m", "first"), SignalInfo("b", "s", "second")])
     rec.append(np.array([1.0, 2.0]))

@@ -9,7 +9,7 @@ import jsonschema
 import pytest
 import yaml
 
-from cosim.scenario import ScenarioError, dump_scenario, json_schema, load_scenario, parse_scenario
+from cosim.config.scenario import ScenarioError, dump_scenario, json_schema, load_scenario, parse_scenario
 from tests.conftest import REPO
 
 SHIPPED = sorted((REPO / "scenarios").glob("*.yaml"))

@@ -12,8 +12,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from cosim.errors import ScenarioError
-from cosim.scenario import load_scenario
+from cosim.common.errors import ScenarioError
+from cosim.config.scenario import load_scenario
 from tests.conftest import REPO
 
 SHIPPED = sorted((REPO / "scenarios").glob("*.yaml"))
@@ -90,7 +90,7 @@ def test_deep_nesting_and_alias_bombs(tmp: Path, depth: int) -> None:
 
 
 def test_a_file_at_the_size_limit(tmp: Path) -> None:
-    from cosim.yamlio import MAX_YAML_BYTES
+    from cosim.common.yamlio import MAX_YAML_BYTES
 
     _check(tmp, b"name: x\nstop_time_s: 1\ndescription: " + b"y" * (MAX_YAML_BYTES - 40) + b"\n")
     _check(tmp, b"name: x\ndescription: " + b"y" * (MAX_YAML_BYTES + 10) + b"\n")  # over: refused unread

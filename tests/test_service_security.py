@@ -110,7 +110,7 @@ def test_submitted_scenarios_start_no_process(service: tuple[Service, Path]) -> 
 def test_the_solver_allow_list(tmp_path: Path) -> None:
     cfg = ServiceConfig(tmp_path, allow_solver_commands=True, solver_commands=("python3",))
     sh = "fluid:\n  backend: external-files\n  command: [sh, -c, 'id']\n"
-    py = "fluid:\n  backend: external-files\n  command: [python3, -m, adapters.serve]\n"
+    py = "fluid:\n  backend: external-files\n  command: [python3, -m, cosim.adapters.serve]\n"
     with pytest.raises(ProtocolError, match="allow-list"):
         check_submission(sh, tmp_path, tmp_path, cfg)
     check_submission(py, tmp_path, tmp_path, cfg)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from cosim.signals import COORDINATOR_SIGNALS, OBSERVER_SIGNALS, in_table_order
+from cosim.config.signals import COORDINATOR_SIGNALS, OBSERVER_SIGNALS, in_table_order
 
 
 def test_values_come_out_in_the_table_order_whatever_order_they_are_given_in() -> None:

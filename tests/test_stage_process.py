@@ -1,5 +1,5 @@
 """The observation chain (sensing and observers) stepped in a second process
-(cosim.stage_process): the same results as in one process, a failing observer reported the
+(cosim.run.stage_process): the same results as in one process, a failing observer reported the
 same way, a dead chain process a clear run error that the checkpoint survives, and no deadlock
 however far the loop runs ahead."""
 
@@ -17,17 +17,17 @@ from typing import Any
 import numpy as np
 import pytest
 
-from cosim import checkpoint, stage_process
 from cosim.api import RunOptions, run_loaded
 from cosim.cli import main
-from cosim.coordinator import Coordinator
-from cosim.observation import step_observers
+from cosim.config.scenario import parse_scenario
 from cosim.observers import ObserverInputs, create
 from cosim.observers.base import _REGISTRY, register
-from cosim.record import read_timeseries
-from cosim.scenario import parse_scenario
-from cosim.stage_process import BACKLOG, StageProcess
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
+from cosim.run import checkpoint, stage_process
+from cosim.run.coordinator import Coordinator
+from cosim.run.observation import step_observers
+from cosim.run.record import read_timeseries
+from cosim.run.stage_process import BACKLOG, StageProcess
 from tests.test_checkpoint import STEP, _Forgetful, _inputs, _same_runs
 
 pytestmark = pytest.mark.skipif(not stage_process.available(),
@@ -219,7 +219,7 @@ def test_the_chain_process_keeps_none_of_the_parents_other_descriptors() -> None
 def test_an_error_in_the_chain_process_fails_the_run_with_its_own_message() -> None:
     """What the stage raised, with its type and message first (as in one process) and the
     child's traceback as a note; the child is gone afterwards."""
-    from cosim.errors import SloshCosimError
+    from cosim.common.errors import SloshCosimError
 
     def work(x: float) -> float:
         if x > 2:

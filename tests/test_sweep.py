@@ -86,7 +86,7 @@ def test_an_interrupted_case_continues_from_its_checkpoint(tmp_path: Path) -> No
     """A case whose run was cut short (a killed worker) resumes from its checkpoint when the
     sweep runs again, and ends with the results of an uninterrupted case."""
     from cosim.api import RunOptions, run_loaded
-    from cosim.scenario import parse_scenario
+    from cosim.config.scenario import parse_scenario
     from cosim.sweep.runner import expand_sweep
 
     p = _sweep(tmp_path, "set: {stop_time_s: 3.0, expect: {}, fluid: {backend: dmtp}}\ncases:\n  - {tank.fill: 0.5}\n")

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from cosim.errors import ParameterError
-from cosim.tank import SMALL_TANK, EllipticalTank, centroid_distance
+from cosim.common.errors import ParameterError
+from cosim.physics.tank import SMALL_TANK, EllipticalTank, centroid_distance
 from tests.conftest import REFERENCE_JSON
 
 TANKS = [EllipticalTank(), SMALL_TANK]

@@ -11,7 +11,7 @@ import pytest
 from cosim.cli import main
 from cosim.dataset.generate import generate_dataset
 from cosim.dataset.spec import DatasetSpecError, load_dataset_spec
-from cosim.truth import FORMAT, TruthError, read_truth, write_truth
+from cosim.observe.truth import FORMAT, TruthError, read_truth, write_truth
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -1,5 +1,5 @@
 """Any vehicle FMU through ``vehicle.variables``: the roles the coordinator needs, bound to
-another FMU's names, units and signs (``cosim.vehicle_map``).
+another FMU's names, units and signs (``cosim.vehicle.variable_map``).
 
 The second FMU is ``TractorSemitrailerTS`` (``fmu/variables.py``): the project's model behind
 TruckSim-like names, degrees, km/h, kN, mm, tonnes, accelerations in g and the tank's lateral
@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 import yaml
 
-from cosim.vehicle_map import ROLES, FmuInterface, resolve
-from fmu.variables import TRUCKSIM_RENAMES
+from cosim.fmu.variables import TRUCKSIM_RENAMES
+from cosim.vehicle.variable_map import ROLES, FmuInterface, resolve
 from tests.conftest import REPO
 
 TS_MAP: dict[str, object] = {role: name for role, (name, _, _) in TRUCKSIM_RENAMES.items()}
@@ -29,7 +29,7 @@ TS_MAP["tank_ay_mps2"] = {"name": TRUCKSIM_RENAMES["tank_ay_mps2"][0], "sign": -
 
 @pytest.fixture(scope="module")
 def ts_fmu(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    from fmu.build import ensure_fmu
+    from cosim.fmu.build import ensure_fmu
 
     out = tmp_path_factory.mktemp("ts") / "trucksim_style.fmu"
     shutil.copy(ensure_fmu("TractorSemitrailerTS"), out)
@@ -157,8 +157,8 @@ def test_bad_maps_are_input_errors_naming_role_variable_and_unit(ts_fmu: Path, t
 def test_unit_tables_agree_with_the_fmu_codegen() -> None:
     """A unit named by an FMU without a definition is looked up in KNOWN_UNITS: the same
     factors as the project's own FMU declares for the units both know."""
-    from cosim.vehicle_map import KNOWN_UNITS
-    from fmu.codegen import UNIT_FACTORS, UNITS
+    from cosim.fmu.codegen import UNIT_FACTORS, UNITS
+    from cosim.vehicle.variable_map import KNOWN_UNITS
 
     for unit, (dims, _) in UNITS.items():
         if unit in KNOWN_UNITS:

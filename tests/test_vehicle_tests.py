@@ -9,7 +9,7 @@ import math
 import pytest
 
 from cosim.api import RunOptions, run_loaded
-from cosim.scenario import load_scenario
+from cosim.config.scenario import load_scenario
 from tests.conftest import REPO
 
 
@@ -30,7 +30,7 @@ def cdlc_loop():  # type: ignore[no-untyped-def]
 def test_the_default_smooth_path_keeps_the_cdlc_in_lane_without_a_steering_jump(cdlc_loop, tmp_path) -> None:  # type: ignore[no-untyped-def]
     """The cosine path's curvature steps at each change are fed forward as a jump of the
     steering wheel; the quintic (minimum-jerk, curvature-continuous) default has none."""
-    from cosim.scenario import CDLCSpec
+    from cosim.config.scenario import CDLCSpec
 
     assert CDLCSpec().shape == "quintic"
     cosine = _run(cdlc_loop, tmp_path, "cosine").metrics
@@ -83,7 +83,7 @@ def test_the_sine_path_is_the_j2179_lane_change() -> None:
     steering jump) at both ends."""
     import numpy as np
 
-    from cosim.driver import LaneChangeSegment, Path
+    from cosim.vehicle.driver import LaneChangeSegment, Path
 
     v, d, X = 88 / 3.6, 1.464, 61.11
     path = Path.from_offsets([LaneChangeSegment(0.0, X, d)], 200.0, "sine")

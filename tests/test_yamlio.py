@@ -1,4 +1,4 @@
-"""The bounded YAML reader (cosim.yamlio) and the scenario loader's file errors: hostile or
+"""The bounded YAML reader (cosim.common.yamlio) and the scenario loader's file errors: hostile or
 broken input gives a clear error with the file and line, fast, without echoing content."""
 
 from __future__ import annotations
@@ -10,9 +10,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from cosim.errors import ScenarioError
-from cosim.scenario import load_scenario, parse_scenario
-from cosim.yamlio import MAX_DEPTH, MAX_YAML_BYTES, YamlLimitError, load_yaml
+from cosim.common.errors import ScenarioError
+from cosim.common.yamlio import MAX_DEPTH, MAX_YAML_BYTES, YamlLimitError, load_yaml
+from cosim.config.scenario import load_scenario, parse_scenario
 
 BOMB = "a: &a [x, x, x, x, x, x, x, x, x]\n" + "".join(
     f"{c}: &{c} [*{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}, *{p}]\n"

@@ -1,19 +1,19 @@
 """OpenFOAM (interFoam) fluid backend, registered as ``openfoam`` (see README.md here).
 
-Importing this package registers the backend (:mod:`adapters.registry`); it needs no
+Importing this package registers the backend (:mod:`cosim.adapters.registry`); it needs no
 OpenFOAM installation until a case is started.
 """
 
 from pathlib import Path
 from typing import Any
 
-from adapters.openfoam.adapter import (
+from cosim.adapters.openfoam.adapter import (
     OpenFOAMFluid,
     OpenFOAMOptions,
     openfoam_available,
     openfoam_env,
 )
-from adapters.registry import register
+from cosim.adapters.registry import register
 
 __all__ = ["OpenFOAMFluid", "OpenFOAMOptions", "openfoam_available", "openfoam_env"]
 

@@ -1,6 +1,6 @@
 """The ``openfoam`` fluid backend: one live interFoam process in lockstep with the coordinator.
 
-See :mod:`adapters.openfoam.case` for the case and the lockstep mechanism (DESIGN section 8).
+See :mod:`cosim.adapters.openfoam.case` for the case and the lockstep mechanism (DESIGN section 8).
 Per macro step k (t_k -> t_k + H) the adapter writes the acceleration table for the step
 (linear from u0 to u1, OpenFOAM axes), says ``go`` on the barrier FIFO and waits for the next
 ``ready`` (within ``timeout_s``), then reads the wall loads of the step from the ``forces``
@@ -37,12 +37,12 @@ from typing import IO, Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from adapters.openfoam import case as C
-from adapters.solver_process import die_with_parent
-from cosim.errors import SloshCosimError
+from cosim.adapters.openfoam import case as C
+from cosim.adapters.solver_process import die_with_parent
+from cosim.common.errors import SloshCosimError
+from cosim.contract import Capability, FluidInit, FluidReply, whole_steps
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.surface import SurfaceLine, SurfacePolyline
-from cosim.stages import Capability, FluidInit, FluidReply, whole_steps
-from cosim.tank import EllipticalTank
 
 BACKEND = "openfoam"
 
@@ -90,7 +90,7 @@ class OpenFOAMOptions(BaseModel):
 
     def scenario_problems(self, tank: EllipticalTank, fill: float, macro_step_s: float) -> list[tuple[str, str]]:
         """Restart data on the macro-step grid and a mesh fine enough for the tank
-        (:class:`cosim.stages.ScenarioCheckedOptions`)."""
+        (:class:`cosim.contract.ScenarioCheckedOptions`)."""
         out = []
         if whole_steps(macro_step_s, self.write_interval_s) is None:
             out.append(("write_interval_s", f"got {self.write_interval_s:g} s; allowed: a whole multiple of the "
@@ -136,7 +136,7 @@ def kinematics_to_table(u: np.ndarray, g: float) -> np.ndarray:
 
 
 class OpenFOAMFluid:
-    """A :class:`cosim.stages.FluidAdapter` driving one interFoam process (1 or N MPI ranks)."""
+    """A :class:`cosim.contract.FluidAdapter` driving one interFoam process (1 or N MPI ranks)."""
 
     name = BACKEND
     capabilities: frozenset[str] = frozenset({Capability.SURFACE, Capability.RESTART})
@@ -291,7 +291,7 @@ class OpenFOAMFluid:
         (case / "sync").mkdir(exist_ok=True)
 
     def _new_sync(self) -> Path:
-        """A fresh barrier folder for one solver launch (see :mod:`adapters.openfoam.case`):
+        """A fresh barrier folder for one solver launch (see :mod:`cosim.adapters.openfoam.case`):
         its script and FIFOs; earlier launches' folders are removed."""
         assert self.case is not None
         root = self.case / "sync"

@@ -62,7 +62,7 @@ HEARTBEAT_S = 10.0
 browser's connection check happy, and notices a closed tab)."""
 
 MAX_UPLOAD_BYTES = 256 * 1024
-"""Largest accepted request body: the project's YAML limit (:data:`cosim.yamlio.MAX_YAML_BYTES`)."""
+"""Largest accepted request body: the project's YAML limit (:data:`cosim.common.yamlio.MAX_YAML_BYTES`)."""
 
 CSP = ("default-src 'self'; script-src 'self'; style-src 'self' 'unsafe-inline'; img-src 'self' data:; "
        "connect-src 'self'; frame-ancestors 'none'; base-uri 'none'; form-action 'self'")
@@ -269,8 +269,8 @@ async def submit(dash: Dashboard, request: Request) -> Response:
     text, filename = data.get("yaml"), str(data.get("filename") or "uploaded.yaml")
     if not isinstance(text, str) or not text.strip():
         return _error(400, "invalid", "give {scenario: NAME} or {yaml: TEXT, filename: NAME}")
-    from cosim.errors import ScenarioError
-    from cosim.scenario import parse_scenario
+    from cosim.common.errors import ScenarioError
+    from cosim.config.scenario import parse_scenario
 
     try:
         await run_in_threadpool(parse_scenario, text, filename)

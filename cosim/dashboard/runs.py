@@ -85,7 +85,7 @@ class RunDir:
 
     def tank(self) -> dict[str, float] | None:
         """The tank section and fill of the run (from ``scenario.resolved.yaml``)."""
-        from cosim.yamlio import load_yaml
+        from cosim.common.yamlio import load_yaml
 
         try:
             sc = load_yaml((self.path / "scenario.resolved.yaml").read_text())
@@ -146,14 +146,14 @@ class RunDir:
     def animation(self, fps: float = ANIMATION_FPS) -> dict[str, Any]:
         """The liquid's cross-section over time, ``fps`` frames per simulated second: per frame
         the surface angle [rad] (tank axes) and the signed offset [m] of the straight surface
-        holding the fill (:meth:`cosim.tank.EllipticalTank.surface_offset_m`), from the recorded
+        holding the fill (:meth:`cosim.physics.tank.EllipticalTank.surface_offset_m`), from the recorded
         ``fluid_surface_angle_rad``; and, when the run recorded the free surface itself
         (``outputs.surface_rate_Hz``: a CFD's, or a model's with its wave), ``surface``: per
         frame the nearest recorded polyline as a flat ``[y0, z0, y1, z1, ...]`` [m] of at most
         :data:`SURFACE_POINTS` points."""
         import h5py
 
-        from cosim.tank import EllipticalTank
+        from cosim.physics.tank import EllipticalTank
 
         tank = self.tank()
         if tank is None:

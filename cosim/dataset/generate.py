@@ -31,7 +31,7 @@ from cosim.dataset.spec import (
     load_dataset_spec,
 )
 from cosim.dataset.store import write_dataset
-from cosim.record import versions, write_atomic, write_json
+from cosim.run.record import versions, write_atomic, write_json
 from cosim.sensing.surface import SurfaceTrack
 
 
@@ -44,8 +44,8 @@ def run_case(spec_json: str, case: CaseDef, part: str, base_dir: str) -> dict[st
 
     Never raises for a failing case: the row then has ``status: failed`` and the error.
     """
-    import adapters
-    from cosim.stages import FluidInit
+    from cosim import adapters
+    from cosim.contract import FluidInit
 
     t0 = time.perf_counter()
     spec = DatasetSpec.model_validate(json.loads(spec_json))

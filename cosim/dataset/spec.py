@@ -40,7 +40,7 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
-from cosim.scenario import (
+from cosim.config.scenario import (
     FluidSpec,
     ScenarioError,
     TankShapeSpec,
@@ -211,8 +211,8 @@ def scenario_kinematics(path: Path, tank: TankShapeSpec, fill: float, rate_Hz: f
     The scenario runs as written (its own fluid backend carries the liquid for the vehicle)
     but without its sensing and observer stages and expectations.
     """
-    from cosim.coordinator import KINEMATICS, Coordinator
-    from cosim.scenario import TankSpec, load_scenario
+    from cosim.config.scenario import TankSpec, load_scenario
+    from cosim.run.coordinator import KINEMATICS, Coordinator
 
     sc = load_scenario(path)
     sc = sc.model_copy(update={"tank": TankSpec(**tank.model_dump(), fill=fill), "sensing": None,
@@ -259,7 +259,7 @@ def expand_cases(spec: DatasetSpec, base_dir: Path | None = None) -> list[CaseDe
 
 
 def _scenario_case(spec: DatasetSpec, ex: ScenarioExcitation, fill: float, base_dir: Path) -> CaseDef:
-    from cosim.scenario import load_scenario
+    from cosim.config.scenario import load_scenario
 
     path = (base_dir / ex.scenario).resolve()
     sc = load_scenario(path)  # raises a ScenarioError naming the file
@@ -295,7 +295,7 @@ def parse_dataset_spec(text: str, file: str = "<string>") -> DatasetSpec:
     if isinstance(fluid, dict):
         problems += _backend_problems({"backend": "openfoam", **fluid}, lines)
     if spec is not None and spec.surface_rate_Hz:
-        from cosim.stages import whole_steps
+        from cosim.contract import whole_steps
 
         if whole_steps(1.0 / spec.rate_Hz, 1.0 / spec.surface_rate_Hz) is None:
             problems.append((lines.get(("surface_rate_Hz",)), "surface_rate_Hz",

@@ -16,7 +16,7 @@ Layout::
                                    Mx about the tank centre, Fz including the liquid's weight
         surface_angle_rad   (N,)   equivalent free-surface angle [rad] (+ rising towards +y)
         surface/            only with the spec's surface_rate_Hz > 0: free-surface polylines,
-                            the truth-file layout of :mod:`cosim.truth` (t_s, lengths, points)
+                            the truth-file layout of :mod:`cosim.observe.truth` (t_s, lengths, points)
 
 Datasets are compressed (gzip 4, shuffle). Files are written to a temporary name and renamed.
 """
@@ -32,10 +32,10 @@ from typing import Any
 
 import numpy as np
 
-from cosim.errors import SloshCosimError
-from cosim.record import h5_attr, open_hdf5
-from cosim.scenario import TankShapeSpec
-from cosim.tank import EllipticalTank
+from cosim.common.errors import SloshCosimError
+from cosim.config.scenario import TankShapeSpec
+from cosim.physics.tank import EllipticalTank
+from cosim.run.record import h5_attr, open_hdf5
 
 FORMAT = "slosh-cosim dataset 1"
 
@@ -166,7 +166,7 @@ def merge_datasets(datasets: list[Dataset]) -> Dataset:
             raise DatasetError(f"{ds.path}: case names {sorted(clash)[:4]} already in another dataset")
         names |= {c.name for c in ds.cases}
     # copies, not shared objects: a YAML dump of shared objects writes aliases, which the
-    # project's YAML reader refuses (cosim.yamlio)
+    # project's YAML reader refuses (cosim.common.yamlio)
     merged_from = [copy.deepcopy({"path": str(d.path), "name": d.name, "created": d.meta.get("created"),
                                   "fluid": d.fluid}) for d in datasets]
     # each case keeps the name of its dataset (``attrs["dataset"]``: fits can weigh datasets alike)

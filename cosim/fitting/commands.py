@@ -36,7 +36,8 @@ def _add_dataset(sub: argparse._SubParsersAction) -> None:
     i.add_argument("dataset")
     i.set_defaults(fn=cmd_dataset_info)
     x = dss.add_parser("export", help="write each case that recorded free surfaces (or a run directory that "
-                                      "did) as a truth file (cosim/truth.py layout; scored by slosh-cosim observe)")
+                                      "did) as a truth file (cosim/observe/truth.py layout; scored by "
+                                      "slosh-cosim observe)")
     x.add_argument("dataset", help="dataset file, or a run directory (outputs.surface_rate_Hz > 0)")
     x.add_argument("--out", required=True, help="folder for the truth files (<case>.h5)")
     x.add_argument("--case", action="append", help="only this case (repeatable)")
@@ -117,7 +118,7 @@ def _bad(msg: str) -> int:
 
 def cmd_dataset_export(a: argparse.Namespace) -> int:
     from cosim.dataset.store import DatasetError, load_dataset
-    from cosim.truth import TruthError, read_truth, write_truth
+    from cosim.observe.truth import TruthError, read_truth, write_truth
 
     try:
         if Path(a.dataset).is_dir():
@@ -215,11 +216,11 @@ def write_family(fits: Path, kind: str, dataset=None) -> tuple[Path, dict, dict[
     written from the per-fill fits ``<fits>/<kind>/fill_*.yaml``
     (:mod:`cosim.pendulum.family`); every fit must be of one tank. With ``dataset`` (the one
     they were fitted to) the fits are first put on one branch (:mod:`cosim.fitting.continuation`)."""
+    from cosim.common.yamlio import load_yaml
     from cosim.pendulum.family import build_family
     from cosim.pendulum.params import params_from_dict
     from cosim.pendulum.params_file import ParamsFileError, read_params_file
-    from cosim.tank import EllipticalTank
-    from cosim.yamlio import load_yaml
+    from cosim.physics.tank import EllipticalTank
 
     members, tanks, case_names = [], set(), {}
     for path in sorted((fits / kind).glob("fill_*.yaml")):
@@ -263,7 +264,7 @@ def write_family(fits: Path, kind: str, dataset=None) -> tuple[Path, dict, dict[
 def _write_family_file(out: Path, kind: str, family: dict, how: str) -> Path:
     import yaml
 
-    from cosim.record import write_atomic
+    from cosim.run.record import write_atomic
 
     head = (f"# {kind} family over fill {family['fills'][0]:g}-{family['fills'][-1]:g} {how}, by slosh-cosim family\n"
             "# use it at any fill in that range: fluid: {backend: "
@@ -336,7 +337,7 @@ def cmd_family(a: argparse.Namespace) -> int:
 
 def cmd_errormap(a: argparse.Namespace) -> int:
     from cosim.dataset.store import DatasetError, load_dataset
-    from cosim.errormap import compute_errors, write_errormap
+    from cosim.fitting.errormap import compute_errors, write_errormap
 
     try:
         dss = [load_dataset(p) for p in a.datasets]
@@ -348,7 +349,7 @@ def cmd_errormap(a: argparse.Namespace) -> int:
     paths = write_errormap(rows, out)
     from datetime import UTC, datetime
 
-    from cosim.record import versions, write_json
+    from cosim.run.record import versions, write_json
 
     paths["inputs"] = out / "errormap_inputs.json"
     write_json(paths["inputs"], {"fits": str(a.fits), "models": sorted({r.model for r in rows}),
@@ -364,17 +365,17 @@ def cmd_errormap(a: argparse.Namespace) -> int:
 def cmd_spectrum(a: argparse.Namespace) -> int:
     import numpy as np
 
+    from cosim.analysis.spectrum import load_spectrum, plot_spectrum
     from cosim.dataset.store import DatasetError
     from cosim.pendulum.defaults import modes
-    from cosim.spectrum import load_spectrum, plot_spectrum
 
     src = Path(a.source)
     written: list[tuple[str, Path, float]] = []
     try:
         if src.is_dir():
-            from cosim.errors import ScenarioError
-            from cosim.record import read_timeseries
-            from cosim.scenario import parse_scenario, read_text_file
+            from cosim.common.errors import ScenarioError
+            from cosim.config.scenario import parse_scenario, read_text_file
+            from cosim.run.record import read_timeseries
 
             # only the tank is needed: the copy's relative files are not checked from the run directory
             copy = src / "scenario.yaml"

@@ -98,7 +98,7 @@ def _default_cases(dataset: Dataset, fill: float) -> list:
 
 def _local_fit(kind: str, dataset: Dataset, fill: float, start: PendulumParams, cases: list
                ) -> PendulumParams | None:
-    from cosim.errors import ParameterError
+    from cosim.common.errors import ParameterError
 
     tank = dataset.tank
     # search the dampings the fits have

@@ -23,13 +23,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import differential_evolution, least_squares
 
+from cosim.common.errors import ParameterError
 from cosim.dataset.store import CaseData
-from cosim.errors import ParameterError
 from cosim.fitting.loss import PENALTY, CaseBatch, Objective
 from cosim.fitting.space import search_space
 from cosim.pendulum.defaults import default_params
 from cosim.pendulum.params import PendulumParams
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 
 @dataclass(frozen=True)

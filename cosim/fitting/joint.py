@@ -33,13 +33,13 @@ from typing import Any
 
 import numpy as np
 
+from cosim.common.errors import ParameterError
 from cosim.dataset.store import CaseData, Dataset
-from cosim.errors import ParameterError
 from cosim.fitting.loss import PENALTY, CaseBatch
 from cosim.fitting.space import DAMPINGS
 from cosim.pendulum import family as fam
 from cosim.pendulum.params import PendulumParams, params_from_dict
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 DIFF_STEP = 1e-4
 """Forward-difference step of the Jacobian, absolute, in the polynomial coefficients (the

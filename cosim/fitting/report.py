@@ -30,14 +30,14 @@ from typing import Any
 import numpy as np
 import yaml
 
+from cosim.analysis.spectrum import free_sloshing_frequency
 from cosim.dataset.store import CaseData, Dataset
 from cosim.fitting.ga import FitResult, GASettings, fit_model
 from cosim.fitting.loss import model_loads
 from cosim.fitting.space import FIT_KINDS
 from cosim.pendulum.defaults import linear_frequencies_Hz, modes
 from cosim.pendulum.models import make_model
-from cosim.record import versions, write_atomic, write_json
-from cosim.spectrum import free_sloshing_frequency
+from cosim.run.record import versions, write_atomic, write_json
 
 
 def fill_tag(fill: float) -> str:

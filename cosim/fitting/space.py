@@ -36,7 +36,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
 from cosim.pendulum.defaults import linear_frequencies_Hz, modes
 from cosim.pendulum.params import (
     DMTPParams,
@@ -46,7 +46,7 @@ from cosim.pendulum.params import (
     TPSPParams,
     dmtp_rod_room,
 )
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 FIT_KINDS = ("sp", "tp", "dmtp", "tpsp")
 FREQ_CEILING = 1.5

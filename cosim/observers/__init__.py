@@ -19,7 +19,7 @@ the liquid loads from the trailer IMU and the float-board sensor.
 
 from __future__ import annotations
 
-from cosim.lazy import lazy_attributes
+from cosim.common.lazy import lazy_attributes
 
 BUILTIN: dict[str, str] = {
     "open-loop-sp": "openloop", "open-loop-dmtp": "openloop", "ukf-dmtp-paper": "ukf_paper",

@@ -191,7 +191,7 @@ static void kf_correct(long n, const double *h, double pred, double R, double y,
 /* --- modal-kf: one whole update in one call (cosim.observers.modal_kf, raw reading) ----------
  * The NumPy/Python twin is ModalKF.update with the compiled steps off; the same operations in
  * the same order (tested to 1e-12). Constants c[] (MODAL_C_* below), per mode: the bob height
- * bob_z[n] [m] and the load matrix J (3 x 2n, row-major) of cosim.modal_model.ModalLiquid.
+ * bob_z[n] [m] and the load matrix J (3 x 2n, row-major) of cosim.physics.modal_model.ModalLiquid.
  * Inputs u = [Y'', Z'', phi, phi', phi''] (tank centre, SI); y: the clean board reading [rad]
  * or NaN; stop: the board's signed stop angle when this sample is a reading at it, else 0;
  * stepped: 0 on the first update (the liquid starts at rest relative to the tank).
@@ -272,7 +272,7 @@ static void modal_kf_step(long nm, const double *c, const double *bob_z, const d
 }
 
 /* The key of the step matrices under the specific force (fy, fz) over a step dt [s]: (dt in ns,
- * ModalLiquid.frequency_key) with the same arithmetic as cosim/modal_model.py, so that both
+ * ModalLiquid.frequency_key) with the same arithmetic as cosim/physics/modal_model.py, so that both
  * paths pick the same matrices; tilt = TiltFactor's fine table (NULL: frequency_law fixed). */
 static void modal_key(const double *c, const double *tilt, double dt, double fy, double fz, double *key) {
     key[0] = nearbyint(dt * 1e9);  /* Python's round(): ties to even, as nearbyint's default mode */

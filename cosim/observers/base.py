@@ -23,12 +23,12 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any, Protocol
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
+from cosim.contract import SensorContext
 from cosim.observers import BUILTIN
 from cosim.pendulum.defaults import default_params, with_overrides
 from cosim.pendulum.params import PendulumParams
-from cosim.stages import SensorContext
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 
 @dataclass(frozen=True)
@@ -87,7 +87,7 @@ class Observer(Protocol):
 
 
 class CheckpointableObserver(Observer, Protocol):
-    """An observer whose run state can be saved and restored (``cosim.state.Stateful`` gives
+    """An observer whose run state can be saved and restored (``cosim.common.state.Stateful`` gives
     both from a ``STATE`` list): a run that hosts only such observers resumes from its
     checkpoints bit for bit; with any other observer it restarts from t = 0."""
 
@@ -121,8 +121,8 @@ def register(name: str) -> Callable[[type], type]:
 
 
 def available() -> dict[str, str]:
-    """Registered observer names -> one-line descriptions (plugins included, :mod:`cosim.plugins`)."""
-    from cosim import plugins
+    """Registered observer names -> one-line descriptions (plugins included, :mod:`cosim.common.plugins`)."""
+    from cosim.common import plugins
 
     _load_builtin()
     plugins.load_all("observer")
@@ -132,7 +132,7 @@ def available() -> dict[str, str]:
 def _lookup(name: str) -> ObserverFactory:
     """The class of observer ``name``: built in, registered, an installed plugin's, or a
     one-off ``module:Class``."""
-    from cosim import plugins
+    from cosim.common import plugins
 
     _load_builtin()
     if name not in _REGISTRY and not plugins.load("observer", name) and plugins.OBJECT_SPEC.match(name):
@@ -166,7 +166,7 @@ def check_options(name: str, options: Mapping[str, Any], where: str) -> None:
     """The ParameterError observer ``name`` would raise for ``options`` (and its ``imu``
     options) when built, raised now; observers without an ``OPTIONS`` dataclass (plugins may
     not have one) and one-off ``module:Class`` names are checked when they are built."""
-    from cosim import plugins
+    from cosim.common import plugins
 
     if plugins.OBJECT_SPEC.match(name):
         return

@@ -5,10 +5,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from cosim.errors import check_range
+from cosim.common.errors import check_range
+from cosim.contract import SensorContext
 from cosim.pendulum import AngleFusion, PendulumModel
-from cosim.stages import SensorContext
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 
 def fuse_many(fusion: AngleFusion, th1: np.ndarray, th2: np.ndarray) -> np.ndarray:

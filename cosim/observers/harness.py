@@ -52,8 +52,8 @@ from cosim.pendulum import (
     make_model,
 )
 from cosim.pendulum.defaults import default_params, scaled_params
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.smoother import LuenbergerSmoother
-from cosim.tank import EllipticalTank
 
 # --- excitations -----------------------------------------------------------------------------
 

@@ -39,9 +39,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from cosim.errors import check_range
-from cosim.linalg import expm
-from cosim.state import Stateful
+from cosim.common.errors import check_range
+from cosim.common.linalg import expm
+from cosim.common.state import Stateful
 
 
 def imu_of_kinematics(u: np.ndarray, g_mps2: float) -> tuple[np.ndarray, np.ndarray]:

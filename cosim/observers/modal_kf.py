@@ -1,6 +1,6 @@
 """``modal-kf``: a Kalman filter on the liquid's first lateral sloshing modes, and its open loop.
 
-Model (:class:`cosim.modal_model.ModalLiquid`): the first N lateral modes of the tank at the
+Model (:class:`cosim.physics.modal_model.ModalLiquid`): the first N lateral modes of the tank at the
 fill (N = 2 by default) as linear pendulums over the exact quasi-static liquid, driven by the
 conditioned IMU inputs (:mod:`cosim.observers.imu`). Linear in the state
 ``x = [theta_1..theta_N, theta_1'..theta_N']`` (mode angles, tank axes), so the filter is an
@@ -36,7 +36,7 @@ ctypes arguments cost more than the arithmetic), the Python update its reference
 what remains is the Python every observer's update shares (IMU conditioning ~2 us, the
 frequency key, the estimate's record), not the filter (~1 us in C).
 
-Frequencies (``frequency_law: tilted``, :mod:`cosim.modal_tilted`): linearised about the
+Frequencies (``frequency_law: tilted``, :mod:`cosim.physics.modal_tilted`): linearised about the
 tilted quasi-static liquid, ``omega_n^2 = |f| lambda_n(alpha)``: every mode's frequency follows
 the effective gravity and mode 1's also the tilted surface (no tuning: from the modal
 solver). It predicts the CFD's free-sloshing frequency rise after lateral steps (+11 % at 50 %
@@ -63,18 +63,18 @@ from typing import Any
 
 import numpy as np
 
-from cosim.errors import check_range
-from cosim.modal_model import FACTOR_STEP, ModalLiquid, ModalOptions
+from cosim.common.errors import check_range
+from cosim.common.state import Stateful
+from cosim.contract import SensorContext
 from cosim.observers.base import Estimate, ObserverInputs, parse_options, register
 from cosim.observers.compiled import clib
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.observers.noise import white_accel_Q
 from cosim.observers.readings import checked_dt
+from cosim.physics.modal_model import FACTOR_STEP, ModalLiquid, ModalOptions
+from cosim.physics.tank import EllipticalTank, centroid_distance
 from cosim.sensing.board_modes import board_slopes
 from cosim.sensing.smoother import LuenbergerSmoother
-from cosim.stages import SensorContext
-from cosim.state import Stateful
-from cosim.tank import EllipticalTank, centroid_distance
 
 READINGS = ("raw", "smoothed")
 
@@ -97,10 +97,10 @@ class ModalKFOptions:
         damping_ratio: modal damping ratio of every mode [-].
         frequency_scale: multiplies every linear-theory frequency [-].
         mode1_moment: ``tilted-cg`` (mode 1's moment follows the exact c.g. locus) or ``linear``
-            (:class:`cosim.modal_model.ModalOptions`).
+            (:class:`cosim.physics.modal_model.ModalOptions`).
         frequency_law: ``tilted`` (the frequencies follow the specific force: effective
             gravity and mode 1's tilted-surface factor) or ``fixed``
-            (:class:`cosim.modal_model.ModalOptions`).
+            (:class:`cosim.physics.modal_model.ModalOptions`).
         q: white angular-acceleration noise intensity per mode [rad^2/s^3] (one value for
             all modes, or one per mode).
         R: variance of the board reading's error [rad^2] (raw reading: sensor noise plus
@@ -250,7 +250,7 @@ class ModalKF(Stateful):
 
     def _step_addresses(self, key: tuple[int, tuple[int, int]]) -> np.ndarray:
         """Addresses of (Phi, G0, G1, Q) of the step ``key[0]`` [ns] with the frequencies
-        ``key[1]`` (:meth:`cosim.modal_model.ModalLiquid.frequency_key`) for the compiled update
+        ``key[1]`` (:meth:`cosim.physics.modal_model.ModalLiquid.frequency_key`) for the compiled update
         (kept per key with their arrays)."""
         if key not in self._disc_addr:
             dt, fkey = key[0] * 1e-9, key[1]

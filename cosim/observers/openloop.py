@@ -17,16 +17,16 @@ from typing import Any
 
 import numpy as np
 
-from cosim.errors import check_range
+from cosim.common.errors import check_range
+from cosim.common.state import Stateful
+from cosim.contract import SensorContext
 from cosim.observers.base import Estimate, ObserverInputs, model_params_for, parse_options, register
 from cosim.observers.dmtp_angles import fused_rate
 from cosim.observers.imu import ImuOptions, InputTrack
 from cosim.observers.readings import checked_dt
 from cosim.observers.sp_loads import SPLoads
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
-from cosim.stages import SensorContext
-from cosim.state import Stateful
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 
 @dataclass(frozen=True)

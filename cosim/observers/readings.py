@@ -6,9 +6,9 @@ from __future__ import annotations
 
 import math
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
+from cosim.common.state import Stateful
 from cosim.observers.base import ObserverInputs
-from cosim.state import Stateful
 
 
 def checked_dt(inp: ObserverInputs, where: str) -> float:

@@ -8,7 +8,7 @@ import numpy as np
 
 from cosim.pendulum import PendulumModel, SPParams, make_model
 from cosim.pendulum.params import PendulumParams
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 
 class SPLoads:

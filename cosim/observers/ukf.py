@@ -20,9 +20,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
+from cosim.common.state import Stateful
 from cosim.observers.compiled import MAX_MEASUREMENT, MAX_STATE, clib, dp
-from cosim.state import Stateful
 
 if TYPE_CHECKING:
     from cosim.pendulum.kernels import Stepper

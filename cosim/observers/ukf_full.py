@@ -60,7 +60,9 @@ from typing import Any
 
 import numpy as np
 
-from cosim.errors import check_range
+from cosim.common.errors import check_range
+from cosim.common.state import Stateful
+from cosim.contract import SensorContext
 from cosim.observers.base import Estimate, ObserverInputs, model_params_for, parse_options, register
 from cosim.observers.compiled import clib, dp
 from cosim.observers.dmtp_angles import check_K, fuse_many, fused_rate, resolve_K, surface_angle_many
@@ -70,10 +72,8 @@ from cosim.observers.readings import READINGS, SensorGate, checked_dt
 from cosim.observers.sp_loads import SPLoads
 from cosim.observers.ukf import UKF, sigma_points
 from cosim.pendulum import FUSION_METHODS, AngleFusion, PendulumModel, make_model
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.smoother import LuenbergerSmoother
-from cosim.stages import SensorContext
-from cosim.state import Stateful
-from cosim.tank import EllipticalTank
 
 
 @dataclass(frozen=True)

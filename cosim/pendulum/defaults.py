@@ -1,6 +1,6 @@
 """Physically based default parameters from linear sloshing theory (no CFD data needed).
 
-From the linear modal solution of the tank section (:func:`cosim.modal.lateral_modes`:
+From the linear modal solution of the tank section (:func:`cosim.physics.modal.lateral_modes`:
 frequency omega_n, modal mass m_n and the height H_n where the mode's lateral force acts):
 
 - SP: m1 = m_1, L = g / omega_1^2, hinge at H_1 (the classical equivalent pendulum).
@@ -40,10 +40,9 @@ from typing import TypeVar
 
 import numpy as np
 
-from cosim.errors import ParameterError
-from cosim.linalg import eigh_generalised
-from cosim.memo import disk_memo
-from cosim.modal import ModalResult, lateral_modes
+from cosim.common.errors import ParameterError
+from cosim.common.linalg import eigh_generalised
+from cosim.common.memo import disk_memo
 from cosim.pendulum.params import (
     DMTPParams,
     PendulumParams,
@@ -52,7 +51,8 @@ from cosim.pendulum.params import (
     TPSPParams,
     params_from_dict,
 )
-from cosim.tank import EllipticalTank
+from cosim.physics.modal import ModalResult, lateral_modes
+from cosim.physics.tank import EllipticalTank
 
 DEFAULT_DAMPING_RATIO = 0.01
 """Damping ratio of each sloshing mode used by the defaults [-]."""
@@ -236,8 +236,8 @@ _MAKERS = {"sp": default_sp, "linear-sp": default_sp, "tp": default_tp, "dmtp": 
 
 _HERE = Path(__file__).resolve().parent
 _SOURCES = (Path(__file__).resolve(), _HERE / "params.py", _HERE / "models.py", _HERE / "_kernels.c",
-            _HERE.parent / "modal.py",
-            _HERE.parent / "tank.py")
+            _HERE.parent / "physics" / "modal.py",
+            _HERE.parent / "physics" / "tank.py")
 """What the defaults are computed from: a change to any of them recomputes the disk copy."""
 
 

@@ -57,7 +57,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
 from cosim.pendulum.params import (
     DMTPParams,
     PendulumParams,
@@ -66,7 +66,7 @@ from cosim.pendulum.params import (
     TPSPParams,
     params_from_dict,
 )
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 COORDINATES: dict[str, tuple[str, ...]] = {
     "sp": ("q1", "r1", "h1", "zeta1"),

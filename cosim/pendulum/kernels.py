@@ -10,9 +10,9 @@ import ctypes
 
 import numpy as np
 
+from cosim.common.state import Stateful
 from cosim.pendulum import _kernels_py as py
 from cosim.pendulum.native import library
-from cosim.state import Stateful
 
 _dp = ctypes.POINTER(ctypes.c_double)
 

@@ -17,7 +17,7 @@ from typing import Protocol
 
 import numpy as np
 
-from cosim.errors import check_range
+from cosim.common.errors import check_range
 from cosim.pendulum.kernels import N_DOF, Kernels, Stepper, kernel_params
 from cosim.pendulum.params import (
     DMTPParams,
@@ -27,7 +27,7 @@ from cosim.pendulum.params import (
     TPSPParams,
     rest_angle_of_mass,
 )
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 KINDS: tuple[str, ...] = ("sp", "linear-sp", "tp", "dmtp", "tpsp", "quasi-static", "rigid")
 """Every sloshing-model kind, by the name used in scenarios."""

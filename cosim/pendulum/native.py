@@ -21,7 +21,7 @@ import warnings
 from functools import lru_cache
 from pathlib import Path
 
-from cosim.cache import cache_root
+from cosim.common.cache import cache_root
 
 C_SOURCE = Path(__file__).resolve().parent / "_kernels.c"
 MODELS = ("sp", "tp", "dmtp", "tpsp", "lsp")

@@ -42,9 +42,9 @@ from typing import ClassVar
 
 import numpy as np
 
-from cosim.errors import ParameterError, check_range
+from cosim.common.errors import ParameterError, check_range
 from cosim.pendulum.kernels import kernel_params
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 _MAX_DAMPING_1PS = 50.0
 _MAX_QUADRATIC_DAMPING_1PRAD = 50.0

@@ -15,8 +15,8 @@ from typing import Any
 
 import yaml
 
-from cosim.errors import SloshCosimError
-from cosim.yamlio import load_yaml
+from cosim.common.errors import SloshCosimError
+from cosim.common.yamlio import load_yaml
 
 
 class ParamsFileError(SloshCosimError):
@@ -58,7 +58,7 @@ def read_params_file(path: Path, where: str, kind: str | None = None, fill: floa
 
 
 def _family_values(path: Path, where: str, doc: dict[str, Any], fill: float | None) -> dict[str, Any]:
-    from cosim.errors import ParameterError
+    from cosim.common.errors import ParameterError
     from cosim.pendulum.family import COORDINATES, family_params
 
     kind = doc.get("kind")

@@ -11,7 +11,7 @@ only), so that reading a scenario does not import OpenCV or SciPy's signal stack
 
 from __future__ import annotations
 
-from cosim.lazy import lazy_attributes
+from cosim.common.lazy import lazy_attributes
 
 _WHERE = {
     "ChainError": "calibration", "FreeSloshingRun": "calibration", "least_squares_K": "calibration",

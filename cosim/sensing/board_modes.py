@@ -2,7 +2,7 @@
 
 The board spans only part of the free surface, so it reads more than the surface's mean
 slope of a curved mode, and some of every higher mode. With the liquid's linear lateral modes
-(:func:`cosim.modal.lateral_modes`: surface shapes ``eta_n(y)`` over the full free-surface
+(:func:`cosim.physics.modal.lateral_modes`: surface shapes ``eta_n(y)`` over the full free-surface
 width, L2-orthogonal there):
 
 - **Mode angle.** A static tilt of the surface by a small angle ``theta`` is the plane
@@ -34,9 +34,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from cosim.errors import ParameterError
-from cosim.modal import MAX_MODES, ModalResult
-from cosim.tank import EllipticalTank
+from cosim.common.errors import ParameterError
+from cosim.physics.modal import MAX_MODES, ModalResult
+from cosim.physics.tank import EllipticalTank
 
 
 def _modes(tank: EllipticalTank, fill: float) -> ModalResult:

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from cosim.errors import ParameterError, check_range
+from cosim.common.errors import ParameterError, check_range
 from cosim.sensing.config import SensingConfig
 from cosim.sensing.stage import SensingStage, SensorReading
 from cosim.sensing.surface import surface_from_model

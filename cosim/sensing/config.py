@@ -9,12 +9,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from cosim.errors import ParameterError, check_range
+from cosim.common.errors import ParameterError, check_range
+from cosim.contract import SensorContext
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.floatboard import BoardGeometry, LevelMeter, max_board_length_m
 from cosim.sensing.render import RenderConfig
 from cosim.sensing.smoother import check_poles
-from cosim.stages import SensorContext
-from cosim.tank import EllipticalTank
 
 BOARD_LENGTHS = ("pulley", "mode2-blind")
 """Named board lengths of ``SensingConfig.board_length``."""

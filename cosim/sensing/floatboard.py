@@ -40,9 +40,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from cosim.errors import ParameterError, check_range
+from cosim.common.errors import ParameterError, check_range
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.compiled import clib
-from cosim.tank import EllipticalTank
 
 
 @dataclass(frozen=True)

@@ -50,11 +50,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.errors import check_range
+from cosim.common.errors import check_range
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.compiled import WindowReader, clib, f32p, f64p
 from cosim.sensing.floatboard import fit_board_line
 from cosim.sensing.render import ImageGeometry
-from cosim.tank import EllipticalTank
 
 BLUR_SIZES_PX = (1, 3, 5, 7)
 """Gaussian kernel sizes of the pipeline: those whose OpenCV kernels are exact binary

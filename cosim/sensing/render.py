@@ -32,10 +32,10 @@ from typing import Any
 
 import numpy as np
 
-from cosim.errors import check_range
+from cosim.common.errors import check_range
+from cosim.common.state import State, Stateful, generator_from_state
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.surface import SurfaceDescription, SurfaceField, SurfaceLine, SurfacePolyline
-from cosim.state import State, Stateful, generator_from_state
-from cosim.tank import EllipticalTank
 
 BG, AIR, LIQUID = 90.0, 210.0, 50.0
 """Gray levels of the background, the air and the liquid before lighting and noise."""

@@ -29,9 +29,9 @@ import math
 
 import numpy as np
 
-from cosim.errors import ParameterError, check_range
-from cosim.linalg import expm
-from cosim.state import Stateful
+from cosim.common.errors import ParameterError, check_range
+from cosim.common.linalg import expm
+from cosim.common.state import Stateful
 
 
 def check_poles(poles_radps: tuple[complex, complex]) -> np.ndarray:

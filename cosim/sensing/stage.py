@@ -23,15 +23,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cosim.errors import SloshCosimError, check_range
+from cosim.common.errors import SloshCosimError, check_range
+from cosim.common.state import Stateful
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.config import SensingConfig
 from cosim.sensing.floatboard import FloatBoardSensor, ideal_board_reading
 from cosim.sensing.pipeline import ImagePipeline, surface_band_m
 from cosim.sensing.render import Renderer
 from cosim.sensing.smoother import LuenbergerSmoother
 from cosim.sensing.surface import SurfaceDescription
-from cosim.state import Stateful
-from cosim.tank import EllipticalTank
 
 
 @dataclass(frozen=True)

@@ -40,8 +40,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from cosim.errors import ParameterError, check_range
-from cosim.tank import EllipticalTank
+from cosim.common.errors import ParameterError, check_range
+from cosim.physics.tank import EllipticalTank
 
 if TYPE_CHECKING:
     from cosim.pendulum.models import SloshModel
@@ -211,7 +211,7 @@ def surface_points(surface: SurfaceDescription, tank: EllipticalTank, fill: floa
 
 class SurfaceTrack:
     """Free-surface polylines recorded over time, in the truth-file layout
-    (:mod:`cosim.truth`): ``surface/t_s`` (m,), ``surface/lengths`` (m,) points per sample,
+    (:mod:`cosim.observe.truth`): ``surface/t_s`` (m,), ``surface/lengths`` (m,) points per sample,
     ``surface/points`` (sum of lengths, 2) as ``(y, z)`` [m], tank axes."""
 
     def __init__(self, tank: EllipticalTank, fill: float) -> None:

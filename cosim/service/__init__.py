@@ -7,7 +7,7 @@ Modules: :mod:`protocol` (versioned JSON messages, pydantic), :mod:`jobs` (SQLit
 
 from __future__ import annotations
 
-from cosim.lazy import lazy_attributes
+from cosim.common.lazy import lazy_attributes
 
 DEFAULT_PORT = 5570
 """The service's default command port (events on the next one)."""

@@ -47,7 +47,7 @@ from typing import Any
 
 import zmq
 
-from cosim.record import write_atomic
+from cosim.run.record import write_atomic
 from cosim.service import DEFAULT_PORT
 from cosim.service.jobs import JobStore, utc_now
 from cosim.service.protocol import (
@@ -324,7 +324,7 @@ class Service:
                                       "eta_s": r.eta_s, "pid": r.proc.pid})
 
     def _submit(self, req: Submit) -> dict[str, Any]:
-        from cosim.scenario import ScenarioError, parse_scenario, read_text_file
+        from cosim.config.scenario import ScenarioError, parse_scenario, read_text_file
 
         if (req.scenario_yaml is None) == (req.scenario_path is None):
             raise ProtocolError("invalid", "submit: give exactly one of scenario_yaml and scenario_path")
@@ -509,7 +509,7 @@ _LAUNCHING = ("external-files", "external-zmq")
 def check_submission(text: str, scenario_dir: Path, root: Path, cfg: ServiceConfig) -> int:
     """What a submitted scenario may do (module docstring); ProtocolError ``forbidden`` otherwise.
     Returns how many files or directories it names (each inside the jobs root)."""
-    from cosim.yamlio import load_yaml
+    from cosim.common.yamlio import load_yaml
 
     data = load_yaml(text) or {}
     fluid = data.get("fluid") or {}

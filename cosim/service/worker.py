@@ -67,7 +67,7 @@ def run_job(scenario_yaml: str, scenario_dir: str, run_dir: str, conn: Connectio
     parent = os.getppid()
     signal.signal(signal.SIGTERM, lambda *_: os._exit(128 + signal.SIGTERM))  # cancel: stop now
     from cosim.api import RunOptions, run_loaded
-    from cosim.scenario import parse_scenario
+    from cosim.config.scenario import parse_scenario
 
     last = [-math.inf]
 

@@ -9,7 +9,7 @@
 
 from __future__ import annotations
 
-from cosim.lazy import lazy_attributes
+from cosim.common.lazy import lazy_attributes
 
 _WHERE = {"SweepResult": "cosim.sweep.runner", "run_sweep": "cosim.sweep.runner", "Case": "cosim.sweep.spec",
           "SweepError": "cosim.sweep.spec", "SweepFile": "cosim.sweep.spec", "expand_sweep": "cosim.sweep.spec",

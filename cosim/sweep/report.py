@@ -8,7 +8,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from cosim.record import write_atomic
+from cosim.run.record import write_atomic
 from cosim.sweep.spec import SweepFile
 
 _FIRST = ["case", "hash", "status", "error", "ran", "case_wall_s"]

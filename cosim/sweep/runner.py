@@ -62,14 +62,14 @@ def run_case(case: Case, scenario_dir: str, run_dir: str, plot: bool = False, on
     t0 = time.perf_counter()
     try:
         from cosim.api import RunOptions, run_loaded
-        from cosim.record import write_json
-        from cosim.scenario import parse_scenario
+        from cosim.config.scenario import parse_scenario
+        from cosim.run.record import write_json
 
         d = Path(run_dir)
         d.mkdir(parents=True, exist_ok=True)
         write_json(d / "case.json", {"index": case.index, "hash": case.hash, "overrides": case.overrides})
-        from cosim import checkpoint
-        from cosim.errors import ParameterError
+        from cosim.common.errors import ParameterError
+        from cosim.run import checkpoint
 
         sc = parse_scenario(case.text, f"case {case.index}")
         # a case that ran before without finishing continues from its checkpoint (a killed
@@ -224,7 +224,7 @@ def run_sweep(path: str | Path, out_dir: str | Path | None = None, scheduler: st
         except Exception as exc:  # a plot is a convenience: never lose the table over it
             print(f"sweep plot: failed: {exc}", file=sys.stderr)
     try:
-        from cosim.html_report import write_sweep_report
+        from cosim.analysis.html_report import write_sweep_report
 
         write_sweep_report(out, sw.name, ordered, sw.axis_names(), sw.metrics)
     except Exception as exc:  # as the plot

@@ -15,11 +15,11 @@ A sweep file (YAML)::
 
 Overrides are dotted paths into the scenario mapping (``tank.fill``, ``manoeuvre.speed_kmh``,
 ``fluid.backend``; integers index lists: ``events.0.when.value``); missing mappings are
-created. Every case is validated with :func:`cosim.scenario.parse_scenario` before anything
+created. Every case is validated with :func:`cosim.config.scenario.parse_scenario` before anything
 runs; all problems are reported at once, each naming the case and the field path.
 
 Content address of a case: the first 16 hex digits of SHA-256 over the resolved scenario
-(:func:`cosim.scenario.dump_scenario`) and the package version; its run directory is
+(:func:`cosim.config.scenario.dump_scenario`) and the package version; its run directory is
 ``<sweep out>/<hash>/``.
 """
 
@@ -36,8 +36,8 @@ import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
-from cosim.errors import SloshCosimError
-from cosim.yamlio import load_yaml
+from cosim.common.errors import SloshCosimError
+from cosim.common.yamlio import load_yaml
 
 DEFAULT_METRICS = ["peak_LTR_trailer", "peak_ay_trailer_mps2", "rearward_amplification", "peak_liquid_Mx_Nm",
                    "max_path_error_m"]
@@ -187,7 +187,7 @@ def load_sweep(path: str | Path) -> SweepFile:
 
 def expand_sweep(path: str | Path) -> tuple[SweepFile, list[Case], Path]:
     """The sweep, its validated cases and the base scenario's directory; raises :class:`SweepError`."""
-    from cosim.scenario import ScenarioError, dump_scenario, parse_scenario
+    from cosim.config.scenario import ScenarioError, dump_scenario, parse_scenario
 
     p = Path(path)
     sw = load_sweep(p)

@@ -16,7 +16,7 @@ from tests.conftest import REPO
 @pytest.fixture(scope="module")
 def smoke_run(tmp_path_factory: pytest.TempPathFactory) -> RunDir:
     from cosim.api import RunOptions, run_loaded
-    from cosim.scenario import load_scenario
+    from cosim.config.scenario import load_scenario
 
     path = REPO / "scenarios" / "smoke.yaml"
     out = tmp_path_factory.mktemp("smoke")
@@ -55,7 +55,7 @@ def test_series_is_decimated_for_the_view_and_full_when_zoomed(smoke_run: RunDir
 
 
 def test_animation_surface_holds_the_fill(smoke_run: RunDir) -> None:
-    from cosim.tank import EllipticalTank
+    from cosim.physics.tank import EllipticalTank
 
     a = smoke_run.animation()
     assert a["fps"] == 25.0 and len(a["t"]) == 151 and a["tank"] == {"a_m": 1.24, "b_m": 0.9, "fill": 0.5}
@@ -99,9 +99,9 @@ def test_animation_shows_the_recorded_free_surface(tmp_path) -> None:
     """With ``outputs.surface_rate_Hz`` the run keeps the free surface; the animation sends, per
     frame, the recorded polyline nearest in time (thinned, wall to wall, level at rest)."""
     from cosim.api import RunOptions, run_loaded
+    from cosim.config.scenario import parse_scenario
     from cosim.dashboard.runs import SURFACE_POINTS
-    from cosim.scenario import parse_scenario
-    from cosim.tank import EllipticalTank
+    from cosim.physics.tank import EllipticalTank
 
     text = (REPO / "scenarios" / "smoke.yaml").read_text() + "\noutputs:\n  surface_rate_Hz: 50\n"
     if "\noutputs:" in (REPO / "scenarios" / "smoke.yaml").read_text():

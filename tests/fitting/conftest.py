@@ -12,7 +12,7 @@ from cosim.dataset.generate import generate_dataset
 from cosim.dataset.store import Dataset, load_dataset
 from cosim.pendulum.defaults import default_params, scaled_params
 from cosim.pendulum.params import DMTPParams
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 TRUTH_FREQUENCY_SCALE = 1.08
 TRUTH_DAMPING_SCALE = 4.0

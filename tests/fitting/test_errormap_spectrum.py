@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 import yaml
 
+from cosim.analysis.spectrum import free_sloshing_frequency, load_spectrum
 from cosim.dataset.store import Dataset
-from cosim.errormap import best_models, compute_errors, write_errormap
+from cosim.fitting.errormap import best_models, compute_errors, write_errormap
 from cosim.fitting.report import fill_tag
 from cosim.pendulum.defaults import default_params, modes
-from cosim.spectrum import free_sloshing_frequency, load_spectrum
 from tests.fitting.conftest import TRUTH_FREQUENCY_SCALE, truth_params
 
 

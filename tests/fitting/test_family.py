@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 
 from cosim.cli import main as cli_main
+from cosim.common.errors import ParameterError
 from cosim.dataset.store import load_dataset
-from cosim.errormap import load_fitted
-from cosim.errors import ParameterError
+from cosim.fitting.errormap import load_fitted
 from cosim.fitting.ga import loss_of
 from cosim.fitting.space import FIT_KINDS
 from cosim.pendulum.defaults import default_params, linear_frequencies_Hz, modes
 from cosim.pendulum.family import coordinates, params_at
 from cosim.pendulum.params_file import ParamsFileError, read_params_file
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 from tests.conftest import REPO
 
 TANK = EllipticalTank()
@@ -153,7 +153,7 @@ def test_scenario_runs_a_family_at_an_unfitted_fill(fits: Path, tmp_path: Path) 
     import json
 
     from cosim.api import RunOptions, run_scenario
-    from cosim.record import read_timeseries
+    from cosim.run.record import read_timeseries
 
     family = fits / "dmtp" / "family.yaml"
     member = read_params_file(family, "x", "dmtp", 0.45)
@@ -295,8 +295,8 @@ def test_a_family_member_past_the_tank_is_held_inside_it() -> None:
     """The sine-fitted SP sits with its bob on the tank's bottom at 40 and 50 %; the coordinates
     interpolated at 45 % put it a little below. The family gives the member nearest to them that
     fits (on the way to the nearest fit), says so, and is exact at the fits."""
+    from cosim.common.yamlio import load_yaml
     from cosim.pendulum.family import family_params
-    from cosim.yamlio import load_yaml
 
     fam = load_yaml((FITS_NO2 / "sp" / "family.yaml").read_text())["family"]
     from scipy.interpolate import PchipInterpolator

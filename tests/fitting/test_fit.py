@@ -15,7 +15,7 @@ from cosim.fitting.loss import PENALTY, CaseBatch, Objective, case_scales
 from cosim.fitting.space import FIT_KINDS, search_space
 from cosim.pendulum.defaults import default_params
 from cosim.pendulum.params import params_from_dict
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 from tests.fitting.conftest import truth_params
 
 TANK = EllipticalTank(1.24, 0.90, 11.0)
@@ -170,8 +170,8 @@ def test_cli_fit_writes_parameter_files_a_scenario_can_use(truth_dataset: Datase
     assert "| 0.5 |" in md and "modal f1" in md and "Fitted with `--damping linear`." in md
     assert (out / "fit_losses.png").is_file()
     # the surrogate backend runs on the fitted file
-    import adapters
-    from cosim.stages import FluidInit
+    from cosim import adapters
+    from cosim.contract import FluidInit
 
     fl = adapters.create("tp", options={"params_file": str(out / "tp" / "fill_50.yaml")}, base_dir=tmp_path)
     rep0 = fl.start(FluidInit(truth_dataset.tank, 0.5, 0.0, 0.01))
@@ -184,9 +184,9 @@ def test_cli_fit_writes_parameter_files_a_scenario_can_use(truth_dataset: Datase
 
 
 def test_observers_read_fitted_parameter_files(tmp_path: Path) -> None:
-    from cosim.errors import SloshCosimError
-    from cosim.observation import observer_model_params
-    from cosim.scenario import ObserverSpec
+    from cosim.common.errors import SloshCosimError
+    from cosim.config.scenario import ObserverSpec
+    from cosim.run.observation import observer_model_params
 
     p = default_params("dmtp", TANK, 0.5)
     doc = {"kind": "dmtp", "fill": 0.5, "params": {k: v for k, v in p.as_dict().items() if v is not None}}
@@ -208,7 +208,7 @@ def test_observers_read_fitted_parameter_files(tmp_path: Path) -> None:
 
 def test_space_rejects_frequencies_no_lateral_sloshing_mode_has() -> None:
     """The degenerate DMTP of the unconstrained fits (1 % mass on a tiny trammel, a 11 Hz mode)."""
-    from cosim.errors import ParameterError
+    from cosim.common.errors import ParameterError
     from cosim.pendulum.defaults import linear_frequencies_Hz
     from cosim.pendulum.params import DMTPParams
 
@@ -258,8 +258,8 @@ def test_cli_fits_several_datasets_together_with_quadratic_damping(tmp_path: Pat
     assert main(["fit", str(data / "no1_step.h5"), str(data / "no2_sine.h5"), "--model", "sp", "--fills", "0.5",
                  "--cases", "all", "--damping", "quadratic", "--weights", "dataset", "--restarts", "1", "--maxiter",
                  "2", "--popsize", "3", "--workers", "1", "--out", str(out), "--quiet"]) == 0
+    from cosim.common.yamlio import load_yaml
     from cosim.pendulum.params_file import read_params_file
-    from cosim.yamlio import load_yaml
 
     doc = load_yaml((out / "sp" / "fill_50.yaml").read_text())  # the project's reader (no YAML aliases)
     assert doc["settings"]["damping"] == "quadratic" and "d1_1prad" in doc["params"]

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from cosim.common.yamlio import load_yaml
 from cosim.dataset.store import CaseData, Dataset, load_dataset
 from cosim.fitting.joint import refine_jointly
 from cosim.fitting.loss import CaseBatch, model_loads
@@ -19,8 +20,7 @@ from cosim.pendulum.defaults import modes
 from cosim.pendulum.models import make_model
 from cosim.pendulum.params import SPParams
 from cosim.pendulum.params_file import read_params_file
-from cosim.tank import EllipticalTank
-from cosim.yamlio import load_yaml
+from cosim.physics.tank import EllipticalTank
 
 REPO = Path(__file__).resolve().parents[2]
 TANK = EllipticalTank()

@@ -9,11 +9,11 @@ import math
 
 import pytest
 
+from cosim.analysis.spectrum import free_sloshing_frequency
 from cosim.dataset.store import Dataset, load_dataset
-from cosim.errormap import load_fitted
+from cosim.fitting.errormap import load_fitted
 from cosim.fitting.ga import loss_of
 from cosim.pendulum.defaults import modes
-from cosim.spectrum import free_sloshing_frequency
 from tests.conftest import REPO
 
 DATA = REPO / "data"
@@ -44,7 +44,7 @@ def _free_phase_fy_rms(params, tank) -> tuple[float, float]:  # type: ignore[no-
 
     from cosim.dataset.store import CaseData
     from cosim.fitting.loss import CaseBatch
-    from cosim.truth import read_truth
+    from cosim.observe.truth import read_truth
 
     truth = read_truth(DATA / "truth" / "f50_dlc.h5")
     dlc = CaseData("dlc", 0.5, "scenario", 0.0, 0.0, truth.t_s - truth.t_s[0], truth.u, truth.loads,
@@ -199,7 +199,7 @@ def test_the_hardened_sp_follows_the_steps_frequency_rise(no1: Dataset, no2: Dat
     - its small-swing frequency lands within 1 % of the liquid's linear f1 at 40-75 %, where the
       linear fit had to sit 1.6-2.2 % above it to average over the amplitudes;
     - kh falls with fill as the liquid's frequency rise about a tilted surface does
-      (:mod:`cosim.modal_tilted`, lambda_1(alpha) ~ 1 + beta alpha^2): at 25-50 % it is within
+      (:mod:`cosim.physics.modal_tilted`, lambda_1(alpha) ~ 1 + beta alpha^2): at 25-50 % it is within
       15 % of ``(8 beta + 1) / 3``, the kh whose rise with the swing, (3 kh - 1) A^2 / 16,
       equals the tilted liquid's, beta A^2 / 2, at a tilt A equal to the swing (as after a step
       from rest);
@@ -207,7 +207,7 @@ def test_the_hardened_sp_follows_the_steps_frequency_rise(no1: Dataset, no2: Dat
       linear step fit at 25-60 % (its frequency is now the liquid's, its damping a step fit's)."""
     import numpy as np
 
-    from cosim.modal_tilted import TILT_GRID_RAD, tilt_factor_table
+    from cosim.physics.modal_tilted import TILT_GRID_RAD, tilt_factor_table
     hard_dir = DATA / "fits" / "no1_step_hardened"
     tank = no1.tank
 
@@ -248,8 +248,8 @@ def test_the_modal_liquid_holds_at_every_fill_without_fitting(no1: Dataset) -> N
 
     from cosim.dataset.store import load_dataset
     from cosim.fitting.loss import case_loss_of
-    from cosim.modal_model import ModalOptions, ModalSloshModel
     from cosim.pendulum.models import make_model
+    from cosim.physics.modal_model import ModalOptions, ModalSloshModel
 
     heldout = load_dataset(DATA / "no1_heldout.h5")
     for ds in (no1, heldout):

@@ -1,11 +1,11 @@
-"""Fixtures for the vehicle-FMU tests: both FMUs are built once per session via fmu.build."""
+"""Fixtures for the vehicle-FMU tests: both FMUs are built once per session via cosim.fmu.build."""
 from __future__ import annotations
 
 from pathlib import Path
 
 import pytest
 
-from fmu.build import build_fmu
+from cosim.fmu.build import build_fmu
 
 
 @pytest.fixture(scope="session")

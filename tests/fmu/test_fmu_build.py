@@ -13,8 +13,8 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.build import build_platform_binary
 from fmpy.validation import validate_fmu
 
-from fmu import build as fmu_build
-from fmu.variables import value_references, variables
+from cosim.fmu import build as fmu_build
+from cosim.fmu.variables import value_references, variables
 
 
 @pytest.mark.parametrize("name", ["truck_fmu", "noop_fmu"])
@@ -85,7 +85,7 @@ def test_binary_rebuilds_from_the_sources_inside_the_fmu(truck_fmu: Path, tmp_pa
 
 
 def test_cli_prints_the_fmu_path_as_last_line(tmp_path: Path) -> None:
-    proc = subprocess.run([sys.executable, "-m", "fmu.build", "--model", "Noop", "--out", str(tmp_path)],
+    proc = subprocess.run([sys.executable, "-m", "cosim.fmu.build", "--model", "Noop", "--out", str(tmp_path)],
                           check=True, capture_output=True, text=True)
     last = proc.stdout.strip().splitlines()[-1]
     assert Path(last) == (tmp_path / "Noop.fmu").resolve()

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
 from cosim.observers import ObserverInputs, available, create, create_all
 from cosim.observers.imu import ImuConditioner, ImuOptions, imu_of_kinematics
 from cosim.observers.metrics import (
@@ -17,7 +17,7 @@ from cosim.observers.metrics import (
 )
 from cosim.observers.readings import SensorGate
 from cosim.observers.ukf import CholeskyError, cholesky_upper, sigma_points
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 TANK = EllipticalTank()
 

@@ -14,7 +14,7 @@ from cosim.observers.base import model_params_for
 from cosim.observers.dmtp_angles import calibrate_K
 from cosim.pendulum import AngleFusion, make_model
 from cosim.pendulum.defaults import linear_frequencies_Hz
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 TANK = EllipticalTank()
 FILL = 0.5

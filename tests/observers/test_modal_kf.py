@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 from filterpy.kalman import KalmanFilter
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
+from cosim.contract import SensorContext
 from cosim.observers import ObserverInputs, create
 from cosim.observers.modal_kf import ModalKF
+from cosim.physics.tank import EllipticalTank
 from cosim.sensing.smoother import LuenbergerSmoother
-from cosim.stages import SensorContext
-from cosim.tank import EllipticalTank
 
 TANK = EllipticalTank()
 FILL = 0.5

@@ -13,7 +13,7 @@ from cosim.observers import harness as H
 from cosim.observers.base import model_params_for
 from cosim.observers.ukf_full import white_accel_Q
 from cosim.pendulum import make_model
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 TANK = EllipticalTank()
 FILL = 0.5

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from adapters.openfoam import openfoam_available
+from cosim.adapters.openfoam import openfoam_available
 
 HERE = Path(__file__).resolve().parent
 

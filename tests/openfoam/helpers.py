@@ -7,10 +7,10 @@ from collections.abc import Callable
 
 import numpy as np
 
-import adapters.openfoam  # noqa: F401  (registers the backend)
-from adapters.openfoam import OpenFOAMFluid
-from cosim.stages import FluidInit
-from cosim.tank import EllipticalTank
+import cosim.adapters.openfoam  # noqa: F401  (registers the backend)
+from cosim.adapters.openfoam import OpenFOAMFluid
+from cosim.contract import FluidInit
+from cosim.physics.tank import EllipticalTank
 
 TANK = EllipticalTank(a_m=0.62, b_m=0.45, length_m=2.0)
 FILL = 0.5
@@ -52,7 +52,7 @@ def mass_kg() -> float:
 def f1_linear_hz(ay: float) -> float:
     """First lateral frequency about the tilted mean surface: the linear reference at the
     effective gravity |g - a| (the tilt's geometric effect is second order in the angle)."""
-    from cosim.modal import lateral_modes
+    from cosim.physics.modal import lateral_modes
 
     g_eff = math.hypot(TANK.g_mps2, ay)
     return lateral_modes(TANK.a_m, TANK.b_m, TANK.depth_from_fill(FILL), 2, g_mps2=g_eff).modes[0].freq_Hz

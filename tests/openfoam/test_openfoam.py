@@ -17,9 +17,9 @@ import numpy as np
 import pytest
 from scipy.optimize import least_squares
 
-import adapters
-from adapters.openfoam import OpenFOAMFluid, OpenFOAMOptions
-from cosim.errors import SloshCosimError
+from cosim import adapters
+from cosim.adapters.openfoam import OpenFOAMFluid, OpenFOAMOptions
+from cosim.common.errors import SloshCosimError
 from cosim.sensing.surface import SurfacePolyline
 from tests.conftest import REFERENCE_JSON, REPO
 from tests.openfoam.helpers import (
@@ -89,7 +89,7 @@ def test_lockstep_zero_lag_piecewise_linear_excitation() -> None:
 
 
 def test_two_mpi_ranks_match_one_and_leave_no_process() -> None:
-    from adapters.openfoam.adapter import _descendants
+    from cosim.adapters.openfoam.adapter import _descendants
 
     out = {}
     for n in (1, 2):
@@ -231,7 +231,7 @@ def test_step_response_first_frequency() -> None:
     f_lin = f1_linear_hz(a)
     assert f1_linear_hz(0.0) == pytest.approx(case["f1_lateral_Hz"], rel=1e-4)
     t, fy = r["t"], r["end"][:, 0]
-    from cosim.modal import lateral_modes
+    from cosim.physics.modal import lateral_modes
 
     f2 = lateral_modes(TANK.a_m, TANK.b_m, TANK.depth_from_fill(FILL), 2).modes[1].freq_Hz
 
@@ -464,8 +464,8 @@ def test_sigkilled_smoke_run_leaves_no_solver_and_resumes(tmp_path: Path) -> Non
 
     import yaml
 
-    from cosim import checkpoint
-    from cosim.record import read_timeseries
+    from cosim.run import checkpoint
+    from cosim.run.record import read_timeseries
 
     doc = yaml.safe_load((REPO / "scenarios" / "openfoam_smoke.yaml").read_text())
     doc.update(stop_time_s=1.5, expect={})

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 
 @pytest.fixture(scope="session")

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
 from cosim.pendulum import make_model
 from cosim.sensing import (
     SensingConfig,

@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
+from cosim.physics.tank import SMALL_TANK
 from cosim.sensing import BoardGeometry, FloatBoardSensor, LevelMeter
 from cosim.sensing.floatboard import max_board_length_m
-from cosim.tank import SMALL_TANK
 
 RANGE = math.radians(20.0)
 

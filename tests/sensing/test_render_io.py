@@ -8,7 +8,7 @@ import h5py
 import numpy as np
 import pytest
 
-from cosim.errors import ParameterError
+from cosim.common.errors import ParameterError
 from cosim.sensing import (
     RenderConfig,
     Renderer,

@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from cosim.errors import ParameterError, SloshCosimError
+from cosim.common.errors import ParameterError, SloshCosimError
 from cosim.sensing import (
     READING_UNITS,
     SensingConfig,

@@ -1,5 +1,5 @@
 """Fluid backend ``lagged-quasi-static`` (registered on import, found through the
-``slosh_cosim.fluids`` entry point): the contract is :class:`cosim.stages.FluidAdapter`."""
+``slosh_cosim.fluids`` entry point): the contract is :class:`cosim.contract.FluidAdapter`."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
-from adapters.registry import register
+from cosim.adapters.registry import register
+from cosim.contract import FluidInit, FluidReply
 from cosim.sensing.surface import SurfaceLine
-from cosim.stages import FluidInit, FluidReply
 from slosh_example_plugin.lag import lag_step, loads
 
 

@@ -8,7 +8,7 @@ import math
 
 import numpy as np
 
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 
 
 def quasi_static_angle(u: np.ndarray, g: float) -> float:

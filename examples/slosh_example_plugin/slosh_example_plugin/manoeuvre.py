@@ -1,9 +1,9 @@
 """Manoeuvre ``fishhook`` (registered on import, found through the ``slosh_cosim.manoeuvres``
 entry point): the NHTSA-style open-loop fishhook, a steering-wheel ramp to one side, a hold,
 a fast ramp through to the other side and a hold there. What a manoeuvre plugin gives: its
-``manoeuvre:`` section as a pydantic model (a :class:`cosim.scenario.PluginManoeuvreSpec`
+``manoeuvre:`` section as a pydantic model (a :class:`cosim.config.scenario.PluginManoeuvreSpec`
 subclass: its own fields beside ``type`` and the speed) whose ``build()`` returns a
-:class:`cosim.driver.Manoeuvre` (a path for the driver, or a steering-wheel angle [rad, + left]
+:class:`cosim.vehicle.driver.Manoeuvre` (a path for the driver, or a steering-wheel angle [rad, + left]
 over time since the start [s], and the speed law [m/s])."""
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import math
 
 from pydantic import Field
 
-from cosim.driver import Manoeuvre, speed_law
-from cosim.scenario import PluginManoeuvreSpec, register_manoeuvre
+from cosim.config.scenario import PluginManoeuvreSpec, register_manoeuvre
+from cosim.vehicle.driver import Manoeuvre, speed_law
 
 
 @register_manoeuvre("fishhook")

@@ -10,11 +10,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from cosim.common.state import Stateful
+from cosim.contract import SensorContext
 from cosim.observers.base import Estimate, ObserverInputs, parse_options, register
 from cosim.observers.imu import ImuOptions, InputTrack
-from cosim.stages import SensorContext
-from cosim.state import Stateful
-from cosim.tank import EllipticalTank
+from cosim.physics.tank import EllipticalTank
 from slosh_example_plugin.lag import lag_step, loads
 
 
