@@ -28,3 +28,14 @@ def test_package_data_lists_every_source_the_code_compiles() -> None:
     missing = [str(p) for p in needed if not packaged(p)]
     assert not missing, f"not in pyproject.toml [tool.setuptools.package-data]: {missing}"
 
+
+def test_the_distribution_installs_one_namespace() -> None:
+    """setuptools' own discovery, with pyproject.toml's settings, finds only ``cosim`` and its
+    subpackages, ``cosim.adapters`` and ``cosim.fmu`` among them (through the links to the
+    top-level folders); ``.ci/run`` checks the installed files too."""
+    from setuptools import find_packages
+
+    find = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]["find"]
+    found = find_packages(where=str(REPO), include=find["include"], exclude=find.get("exclude", ()))
+    assert {p.split(".")[0] for p in found} == {"cosim"}
+    assert {"cosim.adapters", "cosim.adapters.openfoam", "cosim.fmu", "cosim.run"} <= set(found)
