@@ -139,13 +139,19 @@ class SurrogateFluid:
         return surface_from_model(self.model, self.x, self._u)
 
     def checkpoint(self) -> dict[str, np.ndarray]:
-        return {"x": self.x.copy(), "last_loads": self._last_loads.copy(), "u": self._u.copy()}
+        token = {"x": self.x.copy(), "last_loads": self._last_loads.copy(), "u": self._u.copy()}
+        if self._stepper is not None:  # a memory damping's breaking intensities (zeros without)
+            token["intensity"] = self._stepper.intensity[0].copy()
+        return token
 
     def restore(self, token: dict[str, np.ndarray]) -> None:
         self.x, self._last_loads = np.array(token["x"], float), np.array(token["last_loads"], float)
         self._u = np.array(token["u"], float)
         if self._stepper is not None:
-            self._stepper.x[0] = self.x
+            state = {"x": self.x[None, :]}  # without intensities (a token from before them): zeros
+            if "intensity" in token:
+                state["intensity"] = np.asarray(token["intensity"], float)[None, :]
+            self._stepper.set_state(state)
 
     def close(self) -> None:
         self._phase = "closed"

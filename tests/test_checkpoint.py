@@ -152,6 +152,31 @@ def test_a_run_with_images_frames_and_observers_resumes_bit_for_bit(tmp_path: Pa
     assert not any((tmp_path / "cut" / n).exists() for n in checkpoint.FILES)
 
 
+def test_a_run_with_memory_damping_resumes_bit_for_bit(tmp_path: Path) -> None:
+    """The shipped memory-damped DMTP, its onset lowered so that a step steer drives its memory, as
+    the liquid and as the UKF's model: the breaking intensities (state of the fluid's and the
+    observer's steppers) go into the checkpoint, so a run cut off mid-manoeuvre resumes to the
+    uninterrupted run's results bit for bit."""
+    import yaml
+
+    doc = yaml.safe_load((REPO / "data" / "fits" / "no1_no2_f50_memory" / "dmtp" / "fill_50.yaml").read_text())
+    doc["params"]["wm_radps"] = 0.05
+    fit = tmp_path / "memory.yaml"
+    fit.write_text(yaml.safe_dump(doc))
+    text = (f"name: memory\nstop_time_s: 3.0\n"
+            f"manoeuvre: {{type: step_steer, speed_kmh: 60, steering_wheel_deg: 60, start_s: 0.3}}\n"
+            f"fluid: {{backend: dmtp, params_file: {fit}}}\n"
+            f"observer: {{model_params_files: {{dmtp: {fit}}}, run: [{{name: ukf-dmtp-full}}]}}\n")
+    sc = parse_scenario(text)
+    full = run_loaded(sc, text, tmp_path, RunOptions(out_dir=tmp_path / "full", plot=False))
+    cut = run_loaded(sc, text, tmp_path, RunOptions(out_dir=tmp_path / "cut", plot=False,
+                                                    progress=_interrupt_at(1.83)))
+    assert full.status == "complete" and cut.status == "incomplete"
+    assert (tmp_path / "cut" / checkpoint.CHECKPOINT).is_file()  # it resumes from 1.8 s, not from 0
+    assert main(["run", "--resume", str(tmp_path / "cut"), "--quiet", "--no-plot"]) == 0
+    _same_runs(tmp_path / "full", tmp_path / "cut")
+
+
 class _Forgetful:
     """An observer with no state()/set_state(): it cannot be checkpointed."""
 

@@ -213,6 +213,114 @@ def test_below_its_onset_breaking_damping_changes_nothing(kind: str) -> None:
     assert np.array_equal(a, b)
 
 
+def _with_memory(kind: str, p=None, **fields: float) -> PendulumModel:  # type: ignore[no-untyped-def]
+    """The default model of ``kind`` (or ``p``) with ``fields`` set (e.g. the memory damping)."""
+    return PendulumModel(kind, dataclasses.replace(p or default_params(kind, TANK, FILL), **fields), TANK, FILL)
+
+
+@pytest.mark.parametrize("kind", ["sp", "tp", "dmtp", "tpsp"])
+def test_memory_damping_with_its_gains_off_changes_nothing(kind: str) -> None:
+    """km = 0 with an onset and time constant set: the trajectory of the model without them, bit
+    for bit, intensities zero, and ``model.step`` still serves it (it has no state beyond x)."""
+    m0 = with_damping(kind, 0.05)
+    m1 = _with_memory(kind, m0.params, wm_radps=0.1, tm_s=2.0)
+    x0 = m0.rest_state()
+    x0[0] = 0.3
+    s0, s1 = m0.stepper(x0), m1.stepper(x0)
+    u = np.array([1.0, 0.0, 0.0, 0.0, 0.0])
+    for _ in range(400):
+        s0.step(u, None, 0.01)
+        s1.step(u, None, 0.01)
+    assert np.array_equal(s1.x, s0.x) and np.array_equal(s1.loads, s0.loads) and not s1.intensity.any()
+    np.testing.assert_array_equal(m1.step(x0, u, 0.01), m0.step(x0, u, 0.01))
+
+
+@pytest.mark.parametrize("kind", ["sp", "tp"])
+def test_memory_damping_removes_the_energy_it_says_and_forgets_over_its_time(kind: str) -> None:
+    """th'' = ... - (c + km e) th' with e' = (max(0, |th'| - wm)^2 - e) / tm, e held over each
+    step: in a free decay from 0.6 rad the swing energy lost equals the integral of the damping's
+    power M00 (c + km e) w^2 (to 1e-4); once the swing stays below wm, e falls by exactly
+    exp(-dt / tm) per step; and the swing keeps less energy than with the gain off."""
+    mem = {"c1_1ps": 0.3, "km1_s": 1.0, "wm_radps": 0.8, "tm_s": 1.0}
+    p = (SPParams(m1_kg=5000.0, L_m=1.0, H_m=0.5, **mem) if kind == "sp" else
+         TPParams(m1_kg=5000.0, ap_m=0.6, bp_m=0.4, zc_m=0.0, **mem))
+    m = PendulumModel(kind, p, TANK, FILL)
+    x0 = m.rest_state()
+    x0[0] = 0.6
+    dt, n = 1e-3, 8000
+    st = m.stepper(x0)
+    X, E = [st.x[0].copy()], [st.intensity[0, 0]]
+    for _ in range(n):
+        st.step(np.zeros(5), None, dt)
+        X.append(st.x[0].copy())
+        E.append(st.intensity[0, 0])
+    X_arr, e = np.array(X), np.array(E)
+    th, w = X_arr[:, 0], X_arr[:, 1]
+    M00 = 5000.0 * (np.ones_like(th) if kind == "sp" else 0.36 * np.cos(th) ** 2 + 0.16 * np.sin(th) ** 2)
+    rate = 0.3 + 1.0 * e[:-1]  # the damping of step k -> k + 1 is set by e after step k
+    power0, power1 = M00[:-1] * rate * w[:-1] ** 2, M00[1:] * rate * w[1:] ** 2
+    lost = m.energy(X_arr[0]) - np.array([m.energy(x) for x in X_arr])
+    dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (power0 + power1) * dt)])
+    assert e.max() > 0.1
+    np.testing.assert_allclose(lost, dissipated, atol=1e-4 * lost[-1])
+    below = np.nonzero(np.abs(w) >= 0.8)[0][-1] + 1  # from here on no drive
+    assert below < n - 1000
+    np.testing.assert_allclose(e[below + 1:] / e[below:-1], math.exp(-dt / 1.0), rtol=1e-12)
+    off = _free_decay(PendulumModel(kind, dataclasses.replace(p, km1_s=0.0), TANK, FILL), x0, dt, n)
+    rest = m.energy(m.rest_state())
+    assert m.energy(X_arr[-1]) - rest < 0.8 * (m.energy(off[-1]) - rest)  # 0.60-0.67
+
+
+def test_memory_damping_saturates_resonance_and_holds_to_first_order_in_the_step() -> None:
+    """A DMTP with memory damping under 20 s of resonant sine forcing, then 20 s free: its peak
+    Fy is a fraction of the same model's without memory, its intensities fade once the forcing
+    stops, and stepped at 0.02 s and at 0.005 s its loads agree within dt / tm (the order of
+    the intensity's update)."""
+    p = dataclasses.replace(default_params("dmtp", TANK, FILL), c1_1ps=0.02, c2_1ps=0.05)
+    on = _with_memory("dmtp", p, km1_s=4.0, km2_s=1.0, wm_radps=0.3, tm_s=4.0)
+    f = linear_frequencies_Hz("dmtp", p, G)[0]
+
+    def run(m: PendulumModel, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        st, out, e = m.stepper(), [], []
+
+        def a(t: float) -> float:
+            return math.sin(2 * math.pi * f * t) if t < 20.0 else 0.0
+
+        for k in range(round(40.0 / dt)):
+            out.append(st.step(np.array([a(k * dt), 0, 0, 0, 0]), np.array([a((k + 1) * dt), 0, 0, 0, 0]), dt)[0, 0])
+            e.append(st.intensity[0, 0])
+        return np.array(out), np.array(e)
+
+    (fine, _), (coarse, e), (off, _) = run(on, 0.005), run(on, 0.02), run(_with_memory("dmtp", p), 0.02)
+    fine = fine[3::4]
+    assert np.abs(coarse).max() < 0.2 * np.abs(off).max()
+    assert np.abs(coarse - fine).max() < 0.02 / 4.0 * np.abs(fine).max()
+    t = 0.02 * np.arange(1, coarse.size + 1)
+    assert e[t > 38.0].max() < 0.05 * e[(t > 10.0) & (t < 20.0)].max()
+
+
+def test_memory_damping_state_lives_in_the_stepper() -> None:
+    """The intensities are stepper state: a stepper restored from ``state()`` continues bit for
+    bit; one started with zero intensities instead does not; ``model.step`` refuses the model."""
+    m = _with_memory("dmtp", km1_s=4.0, wm_radps=0.2, tm_s=3.0)
+    st = m.stepper()
+    u = np.array([3.0, 0.0, 0.0, 0.0, 0.0])
+    for _ in range(300):
+        st.step(u, None, 0.01)
+    saved = st.state()
+    assert saved["intensity"].shape == (1, 2) and saved["intensity"][0, 0] > 0
+    a, b, c = m.stepper(), m.stepper(), m.stepper()
+    a.set_state(saved)
+    b.set_state({"x": saved["x"], "intensity": np.zeros((1, 2))})
+    for _ in range(300):
+        ref, ra, rb = st.step(u, None, 0.01).copy(), a.step(u, None, 0.01).copy(), b.step(u, None, 0.01).copy()
+    assert np.array_equal(ref, ra) and not np.array_equal(ref, rb)
+    c.set_state({"x": saved["x"]})  # saved before memory damping existed: zero intensities
+    assert np.array_equal(c.x, saved["x"]) and c.intensity.sum() == 0
+    with pytest.raises(ValueError, match="memory damping.*stepper"):
+        m.step(m.rest_state(), u, 0.01)
+
+
 def _swing_period(m: PendulumModel, amp: float, dt: float, n: int) -> float:
     """Period [s] of the first swing angle in a free swing released from ``amp`` [rad]."""
     st = m.stepper(np.r_[amp, np.zeros(m.state_size - 1)])
@@ -549,6 +657,9 @@ def test_vectorised_stepping_equals_scalar_stepping() -> None:
         ("tpsp", {"m1_kg": 1000.0, "m2_kg": 50.0, "ap_m": 0.7, "bp_m": 0.5, "L2_m": 0.3, "H2_m": 0.1,
                   "c2_1ps": -0.1}, "tpsp.c2_1ps"),
         ("dmtp", {"m1_kg": 1000.0, "m2_kg": 500.0, "ap_m": 0.7, "bp_m": 0.5, "r_m": 0.2, "q_m": 1.0}, "dmtp.q_m"),
+        ("sp", {"m1_kg": 1000.0, "L_m": 1.0, "H_m": 0.3, "km1_s": -1.0}, "sp.km1_s"),
+        ("dmtp", {"m1_kg": 1000.0, "m2_kg": 500.0, "ap_m": 0.7, "bp_m": 0.5, "r_m": 0.2, "km2_s": 60.0}, "dmtp.km2_s"),
+        ("tp", {"m1_kg": 1000.0, "ap_m": 1.0, "bp_m": 0.5, "tm_s": 0.0}, "tp.tm_s"),
     ],
 )
 def test_bad_parameters_name_field_and_range(kind: str, values: dict, field: str) -> None:

@@ -10,7 +10,7 @@ import os
 import sys
 from pathlib import Path
 
-DAMPINGS = ("linear", "quadratic", "breaking")
+DAMPINGS = ("linear", "quadratic", "breaking", "memory")
 """cosim.fitting.space.DAMPINGS, not imported from there: building the parser stays light."""
 
 
@@ -51,8 +51,13 @@ def _add_fit(sub: argparse._SubParsersAction) -> None:
     f.add_argument("--fills", help="comma-separated fills (default: all of the dataset's)")
     f.add_argument("--cases", default="step", choices=("step", "sine", "all"), help="which cases to fit on")
     f.add_argument("--damping", default="linear", choices=DAMPINGS,
-                   help="damping law per DOF: linear c; c + d |q'| (grows with amplitude); or also "
-                        "kb max(0, |q'| - wb) (breaking: sets in above an onset rate)")
+                   help="damping law per DOF: linear c; c + d |q'| (grows with amplitude); also "
+                        "kb max(0, |q'| - wb) (breaking: sets in above an onset rate); or also c raised by "
+                        "km e (memory: e, the breaking intensity, builds up over tm under sustained sloshing)")
+    f.add_argument("--start", default="", metavar="FITS_DIR",
+                   help="start each restart from an earlier fit (the output directory of slosh-cosim fit, its "
+                        "<kind>/fill_<NN>.yaml) instead of the linear-theory defaults: e.g. a memory fit from a "
+                        "breaking one")
     f.add_argument("--hardening", action="store_true",
                    help="also fit the hardening kh (a frequency that rises with the swing; rest and small-swing "
                         "frequencies unchanged)")
@@ -87,7 +92,8 @@ def _add_family(sub: argparse._SubParsersAction) -> None:
     fm.add_argument("--degree", type=int, default=2, help="--joint: degree of the polynomials in fill")
     fm.add_argument("--damping", default="linear", choices=DAMPINGS,
                     help="--joint: the damping law refined (quadratic: also d of c + d |q'| per DOF; breaking: also "
-                         "kb, wb of kb max(0, |q'| - wb)); the others stay as the fits have them")
+                         "kb, wb of kb max(0, |q'| - wb); memory: also the memory damping); the others stay as the "
+                         "fits have them")
     fm.add_argument("--max-nfev", type=int, default=40, help="--joint: most loss evaluations of the refinement")
     fm.set_defaults(fn=cmd_family)
 
@@ -200,7 +206,8 @@ def cmd_fit(a: argparse.Namespace) -> int:
             return _bad("fit: --restarts >= 1, --popsize >= 2 and --maxiter >= 1")
         out = Path(a.out) if a.out else Path("fits") / ds.name
         settings = GASettings(restarts=a.restarts, seed=a.seed, popsize=a.popsize, maxiter=a.maxiter,
-                              damping=a.damping, weights=a.weights, hardening=a.hardening)
+                              damping=a.damping, weights=a.weights, hardening=a.hardening,
+                              start=a.start)
         fit_dataset(ds, kinds, out, fills, a.cases, settings, a.workers, progress=not a.quiet)
         families = [write_family(out, k)[0] for k in kinds if len(list((out / k).glob("fill_*.yaml"))) >= 2]
     except (DatasetError, ValueError) as exc:

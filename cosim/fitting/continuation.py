@@ -102,7 +102,8 @@ def _local_fit(kind: str, dataset: Dataset, fill: float, start: PendulumParams, 
 
     tank = dataset.tank
     # search the dampings the fits have
-    damping = ("breaking" if any(getattr(start, n, 0.0) for n in ("kb1_1prad", "kb2_1prad")) else
+    damping = ("memory" if start.has_memory else
+               "breaking" if any(getattr(start, n, 0.0) for n in ("kb1_1prad", "kb2_1prad")) else
                "quadratic" if any(getattr(start, n, 0.0) for n in ("d1_1prad", "d2_1prad")) else "linear")
     space = search_space(kind, tank, fill, damping, bool(getattr(start, "kh_1prad2", 0.0)))
     obj = Objective(space, CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, 2))

@@ -27,8 +27,7 @@ import numpy as np
 
 from cosim.common.yamlio import load_yaml
 from cosim.dataset.store import CaseData, Dataset
-from cosim.fitting.ga import loss_of
-from cosim.fitting.report import fill_tag
+from cosim.fitting.ga import fill_tag, loss_of
 from cosim.fitting.space import FIT_KINDS
 from cosim.pendulum.params import params_from_dict
 from cosim.run.record import write_atomic

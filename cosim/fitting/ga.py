@@ -19,6 +19,7 @@ import time
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import differential_evolution, least_squares
@@ -47,14 +48,19 @@ class GASettings:
     nsub: int = 2
     damping: str = "linear"
     """``linear`` (c per DOF), ``quadratic`` (c + d |q'| per DOF: a damping that grows with
-    amplitude) or ``breaking`` (and kb max(0, |q'| - wb) on top: one that sets in above an onset
-    rate), :mod:`cosim.pendulum.params`, :data:`cosim.fitting.space.DAMPINGS`."""
+    amplitude), ``breaking`` (and kb max(0, |q'| - wb) on top: one that sets in above an onset
+    rate) or ``memory`` (and c raised by a breaking intensity with a memory: one that builds up
+    under sustained sloshing), :mod:`cosim.pendulum.params`, :data:`cosim.fitting.space.DAMPINGS`."""
     weights: str = "case"
     """Case weights of the loss: ``case`` (all alike, the seed's) or ``dataset`` (each dataset
     fitted together weighs alike, :func:`cosim.fitting.loss.case_weights`)."""
     hardening: bool = False
     """Search the hardening ``kh`` too (a frequency that rises with the swing,
     :mod:`cosim.pendulum.params`)."""
+    start: str = ""
+    """A directory of an earlier ``slosh-cosim fit`` whose ``<kind>/fill_<NN>.yaml`` seeds each
+    restart's initial population in place of the linear-theory defaults (a warm start, e.g. a
+    richer damping law from the fit of a simpler one); empty: the defaults."""
 
 
 @dataclass
@@ -96,6 +102,28 @@ class FitResult:
         return [r.loss for r in self.restarts]
 
 
+def fill_tag(fill: float) -> str:
+    """Stem of a fit's parameter file at area ``fill`` [-]: ``fill_50`` for 0.5."""
+    return f"fill_{round(fill * 100):d}" if abs(fill * 100 - round(fill * 100)) < 1e-6 else f"fill_{fill:g}"
+
+
+def start_params(kind: str, tank: EllipticalTank, fill: float, start: str) -> PendulumParams:
+    """The parameter set a fit's search starts from: ``<start>/<kind>/fill_<NN>.yaml`` (an
+    earlier fit of ``kind`` at ``fill``), or the linear-theory defaults when ``start`` is empty."""
+    if not start:
+        return default_params(kind, tank, fill)
+    from cosim.pendulum.params import params_from_dict
+    from cosim.pendulum.params_file import ParamsFileError, read_params_file
+
+    path = Path(start) / kind / f"{fill_tag(fill)}.yaml"
+    try:
+        values = read_params_file(path, "--start", kind, fill)
+    except ParamsFileError as exc:
+        raise ValueError(f"{exc} (--start takes the output directory of slosh-cosim fit with {kind} "
+                         f"fitted at fill {fill:g})") from None
+    return params_from_dict(kind, values, where=f"--start {path}: params.")
+
+
 def _one_restart(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData], settings: GASettings,
                  i: int, report: bool = False) -> RestartResult:
     """One DE restart (seed ``settings.seed + i``); ``report``: a line on stderr every tenth of
@@ -104,7 +132,7 @@ def _one_restart(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseD
     space = search_space(kind, tank, fill, settings.damping, settings.hardening)
     batch = CaseBatch.build(cases, tank.liquid_mass_kg(fill) * tank.g_mps2, settings.nsub, settings.weights)
     obj = Objective(space, batch)
-    x0 = space.coords(default_params(kind, tank, fill))
+    x0 = space.coords(start_params(kind, tank, fill, settings.start))
     history: list[float] = []
 
     every = max(1, settings.maxiter // 10)
@@ -192,6 +220,7 @@ def fit_model(kind: str, tank: EllipticalTank, fill: float, cases: list[CaseData
     if any(abs(c.fill - fill) > 1e-9 for c in cases):
         raise ValueError(f"fit_model: every case must be at fill {fill}")
     space = search_space(kind, tank, fill, settings.damping, settings.hardening)
+    start_params(kind, tank, fill, settings.start)  # a bad --start fails here, not in the workers
     runs: list[RestartResult] = []
     idx = list(range(settings.restarts))
     if workers > 1 and len(idx) > 1:

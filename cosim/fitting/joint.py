@@ -44,7 +44,7 @@ from cosim.physics.tank import EllipticalTank
 DIFF_STEP = 1e-4
 """Forward-difference step of the Jacobian, absolute, in the polynomial coefficients (the
 coordinates are of order 0.1-10)."""
-NONNEGATIVE = ("zeta", "dq", "kb", "ab")
+NONNEGATIVE = ("zeta", "dq", "kb", "ab", "km", "am", "nm")
 """Coordinates that are dampings: held at zero or above."""
 
 
@@ -84,11 +84,17 @@ class _Problem:
         self.fills = np.array([float(f) for f in family["fills"]])
         coords = {n: [float(v) for v in vals] for n, vals in family["coordinates"].items()}
         extra = fam.QUADRATIC[kind] + fam.BREAKING[kind] + fam.HARDENING
+        if damping == "memory" and "am" not in coords:
+            raise ValueError("--damping memory: this family has no memory damping to refine (fit with "
+                             "--damping memory first)")
+        extra += fam.MEMORY[kind] if "am" in coords else ()  # a family with memory damping
         for n in extra:
             coords.setdefault(n, [0.0] * self.fills.size)  # a family without that damping
         self.near = coords
         refined = {"linear": (), "quadratic": fam.QUADRATIC[kind],
-                   "breaking": fam.QUADRATIC[kind] + fam.BREAKING[kind]}[damping]  # the hardening stays as fitted
+                   "breaking": fam.QUADRATIC[kind] + fam.BREAKING[kind],
+                   "memory": fam.QUADRATIC[kind] + fam.BREAKING[kind] + fam.MEMORY[kind],
+                   }[damping]  # the hardening stays as fitted
         self.names = list(fam.COORDINATES[kind]) + list(refined)
         self.fixed = {n: coords[n] for n in extra if n not in refined}
         self.centre = float(self.fills.mean())

@@ -206,7 +206,10 @@ def model_loads(model: PendulumModel, case: CaseData, nsub: int = 2) -> np.ndarr
 def any_model_loads(model: SloshModel, case: CaseData, nsub: int = 2) -> np.ndarray:
     """Loads (N, 3) of any :class:`cosim.pendulum.models.SloshModel` (e.g. the modal liquid,
     which has no generated kernel) on one case: from rest, inputs linear between samples, one
-    ``model.step`` per sample interval (Python: for scoring, not for fitting)."""
+    ``model.step`` per sample interval (Python: for scoring, not for fitting); a pendulum with
+    memory damping through its stepper (which keeps the memory), as the fit simulates it."""
+    if isinstance(model, PendulumModel) and model.params.has_memory:
+        return model_loads(model, case, nsub)
     x = model.rest_state()
     out = np.empty((case.t_s.size, 3))
     out[0] = model.loads(x, case.u[0])

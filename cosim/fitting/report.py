@@ -32,16 +32,12 @@ import yaml
 
 from cosim.analysis.spectrum import free_sloshing_frequency
 from cosim.dataset.store import CaseData, Dataset
-from cosim.fitting.ga import FitResult, GASettings, fit_model
+from cosim.fitting.ga import FitResult, GASettings, fill_tag, fit_model
 from cosim.fitting.loss import model_loads
 from cosim.fitting.space import FIT_KINDS
 from cosim.pendulum.defaults import linear_frequencies_Hz, modes
 from cosim.pendulum.models import make_model
 from cosim.run.record import versions, write_atomic, write_json
-
-
-def fill_tag(fill: float) -> str:
-    return f"fill_{round(fill * 100):d}" if abs(fill * 100 - round(fill * 100)) < 1e-6 else f"fill_{fill:g}"
 
 
 def cfd_free_frequency(ds: Dataset, fill: float) -> dict[str, Any] | None:
@@ -147,7 +143,10 @@ def _terms_fitted(reports: dict[str, Any]) -> str:
     if len(laws) != 1:
         return ""
     damping, hardening = laws.pop()
-    return f" Fitted with `--damping {damping}`" + (" and `--hardening`." if hardening else ".")
+    starts = {r.get("settings", {}).get("start", "") for r in reports.values()}
+    start = f", each restart starting from the fit in `{starts.pop()}` (`--start`)" if starts != {""} and len(
+        starts) == 1 else ""
+    return f" Fitted with `--damping {damping}`" + (" and `--hardening`" if hardening else "") + start + "."
 
 
 def write_summary(out: Path) -> Path:

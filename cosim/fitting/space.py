@@ -15,7 +15,9 @@ way that keeps most of the box physically valid (tank semi-axes a, b; liquid mas
 - dampings ``c`` [1/s] in [0, 1.5] (damping ratio up to ~0.25 at 0.5 Hz) and, by the
   damping law (:data:`DAMPINGS`), ``d`` [1/rad] in [0, D_MAX_1PRAD] per DOF (``quadratic``),
   and also the breaking gain ``kb`` [1/rad] in [0, KB_MAX_1PRAD] and onset rate ``wb``
-  [rad/s] in WB_RANGE_RADPS per DOF (``breaking``);
+  [rad/s] in WB_RANGE_RADPS per DOF (``breaking``); and with ``memory`` the breaking terms and
+  the memory damping: a gain ``km`` [s] in [0, KM_MAX_S] per DOF, its onset rate ``wm`` [rad/s]
+  in WM_RANGE_RADPS and time constant ``tm`` [s] in TM_RANGE_S (one each per model);
 - with ``hardening``, the hardening ``kh`` [1/rad^2] in [0, KH_MAX_1PRAD2] (one per model: a
   frequency that rises with the swing, :mod:`cosim.pendulum.params`);
 - every small-amplitude natural frequency of the model at most ``FREQ_CEILING`` times the
@@ -58,13 +60,21 @@ KB_MAX_1PRAD = 5.0
 """Largest breaking gain searched [1/rad] (the CDLC-relevant fits at 50 % take ~0.5-0.7)."""
 WB_RANGE_RADPS = (0.05, 4.0)
 """Onset rates searched [rad/s]: a swing of 0.02-1.3 rad at 0.5 Hz (4 rad/s: off in practice)."""
+KM_MAX_S = 10.0
+"""Largest memory gain searched [s] (the DMTP at 50 % on No.1 + No.2 takes 3-5)."""
+WM_RANGE_RADPS = (0.0, 3.0)
+"""Memory onset rates searched [rad/s]."""
+TM_RANGE_S = (0.5, 10.0)
+"""Memory time constants searched [s]: a quarter to five periods of the liquid's first mode."""
 KH_MAX_1PRAD2 = 10.0
 """Largest hardening searched [1/rad^2]: about +45 % on the SP's frequency at a 0.5 rad swing."""
 Q_MIN = 0.02
-DAMPINGS = ("linear", "quadratic", "breaking")
+DAMPINGS = ("linear", "quadratic", "breaking", "memory")
 """Damping laws a fit searches (:mod:`cosim.pendulum.params`): ``c`` per DOF; ``c + d |q'|``;
-``c + d |q'| + kb max(0, |q'| - wb)``."""
-_EXTRAS = ("d1_1prad", "d2_1prad", "kb1_1prad", "wb1_radps", "kb2_1prad", "wb2_radps", "kh_1prad2")
+``c + d |q'| + kb max(0, |q'| - wb)``; that with ``c`` raised by ``km e`` (a breaking
+intensity ``e`` with a memory of ``tm``)."""
+_EXTRAS = ("d1_1prad", "d2_1prad", "kb1_1prad", "wb1_radps", "kb2_1prad", "wb2_radps", "kh_1prad2",
+           "km1_s", "km2_s", "wm_radps", "tm_s")
 """Searched fields set on the parameter set as they are (no map)."""
 
 
@@ -170,9 +180,12 @@ def search_space(kind: str, tank: EllipticalTank, fill: float, damping: str = "l
     dofs = range(1, 2 if kind in ("sp", "tp") else 3)
     if damping != "linear":
         rows[kind] += [(f"d{i}_1prad", (0.0, D_MAX_1PRAD)) for i in dofs]
-    if damping == "breaking":
+    if damping in ("breaking", "memory"):
         rows[kind] += [row for i in dofs for row in ((f"kb{i}_1prad", (0.0, KB_MAX_1PRAD)),
                                                     (f"wb{i}_radps", WB_RANGE_RADPS))]
+    if damping == "memory":
+        rows[kind] += [(f"km{i}_s", (0.0, KM_MAX_S)) for i in dofs]
+        rows[kind] += [("wm_radps", WM_RANGE_RADPS), ("tm_s", TM_RANGE_S)]
     if hardening:
         rows[kind].append(("kh_1prad2", (0.0, KH_MAX_1PRAD2)))
     names, bounds = zip(*rows[kind], strict=True)

@@ -67,8 +67,8 @@ void NAME##_energy_n(long n, const double *p, long ps, const double *x, double p
     for (long i = 0; i < n; ++i) out[i] = NAME##_energy(p + i * ps, x + i * (NX), phi);      \
 }
 
-/* ---- sp: 1 DOF, 12 parameters ---- */
-#define SP_NP 12
+/* ---- sp: 1 DOF, 15 parameters ---- */
+#define SP_NP 15
 #define SP_NX 2
 
 static void sp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -81,7 +81,7 @@ static void sp_accel(const double *p, const double *x, const double *u, double *
     const double kb1_1prad = p[8];
     const double wb1_radps = p[9];
     const double kh_1prad2 = p[10];
-    const double g_mps2 = p[11];
+    const double g_mps2 = p[14];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ay = u[0];
@@ -121,7 +121,7 @@ static void sp_loads(const double *p, const double *x, const double *qdd, const 
     const double m1_kg = p[3];
     const double L_m = p[4];
     const double H_m = p[5];
-    const double g_mps2 = p[11];
+    const double g_mps2 = p[14];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ddtheta1 = qdd[0];
@@ -163,7 +163,7 @@ static double sp_energy(const double *p, const double *x, double phi)
     const double L_m = p[4];
     const double H_m = p[5];
     const double kh_1prad2 = p[10];
-    const double g_mps2 = p[11];
+    const double g_mps2 = p[14];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double w0 = g_mps2*cos(phi);
@@ -181,8 +181,8 @@ static double sp_energy(const double *p, const double *x, double phi)
 
 DEFINE_KERNELS(sp, SP_NP, SP_NX)
 
-/* ---- tp: 1 DOF, 13 parameters ---- */
-#define TP_NP 13
+/* ---- tp: 1 DOF, 16 parameters ---- */
+#define TP_NP 16
 #define TP_NX 2
 
 static void tp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -196,7 +196,7 @@ static void tp_accel(const double *p, const double *x, const double *u, double *
     const double kb1_1prad = p[9];
     const double wb1_radps = p[10];
     const double kh_1prad2 = p[11];
-    const double g_mps2 = p[12];
+    const double g_mps2 = p[15];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ay = u[0];
@@ -250,7 +250,7 @@ static void tp_loads(const double *p, const double *x, const double *qdd, const 
     const double ap_m = p[4];
     const double bp_m = p[5];
     const double zc_m = p[6];
-    const double g_mps2 = p[12];
+    const double g_mps2 = p[15];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ddtheta1 = qdd[0];
@@ -292,7 +292,7 @@ static double tp_energy(const double *p, const double *x, double phi)
     const double bp_m = p[5];
     const double zc_m = p[6];
     const double kh_1prad2 = p[11];
-    const double g_mps2 = p[12];
+    const double g_mps2 = p[15];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double w0 = g_mps2*cos(phi);
@@ -311,8 +311,8 @@ static double tp_energy(const double *p, const double *x, double phi)
 
 DEFINE_KERNELS(tp, TP_NP, TP_NX)
 
-/* ---- dmtp: 2 DOF, 19 parameters ---- */
-#define DMTP_NP 19
+/* ---- dmtp: 2 DOF, 23 parameters ---- */
+#define DMTP_NP 23
 #define DMTP_NX 4
 
 static void dmtp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -332,7 +332,7 @@ static void dmtp_accel(const double *p, const double *x, const double *u, double
     const double kb2_1prad = p[15];
     const double wb2_radps = p[16];
     const double kh_1prad2 = p[17];
-    const double g_mps2 = p[18];
+    const double g_mps2 = p[22];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -457,7 +457,7 @@ static void dmtp_loads(const double *p, const double *x, const double *qdd, cons
     const double bp_m = p[6];
     const double zc_m = p[7];
     const double r_m = p[8];
-    const double g_mps2 = p[18];
+    const double g_mps2 = p[22];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -521,7 +521,7 @@ static double dmtp_energy(const double *p, const double *x, double phi)
     const double zc_m = p[7];
     const double r_m = p[8];
     const double kh_1prad2 = p[17];
-    const double g_mps2 = p[18];
+    const double g_mps2 = p[22];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -576,8 +576,8 @@ static double dmtp_energy(const double *p, const double *x, double phi)
 
 DEFINE_KERNELS(dmtp, DMTP_NP, DMTP_NX)
 
-/* ---- tpsp: 2 DOF, 20 parameters ---- */
-#define TPSP_NP 20
+/* ---- tpsp: 2 DOF, 24 parameters ---- */
+#define TPSP_NP 24
 #define TPSP_NX 4
 
 static void tpsp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -598,7 +598,7 @@ static void tpsp_accel(const double *p, const double *x, const double *u, double
     const double kb2_1prad = p[16];
     const double wb2_radps = p[17];
     const double kh_1prad2 = p[18];
-    const double g_mps2 = p[19];
+    const double g_mps2 = p[23];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -675,7 +675,7 @@ static void tpsp_loads(const double *p, const double *x, const double *qdd, cons
     const double zc_m = p[7];
     const double L2_m = p[8];
     const double H2_m = p[9];
-    const double g_mps2 = p[19];
+    const double g_mps2 = p[23];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -735,7 +735,7 @@ static double tpsp_energy(const double *p, const double *x, double phi)
     const double L2_m = p[8];
     const double H2_m = p[9];
     const double kh_1prad2 = p[18];
-    const double g_mps2 = p[19];
+    const double g_mps2 = p[23];
     const double theta1 = x[0];
     const double theta2 = x[1];
     const double dtheta1 = x[2];
@@ -762,8 +762,8 @@ static double tpsp_energy(const double *p, const double *x, double phi)
 
 DEFINE_KERNELS(tpsp, TPSP_NP, TPSP_NX)
 
-/* ---- lsp: 1 DOF, 12 parameters ---- */
-#define LSP_NP 12
+/* ---- lsp: 1 DOF, 15 parameters ---- */
+#define LSP_NP 15
 #define LSP_NX 2
 
 static void lsp_accel(const double *p, const double *x, const double *u, double *qdd)
@@ -774,7 +774,7 @@ static void lsp_accel(const double *p, const double *x, const double *u, double 
     const double d1_1prad = p[7];
     const double kb1_1prad = p[8];
     const double wb1_radps = p[9];
-    const double g_mps2 = p[11];
+    const double g_mps2 = p[14];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ay = u[0];
@@ -793,7 +793,7 @@ static void lsp_loads(const double *p, const double *x, const double *qdd, const
     const double m1_kg = p[3];
     const double L_m = p[4];
     const double H_m = p[5];
-    const double g_mps2 = p[11];
+    const double g_mps2 = p[14];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double ddtheta1 = qdd[0];
@@ -833,7 +833,7 @@ static double lsp_energy(const double *p, const double *x, double phi)
     (void)phi;
     const double m1_kg = p[3];
     const double L_m = p[4];
-    const double g_mps2 = p[11];
+    const double g_mps2 = p[14];
     const double theta1 = x[0];
     const double dtheta1 = x[1];
     const double E = (1.0/2.0)*L_m*m1_kg*(L_m*(dtheta1*dtheta1) + g_mps2*((phi + theta1)*(phi + theta1)));

@@ -5,7 +5,7 @@ import numpy
 
 
 # ---- sp ----
-SP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'kh_1prad2', 'g_mps2')
+SP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'kh_1prad2', 'km1_s', 'wm_radps', 'tm_s', 'g_mps2')
 
 
 def sp_accel(p, x, u):
@@ -18,7 +18,7 @@ def sp_accel(p, x, u):
     kb1_1prad = p[..., 8]
     wb1_radps = p[..., 9]
     kh_1prad2 = p[..., 10]
-    g_mps2 = p[..., 11]
+    g_mps2 = p[..., 14]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ay = u[..., 0]
@@ -57,7 +57,7 @@ def sp_loads(p, x, qdd, u):
     m1_kg = p[..., 3]
     L_m = p[..., 4]
     H_m = p[..., 5]
-    g_mps2 = p[..., 11]
+    g_mps2 = p[..., 14]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ddtheta1 = qdd[..., 0]
@@ -96,7 +96,7 @@ def sp_energy(p, x, phi):
     L_m = p[..., 4]
     H_m = p[..., 5]
     kh_1prad2 = p[..., 10]
-    g_mps2 = p[..., 11]
+    g_mps2 = p[..., 14]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     w0 = g_mps2*numpy.cos(phi)
@@ -111,7 +111,7 @@ def sp_energy(p, x, phi):
     return E0 + Eh
 
 # ---- tp ----
-TP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'ap_m', 'bp_m', 'zc_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'kh_1prad2', 'g_mps2')
+TP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'ap_m', 'bp_m', 'zc_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'kh_1prad2', 'km1_s', 'wm_radps', 'tm_s', 'g_mps2')
 
 
 def tp_accel(p, x, u):
@@ -125,7 +125,7 @@ def tp_accel(p, x, u):
     kb1_1prad = p[..., 9]
     wb1_radps = p[..., 10]
     kh_1prad2 = p[..., 11]
-    g_mps2 = p[..., 12]
+    g_mps2 = p[..., 15]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ay = u[..., 0]
@@ -178,7 +178,7 @@ def tp_loads(p, x, qdd, u):
     ap_m = p[..., 4]
     bp_m = p[..., 5]
     zc_m = p[..., 6]
-    g_mps2 = p[..., 12]
+    g_mps2 = p[..., 15]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ddtheta1 = qdd[..., 0]
@@ -217,7 +217,7 @@ def tp_energy(p, x, phi):
     bp_m = p[..., 5]
     zc_m = p[..., 6]
     kh_1prad2 = p[..., 11]
-    g_mps2 = p[..., 12]
+    g_mps2 = p[..., 15]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     w0 = g_mps2*numpy.cos(phi)
@@ -233,7 +233,7 @@ def tp_energy(p, x, phi):
     return E0 + Eh
 
 # ---- dmtp ----
-DMTP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'r_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'kh_1prad2', 'g_mps2')
+DMTP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'r_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'kh_1prad2', 'km1_s', 'km2_s', 'wm_radps', 'tm_s', 'g_mps2')
 
 
 def dmtp_accel(p, x, u):
@@ -253,7 +253,7 @@ def dmtp_accel(p, x, u):
     kb2_1prad = p[..., 15]
     wb2_radps = p[..., 16]
     kh_1prad2 = p[..., 17]
-    g_mps2 = p[..., 18]
+    g_mps2 = p[..., 22]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -379,7 +379,7 @@ def dmtp_loads(p, x, qdd, u):
     bp_m = p[..., 6]
     zc_m = p[..., 7]
     r_m = p[..., 8]
-    g_mps2 = p[..., 18]
+    g_mps2 = p[..., 22]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -440,7 +440,7 @@ def dmtp_energy(p, x, phi):
     zc_m = p[..., 7]
     r_m = p[..., 8]
     kh_1prad2 = p[..., 17]
-    g_mps2 = p[..., 18]
+    g_mps2 = p[..., 22]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -492,7 +492,7 @@ def dmtp_energy(p, x, phi):
     return E0 + Eh
 
 # ---- tpsp ----
-TPSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'L2_m', 'H2_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'kh_1prad2', 'g_mps2')
+TPSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'm2_kg', 'ap_m', 'bp_m', 'zc_m', 'L2_m', 'H2_m', 'c1_1ps', 'c2_1ps', 'd1_1prad', 'd2_1prad', 'kb1_1prad', 'wb1_radps', 'kb2_1prad', 'wb2_radps', 'kh_1prad2', 'km1_s', 'km2_s', 'wm_radps', 'tm_s', 'g_mps2')
 
 
 def tpsp_accel(p, x, u):
@@ -513,7 +513,7 @@ def tpsp_accel(p, x, u):
     kb2_1prad = p[..., 16]
     wb2_radps = p[..., 17]
     kh_1prad2 = p[..., 18]
-    g_mps2 = p[..., 19]
+    g_mps2 = p[..., 23]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -591,7 +591,7 @@ def tpsp_loads(p, x, qdd, u):
     zc_m = p[..., 7]
     L2_m = p[..., 8]
     H2_m = p[..., 9]
-    g_mps2 = p[..., 19]
+    g_mps2 = p[..., 23]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -648,7 +648,7 @@ def tpsp_energy(p, x, phi):
     L2_m = p[..., 8]
     H2_m = p[..., 9]
     kh_1prad2 = p[..., 18]
-    g_mps2 = p[..., 19]
+    g_mps2 = p[..., 23]
     theta1 = x[..., 0]
     theta2 = x[..., 1]
     dtheta1 = x[..., 2]
@@ -672,7 +672,7 @@ def tpsp_energy(p, x, phi):
     return E0 + Eh
 
 # ---- lsp ----
-LSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'kh_1prad2', 'g_mps2')
+LSP_PARAMS = ('m0_kg', 'z0_m', 'I0_kgm2', 'm1_kg', 'L_m', 'H_m', 'c1_1ps', 'd1_1prad', 'kb1_1prad', 'wb1_radps', 'kh_1prad2', 'km1_s', 'wm_radps', 'tm_s', 'g_mps2')
 
 
 def lsp_accel(p, x, u):
@@ -683,7 +683,7 @@ def lsp_accel(p, x, u):
     d1_1prad = p[..., 7]
     kb1_1prad = p[..., 8]
     wb1_radps = p[..., 9]
-    g_mps2 = p[..., 11]
+    g_mps2 = p[..., 14]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ay = u[..., 0]
@@ -702,7 +702,7 @@ def lsp_loads(p, x, qdd, u):
     m1_kg = p[..., 3]
     L_m = p[..., 4]
     H_m = p[..., 5]
-    g_mps2 = p[..., 11]
+    g_mps2 = p[..., 14]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     ddtheta1 = qdd[..., 0]
@@ -739,7 +739,7 @@ def lsp_energy(p, x, phi):
     """Kinetic + potential energy [J] of the swinging masses, tank still at roll phi."""
     m1_kg = p[..., 3]
     L_m = p[..., 4]
-    g_mps2 = p[..., 11]
+    g_mps2 = p[..., 14]
     theta1 = x[..., 0]
     dtheta1 = x[..., 1]
     E = (1/2)*L_m*m1_kg*(L_m*(dtheta1*dtheta1) + g_mps2*((phi + theta1)*(phi + theta1)))

@@ -315,7 +315,8 @@ def _linear_sp(sp_derived: Derived) -> Derived:
     lin, _ = linearise_sp()
     s = sp_derived.spec
     # linear: no hardening (its parameter stays in the vector, the SP's, unread)
-    spec = ModelSpec("lsp", s.params, s.dofs, s.dampings, s.masses, s.quadratic_dampings, s.breaking)
+    spec = ModelSpec("lsp", s.params, s.dofs, s.dampings, s.masses, s.quadratic_dampings, s.breaking,
+                     memory=s.memory)
     m1, L, g = (sp.Symbol(n, real=True) for n in ("m1_kg", "L_m", "g_mps2"))
     th, dth, phi = (sp.Symbol(n, real=True) for n in ("theta1", "dtheta1", "phi"))
     energy = m1 * L**2 * dth**2 / 2 + m1 * g * L * (th + phi) ** 2 / 2

@@ -312,6 +312,6 @@ def scaled_params(params: PendulumParams, frequency_scale: float = 1.0, damping_
         v = getattr(params, f.name)
         if f.name in _LENGTHS:
             changes[f.name] = v * s
-        elif f.name.endswith("_1ps") or f.name.endswith("_1prad"):
-            changes[f.name] = v * damping_scale
+        elif f.name.endswith("_1ps") or f.name.endswith("_1prad") or f.name.startswith("km"):
+            changes[f.name] = v * damping_scale  # km: the memory damping's gain (it adds to c)
     return dataclasses.replace(params, **changes)  # type: ignore[arg-type]  # mypy cannot replace() on a union

@@ -71,6 +71,11 @@ class ModelSpec:
             docstring), W_min and S as expressions of the parameters and of the symbols
             ``Gy``, ``Gz`` (the specific force in tank axes) and ``Gn`` (its magnitude); None:
             the model has none.
+        memory: names of the memory damping's parameters: a gain [s] per swing angle, then the
+            onset rate [rad/s] and the time constant [s]. Each swing angle's linear damping
+            rises by ``gain x e`` with ``e`` its breaking intensity, a state the stepper keeps
+            (:class:`cosim.pendulum.kernels.Stepper`, not the generated kernels: they read the
+            damping as it stands).
     """
 
     name: str
@@ -81,6 +86,7 @@ class ModelSpec:
     quadratic_dampings: tuple[str, ...] = ()
     breaking: tuple[tuple[str, str], ...] = ()
     hardening: tuple[str, sp.Expr, sp.Expr] | None = None
+    memory: tuple[str, ...] = ()
 
 
 def _sym(name: str) -> sp.Symbol:
@@ -112,23 +118,24 @@ def model_specs() -> dict[str, ModelSpec]:
     tram = Gz * zc - sp.sqrt((Gy * ap) ** 2 + (Gz * bp) ** 2)
     sp_min = Gz * H - G * L
     kh = "kh_1prad2"
+    mem1, mem2 = ("km1_s", "wm_radps", "tm_s"), ("km1_s", "km2_s", "wm_radps", "tm_s")  # memory dampings
     return {
-        "sp": ModelSpec("sp", fixed + ("m1_kg", "L_m", "H_m", "c1_1ps", *one, *b1, kh, "g_mps2"),
-                        ("theta1",), ("c1_1ps",), (("m1_kg", sp_pos),), one, brk1, (kh, m1 * sp_min, m1 * L)),
-        "tp": ModelSpec("tp", fixed + ("m1_kg", "ap_m", "bp_m", "zc_m", "c1_1ps", *one, *b1, kh, "g_mps2"),
-                        ("theta1",), ("c1_1ps",), (("m1_kg", tp_pos),), one, brk1, (kh, m1 * tram, m1 * bp)),
+        "sp": ModelSpec("sp", fixed + ("m1_kg", "L_m", "H_m", "c1_1ps", *one, *b1, kh, *mem1, "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", sp_pos),), one, brk1, (kh, m1 * sp_min, m1 * L), mem1),
+        "tp": ModelSpec("tp", fixed + ("m1_kg", "ap_m", "bp_m", "zc_m", "c1_1ps", *one, *b1, kh, *mem1, "g_mps2"),
+                        ("theta1",), ("c1_1ps",), (("m1_kg", tp_pos),), one, brk1, (kh, m1 * tram, m1 * bp), mem1),
         "dmtp": ModelSpec("dmtp",
                           fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "r_m", "c1_1ps", "c2_1ps", *two, *b2,
-                                   kh, "g_mps2"),
+                                   kh, *mem2, "g_mps2"),
                           ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
                           (("m1_kg", tp_pos), ("m2_kg", dm2_pos)), two, brk2,
-                          (kh, (m1 + m2) * tram - m2 * r * G, (m1 + m2) * bp + m2 * r)),
+                          (kh, (m1 + m2) * tram - m2 * r * G, (m1 + m2) * bp + m2 * r), mem2),
         "tpsp": ModelSpec("tpsp",
                           fixed + ("m1_kg", "m2_kg", "ap_m", "bp_m", "zc_m", "L2_m", "H2_m", "c1_1ps", "c2_1ps", *two,
-                                   *b2, kh, "g_mps2"),
+                                   *b2, kh, *mem2, "g_mps2"),
                           ("theta1", "theta2"), ("c1_1ps", "c2_1ps"),
                           (("m1_kg", tp_pos), ("m2_kg", sp2_pos)), two, brk2,
-                          (kh, m1 * tram + m2 * (Gz * H2 - G * L2), m1 * bp + m2 * L2)),
+                          (kh, m1 * tram + m2 * (Gz * H2 - G * L2), m1 * bp + m2 * L2), mem2),
     }
 
 

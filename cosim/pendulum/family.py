@@ -19,7 +19,10 @@ vertical semi-axis:
 - ``kb_n = kb_n``, ``ab_n = wb_n / omega_n``   breaking damping: gain [1/rad] and onset as a
   swing amplitude [rad] at the liquid's frequency (fits with breaking damping only);
 - ``kh = kh``                                  hardening [1/rad^2] (dimensionless already;
-  fits with hardening only).
+  fits with hardening only);
+- ``km_n = km_n``, ``am = wm / omega_1``,        memory damping: gain [s], onset as a swing
+  ``nm = tm omega_1 / 2 pi``                     amplitude [rad] and time constant in periods
+                                                 of the liquid's mode 1 (fits with it only).
 
 Per kind (the model's mode n answers the liquid's mode n)::
 
@@ -83,6 +86,10 @@ BREAKING: dict[str, tuple[str, ...]] = {"sp": ("kb1", "ab1"), "tp": ("kb1", "ab1
 """Breaking dampings (gain, onset amplitude); written only when a fit has them, else 0."""
 HARDENING = ("kh",)
 """The hardening (every kind has one); written only when a fit has it, else 0."""
+MEMORY: dict[str, tuple[str, ...]] = {"sp": ("km1", "am", "nm"), "tp": ("km1", "am", "nm"),
+                                      "tpsp": ("km1", "km2", "am", "nm"), "dmtp": ("km1", "km2", "am", "nm")}
+"""The memory damping (gains, onset amplitude, time constant in periods); written only when a
+fit has it (a gain on), else off."""
 
 
 @dataclass(frozen=True)
@@ -117,6 +124,10 @@ def coordinates(params: PendulumParams, tank: EllipticalTank, fill: float) -> di
         out[f"kb{i}"] = float(getattr(params, f"kb{i}_1prad"))
         out[f"ab{i}"] = float(getattr(params, f"wb{i}_radps")) / w[i - 1]
     out["kh"] = float(params.kh_1prad2)
+    for i in range(1, len(MEMORY[params.kind]) - 1):
+        out[f"km{i}"] = float(getattr(params, f"km{i}_s"))
+    out["am"] = float(params.wm_radps) / w[0]
+    out["nm"] = float(params.tm_s) * w[0] / (2 * math.pi)
     return out
 
 
@@ -156,6 +167,9 @@ def params_at(kind: str, x: Mapping[str, float], tank: EllipticalTank, fill: flo
     brk = {f"{k}{i}_{u}": x.get(f"kb{i}", 0.0) if k == "kb" else x.get(f"ab{i}", 0.0) * w[i - 1]
            for i in range(1, 1 + len(BREAKING[kind]) // 2) for k, u in (("kb", "1prad"), ("wb", "radps"))}
     brk["kh_1prad2"] = x.get("kh", 0.0)
+    gains = {f"km{i}_s": x.get(f"km{i}", 0.0) for i in range(1, len(MEMORY[kind]) - 1)}
+    if any(gains.values()):
+        brk.update(gains, wm_radps=x["am"] * w[0], tm_s=x["nm"] * 2 * math.pi / w[0])
     return replace(p, **brk) if any(brk.values()) else p  # type: ignore[arg-type]  # replace() on a union
 
 
@@ -233,9 +247,11 @@ def build_family(kind: str, tank: EllipticalTank, fits: Sequence[tuple[float, Pe
     if len(fits) < 2:
         raise ValueError(f"{kind}: a family needs fits at two fills at least, got {len(fits)}")
     coords = [coordinates(p, tank, fill) for fill, p, _ in fits]
-    # breaking and hardening only when a fit has them
+    # breaking, hardening and memory only when a fit has them (memory: a gain on)
     extra = tuple(n for group in (BREAKING[kind], HARDENING) if any(c[n] for c in coords for n in group)
                   for n in group)
+    if any(c[n] for c in coords for n in MEMORY[kind] if n.startswith("km")):
+        extra += MEMORY[kind]
     table = {name: [float(c[name]) for c in coords] for name in COORDINATES[kind] + QUADRATIC[kind] + extra}
     fills = [float(f) for f, _, _ in fits]
     return {
@@ -259,7 +275,8 @@ def family_params(kind: str, family: Mapping[str, Any], fill: float, where: str)
         fills = np.array([float(f) for f in family["fills"]])
         coords = {n: np.array([float(v) for v in family["coordinates"][n]]) for n in COORDINATES[kind]}
         coords.update({n: np.array([float(v) for v in family["coordinates"][n]])
-                       for n in QUADRATIC[kind] + BREAKING[kind] + HARDENING if n in family["coordinates"]})
+                       for n in QUADRATIC[kind] + BREAKING[kind] + HARDENING + MEMORY[kind]
+                       if n in family["coordinates"]})
         fitted = list(family.get("params") or [])
     except (KeyError, TypeError, ValueError) as exc:
         raise ParameterError(f"{where} family", type(exc).__name__,

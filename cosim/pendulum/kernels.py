@@ -10,7 +10,7 @@ import ctypes
 
 import numpy as np
 
-from cosim.common.state import Stateful
+from cosim.common.state import State, Stateful
 from cosim.pendulum import _kernels_py as py
 from cosim.pendulum.native import library
 
@@ -141,19 +141,47 @@ class Kernels:
         return out[0] if single else out
 
 
+class _Memory:
+    """The memory damping of the instances whose gains are on (:mod:`cosim.pendulum.params`):
+    the indices of the linear dampings in the parameter vector, their values without memory,
+    and the gains, onsets and time constants."""
+
+    def __init__(self, kernels: Kernels, p: np.ndarray) -> None:
+        names = kernel_params(kernels.name)
+        n = kernels.n_dof
+        ix = {name: i for i, name in enumerate(names)}
+        self.damping_index = [ix[f"c{i}_1ps"] for i in range(1, n + 1)]
+        self.base = p[:, self.damping_index].copy()
+        self.gain = p[:, [ix[f"km{i}_s"] for i in range(1, n + 1)]].copy()
+        self.onset = p[:, [ix["wm_radps"]]].copy()
+        self.time = p[:, [ix["tm_s"]]].copy()
+
+    @staticmethod
+    def gains_on(kernels: Kernels, p: np.ndarray) -> bool:
+        names = kernel_params(kernels.name)
+        return bool(np.any(p[..., [names.index(f"km{i}_s") for i in range(1, kernels.n_dof + 1)]] != 0.0))
+
+
 class Stepper(Stateful):
     """Fast repeated stepping of n instances with buffers owned by the stepper.
 
     The hot path for the co-simulation, the UKF sigma points and the genetic algorithm:
     pointers are prepared once, each :meth:`step` copies the inputs and makes one C call.
 
+    A model with memory damping (any gain ``km<i>_s`` on) keeps each instance's breaking
+    intensities ``e`` here: after each step, ``e += (max(0, |q'| - wm)^2 - e) (1 - exp(-dt / tm))``
+    (exact for the end-of-step rates held over the step) and each linear damping becomes
+    ``c + km e`` for the next step. Without memory the stepping is what it was.
+
     Attributes:
         x: states (n, S), updated in place.
         loads: loads (n, 3) at the end of the last step.
+        intensity: breaking intensities (n, n_dof) [rad^2/s^2] of the memory damping (zeros
+            without it).
     """
 
-    STATE = ("x",)
-    BUFFERS = ("x",)
+    STATE = ("x", "intensity")
+    BUFFERS = ("x", "intensity")
 
     def __init__(self, kernels: Kernels, p: np.ndarray, x0: np.ndarray, shared_inputs: bool = True) -> None:
         self.kernels = kernels
@@ -161,6 +189,12 @@ class Stepper(Stateful):
         x0 = _f64(np.atleast_2d(x0))
         self.n = x0.shape[0]
         self.x = x0.copy()
+        self.intensity = np.zeros((self.n, kernels.n_dof))
+        self._memory: _Memory | None = None
+        if _Memory.gains_on(kernels, self.p):
+            if self.p.ndim == 1:  # each instance's dampings follow its own swing
+                self.p = np.repeat(self.p[None, :], self.n, axis=0)
+            self._memory = _Memory(kernels, self.p)
         self.loads = np.zeros((self.n, 3))
         shape = (5,) if shared_inputs else (self.n, 5)
         self._u0 = np.zeros(shape)
@@ -188,4 +222,21 @@ class Stepper(Stateful):
             self.x[...] = k._step_py(self.p, self.x, self._u0, self._u1, dt, nsub)
             if with_loads:
                 self.loads[...] = k.loads(self.p, self.x, self._u1)
+        if self._memory is not None:
+            m = self._memory
+            with np.errstate(over="ignore", invalid="ignore"):  # a diverged instance's loss says so
+                drive = np.maximum(np.abs(self.x[:, k.n_dof:]) - m.onset, 0.0) ** 2
+                self.intensity += (drive - self.intensity) * -np.expm1(-dt / m.time)
+            self._apply_memory()
         return self.loads
+
+    def _apply_memory(self) -> None:
+        m = self._memory
+        if m is not None:
+            self.p[:, m.damping_index] = m.base + m.gain * self.intensity
+
+    def set_state(self, s: State) -> None:
+        if "intensity" not in s:  # saved before memory damping existed: its intensities were zero
+            s = {**s, "intensity": np.zeros_like(self.intensity)}
+        super().set_state(s)
+        self._apply_memory()

@@ -151,7 +151,13 @@ class PendulumModel:
 
     def step(self, x: np.ndarray, u0: np.ndarray, dt: float, u1: np.ndarray | None = None,
              nsub: int = 1) -> np.ndarray:
-        """State after ``dt`` [s] of classical RK4 (``nsub`` sub-steps), inputs u0 -> u1 linear."""
+        """State after ``dt`` [s] of classical RK4 (``nsub`` sub-steps), inputs u0 -> u1 linear.
+
+        A model with memory damping has a state beyond ``x`` (its breaking intensities): step it
+        with :meth:`stepper`."""
+        if self.params.has_memory:
+            raise ValueError(f"{self.kind}: a model with memory damping (km*_s) keeps its breaking intensities "
+                             "in a stepper: use model.stepper() instead of model.step()")
         return self.kernels.step(self.p, x, u0, u0 if u1 is None else u1, dt, nsub)[0]
 
     def accel(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:

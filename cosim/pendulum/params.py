@@ -32,6 +32,17 @@ small-swing frequencies stay as they are (exactly) and the model keeps an energy
 excitation: :mod:`cosim.pendulum.derive` gives the force. For the SP swinging by ``A`` the
 frequency is ``omega (1 + (3 kh - 1) A^2 / 16)`` (``kh = 1/3`` cancels the pendulum's own
 softening).
+
+Memory damping (default off): each swing angle's linear damping rises with a breaking
+intensity ``e`` [rad^2/s^2] the model keeps, ``c -> c + km e``, with
+``e' = (max(0, |th'| - wm)^2 - e) / tm``: the square of the swing rate above an onset wm
+[rad/s], low-passed over a time constant tm [s], times a gain km [s]. Dissipation that builds
+up while the liquid keeps sloshing hard and dies away over tm once it stops, as the turbulence
+that breaking waves leave does: the CFD's response under resonant forcing saturates, while its
+free ringing after a step of larger amplitude, whose breaking is brief, is lightly damped, and no
+law of the instantaneous swing (quadratic, breaking) fits both (issue 17). It only removes energy
+(``km e th'^2 >= 0``). The intensity is a state of the stepper (:class:`cosim.pendulum.kernels.Stepper`),
+updated after each step: the law holds to first order in the step over tm.
 """
 
 from __future__ import annotations
@@ -50,6 +61,8 @@ _MAX_DAMPING_1PS = 50.0
 _MAX_QUADRATIC_DAMPING_1PRAD = 50.0
 _MAX_ONSET_RATE_RADPS = 50.0
 _MAX_HARDENING_1PRAD2 = 50.0
+_MAX_MEMORY_GAIN_S = 50.0
+_MAX_MEMORY_TIME_S = 60.0
 
 
 def _inside(tank: EllipticalTank, y: float, z: float) -> bool:
@@ -88,11 +101,16 @@ class _Params:
         raise NotImplementedError
 
     def _amplitude_terms(self, n_dof: int) -> dict[str, float]:
-        """Kernel values of the amplitude-dependent terms: the breaking dampings of ``n_dof`` swing
-        angles and the hardening."""
+        """Kernel values of the terms beyond linear damping: the breaking and memory dampings of
+        ``n_dof`` swing angles and the hardening."""
         return {**{f"{k}{i}_{u}": getattr(self, f"{k}{i}_{u}") for i in range(1, n_dof + 1)
-                   for k, u in (("kb", "1prad"), ("wb", "radps"))},
-                "kh_1prad2": self.kh_1prad2}  # type: ignore[attr-defined]  # a field of every kind
+                   for k, u in (("kb", "1prad"), ("wb", "radps"), ("km", "s"))},
+                **{n: getattr(self, n) for n in ("kh_1prad2", "wm_radps", "tm_s")}}
+
+    @property
+    def has_memory(self) -> bool:
+        """Whether any memory damping gain is on (the model then needs a stepper)."""
+        return any(getattr(self, f.name) for f in fields(self) if f.name.startswith("km"))
 
     def as_dict(self) -> dict[str, float | None]:
         """Plain dict of the fields (for YAML / metadata)."""
@@ -143,6 +161,10 @@ class _Params:
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_ONSET_RATE_RADPS, unit="rad/s")
             elif f.name.endswith("_1prad2"):
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_HARDENING_1PRAD2, unit="1/rad^2")
+            elif f.name.startswith("km"):
+                check_range(f"{self.kind}.{f.name}", v, ge=0.0, le=_MAX_MEMORY_GAIN_S, unit="s")
+            elif f.name == "tm_s":
+                check_range(f"{self.kind}.{f.name}", v, gt=0.0, le=_MAX_MEMORY_TIME_S, unit="s")
             elif f.name == "I0_kgm2":
                 check_range(f"{self.kind}.{f.name}", v, ge=0.0, unit="kg m^2")
             else:
@@ -164,6 +186,9 @@ class SPParams(_Params):
     kb1_1prad: float = 0.0
     wb1_radps: float = 0.0
     kh_1prad2: float = 0.0
+    km1_s: float = 0.0
+    wm_radps: float = 0.0
+    tm_s: float = 1.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -199,6 +224,9 @@ class TPParams(_Params):
     kb1_1prad: float = 0.0
     wb1_radps: float = 0.0
     kh_1prad2: float = 0.0
+    km1_s: float = 0.0
+    wm_radps: float = 0.0
+    tm_s: float = 1.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -244,6 +272,10 @@ class DMTPParams(_Params):
     kb2_1prad: float = 0.0
     wb2_radps: float = 0.0
     kh_1prad2: float = 0.0
+    km1_s: float = 0.0
+    km2_s: float = 0.0
+    wm_radps: float = 0.0
+    tm_s: float = 1.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -288,6 +320,10 @@ class TPSPParams(_Params):
     kb2_1prad: float = 0.0
     wb2_radps: float = 0.0
     kh_1prad2: float = 0.0
+    km1_s: float = 0.0
+    km2_s: float = 0.0
+    wm_radps: float = 0.0
+    tm_s: float = 1.0
 
     def __post_init__(self) -> None:
         self._check_common()
@@ -330,7 +366,7 @@ def params_from_dict(kind: str, values: dict[str, float | None], where: str = ""
         return cls(**values)  # type: ignore[arg-type]  # checked by the class
     except TypeError as exc:
         optional = ("c1_1ps", "c2_1ps", "d1_1prad", "d2_1prad", "kb1_1prad", "wb1_radps", "kb2_1prad", "wb2_radps",
-                    "kh_1prad2", "z0_m", "I0_kgm2", "zc_m")
+                    "kh_1prad2", "km1_s", "km2_s", "wm_radps", "tm_s", "z0_m", "I0_kgm2", "zc_m")
         missing = sorted(n for n in names if n not in values and n not in optional)
         raise ParameterError(f"{where}{key}", values, f"required fields {missing}") from exc
 

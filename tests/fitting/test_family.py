@@ -112,6 +112,41 @@ def test_a_family_carries_the_hardening(kind: str) -> None:
 
 
 @pytest.mark.parametrize("kind", FIT_KINDS)
+def test_a_family_carries_memory_damping_with_its_time_in_periods(kind: str) -> None:
+    """Fits with memory damping at 40 and 60 %, the same onset amplitude and time constant in
+    periods of the liquid's mode 1: the family inverts to them there, and between them the
+    onset rate and time constant are those amplitude and periods at the liquid's frequency
+    there; families of fits without it carry none, and a joint refinement of memory damping
+    refuses them."""
+    import dataclasses
+
+    from cosim.fitting.joint import refine_jointly
+    from cosim.pendulum.family import MEMORY, build_family, family_params
+
+    def with_memory(fill: float, km: float) -> object:
+        w1 = 2 * np.pi * modes(TANK, fill, 1).modes[0].freq_Hz
+        return dataclasses.replace(default_params(kind, TANK, fill), km1_s=km, wm_radps=0.3 * w1,
+                                   tm_s=1.5 * 2 * np.pi / w1)
+
+    fits = [(0.4, with_memory(0.4, 2.0), "a"), (0.6, with_memory(0.6, 3.0), "b")]
+    family = build_family(kind, TANK, fits)  # type: ignore[arg-type]
+    assert set(MEMORY[kind]) <= set(family["coordinates"])
+    for fill, fit, _ in fits:
+        got = family_params(kind, family, fill, "test")
+        for name in ("km1_s", "wm_radps", "tm_s"):
+            assert getattr(got, name) == pytest.approx(getattr(fit, name), rel=1e-9)
+    mid = family_params(kind, family, 0.5, "test")
+    w1 = 2 * np.pi * modes(TANK, 0.5, 1).modes[0].freq_Hz
+    assert mid.wm_radps == pytest.approx(0.3 * w1, rel=1e-9) and mid.tm_s == pytest.approx(3 * np.pi / w1, rel=1e-9)
+    assert 2.0 < mid.km1_s < 3.0 and mid.has_memory
+    plain = build_family(kind, TANK, [(f, default_params(kind, TANK, f), "x") for f in (0.4, 0.6)])
+    assert not set(MEMORY[kind]) & set(plain["coordinates"])
+    assert not family_params(kind, plain, 0.5, "test").has_memory
+    with pytest.raises(ValueError, match="no memory damping to refine"):
+        refine_jointly(kind, plain, load_dataset(REPO / "data" / "no1_step.h5"), degree=1, damping="memory")
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
 def test_family_tracks_the_liquid_between_fits(fits: Path, kind: str) -> None:
     """Between two fits the member's first frequency, as a ratio to the liquid's at that fill,
     lies between the two fits' ratios (PCHIP does not overshoot): a model fitted at 40 % no

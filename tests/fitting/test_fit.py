@@ -341,3 +341,69 @@ def test_a_long_restart_reports_its_generations(truth_dataset: Dataset, capsys: 
               workers=1, generations=True)
     lines = [ln for ln in capsys.readouterr().err.splitlines() if "generation" in ln]
     assert lines and lines[-1].startswith("fit sp fill 0.5: restart 1/1 generation")
+
+
+@pytest.mark.parametrize("kind", FIT_KINDS)
+def test_the_memory_law_searches_a_gain_per_dof_and_one_onset_and_time(kind: str) -> None:
+    """``damping: memory`` is the breaking law plus a memory gain km per DOF and one onset wm and
+    time constant tm per model; a point maps to a parameter set that carries them and back."""
+    sp = search_space(kind, TANK, 0.5, "memory")
+    dofs = (1,) if kind in ("sp", "tp") else (1, 2)
+    assert set(search_space(kind, TANK, 0.5, "breaking").names) < set(sp.names)
+    assert {f"km{i}_s" for i in dofs} | {"wm_radps", "tm_s"} == set(sp.names) - set(
+        search_space(kind, TANK, 0.5, "breaking").names)
+    x = sp.coords(default_params(kind, TANK, 0.5))
+    x[sp.names.index("km1_s")], x[sp.names.index("wm_radps")], x[sp.names.index("tm_s")] = 3.5, 1.2, 4.5
+    p = sp.params(x)
+    assert (p.km1_s, p.wm_radps, p.tm_s) == (3.5, 1.2, 4.5) and p.has_memory
+    np.testing.assert_allclose(sp.coords(p), x, rtol=1e-9, atol=1e-12)
+
+
+def test_a_memory_model_scores_zero_on_the_data_it_generated(tmp_path: Path) -> None:
+    """The co-simulation backend (which generates datasets) and the fit's batched simulation step
+    a memory-damped DMTP alike: its loss on its own dataset is zero, and the same model without
+    memory scores worse."""
+    import dataclasses
+    import json
+
+    from cosim.dataset.generate import generate_dataset
+    from cosim.dataset.store import load_dataset
+    from tests.fitting.conftest import write_spec
+
+    truth = dataclasses.replace(truth_params(), km1_s=4.0, km2_s=1.0, wm_radps=0.2, tm_s=3.0)
+    given = {k: v for k, v in truth.as_dict().items() if v is not None}
+    spec = write_spec(tmp_path / "mem.yaml", f"""
+name: memory_dmtp
+tank: {{a_m: 1.24, b_m: 0.90, length_m: 11.0}}
+fills: [0.5]
+rate_Hz: 50
+excitation:
+  - {{type: step, amplitudes_mps2: [4], duration_s: 8}}
+  - {{type: sine, amplitudes_mps2: [2], periods_s: [2], duration_s: 8, min_periods: 1}}
+fluid: {{backend: dmtp, params: {json.dumps(given)}}}
+""")
+    generate_dataset(spec, tmp_path / "mem.h5", n_workers=1, progress=False)
+    ds = load_dataset(tmp_path / "mem.h5")
+    J, _ = loss_of("dmtp", truth, ds.tank, 0.5, ds.cases)
+    J_off, _ = loss_of("dmtp", dataclasses.replace(truth, km1_s=0.0, km2_s=0.0), ds.tank, 0.5, ds.cases)
+    assert J < 1e-12 and J_off > 1e-3
+
+
+def test_a_fit_can_start_from_an_earlier_fit(truth_dataset: Dataset, tmp_path: Path) -> None:
+    """``--start DIR``: each restart's initial population holds the earlier fit's point in place
+    of the defaults, so a richer law fitted from a simpler one does at least as well (here after
+    one generation); the start is recorded; a directory without the kind's fit at the fill is
+    refused, naming --start (exit 2)."""
+    from cosim.cli import main
+
+    first, second = tmp_path / "linear", tmp_path / "memory"
+    common = ["--model", "tp", "--restarts", "1", "--popsize", "3", "--workers", "1", "--quiet"]
+    assert main(["fit", str(truth_dataset.path), *common, "--maxiter", "6", "--out", str(first)]) == 0
+    assert main(["fit", str(truth_dataset.path), *common, "--maxiter", "1", "--damping", "memory",
+                 "--start", str(first), "--out", str(second)]) == 0
+    a, b = (yaml.safe_load((d / "tp" / "fill_50.yaml").read_text()) for d in (first, second))
+    assert b["loss"] <= a["loss"] < a["default_loss"]
+    assert b["settings"]["start"] == str(first) and b["settings"]["damping"] == "memory"
+    assert f"starting from the fit in `{first}` (`--start`)." in (second / "fit_report.md").read_text()
+    assert main(["fit", str(truth_dataset.path), *common, "--model", "sp", "--start", str(first),
+                 "--out", str(tmp_path / "x")]) == 2

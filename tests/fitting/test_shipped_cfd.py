@@ -187,6 +187,32 @@ def test_breaking_damping_holds_the_steps_and_resonance_in_one_dmtp(no1: Dataset
     assert model_rms <= 1.2 * cfd_rms
 
 
+def test_memory_damping_takes_resonance_to_1_at_the_step_fit_of_breaking_damping(no1: Dataset, no2: Dataset) -> None:
+    """data/fits/no1_no2_f50_memory (``--damping memory --weights no1_step=11,no2_sine=1 --start
+    data/fits/no1_no2_f50_breaking``): the DMTP at 50 % with its mode-1 damping raised by a
+    breaking intensity with a memory of ~2 s reaches mean E 0.101 on No.1's steps and 1.000 at
+    resonance (T = 2 s), where breaking damping alone stays at 0.105 / 1.047: better on both.
+    Its memory is what holds resonance (the same parameters with the memory gains off: 1.45 at
+    T = 2 s, the steps unchanged, as a memory that only builds up under sustained sloshing
+    should); its free phase in the one-way CFD DLC stays within 1.2 x the CFD's Fy RMS. (The
+    issue's 0.1 / 1.0 together: 1.3 % off on the steps.)"""
+    import dataclasses
+
+    def mean_E(params, cases) -> float:  # type: ignore[no-untyped-def]
+        return _mean_E(params, cases, no1.tank)
+
+    mem, brk = _fit_at_50("no1_no2_f50_memory"), _fit_at_50("no1_no2_f50_breaking")
+    assert mem.has_memory and 1.0 < mem.tm_s < 5.0
+    steps, resonance = no1.select(0.5), [c for c in no2.select(0.5) if c.period_s == 2.0]
+    E_steps, E_res = mean_E(mem, steps), mean_E(mem, resonance)
+    assert E_steps < mean_E(brk, steps) and E_res < mean_E(brk, resonance)
+    assert E_steps == pytest.approx(0.1013, abs=0.001) and E_res == pytest.approx(0.9999, abs=0.003)
+    off = dataclasses.replace(mem, km1_s=0.0, km2_s=0.0)
+    assert mean_E(off, steps) == pytest.approx(E_steps, rel=0.01) and mean_E(off, resonance) > 1.4 * E_res
+    model_rms, cfd_rms = _free_phase_fy_rms(mem, no1.tank)
+    assert model_rms <= 1.2 * cfd_rms
+
+
 def test_the_hardened_sp_follows_the_steps_frequency_rise(no1: Dataset, no2: Dataset) -> None:
     """data/fits/no1_step_hardened: the SP fitted on No.1's steps with the hardening
     (``slosh-cosim fit data/no1_step.h5 --model sp --hardening``). The CFD's free-sloshing
