@@ -83,6 +83,34 @@ def test_every_observer_continues_bit_for_bit_from_its_saved_state(name: str, op
     assert got == expected[150:]
 
 
+MEMORY_DMTP = {"dmtp": {"km1_s": 2.0, "wm_radps": 0.05, "tm_s": 2.0}}
+"""A DMTP whose memory damping the test excitation drives (its onset set low)."""
+
+
+@pytest.mark.parametrize("name", ["open-loop-dmtp", "ukf-dmtp-paper", "ukf-dmtp-full"])
+def test_an_observer_on_a_memory_damped_model_uses_saves_and_forgets_its_memory(name: str) -> None:
+    """With memory damping in its DMTP an observer's estimates differ from the same model's
+    without it (the compiled whole update, which would skip the intensities, is not taken), it
+    continues bit for bit from its saved state, and after reset() it runs as a new one."""
+    inputs = _inputs(300)
+
+    def run(ob, part):  # type: ignore[no-untyped-def]
+        return [_estimate(ob.update(i)) for i in part]
+
+    ref = create(name, tank=TANK, fill=FILL, model_params=MEMORY_DMTP)
+    expected = run(ref, inputs)
+    off = create(name, tank=TANK, fill=FILL, model_params={"dmtp": {**MEMORY_DMTP["dmtp"], "km1_s": 0.0}})
+    assert run(off, inputs) != expected
+    first = create(name, tank=TANK, fill=FILL, model_params=MEMORY_DMTP)
+    run(first, inputs[:150])
+    saved = _through_disk(first.state())  # type: ignore[attr-defined]
+    second = create(name, tank=TANK, fill=FILL, model_params=MEMORY_DMTP)
+    second.set_state(saved)  # type: ignore[attr-defined]
+    assert run(second, inputs[150:]) == expected[150:]
+    first.reset()
+    assert run(first, inputs) == expected
+
+
 def test_the_sensing_stage_continues_bit_for_bit_with_camera_noise() -> None:
     cfg = SensingConfig(rate_Hz=100, use_images=True)
     surfaces = [SurfaceLine(0.2 * math.sin(0.03 * k), 0.002 * math.cos(0.05 * k)) for k in range(80)]

@@ -69,7 +69,7 @@ class _OpenLoop(Stateful):
 
     def reset(self) -> None:
         self.track.reset()
-        self._stepper.x[...] = self.model.rest_state()
+        self._stepper.reset(self.model.rest_state())
 
     def _advance(self, inp: ObserverInputs) -> np.ndarray:
         """Condition the IMU sample, step the model; returns the state after the step."""

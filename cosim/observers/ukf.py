@@ -145,8 +145,9 @@ class UKF(Stateful):
         """What a compiled whole update (``paper_ukf_step``, ``full_ukf_step``) needs besides
         :meth:`buffer_pointers`: the sigma weights, ``model``'s kernel step and parameters, the
         ``loads`` stepper's kernel eval and parameters (kernels by address); None unless this
-        filter and both kernels are compiled."""
-        if not (self.native and model.kernels.native and loads.kernels.native):
+        filter and both kernels are compiled and ``model`` has no memory damping (whose intensities
+        only :meth:`cosim.pendulum.kernels.Stepper.step` updates)."""
+        if not (self.native and model.kernels.native and loads.kernels.native) or model.has_memory:
             return None
         step = ctypes.cast(model.kernels._c_step, ctypes.c_void_p).value
         evaluate = ctypes.cast(loads.kernels._c_eval, ctypes.c_void_p).value

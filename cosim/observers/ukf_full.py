@@ -165,7 +165,7 @@ class FullUKF(Stateful):
 
     name = "ukf-dmtp-full"
     OPTIONS = FullUKFOptions
-    STATE = ("track", "gate", "ukf", "innovation", "_sm_started", "_sm_step")
+    STATE = ("track", "gate", "ukf", "innovation", "_sm_started", "_sm_step", "_stepper")
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
                  sensor: SensorContext) -> None:
@@ -253,6 +253,7 @@ class FullUKF(Stateful):
             p0 += [self.opt.P0_angle, self.opt.P0_rate]
         self.ukf.x = np.zeros(len(p0))
         self.ukf.P = np.diag(p0)
+        self._stepper.reset(np.zeros(self._stepper.x.shape[1]))  # the sigma points' memory damping forgets
         self.innovation = 0.0
         self._sm_started = False
         self._sm_step: str | None = None  # this update's smoother step: fed, propagated or None

@@ -126,7 +126,7 @@ class PaperUKF(Stateful):
     name = "ukf-dmtp-paper"
     N = 2  # joint dimension of [theta, w] and [theta, n]
     OPTIONS = PaperUKFOptions
-    STATE = ("track", "gate", "ukf", "theta", "P", "x", "innovation")
+    STATE = ("track", "gate", "ukf", "theta", "P", "x", "innovation", "_stepper")
     BUFFERS = ("x",)  # the compiled step's nominal DMTP state
 
     def __init__(self, *, tank: EllipticalTank, fill: float, model_params: dict, options: dict,
@@ -173,6 +173,7 @@ class PaperUKF(Stateful):
         self.theta = 0.0          # posterior theta_hat [rad]
         self.P = self.opt.P0      # posterior variance [rad^2]
         self.x[...] = self.model.rest_state()  # nominal DMTP state (theta10, theta20, rates)
+        self._stepper.reset(self.model.rest_state())  # the sigma points' memory damping forgets
         self.innovation = 0.0
 
     # --- the process model (32), batched over the sigma points -----------------------------

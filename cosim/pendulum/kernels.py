@@ -230,6 +230,17 @@ class Stepper(Stateful):
             self._apply_memory()
         return self.loads
 
+    @property
+    def has_memory(self) -> bool:
+        """Whether the instances' dampings follow their breaking intensities (memory damping on):
+        then only :meth:`step` steps them right (a compiled caller of the kernel would skip the
+        intensities' update)."""
+        return self._memory is not None
+
+    def reset(self, x0: np.ndarray) -> None:
+        """States to ``x0`` ((S,) for every instance, or (n, S)), breaking intensities to zero."""
+        self.set_state({"x": np.broadcast_to(x0, self.x.shape)})
+
     def _apply_memory(self) -> None:
         m = self._memory
         if m is not None:
