@@ -467,6 +467,7 @@ def _observe_config(a: argparse.Namespace) -> tuple[dict, dict]:
 
 
 def _observe(a: argparse.Namespace) -> int:
+    from cosim.config.scenario import observer_model_kinds_allowed
     from cosim.observe.replay import DEFAULT_OBSERVERS, ObserveOptions, progress_bar, replay, write_outputs
     from cosim.observe.truth import read_truth
     from cosim.run.observation import read_params_files
@@ -480,6 +481,10 @@ def _observe(a: argparse.Namespace) -> int:
         if not sep:
             raise ParameterError("--params-file", item, "KIND=PATH, e.g. dmtp=data/fits/no1_step/dmtp/fill_50.yaml")
         files[kind] = str(Path(path).resolve())
+    for kind in [*files, *(obs.get("model_params") or {})]:
+        allowed = observer_model_kinds_allowed(kind)
+        if allowed:
+            raise ParameterError("observe: the model kind of --params-file / model_params", kind, allowed)
     base = Path(a.config).parent if a.config else Path.cwd()
     params = read_params_files(files, truth.fill, base)
     for kind, values in (obs.get("model_params") or {}).items():

@@ -94,6 +94,13 @@ def test_image_sensing_stores_frames_and_animates(tmp_path: Path) -> None:
     ("sensing: {rate_Hz: 0}", "rate_Hz"),
     ("sensing: {board_range_rad: 2}", "range_rad"),
     ("sensing: {use_images: false, store_frames: true}", "store_frames needs use_images"),
+    ("observer: {model_params_files: {sp: f.yaml}, run: [{name: open-loop-sp}]}",
+     "observer.model_params_files: model kind 'sp'; allowed: dmtp, linear-sp, tp, tpsp (the observers' SP is "
+     "the linearised one: give an sp fit as linear-sp)"),
+    ("observer: {model_params: {dmpt: {c1_1ps: 0.1}}, run: [{name: open-loop-sp}]}",
+     "observer.model_params: model kind 'dmpt'; allowed: dmtp, linear-sp, tp, tpsp"),
+    ("observer: {run: [{name: open-loop-sp, model_params: {sp: {c1_1ps: 0.1}}}]}",
+     "observer.run.0.model_params: model kind 'sp'"),
 ])
 def test_bad_sensing_and_observer_sections(text: str, fragment: str) -> None:
     with pytest.raises(ScenarioError) as err:

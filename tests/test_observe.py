@@ -116,6 +116,12 @@ def test_bad_observer_or_sensing_settings_name_the_field(tmp_path: Path, capsys:
     assert "observer.run.0.name: got 'no-such-observer'; allowed: ['modal-kf'" in err and "Traceback" not in err
     assert main(["observe", truth, "--board-length", "-3", "--out", str(tmp_path / "o")]) == 2
     assert "sensing.board_length: got -3.0; allowed: 0 < board_length <= 20 [m]" in capsys.readouterr().err
+    # an sp file would be read by no observer (theirs is the linearised SP): refused, not ignored
+    assert main(["observe", truth, "--params-file", f"sp={FITS / 'sp' / 'fill_50.yaml'}",
+                 "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert ("observe: the model kind of --params-file / model_params: got 'sp'; allowed: dmtp, linear-sp, tp, tpsp "
+            "(the observers' SP is the linearised one: give an sp fit as linear-sp)") in err and "Traceback" not in err
     assert not (tmp_path / "o").exists()
 
 

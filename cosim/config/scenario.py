@@ -338,12 +338,37 @@ class GateSpec(_Strict):
         return self
 
 
+OBSERVER_MODEL_KINDS = ("dmtp", "linear-sp", "tp", "tpsp")
+"""Model kinds an observer takes parameters for (``model_params``, ``model_params_files``): the
+built-in observers read ``dmtp`` and ``linear-sp`` (the SP they run is the linearised one, and
+a fitted ``sp`` file serves there); ``tp`` and ``tpsp`` are open to plugins."""
+
+
+def observer_model_kinds_allowed(kind: str) -> str | None:
+    """None when ``kind`` is a key of an observer's model parameters, else the keys allowed (with
+    a hint for ``sp``, which observers would silently not read)."""
+    if kind in OBSERVER_MODEL_KINDS:
+        return None
+    hint = " (the observers' SP is the linearised one: give an sp fit as linear-sp)" if kind == "sp" else ""
+    return ", ".join(OBSERVER_MODEL_KINDS) + hint
+
+
+def _model_kinds(value: dict[str, Any]) -> dict[str, Any]:
+    for kind in value:
+        allowed = observer_model_kinds_allowed(kind)
+        if allowed:
+            raise ValueError(f"model kind {kind!r}; allowed: {allowed}")
+    return value
+
+
 class ObserverRunSpec(_Strict):
     name: str = Field(description="registered observer (`slosh-cosim list`)")
     label: str | None = Field(None, description="unique label (default: name), used in signal names")
     options: dict[str, Any] = Field(default_factory=dict, description="the observer's own options")
     model_params: dict[str, dict[str, float]] = Field(default_factory=dict,
                                                       description="this observer's model parameters by kind")
+
+    _kinds = field_validator("model_params")(_model_kinds)
 
 
 class ObserverSpec(_Strict):
@@ -363,6 +388,8 @@ class ObserverSpec(_Strict):
     truth_fusion: Literal["cg", "conv21", "conv22"] = Field(
         "conv22", description="how the DMTP truth's SP angle is formed for the angle error metric")
     run: list[ObserverRunSpec] = Field(min_length=1)
+
+    _kinds = field_validator("model_params", "model_params_files")(_model_kinds)
 
 
 class BoundSpec(_Strict):
