@@ -120,11 +120,15 @@ def free_sloshing_run(model, config: SensingConfig, *, a_y_mps2: float = 1.5, du
     """
     check_range("free_sloshing_run.a_y_mps2", a_y_mps2, ge=-9.81, le=9.81, unit="m/s^2")
     check_range("free_sloshing_run.duration_s", duration_s, gt=0.0, le=600.0, unit="s")
+    from cosim.pendulum.models import PendulumModel
+
     theta_of = theta_of or (lambda m, x, u: float(m.surface_angle(x, u)))
     stage = SensingStage(config, model.tank, model.fill)
     dt = 1.0 / config.rate_Hz
     u = np.zeros(5)
     x = model.static_state(np.array([a_y_mps2, 0.0, 0.0, 0.0, 0.0]))
+    # a memory damping's intensities live in a stepper (the others step as they always did)
+    stepper = model.stepper(x[None, :]) if isinstance(model, PendulumModel) and model.params.has_memory else None
     n = round(duration_s * config.rate_Hz) + 1
     t = np.arange(n) * dt
     theta = np.empty(n)
@@ -132,7 +136,11 @@ def free_sloshing_run(model, config: SensingConfig, *, a_y_mps2: float = 1.5, du
     for k in range(n):
         theta[k] = theta_of(model, x, u)
         readings.append(stage.update(float(t[k]), surface_from_model(model, x, u), rng))
-        x = model.step(x, u, dt, nsub=nsub)
+        if stepper is not None:
+            stepper.step(u, None, dt, nsub, with_loads=False)
+            x = stepper.x[0].copy()
+        else:
+            x = model.step(x, u, dt, nsub=nsub)
     return FreeSloshingRun(t, theta, tuple(readings))
 
 

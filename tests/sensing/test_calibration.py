@@ -61,3 +61,21 @@ def test_K_of_dmtp(tank, rng):
     K, rms, _ = calibrate_K_from_model(m, SensingConfig(use_images=False), duration_s=10.0, rng=rng)
     assert 0.9 < K < 1.1
     assert rms < math.radians(1.0)
+
+
+def test_K_of_a_memory_damped_linear_sp_is_one(tank, rng):
+    """The free-sloshing run steps a memory-damped model with its intensities (the memory does
+    damp it: it decays faster than without), and the surface of a one-DOF model is still the
+    plane of its angle: K = 1 up to sensor error."""
+    import dataclasses
+
+    from cosim.pendulum.defaults import default_params
+
+    p = default_params("linear-sp", tank, 0.5)
+    mem = make_model("linear-sp", tank, 0.5, dataclasses.replace(p, km1_s=5.0, wm_radps=0.05, tm_s=2.0))
+    cfg = SensingConfig(use_images=False)
+    K, rms, run = calibrate_K_from_model(mem, cfg, duration_s=10.0, rng=rng)
+    assert abs(K - 1.0) < 0.01 and rms < math.radians(0.3)
+    plain = free_sloshing_run(make_model("linear-sp", tank, 0.5, p), cfg, duration_s=10.0, rng=rng)
+    late = run.t_s > 7.0
+    assert np.ptp(run.theta_model_rad[late]) < 0.8 * np.ptp(plain.theta_model_rad[late])
