@@ -173,22 +173,32 @@ def _free_decay(m: PendulumModel, x0: np.ndarray, dt: float, n: int) -> np.ndarr
     return np.array(out)
 
 
+def _swinging(kind: str, **damping: float) -> PendulumModel:
+    """A 5000 kg SP (L = 1 m) or TP (trammel 0.6 x 0.4 m) with the ``damping`` fields set."""
+    p = (SPParams(m1_kg=5000.0, L_m=1.0, H_m=0.5, **damping) if kind == "sp" else
+         TPParams(m1_kg=5000.0, ap_m=0.6, bp_m=0.4, zc_m=0.0, **damping))
+    return PendulumModel(kind, p, TANK, FILL)
+
+
+def _swing_inertia(kind: str, th: np.ndarray) -> np.ndarray:
+    """M00 [kg m^2] of :func:`_swinging`'s swing angle ``th``: m1 L^2 (SP), m1 (ap^2 cos^2 + bp^2
+    sin^2) (trammel)."""
+    return 5000.0 * (np.ones_like(th) if kind == "sp" else 0.36 * np.cos(th) ** 2 + 0.16 * np.sin(th) ** 2)
+
+
 @pytest.mark.parametrize("kind", ["sp", "tp"])
 def test_breaking_damping_removes_the_energy_it_says(kind: str) -> None:
     """th'' = ... - (c + d |th'| + kb max(0, |th'| - wb)) th': the swing energy lost in a free
     decay from 0.6 rad equals the integral of the damping's power M00 (c + d |w| + kb max(0,
     |w| - wb)) w^2 (to 1e-4), and the breaking part takes energy only while |th'| > wb."""
-    brk = {"c1_1ps": 0.02, "d1_1prad": 0.3, "kb1_1prad": 2.0, "wb1_radps": 0.5}
-    p = (SPParams(m1_kg=5000.0, L_m=1.0, H_m=0.5, **brk) if kind == "sp" else
-         TPParams(m1_kg=5000.0, ap_m=0.6, bp_m=0.4, zc_m=0.0, **brk))
-    m = PendulumModel(kind, p, TANK, FILL)
+    m = _swinging(kind, c1_1ps=0.02, d1_1prad=0.3, kb1_1prad=2.0, wb1_radps=0.5)
+    p = m.params
     x0 = m.rest_state()
     x0[0] = 0.6
     dt, n = 1e-3, 8000
     X = _free_decay(m, x0, dt, n)
     th, w = X[:, 0], X[:, 1]
-    # M00 of the swing angle: m1 L^2 (SP), m1 (ap^2 cos^2 + bp^2 sin^2) (trammel)
-    M00 = 5000.0 * (1.0 if kind == "sp" else 0.36 * np.cos(th) ** 2 + 0.16 * np.sin(th) ** 2)
+    M00 = _swing_inertia(kind, th)
     power = M00 * (0.02 + 0.3 * np.abs(w) + 2.0 * np.maximum(0.0, np.abs(w) - 0.5)) * w * w
     lost = m.energy(X[0]) - np.array([m.energy(x) for x in X])
     dissipated = np.concatenate([[0.0], np.cumsum(0.5 * (power[1:] + power[:-1]) * dt)])
@@ -241,10 +251,8 @@ def test_memory_damping_removes_the_energy_it_says_and_forgets_over_its_time(kin
     step: in a free decay from 0.6 rad the swing energy lost equals the integral of the damping's
     power M00 (c + km e) w^2 (to 1e-4); once the swing stays below wm, e falls by exactly
     exp(-dt / tm) per step; and the swing keeps less energy than with the gain off."""
-    mem = {"c1_1ps": 0.3, "km1_s": 1.0, "wm_radps": 0.8, "tm_s": 1.0}
-    p = (SPParams(m1_kg=5000.0, L_m=1.0, H_m=0.5, **mem) if kind == "sp" else
-         TPParams(m1_kg=5000.0, ap_m=0.6, bp_m=0.4, zc_m=0.0, **mem))
-    m = PendulumModel(kind, p, TANK, FILL)
+    m = _swinging(kind, c1_1ps=0.3, km1_s=1.0, wm_radps=0.8, tm_s=1.0)
+    p = m.params
     x0 = m.rest_state()
     x0[0] = 0.6
     dt, n = 1e-3, 8000
@@ -256,7 +264,7 @@ def test_memory_damping_removes_the_energy_it_says_and_forgets_over_its_time(kin
         E.append(st.intensity[0, 0])
     X_arr, e = np.array(X), np.array(E)
     th, w = X_arr[:, 0], X_arr[:, 1]
-    M00 = 5000.0 * (np.ones_like(th) if kind == "sp" else 0.36 * np.cos(th) ** 2 + 0.16 * np.sin(th) ** 2)
+    M00 = _swing_inertia(kind, th)
     rate = 0.3 + 1.0 * e[:-1]  # the damping of step k -> k + 1 is set by e after step k
     power0, power1 = M00[:-1] * rate * w[:-1] ** 2, M00[1:] * rate * w[1:] ** 2
     lost = m.energy(X_arr[0]) - np.array([m.energy(x) for x in X_arr])

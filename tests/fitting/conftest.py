@@ -36,17 +36,22 @@ def write_spec(path: Path, body: str) -> Path:
 def truth_dataset(tmp_path_factory: pytest.TempPathFactory) -> Dataset:
     """Steps of 1, 3, 5 m/s^2 at fill 0.5 from a DMTP that is NOT the linear-theory default
     (:func:`truth_params`), plus two sines, 8 s at 50 Hz."""
-    d = tmp_path_factory.mktemp("truth")
-    given = {k: v for k, v in truth_params().as_dict().items() if v is not None}
-    spec = write_spec(d / "truth.yaml", f"""
-name: truth_dmtp
+    return dmtp_dataset(tmp_path_factory.mktemp("truth"), "truth_dmtp", truth_params(), [1, 3, 5], [4, 2])
+
+
+def dmtp_dataset(d: Path, name: str, params: DMTPParams, steps_mps2: list[float], periods_s: list[float]) -> Dataset:
+    """A dataset ``d/<name>.h5`` at fill 0.5 of the 1.24 x 0.90 m tank from the DMTP ``params``:
+    steps of ``steps_mps2`` and sines of 2 m/s^2 at ``periods_s``, 8 s at 50 Hz."""
+    given = {k: v for k, v in params.as_dict().items() if v is not None}
+    spec = write_spec(d / f"{name}.yaml", f"""
+name: {name}
 tank: {{a_m: 1.24, b_m: 0.90, length_m: 11.0}}
 fills: [0.5]
 rate_Hz: 50
 excitation:
-  - {{type: step, amplitudes_mps2: [1, 3, 5], duration_s: 8}}
-  - {{type: sine, amplitudes_mps2: [2], periods_s: [4, 2], duration_s: 8, min_periods: 1}}
+  - {{type: step, amplitudes_mps2: {json.dumps(steps_mps2)}, duration_s: 8}}
+  - {{type: sine, amplitudes_mps2: [2], periods_s: {json.dumps(periods_s)}, duration_s: 8, min_periods: 1}}
 fluid: {{backend: dmtp, params: {json.dumps(given)}}}
 """)
-    generate_dataset(spec, d / "truth.h5", n_workers=1, progress=False)
-    return load_dataset(d / "truth.h5")
+    generate_dataset(spec, d / f"{name}.h5", n_workers=1, progress=False)
+    return load_dataset(d / f"{name}.h5")

@@ -364,26 +364,11 @@ def test_a_memory_model_scores_zero_on_the_data_it_generated(tmp_path: Path) -> 
     a memory-damped DMTP alike: its loss on its own dataset is zero, and the same model without
     memory scores worse."""
     import dataclasses
-    import json
 
-    from cosim.dataset.generate import generate_dataset
-    from cosim.dataset.store import load_dataset
-    from tests.fitting.conftest import write_spec
+    from tests.fitting.conftest import dmtp_dataset
 
     truth = dataclasses.replace(truth_params(), km1_s=4.0, km2_s=1.0, wm_radps=0.2, tm_s=3.0)
-    given = {k: v for k, v in truth.as_dict().items() if v is not None}
-    spec = write_spec(tmp_path / "mem.yaml", f"""
-name: memory_dmtp
-tank: {{a_m: 1.24, b_m: 0.90, length_m: 11.0}}
-fills: [0.5]
-rate_Hz: 50
-excitation:
-  - {{type: step, amplitudes_mps2: [4], duration_s: 8}}
-  - {{type: sine, amplitudes_mps2: [2], periods_s: [2], duration_s: 8, min_periods: 1}}
-fluid: {{backend: dmtp, params: {json.dumps(given)}}}
-""")
-    generate_dataset(spec, tmp_path / "mem.h5", n_workers=1, progress=False)
-    ds = load_dataset(tmp_path / "mem.h5")
+    ds = dmtp_dataset(tmp_path, "memory_dmtp", truth, [4], [2])
     J, _ = loss_of("dmtp", truth, ds.tank, 0.5, ds.cases)
     J_off, _ = loss_of("dmtp", dataclasses.replace(truth, km1_s=0.0, km2_s=0.0), ds.tank, 0.5, ds.cases)
     assert J < 1e-12 and J_off > 1e-3
